@@ -1,0 +1,427 @@
+"""Stepping the flight model from outside: immutable state in, state and events out.
+
+Standard library only (the FMU carries this module to hosts without numpy).
+
+One mechanism serves every method: a step ends at the next grid point (fixed-step
+methods) or where the error control puts it (rk45), but never past the next stage
+event (burnout, separation, ignition), so discontinuities fall on step boundaries.
+State events (rail exit, apogee, ground impact) are located inside a step by
+Illinois false position on the step length: the step is recomputed from its start
+with the trial length, so the located state is what the method itself gives there
+(not "the first sample past zero").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import NamedTuple
+
+from .errors import ConfigError
+from .integrators import METHODS
+from .model import (DERIVATIVES, FRAMES, FlightModel, Params, critical_velocity,
+                    DERIVATIVES_AND_FORCES, from_xy, make_params, motor_thrust, to_xy)
+
+
+class EventKind(str, Enum):
+    IGNITION = "ignition"
+    RAIL_EXIT = "rail_exit"
+    BURNOUT = "burnout"
+    SEPARATION = "separation"
+    APOGEE = "apogee"
+    LANDING = "landing"
+    NO_LIFTOFF = "no_liftoff"
+
+
+class Phase(int, Enum):
+    """Flight phase; the integer values are the FMU's `phase` output."""
+
+    PAD = 0
+    RAIL = 1
+    POWERED = 2
+    COAST = 3
+    DESCENT = 4
+    LANDED = 5
+
+
+@dataclass(frozen=True)
+class FlightEvent:
+    """An event with the state at its time (SI: s, m, m/s, kg); stage is 1-based."""
+
+    kind: EventKind
+    time_s: float
+    stage: int
+    x_m: float
+    altitude_m: float
+    vx_m_s: float
+    vy_m_s: float
+    mass_kg: float
+
+    @property
+    def speed_m_s(self) -> float:
+        return math.hypot(self.vx_m_s, self.vy_m_s)
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """Inputs a host may change between steps: wind along +x (m/s), recovery drag area (m^2)."""
+
+    wind_speed_m_s: float = 0.0
+    chute_cd_area_m2: float = 0.0
+
+
+class FlightState(NamedTuple):
+    """Complete integrator state; saving this object saves the whole model (FMU get/set state).
+
+    y is the frame's state vector (see core.model).  h_next_s is the rk45 step proposal.
+    k1 and fr cache the derivative and forces at this state under ``params``
+    (every method evaluates them at the start of its next step; outputs reuse them).
+    A NamedTuple, not a dataclass: one is made per step and tuple creation is cheap.
+    """
+
+    t: float
+    y: tuple
+    segment: int
+    on_rail: bool = True
+    moved: bool = False
+    past_apogee: bool = False
+    landed: bool = False
+    lifted_off: bool = True
+    max_altitude_m: float = 0.0
+    h_next_s: float = 0.0
+    k1: tuple | None = None
+    fr: tuple | None = None
+    params: Params | None = None
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """Derived quantities at one state (SI; angles in rad)."""
+
+    t: float
+    x_m: float
+    altitude_m: float
+    vx_m_s: float
+    vy_m_s: float
+    speed_m_s: float
+    flight_angle_rad: float
+    mass_kg: float
+    thrust_n: float
+    cd: float
+    mach: float
+    dynamic_pressure_pa: float
+    acceleration_m_s2: float
+    stage: int
+    phase: Phase
+
+
+_NO_INPUTS = Inputs()
+
+
+def _vy_xy(t, y, p) -> float:
+    return y[1]
+
+
+def _vy_pp(t, y, p) -> float:
+    return y[0] * math.sin(y[1])
+
+
+def _altitude(t, y, p) -> float:
+    return y[3]
+
+
+def _new_state(fields: tuple) -> "FlightState":
+    # tuple.__new__ directly: a state is made every step and the generated __new__ is slower.
+    return tuple.__new__(FlightState, fields)
+
+
+class FlightStepper:
+    """Integrator settings bound to a model.  Holds no flight state; see :class:`FlightState`.
+
+    frame: 'xy' or 'pp'; method: 'euler', 'rk4' or 'rk45'.
+    dt_s: the fixed step (euler, rk4), and for rk45 the largest step (None: unbounded).
+    rtol, atol: rk45 tolerances (relative, absolute in state units).
+    """
+
+    def __init__(self, model: FlightModel, frame: str = "pp", method: str = "rk45",
+                 dt_s: float | None = 0.01, rtol: float = 1e-6, atol: float = 1e-6):
+        problems = []
+        if frame not in FRAMES:
+            problems.append(f"frame {frame!r} is not one of {', '.join(FRAMES)}")
+        if method not in METHODS:
+            problems.append(f"method {method!r} is not one of {', '.join(METHODS)}")
+        if dt_s is not None and not (dt_s > 0.0 and math.isfinite(dt_s)):
+            problems.append(f"dt {dt_s!r} s must be a positive number of seconds")
+        if method in ("euler", "rk4") and dt_s is None:
+            problems.append(f"method {method} needs a step dt")
+        if not (0.0 < rtol < 1.0):
+            problems.append(f"rtol {rtol!r} must be between 0 and 1")
+        if not atol > 0.0:
+            problems.append(f"atol {atol!r} must be positive")
+        if problems:
+            raise ConfigError(problems)
+        self.model = model
+        self.frame = frame
+        self.method = METHODS[method]
+        self.dt_s = dt_s
+        self.rtol = rtol
+        self.atol = atol
+        self._f = DERIVATIVES[frame]
+        self._df = DERIVATIVES_AND_FORCES[frame]
+        self._vy = _vy_xy if frame == "xy" else _vy_pp
+        self._step = self.method.step
+        self._adaptive = self.method.adaptive
+        self._rail_len = model.rail_length_m
+        self._ls = model.structure_length_m
+
+    # -- setup -----------------------------------------------------------------
+    def initial_state(self) -> FlightState:
+        """At rest at the foot of the rail at t = 0 (the thesis starts at 0.447 m/s only to
+        avoid a division by zero, which the rail constraint here does not have)."""
+        m = self.model.segments[0].mass_start_kg
+        y = from_xy(self.frame, 0.0, 0.0, 0.0, 0.0, m, self.model.launch_angle_rad)
+        return FlightState(t=0.0, y=y, segment=0)
+
+    def start(self) -> tuple[FlightState, list[FlightEvent]]:
+        """The initial state and the events at t = 0 (the first stage's ignition)."""
+        state = self.initial_state()
+        kinds = (self.model.segments[0].start_event or "").split("+")
+        return state, [self._event(EventKind(k), state) for k in kinds if k]
+
+    def _make_params(self, state: FlightState, inputs: Inputs) -> Params:
+        return make_params(self.model, self.model.segments[state.segment], state.on_rail,
+                           inputs.wind_speed_m_s, inputs.chute_cd_area_m2)
+
+    def _rates(self, state: FlightState, inputs: Inputs):
+        """(k1, forces, params) at the state, from its cache when valid for these inputs."""
+        p = state.params
+        if (p is None or p.wind_speed_m_s != inputs.wind_speed_m_s
+                or p.extra_cd_area_m2 != inputs.chute_cd_area_m2):
+            p = self._make_params(state, inputs)
+            k1, fr = self._df(state.t, state.y, p)
+            return k1, fr, p
+        return state.k1, state.fr, p
+
+    # -- outputs ---------------------------------------------------------------
+    def outputs(self, state: FlightState, inputs: Inputs = _NO_INPUTS) -> Outputs:
+        """Derived outputs from the same force function as the equations of motion."""
+        _, fr, _ = self._rates(state, inputs)
+        ax, ay, _, thrust, cd, mach, q = fr
+        vx, vy, x, h, m = to_xy(self.frame, state.y)
+        speed = math.hypot(vx, vy)
+        if speed > 0.0:
+            angle = math.atan2(vy, vx)
+        else:
+            angle = self.model.launch_angle_rad
+        return Outputs(state.t, x, h, vx, vy, speed, angle, m, thrust, cd, mach, q,
+                       math.hypot(ax, ay), self.model.segments[state.segment].stage, self.phase(state, thrust))
+
+    def phase(self, state: FlightState, thrust_n: float) -> Phase:
+        if state.landed:
+            return Phase.LANDED
+        if state.on_rail:
+            return Phase.RAIL if state.moved else Phase.PAD
+        if state.past_apogee:
+            return Phase.DESCENT
+        return Phase.POWERED if thrust_n > 0.0 else Phase.COAST
+
+    # -- stepping --------------------------------------------------------------
+    def _event(self, kind: EventKind, state: FlightState) -> FlightEvent:
+        vx, vy, x, h, m = to_xy(self.frame, state.y)
+        return FlightEvent(kind, state.t, self.model.segments[state.segment].stage, x, h, vx, vy, m)
+
+    def _refresh(self, state: FlightState, inputs: Inputs) -> FlightState:
+        """Recompute the state's cached derivative and forces after a jump or mode change."""
+        p = self._make_params(state, inputs)
+        k1, fr = self._df(state.t, state.y, p)
+        return state._replace(k1=k1, fr=fr, params=p)
+
+    def _transition(self, state: FlightState, inputs: Inputs) -> tuple[FlightState, list[FlightEvent]]:
+        """Cross a stage-schedule boundary: mass and area jump, events recorded."""
+        segs = self.model.segments
+        nxt = segs[state.segment + 1]
+        # Mass is reset to the schedule's exact value: the dry mass at burnout, the upper
+        # stack at separation (thesis eq. 3.3), so no quadrature error carries over.
+        y = state.y[:4] + (nxt.mass_start_kg,)
+        new = self._refresh(state._replace(y=y, segment=state.segment + 1), inputs)
+        events = [self._event(EventKind(k), new) for k in (nxt.start_event or "").split("+") if k]
+        if new.on_rail and not new.moved and segs[state.segment].kind == "burn":
+            # The motor burnt out and the rocket never moved: it stays on the pad.
+            new = new._replace(landed=True, lifted_off=False)
+            events.append(self._event(EventKind.NO_LIFTOFF, new))
+        return new, events
+
+    def _along_rail_speed(self, y) -> float:
+        vx, vy, _, _, _ = to_xy(self.frame, y)
+        return vx * math.cos(self.model.launch_angle_rad) + vy * math.sin(self.model.launch_angle_rad)
+
+    def _g_rail(self, t: float, y, p: Params) -> float:
+        """>= 0 once the rail length is travelled and the speed exceeds Vcr (thesis eq. 2.4)."""
+        vx, vy, x, h, m = to_xy(self.frame, y)
+        travelled = x * p.rail_cos + h * p.rail_sin
+        vcr = critical_velocity(motor_thrust(p, t), m, self._ls)
+        return min(travelled - self._rail_len, vx * p.rail_cos + vy * p.rail_sin - vcr)
+
+    def step(self, state: FlightState, t_limit: float = math.inf,
+             inputs: Inputs = _NO_INPUTS) -> tuple[FlightState, list[FlightEvent]]:
+        """One internal step (or one stage-schedule transition) from ``state``; never past t_limit."""
+        if state.landed:
+            return state, []
+        seg = self.model.segments[state.segment]
+        t = state.t
+        if t >= seg.t_end_s:
+            return self._transition(state, inputs)
+        p = state.params
+        if (p is None or p.wind_speed_m_s != inputs.wind_speed_m_s
+                or p.extra_cd_area_m2 != inputs.chute_cd_area_m2):
+            p = self._make_params(state, inputs)
+            k1 = self._df(t, state.y, p)[0]
+        else:
+            k1 = state.k1
+        f = self._f
+        step = self._step
+        y = state.y
+        t_cap = seg.t_end_s if seg.t_end_s < t_limit else t_limit
+        h_next = state.h_next_s
+        if self._adaptive:
+            h, yn, h_next = self._adaptive_step(t, y, p, k1, t_cap, h_next)
+        else:
+            dt = self.dt_s
+            t_grid = (int(t / dt + 1e-7) + 1) * dt
+            if t_grid - t < 1e-9 * dt:
+                t_grid += dt
+            h = (t_grid if t_grid < t_cap else t_cap) - t
+            yn = step(f, t, y, h, p, k1)[0]
+        t_new = t + h
+        # The derivative at the new state is the next step's k1 and gives the outputs' forces.
+        k_new, fr_new = self._df(t_new, yn, p)
+
+        # State events inside (t, t + h]; the earliest ends the step there.  k[3] is dz/dt,
+        # the vertical velocity, in both frames.
+        fired = None
+        if state.on_rail:
+            g1 = self._g_rail(t_new, yn, p)
+            if g1 >= 0.0:
+                g0 = self._g_rail(t, y, p)
+                fired = (EventKind.RAIL_EXIT, 0.0, y) if g0 >= 0.0 else \
+                    (EventKind.RAIL_EXIT,) + self._locate(self._g_rail, t, y, h, p, k1, g0, g1)
+        else:
+            if not state.past_apogee and k1[3] > 0.0 and k_new[3] <= 0.0:
+                fired = (EventKind.APOGEE,) + self._locate(self._vy, t, y, h, p, k1, k1[3], k_new[3])
+            if yn[3] < 0.0 <= y[3]:
+                land = (EventKind.LANDING,) + self._locate(_altitude, t, y, h, p, k1, y[3], yn[3])
+                if fired is None or land[1] < fired[1]:
+                    fired = land
+        if fired is not None:
+            kind, h, yn = fired
+            t_new = t + h
+            k_new, fr_new = self._df(t_new, yn, p)
+        if seg.t_end_s - t_new < 1e-12 * (t_new if t_new > 1.0 else 1.0):
+            t_new = seg.t_end_s  # land exactly on the stage event
+        moved = state.moved
+        if state.on_rail and not moved:
+            if k_new[2] * p.rail_cos + k_new[3] * p.rail_sin <= 0.0:
+                # Still held on the pad (thrust below weight): only propellant changes.
+                yn = y[:4] + (yn[4],)
+                k_new, fr_new = self._df(t_new, yn, p)
+            else:
+                moved = True
+        alt = yn[3]
+        new = _new_state((t_new, yn, state.segment, state.on_rail, moved, state.past_apogee, False, True,
+                          alt if alt > state.max_altitude_m else state.max_altitude_m, h_next,
+                          k_new, fr_new, p))
+        if fired is None:
+            return new, []
+        if kind is EventKind.RAIL_EXIT:
+            new = self._refresh(new._replace(on_rail=False), inputs)
+        elif kind is EventKind.APOGEE:
+            new = new._replace(past_apogee=True)
+        else:
+            y_land = yn[:3] + (0.0, yn[4])  # located to ~1e-10 s; remove the residual
+            new = self._refresh(new._replace(y=y_land, landed=True, past_apogee=True), inputs)
+        return new, [self._event(kind, new)]
+
+    def _adaptive_step(self, t, y, p, k1, t_cap, h):
+        """Dormand-Prince step with error control (RMS norm, as scipy); returns (h, y_new, h_next)."""
+        f, step = self._f, self._step
+        if not h:
+            h = self._initial_step(t, y, k1)
+        if self.dt_s is not None and h > self.dt_s:
+            h = self.dt_s
+        rtol, atol = self.rtol, self.atol
+        while True:
+            clipped = t + h >= t_cap
+            h_try = t_cap - t if clipped else h
+            yn, _, err = step(f, t, y, h_try, p, k1)
+            acc = 0.0
+            for e, a, b in zip(err, y, yn):
+                sc = atol + rtol * (abs(a) if abs(a) > abs(b) else abs(b))
+                acc += (e / sc) ** 2
+            norm = math.sqrt(acc / 5.0)
+            if norm <= 1.0:
+                factor = 10.0 if norm == 0.0 else min(10.0, 0.9 * norm ** -0.2)
+                # A step shortened to land on a stage event says nothing against the longer one.
+                return h_try, yn, max(h_try * factor, h if clipped else 0.0)
+            h = h_try * max(0.2, 0.9 * norm ** -0.2)
+            if h < 1e-12 * max(1.0, abs(t)):
+                raise ArithmeticError(f"rk45 step size underflow at t = {t} s")
+
+    def advance(self, state: FlightState, t_target: float,
+                inputs: Inputs = _NO_INPUTS) -> tuple[FlightState, list[FlightEvent]]:
+        """Step until t_target (or landing); stage transitions due at t_target are applied."""
+        events: list[FlightEvent] = []
+        segs = self.model.segments
+        while not state.landed:
+            if state.t >= t_target and state.t < segs[state.segment].t_end_s:
+                break
+            state, ev = self.step(state, t_target, inputs)
+            if ev:
+                events.extend(ev)
+        return state, events
+
+    def _locate(self, g, t, y, h, p, k1, g0, g1):
+        """Illinois false position for the first time in (t, t+h] where g has left g0's side.
+
+        "Left" means g >= 0 when g0 < 0, g <= 0 when g0 > 0 and g < 0 when g0 == 0.
+        Returns (step length, state) of the first point found on the far side.
+        """
+        step, f = self._step, self._f
+        if g0 < 0.0:
+            after = lambda v: v >= 0.0  # noqa: E731
+        elif g0 > 0.0:
+            after = lambda v: v <= 0.0  # noqa: E731
+        else:
+            after = lambda v: v < 0.0  # noqa: E731
+        a, b, ga, gb = 0.0, h, g0, g1
+        yb = None
+        side = 0
+        tol = 1e-10 * max(1.0, abs(t))
+        for _ in range(100):
+            if b - a <= tol:
+                break
+            c = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
+            if not (a < c < b):
+                c = 0.5 * (a + b)
+            yc = step(f, t, y, c, p, k1)[0]
+            gc = g(t + c, yc, p)
+            if after(gc):
+                b, gb, yb = c, gc, yc
+                if side == -1:
+                    ga *= 0.5
+                side = -1
+            else:
+                a, ga = c, gc
+                if side == 1:
+                    gb *= 0.5
+                side = 1
+        if yb is None:
+            yb = step(f, t, y, b, p, k1)[0]
+        return b, yb
+
+    def _initial_step(self, t, y, k1) -> float:
+        """Hairer-Norsett-Wanner starting step (as scipy's select_initial_step, first guess)."""
+        d0 = math.sqrt(sum((a / (self.atol + self.rtol * abs(a))) ** 2 for a in y) / 5.0)
+        d1 = math.sqrt(sum((k / (self.atol + self.rtol * abs(a))) ** 2 for a, k in zip(y, k1)) / 5.0)
+        h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+        return min(max(h0, 1e-6), 1.0)

@@ -1,0 +1,175 @@
+"""Motor thrust-curve readers: RASP .eng, RockSim .rse and two-column CSV (s, N).
+
+Edge code: reads files, converts to SI (RASP and RSE give mm and grams/kg; see
+each reader), and returns :class:`Motor` records holding a core ThrustCurve.
+Every error names the file and the line.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+from .core.errors import DataFileError
+from .core.tables import ThrustCurve
+
+
+@dataclass(frozen=True)
+class Motor:
+    """A motor: its thrust curve and what the file says about it (SI; None where not given).
+
+    propellant_mass_kg, total_mass_kg: from the file header (RASP, RSE).
+    """
+
+    name: str
+    curve: ThrustCurve
+    manufacturer: str | None = None
+    diameter_m: float | None = None
+    length_m: float | None = None
+    propellant_mass_kg: float | None = None
+    total_mass_kg: float | None = None
+    source: str | None = None
+
+    @property
+    def casing_mass_kg(self) -> float | None:
+        if self.propellant_mass_kg is None or self.total_mass_kg is None:
+            return None
+        return self.total_mass_kg - self.propellant_mass_kg
+
+
+def _number(path, text, line, column):
+    try:
+        v = float(text)
+    except ValueError:
+        raise DataFileError(path, f"{text!r} is not a number", line, column) from None
+    if not math.isfinite(v):
+        raise DataFileError(path, f"{text!r} is not a finite number", line, column)
+    return v
+
+
+def _curve(path, points, lines):
+    if len(points) < 2:
+        raise DataFileError(path, f"a thrust curve needs at least two (time, thrust) points, found {len(points)}")
+    for (t0, _), (t1, _), ln in zip(points, points[1:], lines[1:]):
+        if not t1 > t0:
+            raise DataFileError(path, f"time {t1} s does not increase after {t0} s", ln, "time")
+    for (t, f), ln in zip(points, lines):
+        if t < 0:
+            raise DataFileError(path, f"negative time {t} s", ln, "time")
+        if f < 0:
+            raise DataFileError(path, f"negative thrust {f} N", ln, "thrust")
+    curve = ThrustCurve.from_points(points)
+    if curve.total_impulse_ns <= 0:
+        raise DataFileError(path, "the thrust curve has no impulse (all thrust values are zero)")
+    return curve
+
+
+def read_eng(path: str | Path) -> Motor:
+    """RASP .eng: ';' comments, a header line ``name diameter_mm length_mm delays
+    propellant_kg total_kg manufacturer``, then ``time_s thrust_N`` lines (the last one
+    usually at zero thrust; a trailing ';' on a data line is a comment)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as exc:
+        raise DataFileError(path, f"cannot read motor file: {exc.strerror}") from None
+    header = None
+    points: list[tuple[float, float]] = []
+    lines: list[int] = []
+    for n, raw in enumerate(text.splitlines(), start=1):
+        body = raw.split(";", 1)[0].strip()
+        if not body:
+            continue
+        parts = body.split()
+        if header is None:
+            if len(parts) < 7:
+                raise DataFileError(path, "RASP header needs 7 fields: name diameter_mm length_mm delays "
+                                          f"propellant_kg total_kg manufacturer; found {len(parts)}", n)
+            header = (parts, n)
+            continue
+        if len(parts) != 2:
+            raise DataFileError(path, f"a data line needs 'time thrust', found {len(parts)} fields", n)
+        points.append((_number(path, parts[0], n, "time"), _number(path, parts[1], n, "thrust")))
+        lines.append(n)
+    if header is None:
+        raise DataFileError(path, "no RASP header line found (is this an .eng file?)")
+    parts, hn = header
+    dia = _number(path, parts[1], hn, "diameter")
+    length = _number(path, parts[2], hn, "length")
+    mp = _number(path, parts[4], hn, "propellant mass")
+    mt = _number(path, parts[5], hn, "total mass")
+    if mp < 0 or mt < mp:
+        raise DataFileError(path, f"propellant mass {mp} kg and total mass {mt} kg: need 0 <= propellant <= total", hn)
+    return Motor(parts[0], _curve(path, points, lines), " ".join(parts[6:]), dia / 1000.0, length / 1000.0,
+                 mp, mt, str(path))
+
+
+def read_rse(path: str | Path) -> Motor:
+    """RockSim .rse XML: ``<engine code= mfg= dia=(mm) len=(mm) propWt=(g) initWt=(g)>`` with
+    ``<eng-data t=(s) f=(N)>`` points."""
+    path = Path(path)
+    try:
+        root = ET.parse(path).getroot()
+    except OSError as exc:
+        raise DataFileError(path, f"cannot read motor file: {exc.strerror}") from None
+    except ET.ParseError as exc:
+        raise DataFileError(path, f"not well-formed XML: {exc}", exc.position[0]) from None
+    engine = root if root.tag == "engine" else root.find(".//engine")
+    if engine is None:
+        raise DataFileError(path, "no <engine> element (is this a RockSim .rse file?)")
+    points = []
+    for i, d in enumerate(engine.iter("eng-data"), start=1):
+        if "t" not in d.attrib or "f" not in d.attrib:
+            raise DataFileError(path, f"<eng-data> number {i} lacks its t or f attribute")
+        points.append((_number(path, d.attrib["t"], None, f"eng-data {i} t"),
+                       _number(path, d.attrib["f"], None, f"eng-data {i} f")))
+    a = engine.attrib
+
+    def opt(key, scale):
+        return _number(path, a[key], None, key) * scale if key in a else None
+
+    return Motor(a.get("code", path.stem), _curve(path, points, [None] * len(points)), a.get("mfg"),
+                 opt("dia", 1e-3), opt("len", 1e-3), opt("propWt", 1e-3), opt("initWt", 1e-3), str(path))
+
+
+def read_thrust_csv(path: str | Path) -> Motor:
+    """Two columns, time (s) and thrust (N); an optional header line of names."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as exc:
+        raise DataFileError(path, f"cannot read thrust file: {exc.strerror}") from None
+    points, lines = [], []
+    header_seen = False
+    for n, row in enumerate(csv.reader(text.splitlines()), start=1):
+        row = [c.strip() for c in row]
+        if not row or not any(row) or row[0].startswith("#"):
+            continue
+        if len(row) < 2:
+            raise DataFileError(path, "a row needs two columns, time (s) and thrust (N)", n)
+        if not points and not header_seen:
+            try:
+                float(row[0])
+            except ValueError:
+                header_seen = True  # a line of column names
+                continue
+        points.append((_number(path, row[0], n, 1), _number(path, row[1], n, 2)))
+        lines.append(n)
+    return Motor(path.stem, _curve(path, points, lines), source=str(path))
+
+
+def read_motor(path: str | Path) -> Motor:
+    """Read a motor file by its content: XML -> .rse, RASP header -> .eng, else CSV."""
+    path = Path(path)
+    if not path.is_file():
+        raise DataFileError(path, "motor file not found")
+    head = path.read_text(encoding="utf-8", errors="replace").lstrip()[:200]
+    if head.startswith("<"):
+        return read_rse(path)
+    first = next((ln.split(";", 1)[0].strip() for ln in head.splitlines() if ln.split(";", 1)[0].strip()), "")
+    if len(first.split()) >= 7 and "," not in first:
+        return read_eng(path)
+    return read_thrust_csv(path)

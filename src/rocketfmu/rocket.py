@@ -1,0 +1,453 @@
+"""Rocket definitions: TOML files (and the shipped presets) turned into a FlightModel.
+
+Edge code: reads TOML and motor files, validates every field (collecting all
+problems before raising one ConfigError) and builds the pure core model.
+The format is documented field by field in docs/rocket-format.md.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+
+from .core.errors import ConfigError, DataFileError, RocketfmuError
+from .core.integrators import METHODS
+from .core.model import FRAMES, FlightModel, Stage, deflected_launch_angle_deg
+from .core.tables import DRAG_PROFILES, Table1D, ThrustCurve
+from .motors import Motor, read_motor
+
+PRESETS_PACKAGE = "rocketfmu.presets"
+MAX_STAGES = 4
+
+
+@dataclass(frozen=True)
+class StageConfig:
+    """One stage as written in the file (SI).  Either average_thrust_n with burn_time_s, or motor_file."""
+
+    diameter_m: float
+    structure_mass_kg: float
+    propellant_mass_kg: float | None = None
+    average_thrust_n: float | None = None
+    burn_time_s: float | None = None
+    motor_file: Path | None = None
+    separation_delay_s: float = 3.0
+    ignition_delay_s: float = 3.0
+
+
+@dataclass(frozen=True)
+class DragConfig:
+    """profile: 'constant', 'table' or one of the thesis fin profiles; scale multiplies Cd."""
+
+    profile: str = "small-fins"
+    cd: float | None = None
+    mach: tuple[float, ...] = ()
+    cd_table: tuple[float, ...] = ()
+    file: Path | None = None
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class RecoveryConfig:
+    """Parachutes (used by the coupled flight): drag areas m^2, delays s, main altitude m AGL."""
+
+    drogue_cd_area_m2: float = 0.0
+    drogue_delay_s: float = 0.0
+    main_cd_area_m2: float = 0.0
+    main_altitude_m: float = 0.0
+    main_delay_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class RocketConfig:
+    """A rocket definition and its launch and simulation defaults (SI; angles in degrees as written)."""
+
+    name: str
+    stages: tuple[StageConfig, ...]
+    structure_length_m: float | None
+    drag: DragConfig
+    angle_deg: float = 85.0
+    rail_length_m: float = 2.0
+    site_elevation_m: float = 0.0
+    rod_radius_m: float | None = None
+    rod_modulus_pa: float = 1.93e11
+    deflection: bool = False
+    frame: str = "pp"
+    method: str = "rk45"
+    dt_s: float = 0.01
+    rtol: float = 1e-6
+    thrust_scale: float = 1.0
+    dry_mass_scale: float = 1.0
+    description: str = ""
+    source: str = ""
+    recovery: RecoveryConfig | None = None
+    path: Path | None = field(default=None, compare=False)
+
+    def with_overrides(self, **changes) -> "RocketConfig":
+        """A copy with the given fields changed (None values are ignored), validated again."""
+        changes = {k: v for k, v in changes.items() if v is not None}
+        new = replace(self, **changes)
+        problems = _check_config(new)
+        if problems:
+            raise ConfigError(problems, self.name)
+        return new
+
+
+# -- reading --------------------------------------------------------------------
+
+_TOP = {"name", "description", "source", "structure_length_m", "launch", "drag", "simulation", "stage",
+        "recovery", "scales"}
+_LAUNCH = {"angle_deg", "rail_length_m", "site_elevation_m", "rod_radius_m", "rod_modulus_pa", "deflection"}
+_SIM = {"frame", "method", "dt_s", "rtol"}
+_STAGE = {"diameter_m", "structure_mass_kg", "propellant_mass_kg", "average_thrust_n", "burn_time_s",
+          "motor_file", "separation_delay_s", "ignition_delay_s"}
+_DRAG = {"profile", "cd", "mach", "file", "scale"}
+_RECOVERY = {"drogue_cd_area_m2", "drogue_delay_s", "main_cd_area_m2", "main_altitude_m", "main_delay_s"}
+_SCALES = {"thrust_scale", "dry_mass_scale"}
+
+
+def load_rocket(path: str | Path) -> RocketConfig:
+    """Read and validate a rocket TOML file; motor and drag files are relative to it."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"rocket file {str(path)!r} not found")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise DataFileError(path, f"not valid TOML: {exc}") from None
+    return parse_rocket(data, base_dir=path.parent, origin=str(path))
+
+
+def preset_names() -> list[str]:
+    return sorted(p.name[:-5] for p in resources.files(PRESETS_PACKAGE).iterdir() if p.name.endswith(".toml"))
+
+
+def preset_path(name: str) -> Path:
+    names = preset_names()
+    if name not in names:
+        raise ConfigError(f"preset {name!r} is unknown; presets are {', '.join(names)}")
+    return Path(str(resources.files(PRESETS_PACKAGE) / f"{name}.toml"))
+
+
+def load_preset(name: str) -> RocketConfig:
+    return load_rocket(preset_path(name))
+
+
+def _num(problems, where, key, value, *, positive=False, nonneg=False, lo=None, hi=None, allow_none=False):
+    if value is None:
+        if not allow_none:
+            problems.append(f"{where}{key} is missing")
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        problems.append(f"{where}{key} = {value!r} is not a finite number")
+        return None
+    v = float(value)
+    if positive and not v > 0:
+        problems.append(f"{where}{key} = {value!r} must be > 0")
+    elif nonneg and v < 0:
+        problems.append(f"{where}{key} = {value!r} must be >= 0")
+    elif lo is not None and hi is not None and not lo <= v <= hi:
+        problems.append(f"{where}{key} = {value!r} must be between {lo:g} and {hi:g}")
+    return v
+
+
+def _unknown(problems, where, table, allowed):
+    for k in table:
+        if k not in allowed:
+            problems.append(f"{where}unknown field {k!r} (allowed: {', '.join(sorted(allowed))})")
+
+
+def _table(problems, where, value, key):
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        problems.append(f"{where}{key} must be a table")
+        return {}
+    return value
+
+
+def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket") -> RocketConfig:
+    """Validate a parsed TOML document; raise one ConfigError listing every problem."""
+    problems: list[str] = []
+    base_dir = Path(base_dir) if base_dir else Path.cwd()
+    _unknown(problems, "", data, _TOP)
+    name = data.get("name")
+    if not isinstance(name, str) or not name:
+        problems.append("name must be a non-empty string")
+        name = Path(origin).stem
+    launch = _table(problems, "", data.get("launch"), "[launch]")
+    sim = _table(problems, "", data.get("simulation"), "[simulation]")
+    drag_t = _table(problems, "", data.get("drag"), "[drag]")
+    scales = _table(problems, "", data.get("scales"), "[scales]")
+    _unknown(problems, "[launch] ", launch, _LAUNCH)
+    _unknown(problems, "[simulation] ", sim, _SIM)
+    _unknown(problems, "[drag] ", drag_t, _DRAG)
+    _unknown(problems, "[scales] ", scales, _SCALES)
+
+    raw_stages = data.get("stage")
+    stages: list[StageConfig] = []
+    if not isinstance(raw_stages, list) or not raw_stages:
+        problems.append("at least one [[stage]] table is required")
+        raw_stages = []
+    elif len(raw_stages) > MAX_STAGES:
+        problems.append(f"{len(raw_stages)} stages given; 1 to {MAX_STAGES} are allowed")
+    for i, st in enumerate(raw_stages, start=1):
+        where = f"stage {i}: "
+        if not isinstance(st, dict):
+            problems.append(f"{where}must be a table")
+            continue
+        _unknown(problems, where, st, _STAGE)
+        motor_file = st.get("motor_file")
+        if motor_file is not None:
+            if not isinstance(motor_file, str):
+                problems.append(f"{where}motor_file must be a path string")
+                motor_file = None
+            else:
+                motor_file = _resolve(base_dir, motor_file)
+                if not motor_file.is_file():
+                    problems.append(f"{where}motor_file {str(motor_file)!r} not found")
+        avg = _num(problems, where, "average_thrust_n", st.get("average_thrust_n"), positive=True, allow_none=True)
+        tb = _num(problems, where, "burn_time_s", st.get("burn_time_s"), positive=True, allow_none=True)
+        if motor_file is None and (avg is None or tb is None):
+            problems.append(f"{where}needs motor_file, or average_thrust_n and burn_time_s")
+        stages.append(StageConfig(
+            diameter_m=_num(problems, where, "diameter_m", st.get("diameter_m"), positive=True) or 0.0,
+            structure_mass_kg=_num(problems, where, "structure_mass_kg", st.get("structure_mass_kg"),
+                                   positive=True) or 0.0,
+            propellant_mass_kg=_num(problems, where, "propellant_mass_kg", st.get("propellant_mass_kg"),
+                                    nonneg=True, allow_none=True),
+            average_thrust_n=avg, burn_time_s=tb, motor_file=motor_file,
+            separation_delay_s=_num(problems, where, "separation_delay_s", st.get("separation_delay_s", 3.0),
+                                    nonneg=True) or 0.0,
+            ignition_delay_s=_num(problems, where, "ignition_delay_s", st.get("ignition_delay_s", 3.0),
+                                  nonneg=True) or 0.0,
+        ))
+
+    drag = _parse_drag(problems, drag_t, base_dir)
+    recovery = None
+    if "recovery" in data:
+        rt = _table(problems, "", data.get("recovery"), "[recovery]")
+        _unknown(problems, "[recovery] ", rt, _RECOVERY)
+        recovery = RecoveryConfig(**{k: _num(problems, "[recovery] ", k, rt.get(k, 0.0), nonneg=True) or 0.0
+                                     for k in sorted(_RECOVERY)})
+    deflection = launch.get("deflection", False)
+    if not isinstance(deflection, bool):
+        problems.append(f"[launch] deflection = {deflection!r} must be true or false")
+        deflection = False
+    cfg = RocketConfig(
+        name=name, stages=tuple(stages),
+        structure_length_m=_num(problems, "", "structure_length_m", data.get("structure_length_m"), positive=True,
+                                allow_none=True),
+        drag=drag,
+        angle_deg=_num(problems, "[launch] ", "angle_deg", launch.get("angle_deg", 85.0)) or 0.0,
+        rail_length_m=_num(problems, "[launch] ", "rail_length_m", launch.get("rail_length_m", 2.0)) or 0.0,
+        site_elevation_m=_num(problems, "[launch] ", "site_elevation_m", launch.get("site_elevation_m", 0.0)) or 0.0,
+        rod_radius_m=_num(problems, "[launch] ", "rod_radius_m", launch.get("rod_radius_m"), positive=True,
+                          allow_none=True),
+        rod_modulus_pa=_num(problems, "[launch] ", "rod_modulus_pa", launch.get("rod_modulus_pa", 1.93e11),
+                            positive=True) or 1.93e11,
+        deflection=deflection,
+        frame=sim.get("frame", "pp"), method=sim.get("method", "rk45"),
+        dt_s=_num(problems, "[simulation] ", "dt_s", sim.get("dt_s", 0.01)) or 0.0,
+        rtol=_num(problems, "[simulation] ", "rtol", sim.get("rtol", 1e-6)) or 0.0,
+        thrust_scale=_num(problems, "[scales] ", "thrust_scale", scales.get("thrust_scale", 1.0)) or 0.0,
+        dry_mass_scale=_num(problems, "[scales] ", "dry_mass_scale", scales.get("dry_mass_scale", 1.0)) or 0.0,
+        description=str(data.get("description", "")), source=str(data.get("source", "")),
+        recovery=recovery, path=None,
+    )
+    problems.extend(_check_config(cfg))
+    if problems:
+        raise ConfigError(problems, origin)
+    return cfg
+
+
+def _resolve(base_dir: Path, p: str) -> Path:
+    q = Path(p).expanduser()
+    return q if q.is_absolute() else (base_dir / q)
+
+
+def _parse_drag(problems, t: dict, base_dir: Path) -> DragConfig:
+    scale = _num(problems, "[drag] ", "scale", t.get("scale", 1.0), positive=True) or 1.0
+    if "cd" in t and "mach" not in t:
+        cd = _num(problems, "[drag] ", "cd", t["cd"], nonneg=True)
+        return DragConfig("constant", cd=cd if cd is not None else 0.0, scale=scale)
+    if "mach" in t:
+        mach, cd = t.get("mach"), t.get("cd")
+        if not isinstance(mach, list) or not isinstance(cd, list) or len(mach) != len(cd) or not mach:
+            problems.append("[drag] mach and cd must be lists of the same non-zero length")
+            return DragConfig("table", mach=(0.0,), cd_table=(0.5,), scale=scale)
+        m = tuple(_num(problems, "[drag] ", f"mach[{i}]", v, nonneg=True) or 0.0 for i, v in enumerate(mach))
+        c = tuple(_num(problems, "[drag] ", f"cd[{i}]", v, nonneg=True) or 0.0 for i, v in enumerate(cd))
+        if any(not b > a for a, b in zip(m, m[1:])):
+            problems.append(f"[drag] mach = {list(m)} must increase strictly")
+        return DragConfig("table", mach=m, cd_table=c, scale=scale)
+    if "file" in t:
+        f = t["file"]
+        if not isinstance(f, str):
+            problems.append("[drag] file must be a path string")
+            return DragConfig(scale=scale)
+        path = _resolve(base_dir, f)
+        try:
+            table = read_drag_csv(path)
+        except RocketfmuError as exc:
+            problems.append(f"[drag] {exc}")
+            return DragConfig(scale=scale)
+        return DragConfig("table", mach=table.x, cd_table=table.y, file=path, scale=scale)
+    profile = t.get("profile", "small-fins")
+    if profile not in DRAG_PROFILES:
+        problems.append(f"[drag] profile = {profile!r} is not one of {', '.join(DRAG_PROFILES)}")
+        profile = "small-fins"
+    return DragConfig(profile, scale=scale)
+
+
+def read_drag_csv(path: str | Path) -> Table1D:
+    """A user Mach-Cd table: two columns (Mach, Cd), optional header line, increasing Mach."""
+    import csv
+
+    path = Path(path)
+    if not path.is_file():
+        raise DataFileError(path, "drag file not found")
+    rows = []
+    header_seen = False
+    for n, row in enumerate(csv.reader(path.read_text(encoding="utf-8", errors="replace").splitlines()), 1):
+        row = [c.strip() for c in row]
+        if not row or not any(row) or row[0].startswith("#"):
+            continue
+        if len(row) < 2:
+            raise DataFileError(path, "a row needs two columns, Mach and Cd", n)
+        try:
+            rows.append((float(row[0]), float(row[1]), n))
+        except ValueError:
+            if rows or header_seen:
+                col = 1 if not _isfloat(row[0]) else 2
+                raise DataFileError(path, f"{row[col - 1]!r} is not a number", n, col) from None
+            header_seen = True
+    if not rows:
+        raise DataFileError(path, "no (Mach, Cd) rows found")
+    for (m0, _, _), (m1, _, n) in zip(rows, rows[1:]):
+        if not m1 > m0:
+            raise DataFileError(path, f"Mach {m1} does not increase after {m0}", n, 1)
+    for m, c, n in rows:
+        if m < 0 or c < 0 or not (math.isfinite(m) and math.isfinite(c)):
+            raise DataFileError(path, f"Mach {m} and Cd {c} must be finite and >= 0", n)
+    return Table1D(tuple(r[0] for r in rows), tuple(r[1] for r in rows))
+
+
+def _isfloat(s: str) -> bool:
+    try:
+        float(s)
+        return True
+    except ValueError:
+        return False
+
+
+def _check_config(cfg: RocketConfig) -> list[str]:
+    """Range checks of the whole configuration (also after CLI overrides)."""
+    problems = []
+    if not 0.0 <= cfg.angle_deg <= 90.0:
+        problems.append(f"launch angle_deg = {cfg.angle_deg:g} must be between 0 and 90 (degrees from horizontal)")
+    if not cfg.rail_length_m >= 0.0:
+        problems.append(f"rail_length_m = {cfg.rail_length_m:g} must be >= 0")
+    if not -500.0 <= cfg.site_elevation_m <= 8000.0:
+        problems.append(f"site_elevation_m = {cfg.site_elevation_m:g} must be between -500 and 8000 m")
+    if cfg.frame not in FRAMES:
+        problems.append(f"frame = {cfg.frame!r} is not one of {', '.join(FRAMES)}")
+    if cfg.method not in METHODS:
+        problems.append(f"method = {cfg.method!r} is not one of {', '.join(METHODS)}")
+    if not cfg.dt_s > 0.0:
+        problems.append(f"dt_s = {cfg.dt_s:g} must be > 0")
+    if not 0.0 < cfg.rtol < 1.0:
+        problems.append(f"rtol = {cfg.rtol:g} must be between 0 and 1")
+    if not cfg.thrust_scale >= 0.0:
+        problems.append(f"thrust_scale = {cfg.thrust_scale:g} must be >= 0")
+    if not cfg.dry_mass_scale > 0.0:
+        problems.append(f"dry_mass_scale = {cfg.dry_mass_scale:g} must be > 0")
+    if not cfg.drag.scale > 0.0:
+        problems.append(f"drag scale = {cfg.drag.scale:g} must be > 0")
+    if cfg.deflection and cfg.rod_radius_m is None:
+        problems.append("deflection is on but [launch] rod_radius_m is not given (the rod radius, m)")
+    return problems
+
+
+# -- building the model ---------------------------------------------------------------
+
+
+def stage_motor(st: StageConfig) -> Motor | None:
+    return read_motor(st.motor_file) if st.motor_file is not None else None
+
+
+def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool = True,
+                gravity: str = "inverse-square") -> FlightModel:
+    """The core FlightModel of a configuration.
+
+    thrust: 'curve' uses each stage's motor file where it has one, else its average
+    thrust; 'average' replaces every curve by its average thrust over its burn time
+    (the thesis' "Average Thrust Values").
+    """
+    problems = []
+    stages = []
+    for i, st in enumerate(cfg.stages, start=1):
+        motor = None
+        try:
+            motor = stage_motor(st)
+        except RocketfmuError as exc:
+            problems.append(f"stage {i}: {exc}")
+            continue
+        mp = st.propellant_mass_kg
+        if mp is None:
+            mp = motor.propellant_mass_kg if motor is not None else None
+            if mp is None:
+                problems.append(f"stage {i}: propellant_mass_kg is missing and the motor file does not give it")
+                continue
+        if motor is not None:
+            curve = motor.curve
+            if thrust == "average":
+                curve = ThrustCurve.constant(curve.average_thrust_n, curve.burn_time_s)
+        else:
+            curve = ThrustCurve.constant(st.average_thrust_n, st.burn_time_s)
+        stages.append(Stage(st.diameter_m, st.structure_mass_kg * cfg.dry_mass_scale, mp, curve,
+                            st.separation_delay_s, st.ignition_delay_s))
+    if problems:
+        raise ConfigError(problems, cfg.name)
+    angle = cfg.angle_deg
+    if cfg.deflection:
+        total = sum(s.structure_mass_kg + s.propellant_mass_kg for s in stages)
+        try:
+            angle = deflected_launch_angle_deg(cfg.angle_deg, total, cfg.rail_length_m, cfg.rod_radius_m,
+                                               cfg.rod_modulus_pa)
+        except ValueError as exc:
+            raise ConfigError(str(exc), cfg.name) from None
+    d = cfg.drag
+    if d.profile == "constant":
+        table = Table1D((0.0,), (d.cd,))
+    elif d.profile == "table":
+        table = Table1D(d.mach, d.cd_table)
+    else:
+        table = DRAG_PROFILES[d.profile]
+    return FlightModel(
+        stages=tuple(stages), drag=table, launch_angle_rad=math.radians(angle), rail_length_m=cfg.rail_length_m,
+        structure_length_m=cfg.structure_length_m if cfg.structure_length_m is not None else cfg.rail_length_m,
+        site_elevation_m=cfg.site_elevation_m, cd_scale=d.scale, thrust_scale=cfg.thrust_scale,
+        drag_enabled=drag_enabled, gravity=gravity,
+    )
+
+
+def parse_drag_option(text: str, base_dir: Path | None = None) -> DragConfig:
+    """The CLI's --drag: constant:CD, a profile name, or a Mach-Cd CSV file."""
+    if text.startswith("constant:"):
+        try:
+            cd = float(text.split(":", 1)[1])
+        except ValueError:
+            raise ConfigError(f"--drag {text!r}: the constant Cd after 'constant:' is not a number") from None
+        if not cd >= 0:
+            raise ConfigError(f"--drag {text!r}: Cd must be >= 0")
+        return DragConfig("constant", cd=cd)
+    if text in DRAG_PROFILES:
+        return DragConfig(text)
+    path = _resolve(base_dir or Path.cwd(), text)
+    if path.is_file():
+        t = read_drag_csv(path)
+        return DragConfig("table", mach=t.x, cd_table=t.y, file=path)
+    raise ConfigError(f"--drag {text!r} is not constant:CD, one of {', '.join(DRAG_PROFILES)}, or an existing CSV file")

@@ -1,0 +1,194 @@
+"""simulate(): fly a model launch to landing and return an immutable result.
+
+The stepping happens in the pure core (:mod:`rocketfmu.core.stepper`); this module
+only drives it and packs the states it returns into numpy arrays.  No physics here:
+thrust, Cd, Mach, dynamic pressure and acceleration are the values the equations of
+motion computed at each state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .core.errors import ConfigError
+from .core.model import FlightModel
+from .core.stepper import EventKind, FlightEvent, FlightState, FlightStepper, Inputs, Phase
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Integrator settings: frame 'xy'|'pp', method 'euler'|'rk4'|'rk45', dt_s (fixed step,
+    or rk45's largest step; None = unbounded), rtol/atol (rk45), max_time_s (give up after)."""
+
+    frame: str = "pp"
+    method: str = "rk45"
+    dt_s: float | None = 0.01
+    rtol: float = 1e-6
+    atol: float = 1e-6
+    max_time_s: float = 3600.0
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Key figures of a flight (SI; angles in degrees).  None where the flight has no such event."""
+
+    apogee_m: float
+    apogee_time_s: float | None
+    landing_distance_m: float | None
+    landing_time_s: float | None
+    max_speed_m_s: float
+    max_mach: float
+    max_acceleration_m_s2: float
+    max_dynamic_pressure_pa: float
+    rail_exit_speed_m_s: float | None
+    rail_exit_time_s: float | None
+    launch_angle_deg: float
+    lifted_off: bool
+    landed: bool
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+#: Time-series fields of a result, with their units (for CSV headers and the MCAP layout).
+SERIES_UNITS = {
+    "t": "s", "x": "m", "altitude": "m", "vx": "m/s", "vy": "m/s", "speed": "m/s",
+    "flight_angle": "rad", "mass": "kg", "thrust": "N", "cd": "1", "mach": "1",
+    "dynamic_pressure": "Pa", "acceleration": "m/s2", "stage": "1", "phase": "1",
+}
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A simulated flight: arrays (read-only numpy, SI units per SERIES_UNITS), events, summary.
+
+    At a stage event (burnout, separation, ignition) two samples share the time: the
+    state just before and just after, so thrust and mass show their jumps.
+    """
+
+    settings: Settings
+    name: str
+    t: np.ndarray
+    x: np.ndarray
+    altitude: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    speed: np.ndarray
+    flight_angle: np.ndarray
+    mass: np.ndarray
+    thrust: np.ndarray
+    cd: np.ndarray
+    mach: np.ndarray
+    dynamic_pressure: np.ndarray
+    acceleration: np.ndarray
+    stage: np.ndarray
+    phase: np.ndarray
+    events: tuple[FlightEvent, ...]
+    summary: Summary
+    model: FlightModel = field(repr=False, compare=False)
+
+    def event(self, kind: EventKind | str) -> FlightEvent | None:
+        """The first event of a kind, or None."""
+        kind = EventKind(kind)
+        return next((e for e in self.events if e.kind is kind), None)
+
+    def series(self) -> dict[str, np.ndarray]:
+        return {k: getattr(self, k) for k in SERIES_UNITS}
+
+
+def simulate(model: FlightModel, settings: Settings = Settings(), name: str = "",
+             controller=None) -> SimulationResult:
+    """Fly ``model`` from the pad to landing (or until settings.max_time_s).
+
+    controller: optional ``f(outputs, events) -> Inputs`` called after every step, for
+    in-process recovery logic or wind; None keeps the inputs at zero.
+    """
+    if not settings.max_time_s > 0:
+        raise ConfigError(f"max_time_s {settings.max_time_s!r} must be > 0")
+    stepper = FlightStepper(model, settings.frame, settings.method, settings.dt_s, settings.rtol, settings.atol)
+    state, events = stepper.start()
+    inputs = Inputs()
+    states: list[FlightState] = [state]
+    inputs_log: list[Inputs] = [inputs]
+    step = stepper.step
+    t_max = settings.max_time_s
+    append = states.append
+    if controller is None:
+        while not state.landed and state.t < t_max:
+            state, ev = step(state, t_max)
+            append(state)
+            if ev:
+                events.extend(ev)
+    else:
+        while not state.landed and state.t < t_max:
+            state, ev = step(state, t_max, inputs)
+            append(state)
+            inputs_log.append(inputs)
+            if ev:
+                events.extend(ev)
+            new_inputs = controller(stepper.outputs(state, inputs), ev)
+            if new_inputs is not None and new_inputs != inputs:
+                inputs = new_inputs
+    return _pack(stepper, states, inputs_log if controller is not None else None, events, settings, name)
+
+
+def _pack(stepper: FlightStepper, states, inputs_log, events, settings: Settings, name: str) -> SimulationResult:
+    n = len(states)
+    ys = np.array([s.y for s in states], dtype=float)
+    frs = np.empty((n, 7))
+    for i, s in enumerate(states):
+        fr = s.fr
+        if fr is None or (inputs_log is not None):
+            fr = stepper._rates(s, inputs_log[i] if inputs_log is not None else Inputs())[1]
+        frs[i] = fr
+    if stepper.frame == "xy":
+        vx, vy = ys[:, 0], ys[:, 1]
+    else:
+        vx, vy = ys[:, 0] * np.cos(ys[:, 1]), ys[:, 0] * np.sin(ys[:, 1])
+    speed = np.hypot(vx, vy)
+    angle = np.where(speed > 0, np.arctan2(vy, vx), stepper.model.launch_angle_rad)
+    segs = stepper.model.segments
+    stage = np.array([segs[s.segment].stage for s in states], dtype=np.int64)
+    thrust = frs[:, 3]
+    phase = np.array([stepper.phase(s, th) for s, th in zip(states, thrust)], dtype=np.int64)
+    acc = np.hypot(frs[:, 0], frs[:, 1])
+    arrays = dict(t=np.array([s.t for s in states]), x=ys[:, 2].copy(), altitude=ys[:, 3].copy(), vx=vx, vy=vy,
+                  speed=speed, flight_angle=angle, mass=ys[:, 4].copy(), thrust=thrust.copy(), cd=frs[:, 4].copy(),
+                  mach=frs[:, 5].copy(), dynamic_pressure=frs[:, 6].copy(), acceleration=acc, stage=stage,
+                  phase=phase)
+    for a in arrays.values():
+        a.setflags(write=False)
+    events = tuple(events)
+    summary = _summary(arrays, events, stepper, states[-1])
+    return SimulationResult(settings=settings, name=name, events=events, summary=summary, model=stepper.model,
+                            **arrays)
+
+
+def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summary:
+    def first(kind):
+        return next((e for e in events if e.kind is kind), None)
+
+    apo = first(EventKind.APOGEE)
+    land = first(EventKind.LANDING)
+    rail = first(EventKind.RAIL_EXIT)
+    return Summary(
+        apogee_m=float(apo.altitude_m) if apo else float(np.max(a["altitude"])),
+        apogee_time_s=apo.time_s if apo else None,
+        landing_distance_m=land.x_m if land else None,
+        landing_time_s=land.time_s if land else None,
+        max_speed_m_s=float(np.max(a["speed"])),
+        max_mach=float(np.max(a["mach"])),
+        max_acceleration_m_s2=float(np.max(a["acceleration"])),
+        max_dynamic_pressure_pa=float(np.max(a["dynamic_pressure"])),
+        rail_exit_speed_m_s=rail.speed_m_s if rail else None,
+        rail_exit_time_s=rail.time_s if rail else None,
+        launch_angle_deg=math.degrees(stepper.model.launch_angle_rad),
+        lifted_off=last.lifted_off,
+        landed=last.landed and last.lifted_off,
+    )
+
+
+__all__ = ["Settings", "Summary", "SimulationResult", "simulate", "SERIES_UNITS", "Phase"]
