@@ -80,6 +80,7 @@ class Segment:
     t_ignition_s: float
     propellant_per_impulse_kg_ns: float  # propellant mass / total impulse, kg/(N s)
     start_event: str | None  # event that opens this segment
+    knots: tuple[float, ...] = ()  # interior thrust-curve knots (absolute s): steps end on them too
 
 
 @dataclass(frozen=True)
@@ -126,7 +127,9 @@ def build_schedule(stages: tuple[Stage, ...]) -> tuple[Segment, ...]:
         impulse = st.thrust.total_impulse_ns
         ppi = st.propellant_mass_kg / impulse if impulse > 0 else 0.0
         burnout = t + st.thrust.burn_time_s
-        segs.append(Segment("burn", t, burnout, k + 1, st.area_m2, stack_mass, st.thrust, t, ppi, "ignition"))
+        knots = tuple(t + tk for tk in st.thrust.t[1:-1])
+        segs.append(Segment("burn", t, burnout, k + 1, st.area_m2, stack_mass, st.thrust, t, ppi, "ignition",
+                            knots))
         dry = stack_mass - st.propellant_mass_kg
         if k == n - 1:
             segs.append(Segment("final", burnout, math.inf, k + 1, st.area_m2, dry, None, t, 0.0, "burnout"))
@@ -149,7 +152,7 @@ def build_schedule(stages: tuple[Stage, ...]) -> tuple[Segment, ...]:
         if pending:
             ev = "+".join(pending + ([s.start_event] if s.start_event else []))
             s = Segment(s.kind, s.t_start_s, s.t_end_s, s.stage, s.area_m2, s.mass_start_kg, s.motor,
-                        s.t_ignition_s, s.propellant_per_impulse_kg_ns, ev)
+                        s.t_ignition_s, s.propellant_per_impulse_kg_ns, ev, s.knots)
             pending = []
         out.append(s)
     return tuple(out)

@@ -14,10 +14,12 @@ with the trial length, so the located state is what the method itself gives ther
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 from enum import Enum
 from typing import NamedTuple
 
+from .atmosphere import G0_M_S2
 from .errors import ConfigError
 from .integrators import METHODS
 from .model import (DERIVATIVES, FRAMES, FlightModel, Params, critical_velocity,
@@ -26,6 +28,7 @@ from .model import (DERIVATIVES, FRAMES, FlightModel, Params, critical_velocity,
 
 class EventKind(str, Enum):
     IGNITION = "ignition"
+    LIFTOFF = "liftoff"
     RAIL_EXIT = "rail_exit"
     BURNOUT = "burnout"
     SEPARATION = "separation"
@@ -256,6 +259,11 @@ class FlightStepper:
         vx, vy, _, _, _ = to_xy(self.frame, y)
         return vx * math.cos(self.model.launch_angle_rad) + vy * math.sin(self.model.launch_angle_rad)
 
+    def _g_liftoff(self, t: float, y, p: Params) -> float:
+        """Net along-rail acceleration of the resting rocket (m/s^2): >= 0 once thrust beats weight."""
+        m = y[4]
+        return motor_thrust(p, t) / m - G0_M_S2 * p.rail_sin
+
     def _g_rail(self, t: float, y, p: Params) -> float:
         """>= 0 once the rail length is travelled and the speed exceeds Vcr (thesis eq. 2.4)."""
         vx, vy, x, h, m = to_xy(self.frame, y)
@@ -283,6 +291,12 @@ class FlightStepper:
         step = self._step
         y = state.y
         t_cap = seg.t_end_s if seg.t_end_s < t_limit else t_limit
+        knots = seg.knots
+        if knots:
+            # Thrust-curve knots are kinks of the right-hand side: end a step on each.
+            i = bisect_right(knots, t + 1e-12 * (t if t > 1.0 else 1.0))
+            if i < len(knots) and knots[i] < t_cap:
+                t_cap = knots[i]
         h_next = state.h_next_s
         if self._adaptive:
             h, yn, h_next = self._adaptive_step(t, y, p, k1, t_cap, h_next)
@@ -300,7 +314,26 @@ class FlightStepper:
         # State events inside (t, t + h]; the earliest ends the step there.  k[3] is dz/dt,
         # the vertical velocity, in both frames.
         fired = None
-        if state.on_rail:
+        liftoff_now = None
+        moved = state.moved
+        if state.on_rail and not moved:
+            if k_new[2] * p.rail_cos + k_new[3] * p.rail_sin <= 0.0:
+                # Still held on the pad (thrust below weight): only propellant changes.
+                yn = y[:4] + (yn[4],)
+                k_new, fr_new = self._df(t_new, yn, p)
+            else:
+                moved = True
+                g0 = self._g_liftoff(t, y, p)
+                if g0 < 0.0:
+                    # Thrust overcame weight inside the step: locate that instant; until
+                    # then the rocket rests, so the state there is at rest with its mass.
+                    hc, yc = self._locate(self._g_liftoff, t, y, h, p, k1, g0, self._g_liftoff(t_new, yn, p))
+                    fired = (EventKind.LIFTOFF, hc, y[:4] + (yc[4],))
+                else:
+                    # Euler: at rest at the step start, moving at its end; thrust beat weight at t.
+                    vx, vy, x, hh, m = to_xy(self.frame, y)
+                    liftoff_now = FlightEvent(EventKind.LIFTOFF, t, seg.stage, x, hh, vx, vy, m)
+        elif state.on_rail:
             g1 = self._g_rail(t_new, yn, p)
             if g1 >= 0.0:
                 g0 = self._g_rail(t, y, p)
@@ -319,20 +352,14 @@ class FlightStepper:
             k_new, fr_new = self._df(t_new, yn, p)
         if seg.t_end_s - t_new < 1e-12 * (t_new if t_new > 1.0 else 1.0):
             t_new = seg.t_end_s  # land exactly on the stage event
-        moved = state.moved
-        if state.on_rail and not moved:
-            if k_new[2] * p.rail_cos + k_new[3] * p.rail_sin <= 0.0:
-                # Still held on the pad (thrust below weight): only propellant changes.
-                yn = y[:4] + (yn[4],)
-                k_new, fr_new = self._df(t_new, yn, p)
-            else:
-                moved = True
         alt = yn[3]
         new = _new_state((t_new, yn, state.segment, state.on_rail, moved, state.past_apogee, False, True,
                           alt if alt > state.max_altitude_m else state.max_altitude_m, h_next,
                           k_new, fr_new, p))
         if fired is None:
-            return new, []
+            return new, ([] if liftoff_now is None else [liftoff_now])
+        if kind is EventKind.LIFTOFF:
+            return new, [self._event(kind, new)]
         if kind is EventKind.RAIL_EXIT:
             new = self._refresh(new._replace(on_rail=False), inputs)
         elif kind is EventKind.APOGEE:

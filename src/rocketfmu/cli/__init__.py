@@ -1,0 +1,61 @@
+"""The ``rocketfmu`` command: one group, a module per subcommand (see SUBCOMMANDS).
+
+Library errors (RocketfmuError: bad rocket file, motor file, value out of range) become
+one line on stderr and exit status 2, with no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from ..core.errors import RocketfmuError
+
+#: subcommand name -> module in this package defining add_parser(subparsers) and run(args).
+SUBCOMMANDS = {
+    "simulate": "simulate",
+    "presets": "presets",
+}
+
+EXIT_USAGE = 2
+
+
+class UsageError(RocketfmuError):
+    """A command-line mistake."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2 (argparse prints usage too by default)
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="rocketfmu", description="2-DOF rocket flight model, FMU and flight-log tools")
+    from .. import __version__
+    parser.add_argument("--version", action="version", version=f"rocketfmu {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name, module in SUBCOMMANDS.items():
+        importlib.import_module(f"{__name__}.{module}").add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return int(args.func(args) or 0)
+    except RocketfmuError as exc:
+        print(f"rocketfmu: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # an output path that cannot be written, a file that vanished
+        name = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        print(f"rocketfmu: error:{name} {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("rocketfmu: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

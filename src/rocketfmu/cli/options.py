@@ -1,0 +1,70 @@
+"""Options shared by subcommands, defined once: the rocket to fly and how to integrate it."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..core.errors import ConfigError
+from ..rocket import RocketConfig, build_model, load_preset, load_rocket, parse_drag_option
+from ..simulate import Settings
+
+
+def add_rocket_options(p: argparse.ArgumentParser, default_preset: str | None = "enterprise") -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--preset", metavar="NAME", help=f"a shipped rocket (see 'rocketfmu presets'; default "
+                                                    f"{default_preset})")
+    g.add_argument("--rocket", metavar="FILE.toml", type=Path, help="a rocket definition file")
+    p.set_defaults(default_preset=default_preset)
+
+
+def add_flight_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--angle", type=float, metavar="DEG", help="launch angle above the horizontal, 0-90 deg")
+    p.add_argument("--frame", choices=("xy", "pp"), help="x-y or velocity-aligned frame (default: the rocket's, else pp)")
+    p.add_argument("--method", choices=("euler", "rk4", "rk45"), help="integration method (default: the rocket's, else rk45)")
+    p.add_argument("--dt", type=float, metavar="S", help="step for euler/rk4 (default 0.01 s); largest step for rk45")
+    p.add_argument("--rtol", type=float, metavar="R", help="rk45 relative tolerance (default 1e-6)")
+    p.add_argument("--drag", metavar="SPEC", help="constant:CD, no-fins, small-fins, large-fins, delta-fins or a Mach,Cd CSV")
+    p.add_argument("--thrust", metavar="average|FILE", help="'average' (each motor's average thrust over its burn) "
+                                                           "or a motor file (.eng, .rse, CSV s,N) for stage 1; "
+                                                           "comma-separated files for several stages")
+    p.add_argument("--deflection", action=argparse.BooleanOptionalAction, default=None,
+                   help="account for launch-rod deflection (needs the rocket's rod_radius_m)")
+    p.add_argument("--site-elevation", type=float, metavar="M", help="launch-site elevation above sea level, m")
+
+
+def load_config(args) -> RocketConfig:
+    if getattr(args, "rocket", None) is not None:
+        return load_rocket(args.rocket)
+    return load_preset(args.preset or args.default_preset)
+
+
+def resolve_flight(args):
+    """(config, model, settings) from the shared options; every problem raised as ConfigError."""
+    cfg = load_config(args)
+    changes = dict(angle_deg=args.angle, frame=args.frame, method=args.method, rtol=args.rtol,
+                   deflection=args.deflection, site_elevation_m=args.site_elevation)
+    if args.dt is not None:
+        changes["dt_s"] = args.dt
+    if args.drag is not None:
+        drag = parse_drag_option(args.drag)
+        changes["drag"] = type(drag)(**{**drag.__dict__, "scale": cfg.drag.scale})
+    thrust_mode = "curve"
+    if args.thrust is not None:
+        if args.thrust == "average":
+            thrust_mode = "average"
+        else:
+            files = [Path(f) for f in args.thrust.split(",")]
+            if len(files) > len(cfg.stages):
+                raise ConfigError(f"--thrust gives {len(files)} motor files for {len(cfg.stages)} stage(s)")
+            missing = [str(f) for f in files if not f.is_file()]
+            if missing:
+                raise ConfigError(f"--thrust motor file {', '.join(missing)} not found")
+            stages = list(cfg.stages)
+            for i, f in enumerate(files):
+                stages[i] = type(stages[i])(**{**stages[i].__dict__, "motor_file": f})
+            changes["stages"] = tuple(stages)
+    cfg = cfg.with_overrides(**changes)
+    model = build_model(cfg, thrust=thrust_mode)
+    dt = cfg.dt_s if cfg.method != "rk45" else args.dt
+    return cfg, model, Settings(frame=cfg.frame, method=cfg.method, dt_s=dt, rtol=cfg.rtol)

@@ -1,0 +1,62 @@
+"""``rocketfmu simulate``: fly one rocket and print its summary (text or --json)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ..simulate import simulate
+from .options import add_flight_options, add_rocket_options, resolve_flight
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("simulate", help="simulate one flight, launch to landing",
+                       description="Simulate one flight and print its summary.")
+    add_rocket_options(p)
+    add_flight_options(p)
+    p.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    p.add_argument("--csv", type=Path, metavar="FILE", help="write the time series (units in the header)")
+    p.add_argument("--plot", type=Path, metavar="FILE.png", help="write trajectory/altitude/speed/acceleration plots")
+    p.set_defaults(func=run)
+
+
+def summary_dict(cfg, result) -> dict:
+    s = result.summary
+    d = {"rocket": cfg.name, **s.as_dict(), "frame": result.settings.frame, "method": result.settings.method,
+         "dt_s": result.settings.dt_s, "rtol": result.settings.rtol, "samples": int(len(result.t)),
+         "events": [{"kind": e.kind.value, "time_s": e.time_s, "stage": e.stage, "altitude_m": e.altitude_m,
+                     "x_m": e.x_m, "speed_m_s": e.speed_m_s} for e in result.events]}
+    return d
+
+
+def run(args) -> int:
+    cfg, model, settings = resolve_flight(args)
+    result = simulate(model, settings, name=cfg.name)
+    outputs = []
+    if args.csv:
+        from ..export import write_csv
+        outputs.append(("time series", write_csv(result, args.csv)))
+    if args.plot:
+        from ..plots import plot_flight
+        outputs.append(("plot", plot_flight(result, args.plot)))
+    s = result.summary
+    if not s.lifted_off:
+        print(f"rocketfmu: warning: {cfg.name} stays on the pad: its thrust never exceeds its weight along the rail",
+              file=sys.stderr)
+    if args.json:
+        print(json.dumps(summary_dict(cfg, result)))
+        return 0
+    print(f"{cfg.name}: {settings.frame}/{settings.method}, launch angle {s.launch_angle_deg:.2f} deg")
+    if s.apogee_time_s is not None:
+        print(f"  apogee          {s.apogee_m:10.2f} m AGL at {s.apogee_time_s:.3f} s")
+    if s.landing_time_s is not None:
+        print(f"  landing         {s.landing_distance_m:10.2f} m downrange at {s.landing_time_s:.3f} s")
+    print(f"  max speed       {s.max_speed_m_s:10.2f} m/s (Mach {s.max_mach:.3f})")
+    print(f"  max accel.      {s.max_acceleration_m_s2:10.2f} m/s2")
+    print(f"  max q           {s.max_dynamic_pressure_pa:10.1f} Pa")
+    if s.rail_exit_speed_m_s is not None:
+        print(f"  rail exit       {s.rail_exit_speed_m_s:10.2f} m/s at {s.rail_exit_time_s:.3f} s")
+    for what, path in outputs:
+        print(f"  {what}: {path}")
+    return 0
