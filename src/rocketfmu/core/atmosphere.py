@@ -4,7 +4,7 @@ Pure functions of geometric altitude above mean sea level in metres; standard
 library only.  Below 86 km geometric (84.852 km geopotential) the seven layers
 of the standard's Table 4 are used with the hydrostatic equations 33a/33b.
 Above that the model continues as an isothermal layer at the 84.852 km
-molecular-scale temperature (186.87 K), so every quantity stays continuous and
+molecular-scale temperature (186.946 K), so every quantity stays continuous and
 positive up to any altitude a sounding rocket reaches.  (The standard's upper
 model changes composition above 86 km; below ~100 km the difference is a few
 per cent in density, where the dynamic pressure is already negligible.)

@@ -222,7 +222,7 @@ class FlightStepper:
 
     def phase(self, state: FlightState, thrust_n: float) -> Phase:
         if state.landed:
-            return Phase.LANDED
+            return Phase.LANDED if state.lifted_off else Phase.PAD
         if state.on_rail:
             return Phase.RAIL if state.moved else Phase.PAD
         if state.past_apogee:
@@ -365,7 +365,7 @@ class FlightStepper:
         elif kind is EventKind.APOGEE:
             new = new._replace(past_apogee=True)
         else:
-            y_land = yn[:3] + (0.0, yn[4])  # located to ~1e-10 s; remove the residual
+            y_land = yn[:3] + (0.0, yn[4])  # located to ~1e-13 s; remove the residual
             new = self._refresh(new._replace(y=y_land, landed=True, past_apogee=True), inputs)
         return new, [self._event(kind, new)]
 
@@ -423,7 +423,7 @@ class FlightStepper:
         a, b, ga, gb = 0.0, h, g0, g1
         yb = None
         side = 0
-        tol = 1e-10 * max(1.0, abs(t))
+        tol = 1e-13 * max(1.0, abs(t))
         for _ in range(100):
             if b - a <= tol:
                 break

@@ -1,0 +1,36 @@
+# Two commands set everything up on a fresh machine (python3 and the package registries):
+#   make demo   - the main job on built-in defaults; prints where its outputs are
+#   make test   - the whole test suite
+# Each creates or updates .venv itself.
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+OUT := out/demo
+
+.PHONY: demo test bench venv clean
+
+$(STAMP): pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e ".[fmu,test]"
+	@touch $(STAMP)
+
+venv: $(STAMP)
+
+demo: $(STAMP)
+	$(PY) -m rocketfmu.demo --out $(OUT)
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+$(VENV)/.installed-bench: $(STAMP)
+	$(PY) -m pip install -q -e ".[fmu,test,bench]"
+	@touch $@
+
+bench: $(VENV)/.installed-bench
+	$(PY) bench/run.py
+
+clean:
+	rm -rf out build dist *.egg-info

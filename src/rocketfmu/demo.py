@@ -1,0 +1,48 @@
+"""``make demo``: the main job on built-in defaults, printing where its outputs are.
+
+Flies the thesis preset ``enterprise`` (85 deg, pp frame, rk45), writes its summary
+(JSON), time series (CSV) and plot (PNG).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from .cli.simulate import summary_dict
+from .export import write_csv
+from .fileio import atomic_open
+from .plots import plot_flight
+from .rocket import build_model, load_preset
+from .simulate import Settings, simulate
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m rocketfmu.demo")
+    ap.add_argument("--out", type=Path, default=Path("out/demo"))
+    ap.add_argument("--preset", default="enterprise")
+    args = ap.parse_args(argv)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = load_preset(args.preset)
+    # rk45 with a 0.05 s largest step: the same accuracy, and a time series fine enough to plot.
+    result = simulate(build_model(cfg), Settings(frame=cfg.frame, method=cfg.method, dt_s=0.05, rtol=cfg.rtol),
+                      name=cfg.name)
+    s = result.summary
+    summary_path = out / f"{cfg.name}-summary.json"
+    with atomic_open(summary_path) as fh:
+        json.dump(summary_dict(cfg, result), fh, indent=2)
+    csv_path = write_csv(result, out / f"{cfg.name}.csv")
+    png_path = plot_flight(result, out / f"{cfg.name}.png")
+    print(f"{cfg.name} at {cfg.angle_deg:g} deg ({result.settings.frame}/{result.settings.method}): "
+          f"apogee {s.apogee_m:.1f} m at {s.apogee_time_s:.2f} s, landing {s.landing_distance_m:.1f} m "
+          f"downrange at {s.landing_time_s:.2f} s, max speed {s.max_speed_m_s:.1f} m/s (Mach {s.max_mach:.2f})")
+    print("outputs:")
+    for p in (summary_path, csv_path, png_path):
+        print(f"  {p}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

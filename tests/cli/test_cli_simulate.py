@@ -1,0 +1,120 @@
+"""``rocketfmu simulate`` and ``rocketfmu presets``: output contract and exit codes."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rocketfmu.cli import main
+from rocketfmu.export import read_csv
+
+REQUIRED = {"apogee_m", "apogee_time_s", "landing_distance_m", "landing_time_s", "max_speed_m_s", "max_mach",
+            "max_acceleration_m_s2", "max_dynamic_pressure_pa", "rail_exit_speed_m_s", "launch_angle_deg",
+            "frame", "method"}
+
+
+def run(capsys, *args):
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_json_has_every_key(capsys):
+    code, out, err = run(capsys, "simulate", "--preset", "enterprise", "--json")
+    assert code == 0
+    d = json.loads(out)  # exactly one JSON object on stdout
+    assert REQUIRED <= d.keys()
+    assert d["frame"] == "pp" and d["method"] == "rk45"
+    assert 4000 < d["apogee_m"] < 6000
+
+
+def test_options_change_the_flight(capsys):
+    base = json.loads(run(capsys, "simulate", "--json")[1])
+    low = json.loads(run(capsys, "simulate", "--json", "--angle", "45", "--frame", "xy", "--method", "rk4",
+                         "--dt", "0.01")[1])
+    assert (low["frame"], low["method"], low["launch_angle_deg"]) == ("xy", "rk4", 45.0)
+    assert low["apogee_m"] < base["apogee_m"] and low["landing_distance_m"] > base["landing_distance_m"]
+    draggy = json.loads(run(capsys, "simulate", "--json", "--drag", "constant:1.5")[1])
+    assert draggy["apogee_m"] < base["apogee_m"]
+    avg = json.loads(run(capsys, "simulate", "--json", "--preset", "ndrt-2020", "--thrust", "average")[1])
+    curve = json.loads(run(capsys, "simulate", "--json", "--preset", "ndrt-2020")[1])
+    assert avg["apogee_m"] != curve["apogee_m"]
+    high = json.loads(run(capsys, "simulate", "--json", "--site-elevation", "3000")[1])
+    assert high["apogee_m"] > base["apogee_m"]  # thinner air
+    defl = json.loads(run(capsys, "simulate", "--json", "--preset", "intro", "--deflection")[1])
+    assert defl["launch_angle_deg"] < 85.0
+
+
+def test_thrust_file(capsys, data_dir):
+    d = json.loads(run(capsys, "simulate", "--json", "--preset", "intro", "--thrust",
+                       str(data_dir / "sample_motor.rse"))[1])
+    assert d["max_speed_m_s"] > 100  # a J motor on a 125 g rocket
+
+
+def test_csv_and_plot(capsys, tmp_path):
+    csv_path, png = tmp_path / "f.csv", tmp_path / "f.png"
+    code, out, _ = run(capsys, "simulate", "--preset", "model", "--method", "rk4", "--csv", str(csv_path),
+                       "--plot", str(png))
+    assert code == 0 and str(csv_path) in out and str(png) in out
+    data = read_csv(csv_path)
+    assert data["t"][0] == 0.0 and data["altitude"].max() > 100
+    assert np.all(np.diff(data["t"]) >= 0)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(tmp_path.glob(".*.part"))  # atomic writes leave no temporaries
+
+
+def test_presets_lists_all(capsys):
+    code, out, _ = run(capsys, "presets")
+    assert code == 0
+    for name in ("enterprise", "irec", "intro", "model", "mostly-harmless", "jot-at", "ndrt-2020",
+                 "bella-lui-2020"):
+        assert name in out
+
+
+def bad_rocket(tmp_path, text):
+    f = tmp_path / "r.toml"
+    f.write_text(text)
+    return str(f)
+
+
+@pytest.mark.parametrize("args, match", [
+    (["simulate", "--preset", "nope"], "preset 'nope' is unknown"),
+    (["simulate", "--angle", "120"], "angle_deg = 120"),
+    (["simulate", "--method", "rk9"], "invalid choice"),
+    (["simulate", "--drag", "constant:abc"], "--drag"),
+    (["simulate", "--thrust", "/nonexistent.eng"], "not found"),
+    (["simulate", "--preset", "model", "--deflection", "--angle", "3"], "negative"),
+    (["simulate", "--dt", "-1", "--method", "rk4"], "dt_s = -1 must be > 0"),
+])
+def test_bad_input_one_line_exit_2(capsys, args, match):
+    code, out, err = run(capsys, *args)
+    assert code == 2
+    assert match in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_negative_mass_and_malformed_motor(capsys, tmp_path):
+    neg = bad_rocket(tmp_path, 'name="x"\n[[stage]]\ndiameter_m=0.1\nstructure_mass_kg=-1\n'
+                               'average_thrust_n=10\nburn_time_s=1\n')
+    code, _, err = run(capsys, "simulate", "--rocket", neg)
+    assert code == 2 and "structure_mass_kg = -1 must be > 0" in err
+    motor = tmp_path / "bad.eng"
+    motor.write_text("X 10 10 0 0.1 0.2 M\n0.1 nan?\n")
+    code, _, err = run(capsys, "simulate", "--preset", "intro", "--thrust", str(motor))
+    assert code == 2 and "bad.eng" in err and "line 2" in err
+
+
+def test_stays_on_pad_warns(capsys, tmp_path):
+    weak = bad_rocket(tmp_path, 'name="weak"\n[[stage]]\ndiameter_m=0.1\nstructure_mass_kg=5\n'
+                                'propellant_mass_kg=1\naverage_thrust_n=10\nburn_time_s=1\n')
+    code, out, err = run(capsys, "simulate", "--rocket", weak, "--json")
+    assert code == 0 and "stays on the pad" in err
+    assert json.loads(out)["lifted_off"] is False
+
+
+def test_console_script_entry_point():
+    r = subprocess.run([sys.executable, "-m", "rocketfmu.cli", "simulate", "--preset", "nope"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1

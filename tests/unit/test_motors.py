@@ -1,0 +1,78 @@
+"""Motor file readers: RASP .eng, RockSim .rse, CSV; and their errors."""
+
+import pytest
+
+from rocketfmu.core.errors import DataFileError
+from rocketfmu.motors import read_eng, read_motor, read_rse, read_thrust_csv
+from rocketfmu.rocket import preset_path
+
+
+def test_eng_with_trailing_semicolon():
+    # Cesaroni L1395 (RocketPy data): header "L1395-BS 75 621 0 2.475 4.323 CTI", last line "3.45 0;"
+    m = read_eng(preset_path("ndrt-2020").parent / "motors" / "Cesaroni_4895L1395-P.eng")
+    assert m.name == "L1395-BS" and m.manufacturer == "CTI"
+    assert m.diameter_m == pytest.approx(0.075) and m.length_m == pytest.approx(0.621)
+    assert m.propellant_mass_kg == pytest.approx(2.475) and m.total_mass_kg == pytest.approx(4.323)
+    assert m.curve.burn_time_s == pytest.approx(3.45)
+    assert m.curve(0.1) == pytest.approx(1800.0)
+    # Trapezoid impulse of the 14 points (with (0, 0) prepended): about the 4895 N s of its name.
+    assert m.curve.total_impulse_ns == pytest.approx(4895.0, rel=0.01)
+
+
+def test_eng_comment_lines(data_dir):
+    m = read_motor(preset_path("bella-lui-2020").parent / "motors" / "AeroTech_K828FJ.eng")
+    assert m.name == "K828FJ" and m.propellant_mass_kg == pytest.approx(1.45)
+    assert m.curve.burn_time_s == pytest.approx(2.5)
+
+
+def test_rse(data_dir):
+    m = read_rse(data_dir / "sample_motor.rse")
+    assert m.name == "J350W" and m.manufacturer == "AeroTech"
+    assert m.propellant_mass_kg == pytest.approx(0.3757) and m.total_mass_kg == pytest.approx(0.7081)
+    assert m.diameter_m == pytest.approx(0.038)
+    assert m.curve(0.5) == pytest.approx(400.0)
+    assert read_motor(data_dir / "sample_motor.rse").name == "J350W"  # detected by content
+
+
+def test_csv_with_header(tmp_path):
+    f = tmp_path / "curve.csv"
+    f.write_text("time_s,thrust_n\n0.0,0\n0.1,50\n1.0,50\n1.1,0\n")
+    m = read_thrust_csv(f)
+    assert m.curve.total_impulse_ns == pytest.approx(0.5 * 0.1 * 50 * 2 + 0.9 * 50)
+    assert read_motor(f).curve.t == m.curve.t
+
+
+@pytest.mark.parametrize("text, match", [
+    ("", "no RASP header"),
+    ("J350 38 337 6 0.37 0.7 AT\n0.1 abc\n", "'abc' is not a number"),
+    ("J350 38 337 6 0.37 0.7 AT\n0.1 10\n0.05 20\n", "does not increase"),
+    ("J350 38 337 6 0.37 0.7 AT\n0.1 10\n0.2 -5\n", "negative thrust"),
+    ("J350 38 337\n0.1 10\n", "header needs 7 fields"),
+    ("J350 38 337 6 0.9 0.7 AT\n0.1 10\n0.2 0\n", "need 0 <= propellant <= total"),
+    ("J350 38 337 6 0.37 0.7 AT\n0.1 10\n", "at least two"),
+])
+def test_malformed_eng(tmp_path, text, match):
+    f = tmp_path / "bad.eng"
+    f.write_text(text)
+    with pytest.raises(DataFileError, match=match) as exc:
+        read_eng(f)
+    assert "bad.eng" in str(exc.value)
+
+
+def test_malformed_eng_names_line(tmp_path):
+    f = tmp_path / "bad.eng"
+    f.write_text("; comment\nJ350 38 337 6 0.37 0.7 AT\n0.1 10\n0.2 x\n")
+    with pytest.raises(DataFileError, match="line 4"):
+        read_eng(f)
+
+
+def test_malformed_rse(tmp_path):
+    f = tmp_path / "bad.rse"
+    f.write_text("<engine-database><engine code='X'><data><eng-data t='0.1'/></data></engine>")
+    with pytest.raises(DataFileError, match="not well-formed|lacks"):
+        read_rse(f)
+
+
+def test_missing_motor_file(tmp_path):
+    with pytest.raises(DataFileError, match="not found"):
+        read_motor(tmp_path / "nope.eng")
