@@ -306,6 +306,9 @@ def derivatives_xy(t: float, y, p: Params):
 
 _cos = math.cos
 _sin = math.sin
+#: Below this speed (m/s) the pp flight angle is undefined (a vertical flight at apogee):
+#: it is held rather than turned at (tiny)/(tiny) rates that stall the integrator.
+_V_HOLD = 1e-6
 
 
 def derivatives_pp(t: float, y, p: Params):
@@ -314,7 +317,8 @@ def derivatives_pp(t: float, y, p: Params):
     dV/dt = a . e_V and dtheta/dt = (a . e_n) / V with e_V = (cos theta, sin theta),
     e_n = (-sin theta, cos theta); with no wind these reduce to the thesis'
     dV/dt = T/m - D/m - g sin(theta), dtheta/dt = -g cos(theta) / V.  On the rail
-    theta is held (the launch-rail hold, thesis section 2.2.1).
+    theta is held (the launch-rail hold, thesis section 2.2.1), and also at speeds below
+    1 um/s, where the angle is undefined.
     """
     speed, theta, _, h, m = y
     c = _cos(theta)
@@ -322,7 +326,7 @@ def derivatives_pp(t: float, y, p: Params):
     vx = speed * c
     vy = speed * s
     ax, ay, mdot, _, _, _, _ = forces(t, m, vx, vy, h, p)
-    if p.on_rail or speed == 0.0:
+    if p.on_rail or -_V_HOLD < speed < _V_HOLD:
         return ax * c + ay * s, 0.0, vx, vy, -mdot
     return ax * c + ay * s, (ay * c - ax * s) / speed, vx, vy, -mdot
 
@@ -330,7 +334,7 @@ def derivatives_pp(t: float, y, p: Params):
 def _pp_rates(speed, c, s, vx, vy, fr, on_rail):
     ax = fr[0]
     ay = fr[1]
-    dtheta = 0.0 if on_rail or speed == 0.0 else (ay * c - ax * s) / speed
+    dtheta = 0.0 if on_rail or -_V_HOLD < speed < _V_HOLD else (ay * c - ax * s) / speed
     return ax * c + ay * s, dtheta, vx, vy, -fr[2]
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import NamedTuple
 
+from . import accel
 from .atmosphere import G0_M_S2
 from .errors import ConfigError
 from .integrators import METHODS
@@ -134,6 +135,51 @@ def _altitude(t, y, p) -> float:
     return y[3]
 
 
+def _illinois(fn, a, b, ga, gb, after, tol, payload_b=None, first=None):
+    """Illinois false position on [a, b] with not after(ga) and after(gb).
+
+    fn(c) -> (g(c), payload).  Returns (c, payload) of the first point found on the "after"
+    side once the bracket is narrower than tol.  ``first`` is an optional first trial point.  After each trial point the point tol
+    beyond it, on the other side, is tried too: a good secant then closes the bracket at
+    once instead of creeping in from one side.
+    """
+    side = 0
+    for _ in range(100):
+        if b - a <= tol:
+            break
+        if first is not None and a < first < b:
+            c, first = first, None  # a caller's good guess goes first
+        else:
+            c = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
+        if not (a < c < b):
+            c = 0.5 * (a + b)
+        gc, pc = fn(c)
+        if after(gc):
+            b, gb, payload_b = c, gc, pc
+            if side == -1:
+                ga *= 0.5
+            side = -1
+            if c - tol > a:
+                gn, _ = fn(c - tol)
+                if not after(gn):
+                    break  # root in [c - tol, c]
+                b, gb = c - tol, gn
+                payload_b = None
+        else:
+            a, ga = c, gc
+            if side == 1:
+                gb *= 0.5
+            side = 1
+            if c + tol < b:
+                gn, pn = fn(c + tol)
+                if after(gn):
+                    return c + tol, pn  # root in [c, c + tol]
+                a, ga = c + tol, gn
+    if payload_b is None:
+        payload_b = fn(b)[1]
+    return b, payload_b
+
+
 def _new_state(fields: tuple) -> "FlightState":
     # tuple.__new__ directly: a state is made every step and the generated __new__ is slower.
     return tuple.__new__(FlightState, fields)
@@ -145,10 +191,12 @@ class FlightStepper:
     frame: 'xy' or 'pp'; method: 'euler', 'rk4' or 'rk45'.
     dt_s: the fixed step (euler, rk4), and for rk45 the largest step (None: unbounded).
     rtol, atol: rk45 tolerances (relative, absolute in state units).
+    accelerated: use the compiled kernel when it is installed (same results to rounding).
     """
 
     def __init__(self, model: FlightModel, frame: str = "pp", method: str = "rk45",
-                 dt_s: float | None = 0.01, rtol: float = 1e-6, atol: float = 1e-6):
+                 dt_s: float | None = 0.01, rtol: float = 1e-6, atol: float = 1e-6,
+                 accelerated: bool = True):
         problems = []
         if frame not in FRAMES:
             problems.append(f"frame {frame!r} is not one of {', '.join(FRAMES)}")
@@ -175,6 +223,12 @@ class FlightStepper:
         self._vy = _vy_xy if frame == "xy" else _vy_pp
         self._step = self.method.step
         self._adaptive = self.method.adaptive
+        # The compiled kernel (core/accel.py) computes the same functions; pure Python otherwise.
+        self.accelerated = bool(accelerated and accel.AVAILABLE)
+        self._fid = accel.FRAME_IDS[frame]
+        self._mid = accel.METHOD_IDS[method]
+        self._ops_cache: dict = {}
+        self._last_ops: tuple = (None, None, None)
         self._rail_len = model.rail_length_m
         self._ls = model.structure_length_m
 
@@ -196,13 +250,58 @@ class FlightStepper:
         return make_params(self.model, self.model.segments[state.segment], state.on_rail,
                            inputs.wind_speed_m_s, inputs.chute_cd_area_m2)
 
+    def _ops(self, p: Params):
+        """(df(t, y) -> (dy, forces), st(t, y, h, k1) -> (y_new, k_last, err)) bound to params p;
+        for rk45 st returns (y_new, k_last, error norm (see _error_norm), forces at y_new)."""
+        if p is self._last_ops[0]:
+            return self._last_ops[1], self._last_ops[2]
+        hit = self._ops_cache.get(id(p))
+        if hit is not None and hit[0] is p:
+            self._last_ops = hit
+            return hit[1], hit[2]
+        if len(self._ops_cache) > 64:
+            self._ops_cache.clear()
+        if self.accelerated:
+            kern = accel.kernel(p)
+            fid, mid = self._fid, self._mid
+            kd, ks = kern.deriv, kern.step
+
+            def df(t, y):
+                return kd(fid, t, y)
+
+            if self._adaptive:
+                rtol, atol = self.rtol, self.atol
+
+                def st(t, y, h, k1):
+                    return ks(mid, fid, t, y, h, k1, rtol, atol)
+            else:
+                def st(t, y, h, k1):
+                    return ks(mid, fid, t, y, h, k1)
+        else:
+            d, f, step = self._df, self._f, self._step
+
+            def df(t, y):
+                return d(t, y, p)
+
+            if self._adaptive:
+                norm = self._error_norm
+
+                def st(t, y, h, k1):
+                    yn, kl, err = step(f, t, y, h, p, k1)
+                    return yn, kl, norm(y, yn, err), d(t + h, yn, p)[1]
+            else:
+                def st(t, y, h, k1):
+                    return step(f, t, y, h, p, k1)
+        self._ops_cache[id(p)] = self._last_ops = (p, df, st)  # p kept alive: its id stays unique
+        return df, st
+
     def _rates(self, state: FlightState, inputs: Inputs):
         """(k1, forces, params) at the state, from its cache when valid for these inputs."""
         p = state.params
         if (p is None or p.wind_speed_m_s != inputs.wind_speed_m_s
                 or p.extra_cd_area_m2 != inputs.chute_cd_area_m2):
             p = self._make_params(state, inputs)
-            k1, fr = self._df(state.t, state.y, p)
+            k1, fr = self._ops(p)[0](state.t, state.y)
             return k1, fr, p
         return state.k1, state.fr, p
 
@@ -237,7 +336,7 @@ class FlightStepper:
     def _refresh(self, state: FlightState, inputs: Inputs) -> FlightState:
         """Recompute the state's cached derivative and forces after a jump or mode change."""
         p = self._make_params(state, inputs)
-        k1, fr = self._df(state.t, state.y, p)
+        k1, fr = self._ops(p)[0](state.t, state.y)
         return state._replace(k1=k1, fr=fr, params=p)
 
     def _transition(self, state: FlightState, inputs: Inputs) -> tuple[FlightState, list[FlightEvent]]:
@@ -284,11 +383,11 @@ class FlightStepper:
         if (p is None or p.wind_speed_m_s != inputs.wind_speed_m_s
                 or p.extra_cd_area_m2 != inputs.chute_cd_area_m2):
             p = self._make_params(state, inputs)
-            k1 = self._df(t, state.y, p)[0]
+            df, st = self._ops(p)
+            k1 = df(t, state.y)[0]
         else:
             k1 = state.k1
-        f = self._f
-        step = self._step
+            df, st = self._ops(p)
         y = state.y
         t_cap = seg.t_end_s if seg.t_end_s < t_limit else t_limit
         knots = seg.knots
@@ -298,18 +397,20 @@ class FlightStepper:
             if i < len(knots) and knots[i] < t_cap:
                 t_cap = knots[i]
         h_next = state.h_next_s
+        # The derivative at the new state is the next step's k1 and gives the outputs' forces
+        # (rk45 has them from its last stage).
         if self._adaptive:
-            h, yn, h_next = self._adaptive_step(t, y, p, k1, t_cap, h_next)
+            h, yn, h_next, k_new, fr_new = self._adaptive_step(st, t, y, k1, t_cap, h_next)
+            t_new = t + h
         else:
             dt = self.dt_s
             t_grid = (int(t / dt + 1e-7) + 1) * dt
             if t_grid - t < 1e-9 * dt:
                 t_grid += dt
             h = (t_grid if t_grid < t_cap else t_cap) - t
-            yn = step(f, t, y, h, p, k1)[0]
-        t_new = t + h
-        # The derivative at the new state is the next step's k1 and gives the outputs' forces.
-        k_new, fr_new = self._df(t_new, yn, p)
+            yn = st(t, y, h, k1)[0]
+            t_new = t + h
+            k_new, fr_new = df(t_new, yn)
 
         # State events inside (t, t + h]; the earliest ends the step there.  k[3] is dz/dt,
         # the vertical velocity, in both frames.
@@ -320,14 +421,15 @@ class FlightStepper:
             if k_new[2] * p.rail_cos + k_new[3] * p.rail_sin <= 0.0:
                 # Still held on the pad (thrust below weight): only propellant changes.
                 yn = y[:4] + (yn[4],)
-                k_new, fr_new = self._df(t_new, yn, p)
+                k_new, fr_new = df(t_new, yn)
             else:
                 moved = True
                 g0 = self._g_liftoff(t, y, p)
                 if g0 < 0.0:
                     # Thrust overcame weight inside the step: locate that instant; until
                     # then the rocket rests, so the state there is at rest with its mass.
-                    hc, yc = self._locate(self._g_liftoff, t, y, h, p, k1, g0, self._g_liftoff(t_new, yn, p))
+                    hc, yc = self._locate(st, self._g_liftoff, t, y, h, p, k1, g0,
+                                              self._g_liftoff(t_new, yn, p), yn, k_new)
                     fired = (EventKind.LIFTOFF, hc, y[:4] + (yc[4],))
                 else:
                     # Euler: at rest at the step start, moving at its end; thrust beat weight at t.
@@ -338,18 +440,19 @@ class FlightStepper:
             if g1 >= 0.0:
                 g0 = self._g_rail(t, y, p)
                 fired = (EventKind.RAIL_EXIT, 0.0, y) if g0 >= 0.0 else \
-                    (EventKind.RAIL_EXIT,) + self._locate(self._g_rail, t, y, h, p, k1, g0, g1)
+                    (EventKind.RAIL_EXIT,) + self._locate(st, self._g_rail, t, y, h, p, k1, g0, g1, yn, k_new)
         else:
             if not state.past_apogee and k1[3] > 0.0 and k_new[3] <= 0.0:
-                fired = (EventKind.APOGEE,) + self._locate(self._vy, t, y, h, p, k1, k1[3], k_new[3])
+                fired = (EventKind.APOGEE,) + self._locate(st, self._vy, t, y, h, p, k1, k1[3], k_new[3],
+                                                                 yn, k_new)
             if yn[3] < 0.0 <= y[3]:
-                land = (EventKind.LANDING,) + self._locate(_altitude, t, y, h, p, k1, y[3], yn[3])
+                land = (EventKind.LANDING,) + self._locate(st, _altitude, t, y, h, p, k1, y[3], yn[3], yn, k_new)
                 if fired is None or land[1] < fired[1]:
                     fired = land
         if fired is not None:
             kind, h, yn = fired
             t_new = t + h
-            k_new, fr_new = self._df(t_new, yn, p)
+            k_new, fr_new = df(t_new, yn)
         if seg.t_end_s - t_new < 1e-12 * (t_new if t_new > 1.0 else 1.0):
             t_new = seg.t_end_s  # land exactly on the stage event
         alt = yn[3]
@@ -369,27 +472,31 @@ class FlightStepper:
             new = self._refresh(new._replace(y=y_land, landed=True, past_apogee=True), inputs)
         return new, [self._event(kind, new)]
 
-    def _adaptive_step(self, t, y, p, k1, t_cap, h):
-        """Dormand-Prince step with error control (RMS norm, as scipy); returns (h, y_new, h_next)."""
-        f, step = self._f, self._step
+    def _error_norm(self, y, yn, err) -> float:
+        """RMS of err / (atol + rtol max(|y|, |y_new|)) over the 5 components (as scipy's RK45)."""
+        rtol, atol = self.rtol, self.atol
+        acc = 0.0
+        for e, a, b in zip(err, y, yn):
+            sc = atol + rtol * (abs(a) if abs(a) > abs(b) else abs(b))
+            acc += (e / sc) ** 2
+        return math.sqrt(acc / 5.0)
+
+    def _adaptive_step(self, st, t, y, k1, t_cap, h):
+        """Dormand-Prince step with error control (RMS norm, as scipy).
+
+        Returns (h, y_new, h_next, derivative at y_new, forces at y_new)."""
         if not h:
             h = self._initial_step(t, y, k1)
         if self.dt_s is not None and h > self.dt_s:
             h = self.dt_s
-        rtol, atol = self.rtol, self.atol
         while True:
             clipped = t + h >= t_cap
             h_try = t_cap - t if clipped else h
-            yn, _, err = step(f, t, y, h_try, p, k1)
-            acc = 0.0
-            for e, a, b in zip(err, y, yn):
-                sc = atol + rtol * (abs(a) if abs(a) > abs(b) else abs(b))
-                acc += (e / sc) ** 2
-            norm = math.sqrt(acc / 5.0)
+            yn, k_last, norm, fr = st(t, y, h_try, k1)
             if norm <= 1.0:
                 factor = 10.0 if norm == 0.0 else min(10.0, 0.9 * norm ** -0.2)
                 # A step shortened to land on a stage event says nothing against the longer one.
-                return h_try, yn, max(h_try * factor, h if clipped else 0.0)
+                return h_try, yn, max(h_try * factor, h if clipped else 0.0), k_last, fr
             h = h_try * max(0.2, 0.9 * norm ** -0.2)
             if h < 1e-12 * max(1.0, abs(t)):
                 raise ArithmeticError(f"rk45 step size underflow at t = {t} s")
@@ -407,44 +514,44 @@ class FlightStepper:
                 events.extend(ev)
         return state, events
 
-    def _locate(self, g, t, y, h, p, k1, g0, g1):
-        """Illinois false position for the first time in (t, t+h] where g has left g0's side.
+    def _locate(self, st, g, t, y, h, p, k1, g0, g1, yn, kn):
+        """First time in (t, t+h] where g has left g0's side; returns (step length, state there).
 
         "Left" means g >= 0 when g0 < 0, g <= 0 when g0 > 0 and g < 0 when g0 == 0.
-        Returns (step length, state) of the first point found on the far side.
+        The root is first found on the cubic Hermite interpolant of the step (no model
+        evaluations), then bracketed tightly and polished by Illinois false position on the
+        method's own steps of trial length, so the located state is the method's state.
         """
-        step, f = self._step, self._f
         if g0 < 0.0:
             after = lambda v: v >= 0.0  # noqa: E731
         elif g0 > 0.0:
             after = lambda v: v <= 0.0  # noqa: E731
         else:
             after = lambda v: v < 0.0  # noqa: E731
-        a, b, ga, gb = 0.0, h, g0, g1
-        yb = None
-        side = 0
+
+        def hermite(c):
+            s_ = c / h
+            s2, s3 = s_ * s_, s_ * s_ * s_
+            h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s_) * h, -2 * s3 + 3 * s2, (s3 - s2) * h
+            return tuple(h00 * a + h10 * fa + h01 * b + h11 * fb for a, fa, b, fb in zip(y, k1, yn, kn))
+
+        def g_herm(c):
+            return g(t + c, hermite(c), p)
+
+        def true_g(c):
+            yc = st(t, y, c, k1)[0]
+            return g(t + c, yc, p), yc
+
         tol = 1e-13 * max(1.0, abs(t))
-        for _ in range(100):
-            if b - a <= tol:
-                break
-            c = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
-            if not (a < c < b):
-                c = 0.5 * (a + b)
-            yc = step(f, t, y, c, p, k1)[0]
-            gc = g(t + c, yc, p)
-            if after(gc):
-                b, gb, yb = c, gc, yc
-                if side == -1:
-                    ga *= 0.5
-                side = -1
-            else:
-                a, ga = c, gc
-                if side == 1:
-                    gb *= 0.5
-                side = 1
-        if yb is None:
-            yb = step(f, t, y, b, p, k1)[0]
-        return b, yb
+        c0 = _illinois(lambda c: (g_herm(c), None), 0.0, h, g0, g1, after, 1e-7 * h)[0]
+        # One true evaluation there, then a Newton step on the interpolant's slope as the first
+        # trial of the true search: both are close, so the search needs a few steps only.
+        gc0, yc0 = true_g(c0)
+        a, ga, b, gb, yb = (0.0, g0, c0, gc0, yc0) if after(gc0) else (c0, gc0, h, g1, yn)
+        eps = 1e-6 * h
+        slope = (g_herm(min(h, c0 + eps)) - g_herm(max(0.0, c0 - eps))) / (min(h, c0 + eps) - max(0.0, c0 - eps))
+        first = c0 - gc0 / slope if slope != 0.0 else None
+        return _illinois(true_g, a, b, ga, gb, after, tol, yb, first)
 
     def _initial_step(self, t, y, k1) -> float:
         """Hairer-Norsett-Wanner starting step (as scipy's select_initial_step, first guess)."""

@@ -1,0 +1,45 @@
+"""Optional compiled kernel (``_kernel.c``), configured from the pure-Python sources.
+
+The kernel computes exactly what :func:`core.model.forces`, the frame derivatives and
+the tableau steps compute; constants and tableaux are handed to it from the Python
+modules so there is one source of each.  It is used when it was compiled at install
+and ``ROCKETFMU_PURE_PYTHON`` is not set; otherwise everything runs in pure Python
+(as inside the FMU on a host without the compiled file).
+"""
+
+from __future__ import annotations
+
+import os
+
+from . import atmosphere as _atm
+from . import model as _model
+from .integrators import METHODS
+
+FRAME_IDS = {"xy": 0, "pp": 1}
+METHOD_IDS = {"euler": 0, "rk4": 1, "rk45": 2}
+
+try:  # pragma: no cover - depends on the build
+    from . import _kernel
+except ImportError:  # no compiler at install time, or a host that only has the sources
+    _kernel = None
+
+
+def _configure() -> bool:
+    if _kernel is None or os.environ.get("ROCKETFMU_PURE_PYTHON"):
+        return False
+    _kernel.configure(_atm.G0_M_S2, _model.EARTH_RADIUS_M, _atm.R0_GEOPOTENTIAL_M, _atm.T0_K, _model._INV_T0,
+                      _model._P0_RHO, _model._A_K, _atm._TROPO_EXP, _atm._G_OVER_R, _atm._RHO_K, _model._V_HOLD,
+                      [tuple(row) for row in _atm._LAYERS])
+    for name, ident in METHOD_IDS.items():
+        m = METHODS[name]
+        _kernel.set_tableau(ident, [[float(a) for a in row] for row in m.A], [float(b) for b in m.B],
+                            [float(c) for c in m.C], None if m.E is None else [float(e) for e in m.E], m.fsal)
+    return True
+
+
+AVAILABLE = _configure()
+
+
+def kernel(params):
+    """A compiled Kernel for one Params (None when the kernel is not available)."""
+    return _kernel.Kernel(params) if AVAILABLE else None

@@ -1,0 +1,80 @@
+"""The compiled kernel computes what the pure-Python core computes (to rounding).
+
+The Python functions are the reference; the C file repeats them statement for statement.
+"""
+
+import math
+import random
+
+import pytest
+
+from rocketfmu import build_model, load_preset
+from rocketfmu.core import accel
+from rocketfmu.core.integrators import METHODS
+from rocketfmu.core.model import DERIVATIVES, DERIVATIVES_AND_FORCES, make_params
+from rocketfmu.core.stepper import FlightStepper
+from rocketfmu.simulate import Settings, _pack
+
+pytestmark = pytest.mark.skipif(not accel.AVAILABLE, reason="compiled kernel not built on this machine")
+
+
+def random_cases(n=300, seed=7):
+    rnd = random.Random(seed)
+    models = [build_model(load_preset(name)) for name in ("enterprise", "ndrt-2020", "bella-lui-2020", "jot-at")]
+    for _ in range(n):
+        m = rnd.choice(models)
+        seg = rnd.choice(m.segments)
+        p = make_params(m, seg, rnd.random() < 0.3, rnd.uniform(-10, 10), rnd.choice([0.0, 0.5]))
+        frame = rnd.choice(["xy", "pp"])
+        if frame == "xy":
+            y = (rnd.uniform(-300, 300), rnd.uniform(-300, 800), rnd.uniform(0, 5000), rnd.uniform(-50, 90000),
+                 rnd.uniform(1, 30))
+        else:
+            y = (rnd.uniform(-100, 900), rnd.uniform(-1.6, 1.6), rnd.uniform(0, 5000), rnd.uniform(-50, 90000),
+                 rnd.uniform(1, 30))
+        t = seg.t_start_s + rnd.uniform(0, 3)
+        yield frame, p, t, y
+
+
+@pytest.mark.parametrize("case", list(random_cases()), ids=lambda c: c[0])
+def test_derivatives_and_forces_agree(case):
+    frame, p, t, y = case
+    dy_py, fr_py = DERIVATIVES_AND_FORCES[frame](t, y, p)
+    dy_c, fr_c = accel.kernel(p).deriv(accel.FRAME_IDS[frame], t, y)
+    assert dy_c == pytest.approx(dy_py, rel=1e-13, abs=1e-13)
+    assert fr_c == pytest.approx(fr_py, rel=1e-13, abs=1e-13)
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_steps_agree(method):
+    for frame, p, t, y in list(random_cases(60, seed=11)):
+        k1 = DERIVATIVES[frame](t, y, p)
+        py = METHODS[method].step(DERIVATIVES[frame], t, y, 0.01, p, k1)
+        c = accel.kernel(p).step(accel.METHOD_IDS[method], accel.FRAME_IDS[frame], t, y, 0.01, k1)
+        assert c[0] == pytest.approx(py[0], rel=1e-12, abs=1e-12)
+        if py[2] is not None:
+            assert c[2] == pytest.approx(py[2], rel=1e-9, abs=1e-15)
+
+
+@pytest.mark.parametrize("preset", ["enterprise", "mostly-harmless", "ndrt-2020"])
+@pytest.mark.parametrize("method, dt", [("rk4", 0.01), ("rk45", None), ("euler", 0.01)])
+def test_whole_flight_pure_equals_accelerated(preset, method, dt):
+    model = build_model(load_preset(preset))
+    out = []
+    for accelerated in (True, False):
+        st = FlightStepper(model, "pp", method, dt, accelerated=accelerated)
+        assert st.accelerated is accelerated
+        s, ev = st.start()
+        states = [s]
+        while not s.landed:
+            s, e = st.step(s)
+            states.append(s)
+            ev += e
+        out.append(_pack(st, states, None, ev, Settings(method=method, dt_s=dt), preset))
+    a, b = out
+    assert len(a.t) == len(b.t)
+    assert a.summary.apogee_m == pytest.approx(b.summary.apogee_m, rel=1e-10)
+    assert a.summary.landing_time_s == pytest.approx(b.summary.landing_time_s, rel=1e-10)
+    assert [e.kind for e in a.events] == [e.kind for e in b.events]
+    assert max(abs(x - y) for x, y in zip(a.altitude, b.altitude)) < 1e-6
+    assert math.isfinite(a.summary.max_mach)
