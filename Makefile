@@ -11,10 +11,11 @@ OUT := out/demo
 
 .PHONY: demo test bench venv clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml src/rocketfmu/core/_kernel.c
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e ".[fmu,test]"
+	@sh scripts/system-deps.sh
+	$(PY) -m pip install -q -e ".[fmu,importers,test]"
 	@touch $(STAMP)
 
 venv: $(STAMP)

@@ -16,7 +16,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-SUITES = ["bench_flight"]
+SUITES = ["bench_flight", "bench_fmu"]
 
 
 def main(argv=None) -> int:

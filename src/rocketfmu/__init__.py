@@ -6,17 +6,35 @@ Library entry points (SI units throughout)::
     cfg = load_preset("enterprise")
     result = simulate(build_model(cfg), Settings(frame="pp", method="rk4", dt_s=0.01))
     result.summary.apogee_m
+
+Names are imported lazily, so that ``import rocketfmu.core`` (the stepping core, which the
+FMU carries to hosts without numpy) does not import numpy.
 """
 
-from .core.errors import ConfigError, DataFileError, RocketfmuError
-from .core.stepper import EventKind, FlightEvent, FlightState, FlightStepper, Inputs, Outputs, Phase
-from .rocket import RocketConfig, build_model, load_preset, load_rocket, preset_names
-from .simulate import Settings, SimulationResult, Summary, simulate
+from importlib import import_module
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "ConfigError", "DataFileError", "RocketfmuError", "EventKind", "FlightEvent", "FlightState", "FlightStepper",
-    "Inputs", "Outputs", "Phase", "RocketConfig", "build_model", "load_preset", "load_rocket", "preset_names",
-    "Settings", "SimulationResult", "Summary", "simulate", "__version__",
-]
+_EXPORTS = {
+    "ConfigError": "core.errors", "DataFileError": "core.errors", "RocketfmuError": "core.errors",
+    "EventKind": "core.stepper", "FlightEvent": "core.stepper", "FlightState": "core.stepper",
+    "FlightStepper": "core.stepper", "Inputs": "core.stepper", "Outputs": "core.stepper", "Phase": "core.stepper",
+    "RocketConfig": "rocket", "build_model": "rocket", "load_preset": "rocket", "load_rocket": "rocket",
+    "preset_names": "rocket",
+    "Settings": "simulate", "SimulationResult": "simulate", "Summary": "simulate", "simulate": "simulate",
+}
+
+__all__ = sorted(_EXPORTS) + ["__version__"]
+
+
+def __getattr__(name):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'rocketfmu' has no attribute {name!r}")
+    value = getattr(import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__

@@ -1,7 +1,8 @@
 """``make demo``: the main job on built-in defaults, printing where its outputs are.
 
 Flies the thesis preset ``enterprise`` (85 deg, pp frame, rk45), writes its summary
-(JSON), time series (CSV) and plot (PNG).
+(JSON), time series (CSV) and plot (PNG); builds RocketFMU.fmu and Recovery.fmu and flies
+ndrt-2020 with its parachutes through them in fmpy.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m rocketfmu.demo")
     ap.add_argument("--out", type=Path, default=Path("out/demo"))
     ap.add_argument("--preset", default="enterprise")
+    ap.add_argument("--no-fmu", action="store_true", help="skip building the FMUs and the coupled flight")
     args = ap.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -38,10 +40,31 @@ def main(argv=None) -> int:
     print(f"{cfg.name} at {cfg.angle_deg:g} deg ({result.settings.frame}/{result.settings.method}): "
           f"apogee {s.apogee_m:.1f} m at {s.apogee_time_s:.2f} s, landing {s.landing_distance_m:.1f} m "
           f"downrange at {s.landing_time_s:.2f} s, max speed {s.max_speed_m_s:.1f} m/s (Mach {s.max_mach:.2f})")
+    outputs = [summary_path, csv_path, png_path]
+    if not args.no_fmu:
+        outputs += _fmu_demo(out)
     print("outputs:")
-    for p in (summary_path, csv_path, png_path):
+    for p in outputs:
         print(f"  {p}")
     return 0
+
+
+def _fmu_demo(out: Path) -> list[Path]:
+    """Build the FMUs and fly ndrt-2020 with its parachutes, RocketFMU + Recovery in fmpy."""
+    from .cosim import build_fmus, recovery_from_config, run_coupled
+
+    rocket_fmu, recovery_fmu = build_fmus(out / "fmu")
+    cfg = load_preset("ndrt-2020")
+    rec = recovery_from_config(cfg)
+    r = run_coupled(rocket_fmu, recovery_fmu, {"preset": "ndrt-2020"}, rec, step_s=0.01)
+    s = r.summary
+    print(f"ndrt-2020 coupled flight (RocketFMU + Recovery.fmu in fmpy, 0.01 s): apogee {s.apogee_m:.1f} m at "
+          f"{s.apogee_time_s:.2f} s, drogue {s.drogue_time_s:.2f} s, main {s.main_time_s:.2f} s, landing at "
+          f"{s.landing_time_s:.2f} s, {s.landing_speed_m_s:.2f} m/s")
+    path = out / "ndrt-2020-cosim.json"
+    with atomic_open(path) as fh:
+        json.dump({"rocket": "ndrt-2020", **s.as_dict()}, fh, indent=2)
+    return [rocket_fmu, recovery_fmu, path]
 
 
 if __name__ == "__main__":

@@ -117,7 +117,7 @@ def load_rocket(path: str | Path) -> RocketConfig:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise DataFileError(path, f"not valid TOML: {exc}") from None
-    return parse_rocket(data, base_dir=path.parent, origin=str(path))
+    return replace(parse_rocket(data, base_dir=path.parent, origin=str(path)), path=path)
 
 
 def preset_names() -> list[str]:

@@ -99,40 +99,49 @@ class SimulationResult:
         return {k: getattr(self, k) for k in SERIES_UNITS}
 
 
-def simulate(model: FlightModel, settings: Settings = Settings(), name: str = "",
-             controller=None) -> SimulationResult:
+def simulate(model: FlightModel, settings: Settings = Settings(), name: str = "", *,
+             recovery=None, wind_speed_m_s: float = 0.0, controller=None) -> SimulationResult:
     """Fly ``model`` from the pad to landing (or until settings.max_time_s).
 
-    controller: optional ``f(outputs, events) -> Inputs`` called after every step, for
-    in-process recovery logic or wind; None keeps the inputs at zero.
+    recovery: RecoverySettings (rocketfmu.recovery) to fly the whole flight with parachutes,
+    the same logic as the Recovery FMU, in-process.  wind_speed_m_s: constant horizontal
+    wind along +x, m/s.  controller: optional object called ``controller(outputs, events) ->
+    Inputs`` after every step (with an optional ``next_time()`` giving a time a step must end
+    on); it replaces recovery and wind.
     """
     if not settings.max_time_s > 0:
         raise ConfigError(f"max_time_s {settings.max_time_s!r} must be > 0")
+    if controller is None and recovery is not None:
+        from .recovery import RecoveryController
+        controller = RecoveryController(recovery, wind_speed_m_s)
     stepper = FlightStepper(model, settings.frame, settings.method, settings.dt_s, settings.rtol, settings.atol)
     state, events = stepper.start()
-    inputs = Inputs()
+    inputs = Inputs(wind_speed_m_s=wind_speed_m_s)
     states: list[FlightState] = [state]
-    inputs_log: list[Inputs] = [inputs]
     step = stepper.step
     t_max = settings.max_time_s
     append = states.append
     if controller is None:
         while not state.landed and state.t < t_max:
-            state, ev = step(state, t_max)
-            append(state)
-            if ev:
-                events.extend(ev)
-    else:
-        while not state.landed and state.t < t_max:
             state, ev = step(state, t_max, inputs)
             append(state)
-            inputs_log.append(inputs)
             if ev:
                 events.extend(ev)
-            new_inputs = controller(stepper.outputs(state, inputs), ev)
-            if new_inputs is not None and new_inputs != inputs:
-                inputs = new_inputs
-    return _pack(stepper, states, inputs_log if controller is not None else None, events, settings, name)
+        return _pack(stepper, states, None, events, settings, name)
+    inputs_log: list[Inputs] = [inputs]
+    next_time = getattr(controller, "next_time", lambda: None)
+    while not state.landed and state.t < t_max:
+        t_due = next_time()
+        limit = t_max if t_due is None or t_due <= state.t else min(t_max, t_due)
+        state, ev = step(state, limit, inputs)
+        append(state)
+        inputs_log.append(inputs)
+        if ev:
+            events.extend(ev)
+        new_inputs = controller(stepper.outputs(state, inputs), ev)
+        if new_inputs is not None and new_inputs != inputs:
+            inputs = new_inputs
+    return _pack(stepper, states, inputs_log, events, settings, name)
 
 
 def _pack(stepper: FlightStepper, states, inputs_log, events, settings: Settings, name: str) -> SimulationResult:
@@ -141,7 +150,7 @@ def _pack(stepper: FlightStepper, states, inputs_log, events, settings: Settings
     frs = np.empty((n, 7))
     for i, s in enumerate(states):
         fr = s.fr
-        if fr is None or (inputs_log is not None):
+        if fr is None:
             fr = stepper._rates(s, inputs_log[i] if inputs_log is not None else Inputs())[1]
         frs[i] = fr
     if stepper.frame == "xy":

@@ -16,6 +16,8 @@ from ..core.errors import RocketfmuError
 SUBCOMMANDS = {
     "simulate": "simulate",
     "presets": "presets",
+    "fmu": "fmu",
+    "cosim": "cosim",
 }
 
 EXIT_USAGE = 2

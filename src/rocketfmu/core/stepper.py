@@ -99,9 +99,9 @@ class FlightState(NamedTuple):
     params: Params | None = None
 
 
-@dataclass(frozen=True)
-class Outputs:
-    """Derived quantities at one state (SI; angles in rad)."""
+class Outputs(NamedTuple):
+    """Derived quantities at one state (SI; angles in rad).  A NamedTuple: hosts read one per
+    communication step."""
 
     t: float
     x_m: float

@@ -1,0 +1,130 @@
+"""Recovery FMU entry script (pythonfmu): an adapter over rocketfmu.fmi.RecoveryModel.
+
+Drogue after apogee (detected from the inputs), main below an altitude; it knows nothing of
+the rocket's internals.
+"""
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu.enums import Fmi2Status
+
+from rocketfmu.core.errors import RocketfmuError
+from rocketfmu.fmi import RecoveryModel
+from rocketfmu.fmi_xml import finish
+from rocketfmu.recovery import RecoverySettings
+
+PARAMETERS = [
+    ("drogue_cd_area", "m2", "Drogue drag area Cd*A (0 = none)", "drogue_cd_area_m2"),
+    ("drogue_delay", "s", "Drogue deployment delay after apogee", "drogue_delay_s"),
+    ("main_cd_area", "m2", "Main drag area Cd*A (0 = none)", "main_cd_area_m2"),
+    ("main_altitude", "m", "Main deploys on descent below this altitude AGL", "main_altitude_m"),
+    ("main_delay", "s", "Main deployment delay after passing main_altitude", "main_delay_s"),
+]
+INPUTS = [("altitude", "m", "Altitude above ground"), ("vertical_velocity", "m/s", "Vertical velocity (up +)")]
+
+
+class Recovery(Fmi2Slave):
+    author = "rocketfmu"
+    description = "Parachute recovery: drogue after apogee, main below an altitude; outputs the drag area"
+    license = "MIT"
+    version = "0.1.0"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.drogue_cd_area = 0.438
+        self.drogue_delay = 1.0
+        self.main_cd_area = 16.05
+        self.main_altitude = 167.64
+        self.main_delay = 0.0
+        self.altitude = 0.0
+        self.vertical_velocity = 0.0
+        self._model = None
+        for name, _, desc, _ in PARAMETERS:
+            self.register_variable(Real(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                                        description=desc))
+        for name, _, desc in INPUTS:
+            self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                                        description=desc))
+        outputs = [
+            ("cd_area", Real, "Drag area of the open parachutes", lambda: self._model.cd_area if self._model else 0.0),
+            ("drogue_deployed", Boolean, "Drogue open", lambda: self._deployed("drogue_time_s") >= 0),
+            ("main_deployed", Boolean, "Main open", lambda: self._deployed("main_time_s") >= 0),
+            ("drogue_time", Real, "Drogue deployment time (-1 before it)", lambda: self._deployed("drogue_time_s")),
+            ("main_time", Real, "Main deployment time (-1 before it)", lambda: self._deployed("main_time_s")),
+            ("apogee_time", Real, "Detected apogee time (-1 before it)", lambda: self._deployed("apogee_time_s")),
+        ]
+        for name, kind, desc, getter in outputs:
+            variability = Fmi2Variability.continuous if kind is Real else Fmi2Variability.discrete
+            self.register_variable(kind(name, causality=Fmi2Causality.output, variability=variability,
+                                        initial=Fmi2Initial.exact, description=desc, getter=getter))
+
+    def _deployed(self, field):
+        if self._model is None:
+            return -1.0
+        v = getattr(self._model.state, field)
+        return -1.0 if v is None else v
+
+    def _getters(self, kind):
+        # One dict lookup per variable: hosts read outputs every communication step, and the
+        # base class checks every variable's type on every call.
+        cache = self.__dict__.setdefault("_getter_cache", {})
+        getters = cache.get(kind)
+        if getters is None:
+            getters = cache[kind] = {vr: v.getter for vr, v in self.vars.items() if type(v) is kind}
+        return getters
+
+    def get_real(self, vrs):
+        g = self._getters(Real)
+        try:
+            return [g[vr]() for vr in vrs]
+        except KeyError:
+            return super().get_real(vrs)  # raises the base class's TypeError for a non-Real
+
+    def get_boolean(self, vrs):
+        g = self._getters(Boolean)
+        try:
+            return [bool(g[vr]()) for vr in vrs]
+        except KeyError:
+            return super().get_boolean(vrs)
+
+    def get_integer(self, vrs):
+        g = self._getters(Integer)
+        try:
+            return [int(g[vr]()) for vr in vrs]
+        except KeyError:
+            return super().get_integer(vrs)
+
+    def to_xml(self, model_options=dict()):
+        units = {n: u for n, u, _, _ in PARAMETERS} | {n: u for n, u, _ in INPUTS}
+        units |= {"cd_area": "m2", "drogue_time": "s", "main_time": "s", "apogee_time": "s"}
+        return finish(super().to_xml(model_options), units, stop_time=120.0, step_size=0.05)
+
+    def exit_initialization_mode(self):
+        settings = RecoverySettings(**{field: getattr(self, name) for name, _, _, field in PARAMETERS})
+        try:
+            self._model = RecoveryModel(settings)
+        except RocketfmuError as exc:
+            self.log(f"Recovery: {exc}", Fmi2Status.error)
+            raise
+
+    def do_step(self, current_time, step_size):
+        self._model.do_step(current_time, self.altitude, self.vertical_velocity)
+        return True
+
+    def _get_fmu_state(self):
+        return {"model": self._model.get_state() if self._model else None,
+                "inputs": (self.altitude, self.vertical_velocity)}
+
+    def _set_fmu_state(self, state):
+        if self._model is not None and state["model"] is not None:
+            self._model.set_state(state["model"])
+        self.altitude, self.vertical_velocity = state["inputs"]
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        import pickle
+        return pickle.dumps(state)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        import pickle
+        return pickle.loads(data)

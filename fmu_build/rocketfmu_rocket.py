@@ -1,0 +1,167 @@
+"""RocketFMU entry script (pythonfmu): an adapter over rocketfmu.fmi.RocketModel.
+
+It registers the FMI variables and hands every call to the package; no physics here.
+The module name is unique (rocketfmu_rocket) so it can share a process with Recovery.
+"""
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+
+from rocketfmu.core.errors import RocketfmuError
+from rocketfmu.fmi import RocketModel, RocketOutputs, RocketParameters
+from rocketfmu.fmi_xml import finish
+
+PARAMETERS = [
+    # (name, type, unit, description)
+    ("preset", String, None, "Shipped rocket: enterprise, irec, intro, model, mostly-harmless, jot-at, ndrt-2020, "
+                             "bella-lui-2020"),
+    ("rocket_file", String, None, "Path to a rocket TOML file; overrides preset when not empty"),
+    ("frame", Integer, None, "Frame: 1 = xy, 2 = pp (velocity-aligned)"),
+    ("method", Integer, None, "Method: 1 = euler, 2 = rk4, 3 = rk45"),
+    ("dt", Real, "s", "Internal step: fixed step of euler/rk4, largest step of rk45"),
+    ("rtol", Real, None, "rk45 relative (and absolute) tolerance"),
+    ("launch_angle", Real, "deg", "Launch angle above the horizontal, 0-90; -1 = the rocket file's"),
+    ("rail_length", Real, "m", "Launch rail length; -1 = the rocket file's"),
+    ("site_elevation", Real, "m", "Launch-site elevation above sea level; -1000 or less = the rocket file's"),
+    ("deflection", Boolean, None, "Apply launch-rod deflection (needs the rocket's rod radius)"),
+    ("thrust_scale", Real, None, "Multiplies the thrust (>= 0)"),
+    ("cd_scale", Real, None, "Multiplies the drag coefficient (> 0)"),
+    # Named cd_constant, not cd: FMI names must be unique and the output is cd.
+    ("cd_constant", Real, None, "Constant Cd replacing the drag model when > 0"),
+    ("dry_mass_scale", Real, None, "Multiplies every structure mass (> 0)"),
+]
+INPUTS = [
+    ("wind_speed", "m/s", "Horizontal wind along +x; drag acts on the air-relative velocity"),
+    ("chute_cd_area", "m2", "Drag area Cd*A added by a recovery device"),
+]
+OUTPUTS = [
+    ("x", Real, "m", "Downrange distance from the pad"),
+    ("altitude", Real, "m", "Altitude above ground level"),
+    ("vx", Real, "m/s", "Horizontal velocity"),
+    ("vy", Real, "m/s", "Vertical velocity"),
+    ("speed", Real, "m/s", "Speed"),
+    ("flight_angle", Real, "deg", "Flight-path angle above the horizontal"),
+    ("acceleration", Real, "m/s2", "Magnitude of the acceleration"),
+    ("mass", Real, "kg", "Mass"),
+    ("thrust", Real, "N", "Thrust"),
+    ("cd", Real, None, "Drag coefficient in use"),
+    ("mach", Real, None, "Mach number"),
+    ("dynamic_pressure", Real, "Pa", "Dynamic pressure"),
+    ("stage", Integer, None, "Active stage (1 = bottom)"),
+    ("phase", Integer, None, "Phase: 0 pad, 1 rail, 2 powered, 3 coast, 4 descent, 5 landed"),
+    ("landed", Boolean, None, "True once the rocket is on the ground (the state then stays frozen)"),
+    ("apogee", Real, "m", "Highest altitude so far"),
+    ("apogee_time", Real, "s", "Time of apogee (-1 before it)"),
+    ("landing_time", Real, "s", "Time of ground impact (-1 before it)"),
+]
+
+
+class RocketFMU(Fmi2Slave):
+    author = "rocketfmu"
+    description = "2-DOF multistage rocket flight (thesis model): thrust, drag, mass, position, velocity"
+    license = "MIT"
+    version = "0.1.0"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._params = RocketParameters()
+        self._out = RocketOutputs()
+        self._model = None
+        self.wind_speed = 0.0
+        self.chute_cd_area = 0.0
+        for name, kind, _, desc in PARAMETERS:
+            self.register_variable(kind(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                                        description=desc, getter=self._param_getter(name),
+                                        setter=self._param_setter(name)))
+        for name, _, desc in INPUTS:
+            self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                                        description=desc))
+        for name, kind, _, desc in OUTPUTS:
+            variability = Fmi2Variability.continuous if kind is Real else Fmi2Variability.discrete
+            self.register_variable(kind(name, causality=Fmi2Causality.output, variability=variability,
+                                        initial=Fmi2Initial.exact, description=desc, getter=self._out_getter(name)))
+
+    def _presets_dir(self):
+        # This FMU's own copy of the presets (see rocketfmu.fmi.build_rocket).
+        import os
+        return os.path.join(self.resources, "rocketfmu", "presets") if self.resources else None
+
+    def _param_getter(self, name):
+        return lambda: getattr(self._params, name)
+
+    def _param_setter(self, name):
+        return lambda v: setattr(self._params, name, v)
+
+    def _out_getter(self, name):
+        return lambda: getattr(self._outputs(), name)
+
+    def _outputs(self):
+        # Computed on the first read after a step, not in do_step: a host may not read every step.
+        if self._out is None:
+            self._out = self._model.outputs()
+        return self._out
+
+    def _getters(self, kind):
+        # One dict lookup per variable: hosts read outputs every communication step, and the
+        # base class checks every variable's type on every call.
+        cache = self.__dict__.setdefault("_getter_cache", {})
+        getters = cache.get(kind)
+        if getters is None:
+            getters = cache[kind] = {vr: v.getter for vr, v in self.vars.items() if type(v) is kind}
+        return getters
+
+    def get_real(self, vrs):
+        g = self._getters(Real)
+        try:
+            return [g[vr]() for vr in vrs]
+        except KeyError:
+            return super().get_real(vrs)  # raises the base class's TypeError for a non-Real
+
+    def get_boolean(self, vrs):
+        g = self._getters(Boolean)
+        try:
+            return [bool(g[vr]()) for vr in vrs]
+        except KeyError:
+            return super().get_boolean(vrs)
+
+    def get_integer(self, vrs):
+        g = self._getters(Integer)
+        try:
+            return [int(g[vr]()) for vr in vrs]
+        except KeyError:
+            return super().get_integer(vrs)
+
+    def to_xml(self, model_options=dict()):
+        units = {n: u for n, _, u, _ in PARAMETERS + OUTPUTS if u} | {n: u for n, u, _ in INPUTS}
+        return finish(super().to_xml(model_options), units, stop_time=120.0, step_size=0.05)
+
+    def exit_initialization_mode(self):
+        try:
+            self._model = RocketModel(self._params, self._presets_dir())
+        except RocketfmuError as exc:
+            self.log(f"RocketFMU: {exc}", Fmi2Status.error)
+            raise
+        self._out = self._model.outputs()
+
+    def do_step(self, current_time, step_size):
+        self._model.do_step(current_time + step_size, self.wind_speed, self.chute_cd_area)
+        self._out = None
+        return True
+
+    def _get_fmu_state(self):
+        return {"model": self._model.get_state() if self._model else None, "out": self._outputs(),
+                "inputs": (self.wind_speed, self.chute_cd_area)}
+
+    def _set_fmu_state(self, state):
+        if self._model is not None and state["model"] is not None:
+            self._model.set_state(state["model"])
+        self._out = state["out"]
+        self.wind_speed, self.chute_cd_area = state["inputs"]
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        return RocketModel.state_to_bytes(state)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        return RocketModel.state_from_bytes(data)

@@ -1,0 +1,56 @@
+"""``rocketfmu cosim``: RocketFMU coupled with Recovery.fmu, stepped by an fmpy master."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..cosim import DEFAULT_FMU_DIR, ensure_fmus, recovery_from_config, run_coupled
+from ..rocket import preset_path
+from .options import add_rocket_options, load_config
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("cosim", help="coupled flight: RocketFMU + Recovery.fmu in fmpy",
+                       description="Fly a rocket with its parachutes: RocketFMU and Recovery.fmu coupled by fmpy. "
+                                   "Recovery settings come from the rocket file's [recovery] table unless given.")
+    add_rocket_options(p, default_preset="ndrt-2020")
+    p.add_argument("--step", type=float, default=0.01, metavar="S", help="communication step (default 0.01 s)")
+    p.add_argument("--drogue-cd-area", type=float, metavar="M2", help="drogue drag area Cd*A, m2")
+    p.add_argument("--drogue-delay", type=float, metavar="S", help="drogue delay after apogee, s")
+    p.add_argument("--main-cd-area", type=float, metavar="M2", help="main drag area Cd*A, m2")
+    p.add_argument("--main-altitude", type=float, metavar="M", help="main deployment altitude AGL, m")
+    p.add_argument("--main-delay", type=float, metavar="S", help="main delay after main altitude, s")
+    p.add_argument("--wind-speed", type=float, default=0.0, metavar="M_S", help="horizontal wind along +x, m/s")
+    p.add_argument("--frame", choices=("xy", "pp"), default="pp", help="RocketFMU frame (default pp)")
+    p.add_argument("--method", choices=("euler", "rk4", "rk45"), default="rk4", help="RocketFMU method (default rk4)")
+    p.add_argument("--dt", type=float, default=0.01, metavar="S", help="RocketFMU internal step (default 0.01 s)")
+    p.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR,
+                   help=f"where the FMUs are (built there if missing; default {DEFAULT_FMU_DIR})")
+    p.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    cfg = load_config(args)
+    recovery = recovery_from_config(cfg, drogue_cd_area_m2=args.drogue_cd_area, drogue_delay_s=args.drogue_delay,
+                                    main_cd_area_m2=args.main_cd_area, main_altitude_m=args.main_altitude,
+                                    main_delay_s=args.main_delay)
+    rocket_fmu, recovery_fmu = ensure_fmus(args.fmu_dir)
+    source = str(Path(args.rocket).resolve()) if args.rocket else str(preset_path(args.preset or args.default_preset))
+    params = {"rocket_file": source, "frame": {"xy": 1, "pp": 2}[args.frame],
+              "method": {"euler": 1, "rk4": 2, "rk45": 3}[args.method], "dt": args.dt}
+    result = run_coupled(rocket_fmu, recovery_fmu, params, recovery, step_s=args.step,
+                         wind_speed_m_s=args.wind_speed)
+    s = result.summary
+    if args.json:
+        print(json.dumps({"rocket": cfg.name, **s.as_dict(), "step_s": args.step, "wind_speed_m_s": args.wind_speed,
+                          **{f"recovery_{k}": v for k, v in recovery.__dict__.items()}}))
+        return 0
+    print(f"{cfg.name}: coupled flight (RocketFMU + Recovery, fmpy, step {args.step} s)")
+    print(f"  apogee   {s.apogee_m:10.2f} m AGL at {s.apogee_time_s if s.apogee_time_s is not None else float('nan'):.3f} s")
+    for label, value in (("drogue", s.drogue_time_s), ("main", s.main_time_s), ("landing", s.landing_time_s)):
+        print(f"  {label:8s} {'-' if value is None else f'{value:.3f} s'}")
+    if s.landing_time_s is not None:
+        print(f"  landing  {s.landing_distance_m:10.2f} m downrange at {s.landing_speed_m_s:.2f} m/s")
+    return 0

@@ -1,0 +1,271 @@
+"""The coupled flight: RocketFMU and Recovery.fmu stepped together by an fmpy master.
+
+Wiring: rocket ``altitude`` and ``vy`` -> recovery ``altitude`` and ``vertical_velocity``;
+recovery ``cd_area`` -> rocket ``chute_cd_area``.  Each communication step the recovery
+FMU reads the rocket's outputs at the step start, then the rocket steps with the drag
+area the recovery FMU decided (a Gauss-Seidel order, recovery first).
+
+The same flight in-process: ``simulate(model, settings, recovery=RecoverySettings(...))``.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .core.errors import ConfigError, RocketfmuError
+from .recovery import RecoverySettings
+from .rocket import RocketConfig
+
+#: Rocket outputs the master reads every communication step (one getReal call); landing_time
+#: (>= 0 once landed) spares a getBoolean call per step.
+ROCKET_OUTPUTS = ("x", "altitude", "vx", "vy", "speed", "mass", "thrust", "cd", "landing_time")
+DEFAULT_FMU_DIR = Path("out/fmu")
+
+
+class FmuError(RocketfmuError):
+    """An FMU could not be built, loaded or run; names the FMU and the call."""
+
+
+def fmu_build_dir() -> Path:
+    """fmu_build/ of the source checkout this package runs from."""
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        cand = parent / "fmu_build" / "build.py"
+        if cand.is_file():
+            return cand.parent
+    raise FmuError("fmu_build/build.py not found: building the FMUs needs the rocketfmu source checkout")
+
+
+def build_fmus(out_dir: str | Path = DEFAULT_FMU_DIR) -> tuple[Path, Path]:
+    """Build RocketFMU.fmu and Recovery.fmu into out_dir, in a fresh interpreter (pythonfmu imports
+    the entry scripts, and a process that imported them would run those instead of the bundled ones)."""
+    out_dir = Path(out_dir)
+    script = fmu_build_dir() / "build.py"
+    r = subprocess.run([sys.executable, str(script), "--out", str(out_dir)], capture_output=True, text=True)
+    if r.returncode != 0:
+        last = (r.stderr.strip().splitlines() or ["unknown error"])[-1]
+        raise FmuError(f"building the FMUs into {out_dir} failed: {last}")
+    return out_dir / "RocketFMU.fmu", out_dir / "Recovery.fmu"
+
+
+def ensure_fmus(fmu_dir: str | Path = DEFAULT_FMU_DIR, rebuild: bool = False) -> tuple[Path, Path]:
+    fmu_dir = Path(fmu_dir)
+    rocket, recovery = fmu_dir / "RocketFMU.fmu", fmu_dir / "Recovery.fmu"
+    if rebuild or not (rocket.is_file() and recovery.is_file()):
+        return build_fmus(fmu_dir)
+    return rocket, recovery
+
+
+def _capturing_callbacks(sink: list):
+    """fmi2CallbackFunctions whose logger appends 'status: category: message' lines to sink."""
+    from ctypes import byref
+
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                           fmi2CallbackLoggerTYPE)
+
+    names = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+
+    def log(env, instance, status, category, message):
+        text = message.decode("utf-8", "replace") if message else ""
+        sink.append(f"{names.get(status, status)}: {(category or b'').decode()}: {text}")
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(log)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    try:
+        from fmpy.logging import addLoggerProxy
+        addLoggerProxy(byref(cb))
+    except Exception:  # older fmpy: messages arrive unformatted, which is fine for ours
+        pass
+    return cb
+
+
+class FmuInstance:
+    """One co-simulation instance of an FMU through fmpy, addressed by variable names."""
+
+    def __init__(self, path: str | Path, instance_name: str, unzip_dir: str | None = None):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise FmuError(f"FMU {str(self.path)!r} not found (build it with 'rocketfmu fmu build')")
+        self.md = read_model_description(str(self.path))
+        self._own_unzip = unzip_dir is None
+        self.unzip_dir = unzip_dir or extract(str(self.path))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip_dir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance_name)
+        self.logs: list[str] = []
+        self._callbacks = _capturing_callbacks(self.logs)  # kept referenced while the FMU lives
+        self.fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
+
+    def vr(self, name: str) -> int:
+        try:
+            return self.vars[name].valueReference
+        except KeyError:
+            raise FmuError(f"{self.path.name} has no variable {name!r}") from None
+
+    def set(self, values: dict) -> None:
+        for name, value in values.items():
+            v = self.vars.get(name)
+            if v is None:
+                raise FmuError(f"{self.path.name} has no variable {name!r}")
+            if v.type == "Real":
+                self.fmu.setReal([v.valueReference], [float(value)])
+            elif v.type == "Integer":
+                self.fmu.setInteger([v.valueReference], [int(value)])
+            elif v.type == "Boolean":
+                self.fmu.setBoolean([v.valueReference], [bool(value)])
+            else:
+                self.fmu.setString([v.valueReference], [str(value)])
+
+    def initialize(self, start_time: float, params: dict) -> None:
+        self.fmu.setupExperiment(startTime=start_time)
+        self.fmu.enterInitializationMode()
+        self.set(params)
+        try:
+            self.fmu.exitInitializationMode()
+        except Exception as exc:  # fmpy raises FMICallException; the FMU logged why
+            why = next((m for m in reversed(self.logs) if "error" in m.split(":", 1)[0]), str(exc))
+            raise FmuError(f"{self.path.name} rejected its parameters: {why.split(': ', 2)[-1]}") from None
+
+    def close(self) -> None:
+        try:
+            self.fmu.terminate()
+        finally:
+            self.fmu.freeInstance()
+            if self._own_unzip:
+                shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+
+@dataclass(frozen=True)
+class CoupledSummary:
+    """Key figures of a coupled flight (SI; times in s from ignition; None where not reached)."""
+
+    apogee_m: float
+    apogee_time_s: float | None
+    drogue_time_s: float | None
+    main_time_s: float | None
+    landing_time_s: float | None
+    landing_distance_m: float | None
+    landing_speed_m_s: float | None
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class CoupledResult:
+    """Time series at the communication points (SI) and the summary."""
+
+    t: np.ndarray
+    series: dict
+    cd_area: np.ndarray
+    summary: CoupledSummary
+    step_s: float
+    params: dict = field(repr=False)
+
+
+def rocket_parameters(cfg_source: dict) -> dict:
+    """RocketFMU parameters from the CLI/API choice: {'preset': name} or {'rocket_file': path}, plus
+    optional frame/method codes etc. (FMI names)."""
+    return dict(cfg_source)
+
+
+def recovery_from_config(cfg: RocketConfig, **overrides) -> RecoverySettings:
+    """The rocket file's [recovery] settings with overrides (None values ignored)."""
+    base = cfg.recovery or RecoverySettings()
+    if not isinstance(base, RecoverySettings):
+        base = RecoverySettings(**base.__dict__)
+    changes = {k: v for k, v in overrides.items() if v is not None}
+    out = RecoverySettings(**{**base.__dict__, **changes})
+    return out.validated()
+
+
+def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params: dict,
+                recovery: RecoverySettings, step_s: float = 0.01, wind_speed_m_s: float = 0.0,
+                t_max_s: float = 3600.0) -> CoupledResult:
+    """Step both FMUs with fmpy until the rocket reports ``landed``."""
+    if not (step_s > 0 and math.isfinite(step_s)):
+        raise ConfigError(f"step {step_s!r} s must be a positive number of seconds")
+    recovery.validated()
+    rocket = FmuInstance(rocket_fmu, "rocket")
+    chute = FmuInstance(recovery_fmu, "recovery")
+    try:
+        rocket.initialize(0.0, rocket_params)
+        chute.initialize(0.0, {"drogue_cd_area": recovery.drogue_cd_area_m2, "drogue_delay": recovery.drogue_delay_s,
+                               "main_cd_area": recovery.main_cd_area_m2, "main_altitude": recovery.main_altitude_m,
+                               "main_delay": recovery.main_delay_s})
+        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+
+        # fmpy's fmi2* functions with buffers allocated once: the high-level getReal/setReal
+        # build new ctypes arrays on every call, which dominates a 10 ms communication step.
+        def vrs(fmu, names):
+            return (fmi2ValueReference * len(names))(*[fmu.vr(n) for n in names])
+
+        n_out = len(ROCKET_OUTPUTS)
+        out_vr, out_val = vrs(rocket, ROCKET_OUTPUTS), (fmi2Real * n_out)()
+        rec_in_vr, rec_in_val = vrs(chute, ("altitude", "vertical_velocity")), (fmi2Real * 2)()
+        area_vr, area_val = vrs(chute, ("cd_area",)), (fmi2Real * 1)()
+        chute_in_vr = vrs(rocket, ("chute_cd_area",))
+        i_alt, i_vy = ROCKET_OUTPUTS.index("altitude"), ROCKET_OUTPUTS.index("vy")
+        i_land = ROCKET_OUTPUTS.index("landing_time")
+        rocket.fmu.setReal([rocket.vr("wind_speed")], [wind_speed_m_s])
+        r_get, r_set, r_step, r_c = rocket.fmu.fmi2GetReal, rocket.fmu.fmi2SetReal, rocket.fmu.fmi2DoStep, \
+            rocket.fmu.component
+        c_get, c_set, c_step, c_c = chute.fmu.fmi2GetReal, chute.fmu.fmi2SetReal, chute.fmu.fmi2DoStep, \
+            chute.fmu.component
+        r_get(r_c, out_vr, n_out, out_val)
+        rows = [list(out_val)]
+        areas = [0.0]
+        times = [0.0]
+        t = 0.0
+        n = 0
+        area_set = 0.0
+        while t < t_max_s:
+            cur = rows[-1]
+            rec_in_val[0], rec_in_val[1] = cur[i_alt], cur[i_vy]
+            c_set(c_c, rec_in_vr, 2, rec_in_val)
+            c_step(c_c, t, step_s, 1)
+            c_get(c_c, area_vr, 1, area_val)
+            area = area_val[0]
+            if area != area_set:  # FMI inputs keep their value: set only on change
+                r_set(r_c, chute_in_vr, 1, area_val)
+                area_set = area
+            r_step(r_c, t, step_s, 1)
+            n += 1
+            t = n * step_s
+            r_get(r_c, out_vr, n_out, out_val)
+            rows.append(list(out_val))
+            areas.append(area)
+            times.append(t)
+            if out_val[i_land] >= 0.0:
+                break
+        drogue_time = chute.fmu.getReal([chute.vr("drogue_time")])[0]
+        main_time = chute.fmu.getReal([chute.vr("main_time")])[0]
+        apogee_time = rocket.fmu.getReal([rocket.vr("apogee_time")])[0]
+        landing_time = rocket.fmu.getReal([rocket.vr("landing_time")])[0]
+        apogee = rocket.fmu.getReal([rocket.vr("apogee")])[0]
+    finally:
+        rocket.close()
+        chute.close()
+    data = np.array(rows)
+    series = {name: data[:, i] for i, name in enumerate(ROCKET_OUTPUTS) if name != "landing_time"}
+    landed = landing_time >= 0
+    summary = CoupledSummary(
+        apogee_m=apogee, apogee_time_s=apogee_time if apogee_time >= 0 else None,
+        drogue_time_s=drogue_time if drogue_time >= 0 else None, main_time_s=main_time if main_time >= 0 else None,
+        landing_time_s=landing_time if landed else None,
+        landing_distance_m=float(series["x"][-1]) if landed else None,
+        landing_speed_m_s=float(series["speed"][-1]) if landed else None)
+    return CoupledResult(np.array(times), series, np.array(areas), summary, step_s, dict(rocket_params))

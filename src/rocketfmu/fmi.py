@@ -1,0 +1,227 @@
+"""The package's side of the FMUs: parameters in, steps, outputs out (standard library only).
+
+The pythonfmu entry scripts in ``fmu_build/`` only register variables (FMI names) and hand
+their calls to these classes, so the FMUs and the library run the same code.  Names here are
+snake_case; the FMI variable names are the same strings.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import NamedTuple
+
+from .core.errors import ConfigError, RocketfmuError
+from .core.stepper import FlightStepper, Inputs, Phase
+from .recovery import RecoverySettings, RecoveryState, deployed_cd_area, update
+from .rocket import DragConfig, build_model, load_preset, load_rocket, preset_names
+
+FRAME_CODES = {1: "xy", 2: "pp"}
+METHOD_CODES = {1: "euler", 2: "rk4", 3: "rk45"}
+#: Sentinel of the launch parameters: "use the rocket file's own value".
+USE_ROCKET = -1.0
+_DEG = 180.0 / math.pi
+SITE_USE_ROCKET = -1000.0
+
+
+@dataclass
+class RocketParameters:
+    """RocketFMU parameters (SI, angles in degrees).  Sentinels: launch_angle and rail_length
+    < 0 and site_elevation <= -1000 take the rocket file's values."""
+
+    preset: str = "enterprise"
+    rocket_file: str = ""
+    frame: int = 2
+    method: int = 2
+    dt: float = 0.01
+    rtol: float = 1e-6
+    launch_angle: float = USE_ROCKET
+    rail_length: float = USE_ROCKET
+    site_elevation: float = SITE_USE_ROCKET
+    deflection: bool = False
+    thrust_scale: float = 1.0
+    cd_scale: float = 1.0
+    cd_constant: float = 0.0  # FMI name cd_constant: 'cd' is the output
+    dry_mass_scale: float = 1.0
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def build_rocket(params: RocketParameters, presets_dir: str | Path | None = None):
+    """(config, stepper) for the parameters; every problem collected into one ConfigError.
+
+    presets_dir: the presets folder to read (the FMU passes the copy in its own resources: in a
+    host process the rocketfmu package may have been imported from another FMU's unpacked,
+    and since deleted, folder).
+    """
+    problems = []
+    if params.frame not in FRAME_CODES:
+        problems.append(f"frame = {params.frame!r} is not allowed: 1 = xy, 2 = pp")
+    if params.method not in METHOD_CODES:
+        problems.append(f"method = {params.method!r} is not allowed: 1 = euler, 2 = rk4, 3 = rk45")
+    for name in ("dt", "rtol"):
+        v = getattr(params, name)
+        if not (_finite(v) and v > 0):
+            problems.append(f"{name} = {v!r} must be > 0")
+    if _finite(params.rtol) and params.rtol >= 1:
+        problems.append(f"rtol = {params.rtol!r} must be < 1")
+    for name in ("thrust_scale", "cd_scale", "dry_mass_scale", "cd_constant"):
+        v = getattr(params, name)
+        if not (_finite(v) and v >= 0):
+            problems.append(f"{name} = {v!r} must be a finite number >= 0")
+    for name in ("cd_scale", "dry_mass_scale"):
+        v = getattr(params, name)
+        if _finite(v) and v == 0:
+            problems.append(f"{name} = 0 must be > 0")
+    if not (_finite(params.launch_angle) and (params.launch_angle == USE_ROCKET or 0 <= params.launch_angle <= 90)):
+        problems.append(f"launch_angle = {params.launch_angle!r} deg must be between 0 and 90 (or -1: the rocket's)")
+    if not (_finite(params.rail_length) and (params.rail_length == USE_ROCKET or params.rail_length >= 0)):
+        problems.append(f"rail_length = {params.rail_length!r} m must be >= 0 (or -1: the rocket's)")
+    cfg = None
+    try:
+        if params.rocket_file:
+            if not Path(params.rocket_file).is_file():
+                raise ConfigError(f"rocket_file = {params.rocket_file!r}: no such file")
+            cfg = load_rocket(params.rocket_file)
+        else:
+            folder = Path(presets_dir) if presets_dir is not None and Path(presets_dir).is_dir() else None
+            names = sorted(p.stem for p in folder.glob("*.toml")) if folder else preset_names()
+            if params.preset not in names:
+                raise ConfigError(f"preset = {params.preset!r} is unknown; allowed: {', '.join(names)}")
+            cfg = load_rocket(folder / f"{params.preset}.toml") if folder else load_preset(params.preset)
+    except RocketfmuError as exc:
+        problems.append(str(exc))
+    if problems:
+        raise ConfigError(problems, "RocketFMU parameters")
+    changes = dict(deflection=params.deflection, thrust_scale=cfg.thrust_scale * params.thrust_scale,
+                   dry_mass_scale=cfg.dry_mass_scale * params.dry_mass_scale,
+                   drag=replace(cfg.drag, scale=cfg.drag.scale * params.cd_scale))
+    if params.cd_constant > 0:
+        changes["drag"] = DragConfig("constant", cd=params.cd_constant, scale=params.cd_scale)
+    if params.launch_angle != USE_ROCKET:
+        changes["angle_deg"] = float(params.launch_angle)
+    if params.rail_length != USE_ROCKET:
+        changes["rail_length_m"] = float(params.rail_length)
+    if params.site_elevation > SITE_USE_ROCKET:
+        changes["site_elevation_m"] = float(params.site_elevation)
+    try:
+        cfg = cfg.with_overrides(**changes)
+        model = build_model(cfg)
+    except RocketfmuError as exc:
+        raise ConfigError(str(exc), "RocketFMU parameters") from None
+    method = METHOD_CODES[params.method]
+    stepper = FlightStepper(model, FRAME_CODES[params.frame], method, params.dt, rtol=params.rtol,
+                            atol=params.rtol)
+    return cfg, stepper
+
+
+class RocketOutputs(NamedTuple):
+    """RocketFMU outputs (SI; flight_angle in degrees); a NamedTuple, made every step."""
+
+    x: float = 0.0
+    altitude: float = 0.0
+    vx: float = 0.0
+    vy: float = 0.0
+    speed: float = 0.0
+    flight_angle: float = 0.0
+    acceleration: float = 0.0
+    mass: float = 0.0
+    thrust: float = 0.0
+    cd: float = 0.0
+    mach: float = 0.0
+    dynamic_pressure: float = 0.0
+    stage: int = 1
+    phase: int = 0
+    landed: bool = False
+    apogee: float = 0.0
+    apogee_time: float = -1.0
+    landing_time: float = -1.0
+
+
+class RocketModel:
+    """The RocketFMU's model instance: configure once, then step; state save/restore is free.
+
+    All flight state lives in one immutable FlightState, so get/set FMU state stores that
+    object (with the inputs in force), and reset returns to the initial one.
+    """
+
+    def __init__(self, params: RocketParameters, presets_dir: str | Path | None = None):
+        self.params = params
+        self.config, self.stepper = build_rocket(params, presets_dir)
+        self.reset()
+
+    def reset(self) -> None:
+        self.state, events = self.stepper.start()
+        self.apogee_time = -1.0
+        self.landing_time = -1.0
+        self.inputs = Inputs()
+
+    def do_step(self, t_end: float, wind_speed: float, chute_cd_area: float) -> None:
+        """Advance to t_end (s) with internal steps of at most dt; frozen once landed."""
+        if wind_speed != self.inputs.wind_speed_m_s or chute_cd_area != self.inputs.chute_cd_area_m2:
+            if not (math.isfinite(wind_speed) and math.isfinite(chute_cd_area) and chute_cd_area >= 0):
+                raise ConfigError(f"inputs wind_speed = {wind_speed!r} m/s, chute_cd_area = {chute_cd_area!r} m2: "
+                                  "need finite numbers, chute_cd_area >= 0")
+            self.inputs = Inputs(wind_speed, chute_cd_area)
+        if self.state.landed:
+            return
+        self.state, events = self.stepper.advance(self.state, t_end, self.inputs)
+        for e in events:
+            if e.kind.value == "apogee":
+                self.apogee_time = e.time_s
+            elif e.kind.value == "landing":
+                self.landing_time = e.time_s
+
+    def outputs(self) -> RocketOutputs:
+        o = self.stepper.outputs(self.state, self.inputs)
+        return RocketOutputs(o.x_m, o.altitude_m, o.vx_m_s, o.vy_m_s, o.speed_m_s, o.flight_angle_rad * _DEG,
+                             o.acceleration_m_s2, o.mass_kg, o.thrust_n, o.cd, o.mach, o.dynamic_pressure_pa,
+                             o.stage, int(o.phase), self.state.landed, self.state.max_altitude_m,
+                             self.apogee_time, self.landing_time)
+
+    def get_state(self):
+        return (self.state, self.inputs, self.apogee_time, self.landing_time)
+
+    def set_state(self, saved) -> None:
+        self.state, self.inputs, self.apogee_time, self.landing_time = saved
+
+    @staticmethod
+    def state_to_bytes(saved) -> bytes:
+        return pickle.dumps(saved)
+
+    @staticmethod
+    def state_from_bytes(data: bytes):
+        return pickle.loads(data)
+
+
+class RecoveryModel:
+    """The Recovery FMU's model instance (see rocketfmu.recovery)."""
+
+    def __init__(self, settings: RecoverySettings):
+        self.settings = settings.validated()
+        self.reset()
+
+    def reset(self) -> None:
+        self.state = RecoveryState()
+
+    def do_step(self, current_time: float, altitude: float, vertical_velocity: float) -> None:
+        """Take the inputs at the step's start (current_time, s) and decide what is open from
+        then on: the deployment is stamped with current_time."""
+        self.state = update(self.settings, self.state, current_time, altitude, vertical_velocity)
+
+    @property
+    def cd_area(self) -> float:
+        return deployed_cd_area(self.settings, self.state)
+
+    def get_state(self):
+        return self.state
+
+    def set_state(self, saved) -> None:
+        self.state = saved
+
+
+__all__ = ["RocketParameters", "RocketModel", "RocketOutputs", "RecoveryModel", "build_rocket", "Phase"]

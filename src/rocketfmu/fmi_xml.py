@@ -1,0 +1,56 @@
+"""modelDescription.xml finishing for the pythonfmu slaves (standard library only).
+
+pythonfmu 0.7 writes no units, no initial="exact" on outputs and "continuous" variability
+on Integer/Boolean outputs, which fmpy's validation rejects.  The slaves call
+:func:`finish` from their ``to_xml`` to add UnitDefinitions, unit attributes, output
+initial/variability and a DefaultExperiment.
+"""
+
+from __future__ import annotations
+
+from xml.etree.ElementTree import Element, SubElement
+
+# SI base-unit exponents of each unit used (FMI 2.0 BaseUnit attributes).
+UNITS = {
+    "m": {"m": "1"},
+    "m/s": {"m": "1", "s": "-1"},
+    "m/s2": {"m": "1", "s": "-2"},
+    "kg": {"kg": "1"},
+    "N": {"kg": "1", "m": "1", "s": "-2"},
+    "Pa": {"kg": "1", "m": "-1", "s": "-2"},
+    "s": {"s": "1"},
+    "m2": {"m": "2"},
+    "deg": {"rad": "1", "factor": "0.017453292519943295"},
+}
+
+
+def finish(root: Element, units: dict[str, str], stop_time: float | None = None,
+           step_size: float | None = None) -> Element:
+    """Add units (name -> unit of each Real), UnitDefinitions and output attributes, in place."""
+    used = sorted({u for u in units.values()})
+    defs = Element("UnitDefinitions")
+    for u in used:
+        unit = SubElement(defs, "Unit", name=u)
+        SubElement(unit, "BaseUnit", UNITS[u])
+    # FMI 2.0 order: ... LogCategories, DefaultExperiment, VendorAnnotations, ModelVariables.
+    # UnitDefinitions come right after the model-type element (CoSimulation).
+    children = list(root)
+    cs_index = next(i for i, c in enumerate(children) if c.tag == "CoSimulation")
+    root.insert(cs_index + 1, defs)
+    for var in root.iter("ScalarVariable"):
+        name = var.get("name")
+        real = var.find("Real")
+        if real is not None and name in units:
+            real.set("unit", units[name])
+        if var.get("causality") == "output":
+            var.set("initial", "exact")
+            if real is None:
+                var.set("variability", "discrete")
+    if stop_time is not None and root.find("DefaultExperiment") is None:
+        attrs = {"startTime": "0.0", "stopTime": repr(float(stop_time))}
+        if step_size is not None:
+            attrs["stepSize"] = repr(float(step_size))
+        children = list(root)
+        idx = next(i for i, c in enumerate(children) if c.tag == "ModelVariables")
+        root.insert(idx, Element("DefaultExperiment", attrs))
+    return root

@@ -1,0 +1,118 @@
+"""Parachute recovery logic: drogue after apogee, main below an altitude (standard library only).
+
+The logic sees only altitude and vertical velocity samples, as the Recovery FMU does: it
+knows nothing of the rocket's internals.  One implementation serves the Recovery FMU and
+the in-process coupled flight (:class:`RecoveryController` for ``simulate``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from .core.errors import ConfigError
+from .core.stepper import EventKind, Inputs
+
+
+@dataclass(frozen=True)
+class RecoverySettings:
+    """Drag areas Cd*A (m^2), delays (s) and the main's deployment altitude (m AGL).
+
+    A zero drag area means no such parachute.  The drogue opens drogue_delay_s after apogee;
+    the main opens main_delay_s after the rocket descends through main_altitude_m.
+    """
+
+    drogue_cd_area_m2: float = 0.0
+    drogue_delay_s: float = 0.0
+    main_cd_area_m2: float = 0.0
+    main_altitude_m: float = 0.0
+    main_delay_s: float = 0.0
+
+    def problems(self) -> list[str]:
+        out = []
+        for name, value in self.__dict__.items():
+            if not (isinstance(value, (int, float)) and value >= 0.0 and value == value and value != float("inf")):
+                out.append(f"{name} = {value!r} must be a finite number >= 0")
+        return out
+
+    def validated(self) -> "RecoverySettings":
+        p = self.problems()
+        if p:
+            raise ConfigError(p, "recovery")
+        return self
+
+
+class RecoveryState(NamedTuple):
+    """What the logic has seen: times in s (None until they happen).  A NamedTuple: one is
+    made per sample, and _replace is cheap."""
+
+    t_prev: float | None = None
+    vy_prev: float | None = None
+    apogee_time_s: float | None = None
+    main_trigger_time_s: float | None = None
+    drogue_time_s: float | None = None
+    main_time_s: float | None = None
+
+
+def update(settings: RecoverySettings, state: RecoveryState, t: float, altitude_m: float,
+           vertical_velocity_m_s: float) -> RecoveryState:
+    """Advance the logic with one sample at time t (s).
+
+    Apogee is where the vertical velocity changes sign from + to -, placed between the two
+    samples by linear interpolation.  Each deployment happens at the first sample at or after
+    its due time, and is stamped with that sample's time.
+    """
+    s = state
+    vy = vertical_velocity_m_s
+    if s.apogee_time_s is None and s.vy_prev is not None and s.vy_prev > 0.0 >= vy:
+        frac = s.vy_prev / (s.vy_prev - vy) if s.vy_prev != vy else 1.0
+        s = s._replace(apogee_time_s=s.t_prev + frac * (t - s.t_prev))
+    if s.apogee_time_s is not None:
+        if (s.drogue_time_s is None and settings.drogue_cd_area_m2 > 0.0
+                and t >= s.apogee_time_s + settings.drogue_delay_s - 1e-12):
+            s = s._replace(drogue_time_s=t)
+        if s.main_trigger_time_s is None and altitude_m < settings.main_altitude_m:
+            s = s._replace(main_trigger_time_s=t)
+        if (s.main_time_s is None and settings.main_cd_area_m2 > 0.0 and s.main_trigger_time_s is not None
+                and t >= s.main_trigger_time_s + settings.main_delay_s - 1e-12):
+            s = s._replace(main_time_s=t)
+    return s._replace(t_prev=t, vy_prev=vy)
+
+
+def deployed_cd_area(settings: RecoverySettings, state: RecoveryState) -> float:
+    """Total drag area of the open parachutes, m^2 (the drogue stays open under the main)."""
+    area = 0.0
+    if state.drogue_time_s is not None:
+        area += settings.drogue_cd_area_m2
+    if state.main_time_s is not None:
+        area += settings.main_cd_area_m2
+    return area
+
+
+class RecoveryController:
+    """Recovery logic for ``simulate(..., controller=...)``: the in-process coupled flight.
+
+    It uses the stepper's exactly located apogee event (the FMU version sees samples only)
+    and asks the stepper to end a step at each due deployment time.
+    """
+
+    def __init__(self, settings: RecoverySettings, wind_speed_m_s: float = 0.0):
+        self.settings = settings.validated()
+        self.state = RecoveryState()
+        self.wind_speed_m_s = wind_speed_m_s
+
+    def next_time(self) -> float | None:
+        """The next time (s) a step should end on: a pending deployment."""
+        s, st = self.settings, self.state
+        if s.drogue_cd_area_m2 > 0 and st.apogee_time_s is not None and st.drogue_time_s is None:
+            return st.apogee_time_s + s.drogue_delay_s
+        if s.main_cd_area_m2 > 0 and st.main_trigger_time_s is not None and st.main_time_s is None:
+            return st.main_trigger_time_s + s.main_delay_s
+        return None
+
+    def __call__(self, outputs, events) -> Inputs:
+        for e in events:
+            if e.kind is EventKind.APOGEE and self.state.apogee_time_s is None:
+                self.state = self.state._replace(apogee_time_s=e.time_s, vy_prev=0.0, t_prev=e.time_s)
+        self.state = update(self.settings, self.state, outputs.t, outputs.altitude_m, outputs.vy_m_s)
+        return Inputs(self.wind_speed_m_s, deployed_cd_area(self.settings, self.state))

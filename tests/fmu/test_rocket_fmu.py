@@ -1,0 +1,180 @@
+"""RocketFMU: FMI 2.0 validity, equality with the library, parameters, errors, reset, state."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from rocketfmu import build_model, load_preset
+from rocketfmu.cosim import FmuError, FmuInstance
+from rocketfmu.rocket import preset_path
+from rocketfmu.simulate import Settings, simulate
+
+OUTPUTS = ["x", "altitude", "vx", "vy", "speed", "mass", "thrust", "cd", "mach", "dynamic_pressure",
+           "acceleration", "flight_angle", "apogee"]
+
+
+def test_validates(rocket_fmu, recovery_fmu):
+    assert validate_fmu(str(rocket_fmu)) == []
+    assert validate_fmu(str(recovery_fmu)) == []
+
+
+def test_model_description_contract(rocket_fmu):
+    md = read_model_description(str(rocket_fmu))
+    v = {x.name: x for x in md.modelVariables}
+    for name in ("preset", "rocket_file", "frame", "method", "dt", "launch_angle", "rail_length", "site_elevation",
+                 "deflection", "thrust_scale", "cd_scale", "cd_constant", "dry_mass_scale"):
+        assert v[name].causality == "parameter", name
+    for name in ("wind_speed", "chute_cd_area"):
+        assert v[name].causality == "input"
+    for name in OUTPUTS + ["stage", "phase", "landed"]:
+        assert v[name].causality == "output" and v[name].initial == "exact", name
+    assert v["stage"].type == "Integer" and v["stage"].variability == "discrete"
+    assert v["landed"].type == "Boolean"
+    assert v["frame"].type == "Integer" and "1 = xy" in v["frame"].description
+    units = {"altitude": "m", "vx": "m/s", "acceleration": "m/s2", "mass": "kg", "thrust": "N",
+             "dynamic_pressure": "Pa", "flight_angle": "deg", "dt": "s", "chute_cd_area": "m2"}
+    for name, unit in units.items():
+        assert v[name].unit == unit, name
+    assert {u.name for u in md.unitDefinitions} >= set(units.values())
+    assert md.coSimulation.canGetAndSetFMUstate
+    assert md.defaultExperiment is not None
+
+
+def test_simulate_fmu_default_settings_lands(rocket_fmu):
+    r = simulate_fmu(str(rocket_fmu))  # default experiment: 120 s, step 0.05 s
+    assert r["landed"][-1]
+    assert r["altitude"].min() >= 0.0
+    # apogee is the running maximum over internal steps; the samples are every 0.05 s
+    assert r["altitude"].max() <= r["apogee"][-1] <= r["altitude"].max() * 1.001
+
+
+@pytest.mark.parametrize("method_code, method", [(1, "euler"), (2, "rk4")])
+@pytest.mark.parametrize("frame_code, frame", [(1, "xy"), (2, "pp")])
+def test_equals_library_run(rocket_fmu, method_code, method, frame_code, frame):
+    # Communication step = dt: the FMU's internal steps are the library's, point for point.
+    dt = 0.01
+    r = simulate_fmu(str(rocket_fmu), stop_time=30.0, output_interval=dt,
+                     start_values={"frame": frame_code, "method": method_code, "dt": dt}, output=OUTPUTS)
+    lib = simulate(build_model(load_preset("enterprise")), Settings(frame=frame, method=method, dt_s=dt))
+    # the library's last sample at each communication time (post-event side, as the FMU reports)
+    idx = np.searchsorted(lib.t, r["time"], side="right") - 1
+    assert np.allclose(lib.t[idx], r["time"], atol=1e-9)
+    lib_vals = {"x": lib.x, "altitude": lib.altitude, "vx": lib.vx, "vy": lib.vy, "speed": lib.speed,
+                "mass": lib.mass, "thrust": lib.thrust, "cd": lib.cd, "mach": lib.mach,
+                "dynamic_pressure": lib.dynamic_pressure, "acceleration": lib.acceleration,
+                "flight_angle": np.degrees(lib.flight_angle)}
+    for name, arr in lib_vals.items():
+        np.testing.assert_allclose(r[name], arr[idx], rtol=1e-9, atol=1e-9, err_msg=name)
+
+
+def apogee_with(rocket_fmu, **start):
+    r = simulate_fmu(str(rocket_fmu), stop_time=200.0, output_interval=0.05,
+                     start_values={"method": 3, "dt": 0.05, **start}, output=["apogee", "x", "landed", "mass"])
+    assert r["landed"][-1]
+    return r["apogee"][-1], r["x"][-1], r["mass"][0]
+
+
+def test_every_parameter_has_an_effect(rocket_fmu, tmp_path):
+    base_apogee, base_x, base_mass = apogee_with(rocket_fmu)
+    assert apogee_with(rocket_fmu, cd_scale=1.5)[0] < base_apogee
+    assert apogee_with(rocket_fmu, thrust_scale=1.2)[0] > base_apogee
+    heavy = apogee_with(rocket_fmu, dry_mass_scale=1.3)
+    assert heavy[0] < base_apogee and heavy[2] == pytest.approx(2.441 * 1.3 + 1.4)
+    assert apogee_with(rocket_fmu, cd_constant=1.2)[0] < base_apogee
+    assert apogee_with(rocket_fmu, launch_angle=60.0)[1] > base_x
+    assert apogee_with(rocket_fmu, site_elevation=3000.0)[0] > base_apogee
+    assert apogee_with(rocket_fmu, rail_length=0.5)[1] != pytest.approx(base_x, rel=1e-6)
+    assert apogee_with(rocket_fmu, frame=1)[0] == pytest.approx(base_apogee, rel=1e-3)
+    assert apogee_with(rocket_fmu, preset="irec")[0] > base_apogee
+    intro = apogee_with(rocket_fmu, preset="intro")
+    assert apogee_with(rocket_fmu, preset="intro", deflection=True)[1] > intro[1]  # flatter launch, farther
+    f = tmp_path / "heavy.toml"
+    f.write_text(preset_path("enterprise").read_text().replace("2.441", "3.5"))
+    assert apogee_with(rocket_fmu, rocket_file=str(f))[0] < base_apogee
+
+
+BAD_INIT = """
+import json, sys
+from rocketfmu.cosim import FmuError, FmuInstance
+fmu = FmuInstance(sys.argv[1], "bad")
+try:
+    fmu.initialize(0.0, json.loads(sys.argv[2]))
+    print(json.dumps({"error": None, "logs": fmu.logs}))
+except FmuError as exc:
+    print(json.dumps({"error": str(exc), "logs": fmu.logs}))
+"""
+
+
+@pytest.mark.parametrize("params, words", [
+    ({"preset": "nope"}, ["preset", "'nope'", "enterprise"]),
+    ({"frame": 7}, ["frame = 7", "1 = xy, 2 = pp"]),
+    ({"rocket_file": "/no/such/rocket.toml"}, ["rocket_file", "/no/such/rocket.toml"]),
+    ({"thrust_scale": -1.0}, ["thrust_scale = -1.0", ">= 0"]),
+    ({"method": 0, "cd_scale": -2.0}, ["method = 0", "cd_scale = -2.0"]),
+])
+def test_bad_parameters_fail_initialization(rocket_fmu, params, words):
+    # In a fresh process: pythonfmu 0.7 turns the Python exception into fmi2Fatal, after which
+    # the instance (and, in practice, its process) should not be used again.
+    r = subprocess.run([sys.executable, "-c", BAD_INIT, str(rocket_fmu), json.dumps(params)],
+                       capture_output=True, text=True, timeout=120)
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["error"] is not None, out
+    assert any(m.startswith("error:") for m in out["logs"])
+    logged = " ".join(out["logs"])
+    for w in words:
+        assert w in logged and w in out["error"], w
+
+
+def outputs(fmu):
+    return fmu.fmu.getReal([fmu.vr(n) for n in OUTPUTS])
+
+
+def stepped(fmu, t0, t1, h=0.05):
+    t = t0
+    while t < t1 - 1e-12:
+        fmu.fmu.doStep(t, h)
+        t += h
+    return outputs(fmu)
+
+
+def test_reset_two_instances_and_state_round_trip(rocket_fmu):
+    a, b = FmuInstance(rocket_fmu, "a"), FmuInstance(rocket_fmu, "b")
+    try:
+        a.initialize(0.0, {"launch_angle": 70.0})
+        b.initialize(0.0, {"preset": "irec"})
+        fresh_b = outputs(b)
+        at5 = stepped(a, 0.0, 5.0)
+        assert outputs(b) == fresh_b  # b untouched by a's steps
+        saved = a.fmu.getFMUstate()
+        at10 = stepped(a, 5.0, 10.0)
+        a.fmu.setFMUstate(saved)
+        assert outputs(a) == at5
+        assert stepped(a, 5.0, 10.0) == at10  # same outputs again, integrator internals included
+        blob = a.fmu.serializeFMUstate(saved)
+        a.fmu.freeFMUstate(saved)
+        restored = a.fmu.deSerializeFMUstate(blob)
+        a.fmu.setFMUstate(restored)
+        assert stepped(a, 5.0, 10.0) == at10
+        # reset: back to the state after instantiation (parameters to their defaults)
+        a.fmu.reset()
+        a.initialize(0.0, {"launch_angle": 70.0})
+        assert stepped(a, 0.0, 5.0) == at5
+    finally:
+        a.close()
+        b.close()
+
+
+def test_frozen_after_landing(rocket_fmu):
+    r = simulate_fmu(str(rocket_fmu), stop_time=300.0, output_interval=0.5, start_values={"method": 3, "dt": 0.5},
+                     output=["altitude", "x", "landed", "phase", "landing_time"])
+    landed = r["landed"]
+    assert landed[-1] and landed.sum() > 100  # a long tail of steps after landing, no error
+    i = int(np.argmax(landed))
+    assert np.all(r["altitude"][i:] == 0.0) and np.all(r["x"][i:] == r["x"][i])
+    assert np.all(r["phase"][i:] == 5)
+    assert r["landing_time"][-1] == pytest.approx(62.69, abs=0.05)
