@@ -9,7 +9,7 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmi import RecoveryModel
-from rocketfmu.fmi_xml import finish
+from rocketfmu.fmi_xml import finish, read_values, state_from_bytes, state_to_bytes
 from rocketfmu.recovery import RecoverySettings
 
 PARAMETERS = [
@@ -63,35 +63,11 @@ class Recovery(Fmi2Slave):
         v = getattr(self._model.state, field)
         return -1.0 if v is None else v
 
-    def _getters(self, kind):
-        # One dict lookup per variable: hosts read outputs every communication step, and the
-        # base class checks every variable's type on every call.
-        cache = self.__dict__.setdefault("_getter_cache", {})
-        getters = cache.get(kind)
-        if getters is None:
-            getters = cache[kind] = {vr: v.getter for vr, v in self.vars.items() if type(v) is kind}
-        return getters
-
     def get_real(self, vrs):
-        g = self._getters(Real)
-        try:
-            return [g[vr]() for vr in vrs]
-        except KeyError:
-            return super().get_real(vrs)  # raises the base class's TypeError for a non-Real
+        return read_values(self, Real, vrs, float, super().get_real)
 
     def get_boolean(self, vrs):
-        g = self._getters(Boolean)
-        try:
-            return [bool(g[vr]()) for vr in vrs]
-        except KeyError:
-            return super().get_boolean(vrs)
-
-    def get_integer(self, vrs):
-        g = self._getters(Integer)
-        try:
-            return [int(g[vr]()) for vr in vrs]
-        except KeyError:
-            return super().get_integer(vrs)
+        return read_values(self, Boolean, vrs, bool, super().get_boolean)
 
     def to_xml(self, model_options=dict()):
         units = {n: u for n, u, _, _ in PARAMETERS} | {n: u for n, u, _ in INPUTS}
@@ -121,10 +97,8 @@ class Recovery(Fmi2Slave):
 
     @staticmethod
     def _fmu_state_to_bytes(state):
-        import pickle
-        return pickle.dumps(state)
+        return state_to_bytes(state)
 
     @staticmethod
     def _fmu_state_from_bytes(data):
-        import pickle
-        return pickle.loads(data)
+        return state_from_bytes(data)

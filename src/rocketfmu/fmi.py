@@ -8,7 +8,6 @@ snake_case; the FMI variable names are the same strings.
 from __future__ import annotations
 
 import math
-import pickle
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NamedTuple
@@ -188,14 +187,6 @@ class RocketModel:
 
     def set_state(self, saved) -> None:
         self.state, self.inputs, self.apogee_time, self.landing_time = saved
-
-    @staticmethod
-    def state_to_bytes(saved) -> bytes:
-        return pickle.dumps(saved)
-
-    @staticmethod
-    def state_from_bytes(data: bytes):
-        return pickle.loads(data)
 
 
 class RecoveryModel:

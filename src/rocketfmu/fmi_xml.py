@@ -1,4 +1,4 @@
-"""modelDescription.xml finishing for the pythonfmu slaves (standard library only).
+"""Helpers of the pythonfmu slaves: modelDescription finishing, fast getters (standard library only).
 
 pythonfmu 0.7 writes no units, no initial="exact" on outputs and "continuous" variability
 on Integer/Boolean outputs, which fmpy's validation rejects.  The slaves call
@@ -54,3 +54,29 @@ def finish(root: Element, units: dict[str, str], stop_time: float | None = None,
         idx = next(i for i, c in enumerate(children) if c.tag == "ModelVariables")
         root.insert(idx, Element("DefaultExperiment", attrs))
     return root
+
+
+def read_values(slave, kind, vrs, cast, fallback):
+    """Values of the variables vrs, all of pythonfmu class ``kind``, through a cached
+    {value reference: getter} map: hosts read outputs every communication step and the base
+    class checks every variable's type on every call.  ``fallback(vrs)`` (the base method)
+    answers, with its error, when a reference is not of that kind."""
+    cache = slave.__dict__.setdefault("_getter_cache", {})
+    getters = cache.get(kind)
+    if getters is None:
+        getters = cache[kind] = {vr: v.getter for vr, v in slave.vars.items() if type(v) is kind}
+    try:
+        return [cast(getters[vr]()) for vr in vrs]
+    except KeyError:
+        return fallback(vrs)
+
+
+def state_to_bytes(state) -> bytes:
+    """FMU state serialization (pickle: the state holds the model's immutable records)."""
+    import pickle
+    return pickle.dumps(state)
+
+
+def state_from_bytes(data: bytes):
+    import pickle
+    return pickle.loads(data)
