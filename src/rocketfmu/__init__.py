@@ -31,8 +31,14 @@ def __getattr__(name):
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'rocketfmu' has no attribute {name!r}")
-    value = getattr(import_module(f".{module}", __name__), name)
+    mod = import_module(f".{module}", __name__)
+    value = getattr(mod, name)
     globals()[name] = value
+    # Importing rocketfmu.simulate binds the package attribute 'simulate' to the module; the
+    # exported name is the function of that module.
+    leaf = module.rsplit(".", 1)[-1]
+    if leaf in _EXPORTS and _EXPORTS[leaf] == module:
+        globals()[leaf] = getattr(mod, leaf)
     return value
 
 

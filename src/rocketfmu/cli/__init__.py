@@ -18,6 +18,7 @@ SUBCOMMANDS = {
     "presets": "presets",
     "fmu": "fmu",
     "cosim": "cosim",
+    "log": "log",
 }
 
 EXIT_USAGE = 2
@@ -50,6 +51,10 @@ def main(argv: list[str] | None = None) -> int:
     except RocketfmuError as exc:
         print(f"rocketfmu: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:  # output piped into 'head' and closed: not an error
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except OSError as exc:  # an output path that cannot be written, a file that vanished
         name = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
         print(f"rocketfmu: error:{name} {exc.strerror or exc}", file=sys.stderr)

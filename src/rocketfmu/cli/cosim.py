@@ -28,6 +28,7 @@ def add_parser(sub) -> None:
     p.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR,
                    help=f"where the FMUs are (built there if missing; default {DEFAULT_FMU_DIR})")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    p.add_argument("--out", type=Path, metavar="FILE.mcap", help="write the coupled run as MCAP")
     p.set_defaults(func=run)
 
 
@@ -43,6 +44,10 @@ def run(args) -> int:
     result = run_coupled(rocket_fmu, recovery_fmu, params, recovery, step_s=args.step,
                          wind_speed_m_s=args.wind_speed)
     s = result.summary
+    if args.out:
+        from ..telemetry import write_coupled
+        write_coupled(result, args.out, config={"rocket": cfg.name, "recovery": recovery.__dict__,
+                                                "wind_speed_m_s": args.wind_speed})
     if args.json:
         print(json.dumps({"rocket": cfg.name, **s.as_dict(), "step_s": args.step, "wind_speed_m_s": args.wind_speed,
                           **{f"recovery_{k}": v for k, v in recovery.__dict__.items()}}))
@@ -53,4 +58,6 @@ def run(args) -> int:
         print(f"  {label:8s} {'-' if value is None else f'{value:.3f} s'}")
     if s.landing_time_s is not None:
         print(f"  landing  {s.landing_distance_m:10.2f} m downrange at {s.landing_speed_m_s:.2f} m/s")
+    if args.out:
+        print(f"  mcap: {args.out}")
     return 0

@@ -18,6 +18,7 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print exactly one JSON object")
     p.add_argument("--csv", type=Path, metavar="FILE", help="write the time series (units in the header)")
     p.add_argument("--plot", type=Path, metavar="FILE.png", help="write trajectory/altitude/speed/acceleration plots")
+    p.add_argument("--out", type=Path, metavar="RUN.mcap", help="write the run as MCAP (/sim/state, /sim/events)")
     p.set_defaults(func=run)
 
 
@@ -30,6 +31,32 @@ def summary_dict(cfg, result) -> dict:
     return d
 
 
+def run_config(cfg) -> dict:
+    """The rocket configuration as plain data, for the MCAP metadata."""
+    import dataclasses
+
+    def plain(v):
+        if dataclasses.is_dataclass(v):
+            return {k: plain(x) for k, x in dataclasses.asdict(v).items()}
+        if isinstance(v, (list, tuple)):
+            return [plain(x) for x in v]
+        if isinstance(v, dict):
+            return {k: plain(x) for k, x in v.items()}
+        return str(v) if isinstance(v, Path) else v
+    return {"rocket": plain(cfg)}
+
+
+def run_attachments(cfg) -> dict:
+    """The rocket TOML and motor files of a configuration."""
+    out = {}
+    if cfg.path is not None and Path(cfg.path).is_file():
+        out[Path(cfg.path).name] = Path(cfg.path).read_bytes()
+    for st in cfg.stages:
+        if st.motor_file is not None and Path(st.motor_file).is_file():
+            out[Path(st.motor_file).name] = Path(st.motor_file).read_bytes()
+    return out
+
+
 def run(args) -> int:
     cfg, model, settings = resolve_flight(args)
     result = simulate(model, settings, name=cfg.name)
@@ -40,6 +67,10 @@ def run(args) -> int:
     if args.plot:
         from ..plots import plot_flight
         outputs.append(("plot", plot_flight(result, args.plot)))
+    if args.out:
+        from ..telemetry import write_simulation
+        outputs.append(("mcap", write_simulation(result, args.out, config=run_config(cfg),
+                                                 attachments=run_attachments(cfg))))
     s = result.summary
     if not s.lifted_off:
         print(f"rocketfmu: warning: {cfg.name} stays on the pad: its thrust never exceeds its weight along the rail",
