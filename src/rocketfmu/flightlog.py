@@ -105,6 +105,7 @@ class RawLog:
     metadata: dict = field(default_factory=dict)
     liftoff_time: float | None = None  # device time of liftoff, when the device says
     zero_ground: bool = True  # False: the device's altitude is AGL with its own pad calibration
+    liftoff_accel: tuple | None = None  # (t, m/s^2) at the accelerometer's own rate, for liftoff
     is_prediction: bool = False
     source_bytes: bytes = b""
 
@@ -118,24 +119,30 @@ def _first_sustained(mask: np.ndarray, n: int) -> int | None:
     return int(idx[0]) if len(idx) else None
 
 
-def detect_liftoff(t: np.ndarray, altitude: np.ndarray, acceleration: np.ndarray | None = None) -> float:
+def detect_liftoff(t: np.ndarray, altitude: np.ndarray, acceleration: np.ndarray | None = None,
+                   accel_t: np.ndarray | None = None) -> float:
     """Device time of liftoff (s).
 
-    With acceleration: the start of the first sustained (0.1 s) run above 2 g, walked back to
-    where it first rose above 0.5 g.  Otherwise from altitude: the first sustained run 10 m
+    With acceleration (on its own time base accel_t when given): the start of the first
+    sustained (0.1 s) run 2 g above the pad reading (an axial accelerometer at rest reads 1 g,
+    a gravity-compensated one 0), walked back to where it rose 0.5 g above the pad reading.  Otherwise from altitude: the first sustained run 10 m
     above the pad level (median of the first second), walked back to the last sample within
     the pad's noise (3 sigma, at least 1 m).
     """
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.05
     n = max(2, int(round(0.1 / dt)))
-    if acceleration is not None and np.isfinite(acceleration).sum() > n:
-        a = np.nan_to_num(acceleration, nan=0.0)
-        i = _first_sustained(a > 2 * G0, n)
-        if i is not None:
-            j = i
-            while j > 0 and a[j - 1] > 0.5 * G0:
-                j -= 1
-            return float(t[j])
+    if acceleration is not None:
+        ta = t if accel_t is None else np.asarray(accel_t, dtype=float)
+        a = np.nan_to_num(np.asarray(acceleration, dtype=float), nan=0.0)
+        na = max(2, int(round(0.1 / (float(np.median(np.diff(ta))) if len(ta) > 1 else dt))))
+        if len(a) > na:
+            pad_a = float(np.median(a[: max(3, min(len(a) // 20, int(round(0.2 / (ta[1] - ta[0] or dt)))))]))
+            i = _first_sustained(a > pad_a + 2 * G0, na)
+            if i is not None:
+                j = i
+                while j > 0 and a[j - 1] > pad_a + 0.5 * G0:
+                    j -= 1
+                return float(ta[j])
     a0 = altitude[np.isfinite(altitude)][0] if np.isfinite(altitude).any() else 0.0
     pad = altitude[(t <= t[0] + 1.0) & (np.abs(altitude - a0) < 1.0)]  # the first second, before any climb
     pad = pad[np.isfinite(pad)]
@@ -214,7 +221,12 @@ def finalize(raw: RawLog) -> FlightLog:
                             column="time")
     alt = np.asarray(raw.altitude, dtype=float)
     try:
-        t0 = raw.liftoff_time if raw.liftoff_time is not None else detect_liftoff(t, alt, raw.acceleration)
+        if raw.liftoff_time is not None:
+            t0 = raw.liftoff_time
+        elif raw.liftoff_accel is not None:
+            t0 = detect_liftoff(t, alt, raw.liftoff_accel[1], raw.liftoff_accel[0])
+        else:
+            t0 = detect_liftoff(t, alt, raw.acceleration)
     except ValueError as exc:
         raise DataFileError(raw.path, str(exc)) from None
     pre = (t < t0) & np.isfinite(alt)

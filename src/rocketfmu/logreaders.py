@@ -274,7 +274,8 @@ def read_raven(path: Path, text: str) -> RawLog:
     md = {"device": "Featherweight Raven", "format": "raven-fip",
           "original_units": "s, ft AGL, g", "channels": ", ".join(c.name for c in channels)}
     return RawLog(str(path), md["format"], t_alt, alt * FT, True, acceleration=acc_on_alt, channels=channels,
-                  text_channels=texts, metadata=md)
+                  text_channels=texts, metadata=md,
+                  liftoff_accel=None if accel is None else (t_acc, accel * G0))
 
 
 # ---------------------------------------------------------------- Missile Works RRC3

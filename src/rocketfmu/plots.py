@@ -48,3 +48,30 @@ def plot_flight(result: SimulationResult, path: str | Path) -> Path:
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     return Path(path)
+
+
+def plot_comparison(tracks, path: str | Path) -> Path:
+    """PNG: altitude and vertical velocity against time from liftoff for each track, events marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_h, ax_v) = plt.subplots(2, 1, figsize=(10, 7), sharex=True, constrained_layout=True)
+    for tr in tracks:
+        style = "-" if tr.kind == "predicted" else "."
+        kw = {"ms": 2} if tr.kind == "recorded" else {"lw": 1.4}
+        ax_h.plot(tr.t, tr.altitude, style, label=f"{tr.label} ({tr.kind})", **kw)
+        ax_v.plot(tr.t, tr.vertical_velocity, style, **kw)
+        for t_e, name in tr.events:
+            if name in ("apogee", "burnout", "drogue", "main", "landing"):
+                ax_h.axvline(t_e, lw=0.6, ls="--", color="gray")
+    ax_h.set(ylabel="altitude AGL (m)", title="predicted vs recorded")
+    ax_v.set(xlabel="time from liftoff (s)", ylabel="vertical velocity (m/s)")
+    for ax in (ax_h, ax_v):
+        ax.grid(alpha=0.3)
+    ax_h.legend(fontsize=8)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    return Path(path)

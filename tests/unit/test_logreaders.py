@@ -22,11 +22,13 @@ CASES = [
     ("samples/ISSUIUC_20221029_SL100_datacap.csv", "stratologger-datacap", 1320, 2459 * FT, 11.95, 0.15, False),
     # 0.15 s: last sample at pad level (1 ft) before the climb (2, 5, 9 ft ...)
     ("samples/ISSUIUC_20231118_SLCF_export1.txt", "stratologger-txt", 1600, 1530 * FT, 9.80, 0.45, True),
-    ("ndrt_2020/ndrt_2020_flight_data.csv", "raven-fip", 1819, 4331.88 * FT, 17.095, 0.04375, True),
-    # Raven: liftoff from the axial accelerometer (>2 g sustained, walked back to 0.5 g)
+    ("ndrt_2020/ndrt_2020_flight_data.csv", "raven-fip", 1819, 4331.88 * FT, 17.095, 0.1375, True),
+    # Raven: liftoff from the 400 Hz axial accelerometer: it reads 0.87 g on the pad, 1.74 g at 0.12 s,
+    # 4.32 g at 0.145 s; the first sample 0.5 g above the pad reading is at 0.1375 s
     ("bella_lui_2020/bella_lui_flight_data_filtered.csv", "bella-lui-filtered", 768, 458.971, 10.53, 0.0, False),
     ("psas_launch10_2013/PSAS_Launch_2013-06-30_interpertated_data.csv", "arts2-csv", 16385, 15484.9 * FT, 33.2,
-     0.14, False),
+     0.16, False),  # ARTS2 Acc (g): median of the first 0.2 s is 0.5 g; 3.77 g at 0.16 s is the first reading
+    # 0.5 g above that (0.63 g at 0.14 s is not)
     ("psas_launch10_2013/launch-output_sim.csv", "openrocket-csv", 1076, 3992.2, 27.682, 0.05, False),
     # OpenRocket: '# Event LIFTOFF occurred at t=0.05 seconds'
 ]

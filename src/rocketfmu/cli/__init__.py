@@ -19,6 +19,10 @@ SUBCOMMANDS = {
     "fmu": "fmu",
     "cosim": "cosim",
     "log": "log",
+    "compare": "compare",
+    "view": "compare",
+    "validate": "validate",
+    "calibrate": "calibrate",
 }
 
 EXIT_USAGE = 2
@@ -39,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"rocketfmu {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for name, module in SUBCOMMANDS.items():
+    for module in dict.fromkeys(SUBCOMMANDS.values()):  # compare.py defines compare and view
         importlib.import_module(f"{__name__}.{module}").add_parser(sub)
     return parser
 

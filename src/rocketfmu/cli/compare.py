@@ -1,0 +1,93 @@
+"""``rocketfmu compare`` and ``rocketfmu view``: predicted vs recorded, in numbers and in Rerun."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from ..compare import compare_tracks, load_side
+
+
+def add_viewer_options(p) -> None:
+    p.add_argument("--rrd", type=Path, metavar="OUT.rrd", help="save the Rerun recording (with its blueprint)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--spawn", action="store_true", help="open the native Rerun viewer")
+    g.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1 (Ctrl-C stops)")
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("compare", help="a prediction against a recorded flight",
+                       description="Compare PREDICTED (an MCAP file, a rocket .toml or preset to simulate, or a log) "
+                                   "with RECORDED (an MCAP file or a raw log), aligned at liftoff.")
+    p.add_argument("predicted")
+    p.add_argument("recorded")
+    p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    p.add_argument("--plot", type=Path, metavar="OUT.png", help="write a PNG of both flights")
+    add_viewer_options(p)
+    p.set_defaults(func=run)
+    v = sub.add_parser("view", help="replay MCAP files in Rerun", description="Play back MCAP files of ours "
+                                                                              "(recorded or simulated) in Rerun.")
+    v.add_argument("files", nargs="+", type=Path)
+    add_viewer_options(v)
+    v.set_defaults(func=run_view)
+
+
+def show(tracks, pairs, args) -> list[str]:
+    from ..rerun_view import open_viewer, write_rrd
+
+    lines = []
+    if args.rrd:
+        lines.append(f"rrd: {write_rrd(tracks, pairs, args.rrd)}")
+    if args.spawn:
+        open_viewer(tracks, pairs, "spawn")
+    if args.web:
+        url = open_viewer(tracks, pairs, "web")
+        print(f"web viewer: http://127.0.0.1:9090/?url={url}  (Ctrl-C to stop)", flush=True)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            print("stopped", file=sys.stderr)
+    return lines
+
+
+def run(args) -> int:
+    pred = load_side(args.predicted, "predicted")
+    rec = load_side(args.recorded, "recorded")
+    m = compare_tracks(pred, rec)
+    extra = show([pred, rec], [(pred.label, m)], args)
+    if args.plot:
+        from ..plots import plot_comparison
+        extra.append(f"plot: {plot_comparison([pred, rec], args.plot)}")
+    if args.json:
+        print(json.dumps({"predicted": pred.label, "recorded": rec.label, **m.as_dict()}))
+        return 0
+    print(f"{pred.label} vs {rec.label}:")
+    print(f"  apogee           {m.predicted_apogee_m:9.1f} m predicted, {m.recorded_apogee_m:9.1f} m recorded: "
+          f"{m.apogee_error_m:+.1f} m ({m.apogee_error_pct:+.2f} %)")
+    print(f"  apogee time      {m.apogee_time_error_s:+.2f} s")
+    print(f"  max speed        {m.max_speed_error_pct:+.2f} %")
+    print(f"  ascent altitude  RMSE {m.altitude_rmse_m:.1f} m, max |error| {m.altitude_max_abs_error_m:.1f} m "
+          f"({m.ascent_samples} samples)")
+    if m.landing_time_error_s is not None:
+        print(f"  landing time     {m.landing_time_error_s:+.2f} s")
+    for line in extra:
+        print("  " + line)
+    return 0
+
+
+def run_view(args) -> int:
+    tracks = [load_side(str(f), "recorded") for f in args.files]
+    pairs = []
+    recorded = [t for t in tracks if t.kind == "recorded"]
+    if recorded:
+        pairs = [(t.label, compare_tracks(t, recorded[0])) for t in tracks if t.kind == "predicted"]
+    lines = show(tracks, pairs, args)
+    for line in lines:
+        print(line)
+    if not (args.rrd or args.spawn or args.web):
+        print("nothing to do: give --rrd OUT.rrd, --spawn or --web", file=sys.stderr)
+        return 2
+    return 0

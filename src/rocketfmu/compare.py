@@ -1,0 +1,164 @@
+"""Predicted against recorded: the two sides as Tracks, aligned at liftoff, and the metrics.
+
+A side is an MCAP file of ours (recorded or simulated), a rocket file or preset to simulate on
+the spot (with its parachutes when it has recovery settings), or a raw log.  Metrics compare
+the prediction interpolated onto the recorded time base over the ascent.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .core.errors import ConfigError, DataFileError, RocketfmuError
+
+
+@dataclass(frozen=True)
+class Track:
+    """One flight on a time axis from liftoff (s), SI: altitude m AGL, vertical velocity m/s,
+    acceleration m/s^2 and range m where known (None otherwise)."""
+
+    label: str
+    kind: str  # "predicted" or "recorded"
+    t: np.ndarray
+    altitude: np.ndarray
+    vertical_velocity: np.ndarray
+    acceleration: np.ndarray | None = None
+    x: np.ndarray | None = None
+    events: tuple = ()  # (time_s, name)
+    landing_time_s: float | None = None
+    landing_distance_m: float | None = None
+
+    @property
+    def apogee_index(self) -> int:
+        return int(np.nanargmax(self.altitude))
+
+    @property
+    def apogee_m(self) -> float:
+        return float(self.altitude[self.apogee_index])
+
+    @property
+    def apogee_time_s(self) -> float:
+        return float(self.t[self.apogee_index])
+
+
+def track_from_log(log, label: str | None = None, kind: str | None = None) -> Track:
+    land = log.event("landing")
+    return Track(label or log.source_name or "recorded", kind or ("predicted" if log.is_prediction else "recorded"),
+                 np.asarray(log.t, float), np.asarray(log.altitude, float), np.asarray(log.vertical_velocity, float),
+                 None if log.acceleration is None else np.asarray(log.acceleration, float), None,
+                 tuple((e.time_s, e.name) for e in log.events), land.time_s if land else None, None)
+
+
+def track_from_simulation(result, label: str | None = None) -> Track:
+    """A SimulationResult: time from ignition; shifted so that t = 0 is liftoff, like logs."""
+    lift = result.event("liftoff")
+    t0 = lift.time_s if lift is not None else 0.0
+    land = result.event("landing")
+    return Track(label or result.name or "simulation", "predicted", result.t - t0, result.altitude, result.vy,
+                 result.acceleration, result.x, tuple((e.time_s - t0, e.kind.value) for e in result.events),
+                 land.time_s - t0 if land else None, land.x_m if land else None)
+
+
+def track_from_sim_series(series: dict, events: list, label: str) -> Track:
+    lift = next((e["t_s"] for e in events if e["name"] == "liftoff"), 0.0)
+    land = next((e for e in events if e["name"] == "landing"), None)
+    acc = series.get("acceleration_m_s2")
+    return Track(label, "predicted", series["t_s"] - lift, series["altitude_m"], series["vy_m_s"],
+                 None if acc is None or np.all(np.isnan(acc)) else acc, series["x_m"],
+                 tuple((e["t_s"] - lift, e["name"]) for e in events),
+                 land["t_s"] - lift if land else None, land["x_m"] if land and not math.isnan(land["x_m"]) else None)
+
+
+def load_side(spec: str, role: str, settings=None) -> Track:
+    """A Track from an MCAP file, a rocket TOML or preset name (predicted side), or a raw log."""
+    from .rocket import build_model, load_preset, load_rocket, preset_names
+
+    path = Path(spec)
+    if path.suffix == ".mcap":
+        from .telemetry import read_mcap
+
+        c = read_mcap(path)
+        if c.flight is not None:
+            return track_from_log(c.flight, label=path.stem)
+        if c.sim is not None:
+            return track_from_sim_series(c.sim["series"], c.sim["events"], label=path.stem)
+        raise DataFileError(path, "holds neither /flight/state nor /sim/state")
+    if role == "predicted" and (path.suffix == ".toml" or (not path.exists() and spec in preset_names())):
+        cfg = load_rocket(path) if path.suffix == ".toml" else load_preset(spec)
+        return track_from_simulation(simulate_config(cfg, settings), label=f"{cfg.name} (rocketfmu)")
+    if path.is_file():
+        from .logreaders import read_log
+
+        log = read_log(path)
+        return track_from_log(log, label=path.stem, kind="predicted" if role == "predicted" else None)
+    if role == "predicted":
+        raise ConfigError(f"predicted side {spec!r} is not an .mcap file, a rocket .toml, a preset "
+                          f"({', '.join(preset_names())}) or a log file")
+    raise ConfigError(f"recorded side {spec!r} is not an .mcap file or a log file")
+
+
+def simulate_config(cfg, settings=None):
+    """The whole flight of a rocket file: with its parachutes where it has [recovery]."""
+    from .recovery import RecoverySettings
+    from .rocket import build_model
+    from .simulate import Settings, simulate
+
+    settings = settings or Settings(frame=cfg.frame, method=cfg.method, dt_s=0.05 if cfg.method == "rk45" else cfg.dt_s,
+                                    rtol=cfg.rtol)
+    rec = RecoverySettings(**cfg.recovery.__dict__) if cfg.recovery is not None else None
+    return simulate(build_model(cfg), settings, name=cfg.name, recovery=rec)
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """How far a prediction is from a recorded flight (prediction minus recording)."""
+
+    apogee_error_m: float
+    apogee_error_pct: float
+    apogee_time_error_s: float
+    max_speed_error_pct: float
+    altitude_rmse_m: float
+    altitude_max_abs_error_m: float
+    landing_time_error_s: float | None
+    landing_distance_error_m: float | None
+    predicted_apogee_m: float
+    recorded_apogee_m: float
+    ascent_samples: int
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def compare_tracks(pred: Track, rec: Track) -> Metrics:
+    """Metrics of pred against rec; the ascent is the recorded liftoff-to-apogee span.
+
+    Max speed is the peak vertical speed of the ascent on both sides (logs record vertical
+    velocity only).
+    """
+    i_apo = rec.apogee_index
+    asc = (rec.t >= 0.0) & (rec.t <= rec.t[i_apo]) & np.isfinite(rec.altitude)
+    if asc.sum() < 2:
+        raise RocketfmuError("the recorded side has no ascent samples after liftoff")
+    tt = rec.t[asc]
+    inside = (tt >= pred.t[0]) & (tt <= pred.t[-1])
+    p_alt = np.interp(tt[inside], pred.t, pred.altitude)
+    err = p_alt - rec.altitude[asc][inside]
+    pv = float(np.nanmax(pred.vertical_velocity[(pred.t >= 0) & (pred.t <= pred.apogee_time_s)]))
+    rv = float(np.nanmax(rec.vertical_velocity[asc]))
+    land_t = (pred.landing_time_s - rec.landing_time_s
+              if pred.landing_time_s is not None and rec.landing_time_s is not None else None)
+    land_x = (pred.landing_distance_m - rec.landing_distance_m
+              if pred.landing_distance_m is not None and rec.landing_distance_m is not None else None)
+    return Metrics(
+        apogee_error_m=pred.apogee_m - rec.apogee_m,
+        apogee_error_pct=(pred.apogee_m - rec.apogee_m) / rec.apogee_m * 100.0,
+        apogee_time_error_s=pred.apogee_time_s - rec.apogee_time_s,
+        max_speed_error_pct=(pv - rv) / rv * 100.0,
+        altitude_rmse_m=float(np.sqrt(np.mean(err ** 2))) if len(err) else math.nan,
+        altitude_max_abs_error_m=float(np.max(np.abs(err))) if len(err) else math.nan,
+        landing_time_error_s=land_t, landing_distance_error_m=land_x,
+        predicted_apogee_m=pred.apogee_m, recorded_apogee_m=rec.apogee_m, ascent_samples=int(inside.sum()))

@@ -1,0 +1,105 @@
+"""validate(): every recorded flight of a folder against the model in every configuration.
+
+Each flight folder has a ``flight.toml`` manifest: ``name``, ``recorded`` (the log),
+optionally ``rocket`` (a rocket TOML to simulate) and ``predictions`` (other predicted sides,
+e.g. an OpenRocket export).  For a rocket, every frame with every method is flown, and the
+whole flight with its parachutes where the rocket has recovery settings.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from .compare import Metrics, Track, compare_tracks, load_side, track_from_simulation
+from .core.errors import ConfigError, DataFileError
+from .fileio import atomic_open
+
+CONFIGS = [("xy", "euler", 0.01), ("xy", "rk4", 0.01), ("xy", "rk45", 0.05),
+           ("pp", "euler", 0.01), ("pp", "rk4", 0.01), ("pp", "rk45", 0.05)]
+
+
+@dataclass(frozen=True)
+class FlightReport:
+    name: str
+    folder: Path
+    recorded: Track
+    rows: list  # [(configuration label, Track, Metrics)]
+
+
+def load_manifest(folder: Path) -> dict:
+    f = folder / "flight.toml"
+    try:
+        m = tomllib.loads(f.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise DataFileError(f, f"not valid TOML: {exc}") from None
+    problems = [f"{k} is missing" for k in ("name", "recorded") if k not in m]
+    if problems:
+        raise ConfigError(problems, str(f))
+    return m
+
+
+def validate_flight(folder: Path) -> FlightReport:
+    from .recovery import RecoverySettings
+    from .rocket import build_model, load_rocket
+    from .simulate import Settings, simulate
+
+    m = load_manifest(folder)
+    rec = load_side(str(folder / m["recorded"]), "recorded")
+    rows = []
+    if "rocket" in m:
+        cfg = load_rocket(folder / m["rocket"])
+        model = build_model(cfg)
+        for frame, method, dt in CONFIGS:
+            r = simulate(model, Settings(frame=frame, method=method, dt_s=dt, rtol=1e-6), name=cfg.name)
+            tr = track_from_simulation(r, label=f"{frame}/{method}")
+            rows.append((tr.label, tr, compare_tracks(tr, rec)))
+        if cfg.recovery is not None:
+            r = simulate(model, Settings(frame="pp", method="rk4", dt_s=0.01), name=cfg.name,
+                         recovery=RecoverySettings(**cfg.recovery.__dict__))
+            tr = track_from_simulation(r, label="pp/rk4 + parachutes")
+            rows.append((tr.label, tr, compare_tracks(tr, rec)))
+    for p in m.get("predictions", []):
+        tr = load_side(str(folder / p), "predicted")
+        rows.append((tr.label, tr, compare_tracks(tr, rec)))
+    return FlightReport(m["name"], folder, rec, rows)
+
+
+def flight_folders(root: Path) -> list[Path]:
+    return sorted(p.parent for p in Path(root).glob("*/flight.toml"))
+
+
+def report_markdown(reports: list[FlightReport]) -> str:
+    lines = ["# rocketfmu validation against recorded flights", "",
+             "| flight | recorded apogee (m) | prediction | predicted apogee (m) | apogee error (%) "
+             "| apogee time error (s) | ascent RMSE (m) |", "|" + "---|" * 7]
+    for rep in reports:
+        for label, _, m in rep.rows:
+            lines.append(f"| {rep.name} | {m.recorded_apogee_m:.1f} | {label} | {m.predicted_apogee_m:.1f} "
+                         f"| {m.apogee_error_pct:+.2f} | {m.apogee_time_error_s:+.2f} | {m.altitude_rmse_m:.1f} |")
+    return "\n".join(lines) + "\n"
+
+
+def validate(root: str | Path = "flightlogs", out: str | Path = "out/validate", rrd: bool = True) -> dict:
+    """Run every flight of root; write report.md, a PNG and (rrd) an .rrd per flight into out."""
+    from .plots import plot_comparison
+
+    root, out = Path(root), Path(out)
+    folders = flight_folders(root)
+    if not folders:
+        raise ConfigError(f"no flight folders (with a flight.toml) under {str(root)!r}")
+    reports = [validate_flight(f) for f in folders]
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    for rep in reports:
+        slug = rep.folder.name
+        tracks = [t for _, t, _ in rep.rows] + [rep.recorded]
+        files.append(plot_comparison(tracks, out / f"{slug}.png"))
+        if rrd:
+            from .rerun_view import write_rrd
+            files.append(write_rrd(tracks, [(label, m) for label, _, m in rep.rows], out / f"{slug}.rrd"))
+    md = report_markdown(reports)
+    with atomic_open(out / "report.md") as fh:
+        fh.write(md)
+    return {"report": out / "report.md", "files": files, "reports": reports, "markdown": md}
