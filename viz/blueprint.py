@@ -1,0 +1,30 @@
+"""Save the comparison blueprint of rocketfmu as a Rerun .rbl file (thin over rocketfmu.rerun_view).
+
+    python viz/blueprint.py OUT.rbl [--several]
+
+The blueprint lays out altitude, vertical velocity and acceleration against time for the
+predicted (/sim) and recorded (/flight) sides, the trajectory with moving markers, the events
+and the metrics document; open it in the viewer over any recording that uses those entities.
+"""
+
+import argparse
+
+import numpy as np
+
+from rocketfmu.compare import Track
+from rocketfmu.rerun_view import blueprint
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("out")
+    args = ap.parse_args()
+    one = np.zeros(1)
+    tracks = [Track("predicted", "predicted", one, one, one), Track("recorded", "recorded", one, one, one)]
+    blueprint(tracks).save("rocketfmu", args.out)
+    print(args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
