@@ -23,6 +23,8 @@ SUBCOMMANDS = {
     "view": "compare",
     "validate": "validate",
     "calibrate": "calibrate",
+    "sweep": "study",
+    "montecarlo": "study",
 }
 
 EXIT_USAGE = 2
@@ -43,7 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"rocketfmu {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for module in dict.fromkeys(SUBCOMMANDS.values()):  # compare.py defines compare and view
+    for module in dict.fromkeys(SUBCOMMANDS.values()):  # a module may define several (compare and view)
         importlib.import_module(f"{__name__}.{module}").add_parser(sub)
     return parser
 

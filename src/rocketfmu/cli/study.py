@@ -1,0 +1,95 @@
+"""``rocketfmu sweep`` and ``rocketfmu montecarlo``: many flights, on all cores or on Ray."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..core.errors import ConfigError
+from ..studies import (PARAMS, StudySpec, grid_cases, monte_carlo_cases, parse_distribution, parse_range,
+                       plot_dispersion, run_study, summarize)
+
+
+def _common(p) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--preset", metavar="NAME", help="a shipped rocket (default enterprise)")
+    g.add_argument("--rocket", type=Path, metavar="FILE.toml")
+    p.add_argument("--frame", choices=("xy", "pp"))
+    p.add_argument("--method", choices=("euler", "rk4", "rk45"))
+    p.add_argument("--fmu", action="store_true", help="fly each case through RocketFMU (and Recovery) in fmpy")
+    p.add_argument("--fmu-dir", type=Path, default=Path("out/fmu"), help="where the FMUs are (built if missing)")
+    p.add_argument("--workers", type=int, help="processes (default: all cores)")
+    p.add_argument("--engine", choices=("local", "ray"), default="local", help="local processes or Ray tasks")
+    p.add_argument("--address", help="Ray cluster address (default: start or join a local Ray)")
+    p.add_argument("-o", "--out", type=Path, required=True, metavar="RESULTS.parquet")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
+
+def add_parser(sub) -> None:
+    names = ", ".join(PARAMS)
+    s = sub.add_parser("sweep", help="a parameter grid of flights",
+                       description=f"Fly the full grid of --param values. Parameters: {names}.")
+    _common(s)
+    s.add_argument("--param", action="append", default=[], metavar="NAME=START:STOP:STEP|V1,V2,...",
+                   help="a swept parameter (repeatable)")
+    s.add_argument("--recovery", action="store_true", help="fly with the rocket's parachutes")
+    s.set_defaults(func=run_sweep)
+    m = sub.add_parser("montecarlo", help="Monte Carlo dispersion",
+                       description=f"Fly N cases drawn from --disperse distributions. Parameters: {names}.")
+    _common(m)
+    m.add_argument("-n", type=int, required=True, help="number of flights")
+    m.add_argument("--seed", type=int, help="random seed (the same rows for any number of workers)")
+    m.add_argument("--disperse", action="append", default=[], metavar="NAME=normal:MEAN,SIGMA|uniform:LOW,HIGH")
+    m.add_argument("--recovery", action="store_true", help="fly with the rocket's parachutes")
+    m.add_argument("--plot", type=Path, help="PNG: apogee histogram and landing ellipses (default next to -o)")
+    m.set_defaults(func=run_montecarlo)
+
+
+def _spec(args) -> StudySpec:
+    rocket = str(args.rocket) if args.rocket else (args.preset or "enterprise")
+    if args.rocket and not Path(args.rocket).is_file():
+        raise ConfigError(f"--rocket {str(args.rocket)!r}: no such file")
+    if not args.rocket:
+        from ..rocket import preset_path
+        preset_path(rocket)  # raises for an unknown preset
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers {args.workers}: must be >= 1")
+    return StudySpec(rocket, args.frame, args.method, recovery=args.recovery, fmu=args.fmu,
+                     fmu_dir=str(args.fmu_dir))
+
+
+def _report(args, rows, extra: dict) -> int:
+    summary = summarize(rows)
+    summary.update(extra)
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    print(f"{summary['flights']} flights ({summary['failed']} failed) -> {args.out}")
+    for k in ("apogee_m", "landing_distance_m"):
+        if k in summary:
+            s = summary[k]
+            print(f"  {k:20s} mean {s['mean']:10.2f}  std {s['std']:8.2f}  p5 {s['p5']:10.2f}  p95 {s['p95']:10.2f}")
+    for k, v in extra.items():
+        print(f"  {k}: {v}")
+    return 0
+
+
+def run_sweep(args) -> int:
+    spec = _spec(args)
+    if not args.param:
+        raise ConfigError("give at least one --param NAME=START:STOP:STEP or NAME=V1,V2,...")
+    params = {}
+    for p in args.param:
+        name = p.partition("=")[0]
+        params[name] = parse_range(p)
+    rows = run_study(spec, grid_cases(params), args.out, args.workers, args.engine, args.address)
+    return _report(args, rows, {})
+
+
+def run_montecarlo(args) -> int:
+    spec = _spec(args)
+    dists = dict(parse_distribution(d) for d in args.disperse)
+    cases = monte_carlo_cases(dists, args.n, args.seed)
+    rows = run_study(spec, cases, args.out, args.workers, args.engine, args.address)
+    png = plot_dispersion(rows, args.plot or args.out.with_suffix(".png"))
+    return _report(args, rows, {"plot": str(png)})

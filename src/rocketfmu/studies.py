@@ -1,0 +1,428 @@
+"""Sweeps and Monte Carlo dispersion: many flights, on all cores or on a Ray cluster.
+
+Cases are plain dicts of parameter values, all drawn in the parent process from one seeded
+generator, so a study gives the same rows whatever the number of workers or the engine.  Each
+case is flown by :func:`run_case` (the library) or by a worker's FMU pair (``fmu=True``); a case
+that fails reports its error in its row and the study goes on.  Rows are written to Parquet as
+they arrive (row groups), so an interrupted study keeps what it finished.
+
+Parameters: ``angle`` (deg), ``rail_length`` (m), ``site_elevation`` (m), ``cd_scale``,
+``thrust_scale``, ``dry_mass_scale``, ``wind_speed`` (m/s along the flight plane) and
+``heading`` (deg from north: the azimuth of the flight plane; the model is planar, so heading
+only places the landing point on the map: east = x sin(heading), north = x cos(heading)).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from .core.errors import ConfigError
+
+PARAMS = {
+    "angle": "launch angle, deg", "rail_length": "rail length, m", "site_elevation": "site elevation, m",
+    "cd_scale": "drag scale", "thrust_scale": "thrust scale", "dry_mass_scale": "dry-mass scale",
+    "wind_speed": "wind along the flight plane, m/s", "heading": "azimuth of the flight plane, deg from north",
+}
+OUTPUTS = ("apogee_m", "apogee_time_s", "landing_distance_m", "landing_time_s", "max_speed_m_s", "max_mach",
+           "max_acceleration_m_s2")
+
+
+# ------------------------------------------------------------------ parsing the CLI's specs
+
+def parse_range(spec: str) -> list[float]:
+    """'85:30:-5' (start:stop:step, stop included when on the grid) or '0.9,1.0,1.1'."""
+    name, _, body = spec.partition("=")
+    if not body or name not in PARAMS:
+        raise ConfigError(f"--param {spec!r}: expected NAME=START:STOP:STEP or NAME=V1,V2,... with NAME one of "
+                          f"{', '.join(PARAMS)}")
+    try:
+        if ":" in body:
+            parts = [float(x) for x in body.split(":")]
+            if len(parts) != 3 or parts[2] == 0 or (parts[1] - parts[0]) * parts[2] < 0:
+                raise ValueError
+            n = int(math.floor((parts[1] - parts[0]) / parts[2] + 1e-9)) + 1
+            values = [parts[0] + i * parts[2] for i in range(n)]
+        else:
+            values = [float(x) for x in body.split(",") if x.strip()]
+        if not values:
+            raise ValueError
+    except ValueError:
+        raise ConfigError(f"--param {spec!r}: malformed range (START:STOP:STEP with a step towards STOP, "
+                          "or a comma-separated list of numbers)") from None
+    return values
+
+
+@dataclass(frozen=True)
+class Distribution:
+    kind: str  # "normal" (mu, sigma) or "uniform" (low, high)
+    a: float
+    b: float
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return rng.normal(self.a, self.b, n) if self.kind == "normal" else rng.uniform(self.a, self.b, n)
+
+
+def parse_distribution(spec: str) -> tuple[str, Distribution]:
+    """'cd_scale=normal:1,0.05' or 'wind_speed=uniform:0,8'."""
+    name, _, body = spec.partition("=")
+    kind, _, args = body.partition(":")
+    if name not in PARAMS:
+        raise ConfigError(f"--disperse {spec!r}: unknown parameter {name!r}; allowed: {', '.join(PARAMS)}")
+    try:
+        a, b = (float(x) for x in args.split(","))
+    except ValueError:
+        raise ConfigError(f"--disperse {spec!r}: expected {name}=normal:MEAN,SIGMA or {name}=uniform:LOW,HIGH") from None
+    if kind not in ("normal", "uniform") or (kind == "normal" and b < 0) or (kind == "uniform" and b < a):
+        raise ConfigError(f"--disperse {spec!r}: expected {name}=normal:MEAN,SIGMA (SIGMA >= 0) or "
+                          f"{name}=uniform:LOW,HIGH (LOW <= HIGH)")
+    return name, Distribution(kind, a, b)
+
+
+def grid_cases(params: dict[str, list[float]]) -> list[dict]:
+    """The full grid, last parameter fastest."""
+    cases = [{}]
+    for name, values in params.items():
+        cases = [{**c, name: v} for c in cases for v in values]
+    return cases
+
+
+def monte_carlo_cases(dists: dict[str, Distribution], n: int, seed: int | None) -> list[dict]:
+    if not isinstance(n, int) or n < 1:
+        raise ConfigError(f"-n {n!r}: the number of flights must be >= 1")
+    rng = np.random.default_rng(seed)
+    draws = {name: d.draw(rng, n) for name, d in dists.items()}
+    return [{name: float(draws[name][i]) for name in dists} for i in range(n)]
+
+
+# ------------------------------------------------------------------ running one case
+
+@dataclass(frozen=True)
+class StudySpec:
+    """What every case shares: the rocket (a TOML path or preset name), frame, method, recovery."""
+
+    rocket: str
+    frame: str | None = None
+    method: str | None = None
+    recovery: bool = False
+    fmu: bool = False
+    fmu_dir: str = "out/fmu"
+
+
+_CACHE: dict = {}
+
+
+def _base_config(spec: StudySpec):
+    key = ("cfg", spec.rocket)
+    if key not in _CACHE:
+        from .rocket import load_preset, load_rocket
+        p = Path(spec.rocket)
+        _CACHE[key] = load_rocket(p) if p.suffix == ".toml" else load_preset(spec.rocket)
+    return _CACHE[key]
+
+
+def run_case(spec: StudySpec, case: dict) -> dict:
+    """Fly one case; the row holds the case's inputs, the summary outputs and an error (or None)."""
+    row = dict(case)
+    try:
+        out = _run_fmu(spec, case) if spec.fmu else _run_library(spec, case)
+        row.update(out)
+        heading = math.radians(case.get("heading", 0.0))
+        x = out.get("landing_distance_m")
+        row["landing_east_m"] = x * math.sin(heading) if x is not None else math.nan
+        row["landing_north_m"] = x * math.cos(heading) if x is not None else math.nan
+        row["error"] = None
+    except Exception as exc:  # a failing case is reported in its row; the study goes on
+        row.update({k: math.nan for k in OUTPUTS})
+        row["landing_east_m"] = row["landing_north_m"] = math.nan
+        row["error"] = f"{type(exc).__name__}: {exc}"
+    for k in OUTPUTS:
+        if row.get(k) is None:
+            row[k] = math.nan
+    return row
+
+
+def _configured(spec: StudySpec, case: dict):
+    cfg = _base_config(spec)
+    ch = {}
+    if "angle" in case:
+        ch["angle_deg"] = case["angle"]
+    if "rail_length" in case:
+        ch["rail_length_m"] = case["rail_length"]
+    if "site_elevation" in case:
+        ch["site_elevation_m"] = case["site_elevation"]
+    if "cd_scale" in case:
+        ch["drag"] = replace(cfg.drag, scale=cfg.drag.scale * case["cd_scale"])
+    if "thrust_scale" in case:
+        ch["thrust_scale"] = cfg.thrust_scale * case["thrust_scale"]
+    if "dry_mass_scale" in case:
+        ch["dry_mass_scale"] = cfg.dry_mass_scale * case["dry_mass_scale"]
+    if spec.frame:
+        ch["frame"] = spec.frame
+    if spec.method:
+        ch["method"] = spec.method
+    return cfg.with_overrides(**ch) if ch else cfg
+
+
+def _run_library(spec: StudySpec, case: dict) -> dict:
+    from .recovery import RecoverySettings
+    from .rocket import build_model
+    from .simulate import Settings, simulate
+
+    cfg = _configured(spec, case)
+    rec = RecoverySettings(**cfg.recovery.__dict__) if spec.recovery and cfg.recovery is not None else None
+    s = simulate(build_model(cfg), Settings(frame=cfg.frame, method=cfg.method,
+                                            dt_s=None if cfg.method == "rk45" else cfg.dt_s, rtol=cfg.rtol),
+                 name=cfg.name, recovery=rec, wind_speed_m_s=case.get("wind_speed", 0.0)).summary
+    return {k: getattr(s, k) for k in OUTPUTS}
+
+
+def _fmu_pair(spec: StudySpec):
+    """This worker's FMU instances, loaded once and reset between runs."""
+    key = ("fmu", spec.fmu_dir)
+    if key not in _CACHE:
+        from .cosim import FmuInstance, ensure_fmus
+        rocket, recovery = ensure_fmus(spec.fmu_dir)
+        _CACHE[key] = (FmuInstance(rocket, f"rocket-{os.getpid()}"), FmuInstance(recovery, f"recovery-{os.getpid()}"))
+    return _CACHE[key]
+
+
+def _run_fmu(spec: StudySpec, case: dict) -> dict:
+    from .cosim import FmuError
+    from .recovery import RecoverySettings
+    from .rocket import preset_path
+
+    cfg = _configured(spec, case)
+    rocket, chute = _fmu_pair(spec)
+    path = str(Path(spec.rocket).resolve()) if spec.rocket.endswith(".toml") else str(preset_path(spec.rocket))
+    params = {"rocket_file": path, "frame": {"xy": 1, "pp": 2}[cfg.frame],
+              "method": {"euler": 1, "rk4": 2, "rk45": 3}[cfg.method], "dt": 0.05 if cfg.method == "rk45" else cfg.dt_s,
+              "rtol": cfg.rtol, "launch_angle": cfg.angle_deg, "rail_length": cfg.rail_length_m,
+              "site_elevation": cfg.site_elevation_m, "cd_scale": case.get("cd_scale", 1.0),
+              "thrust_scale": case.get("thrust_scale", 1.0), "dry_mass_scale": case.get("dry_mass_scale", 1.0)}
+    use_rec = spec.recovery and cfg.recovery is not None
+    rec = RecoverySettings(**cfg.recovery.__dict__) if use_rec else RecoverySettings()
+    for f in (rocket, chute):
+        f.fmu.reset()
+    rocket.initialize(0.0, params)
+    chute.initialize(0.0, {"drogue_cd_area": rec.drogue_cd_area_m2, "drogue_delay": rec.drogue_delay_s,
+                           "main_cd_area": rec.main_cd_area_m2, "main_altitude": rec.main_altitude_m,
+                           "main_delay": rec.main_delay_s})
+    names = ("apogee", "apogee_time", "landing_time", "x", "speed", "mach", "acceleration", "altitude", "vy")
+    vr = [rocket.vr(n) for n in names]
+    rocket.fmu.setReal([rocket.vr("wind_speed")], [case.get("wind_speed", 0.0)])
+    step, t, n = 0.05, 0.0, 0
+    vmax = mmax = amax = 0.0
+    rin = [chute.vr("altitude"), chute.vr("vertical_velocity")]
+    area_vr, chute_in = [chute.vr("cd_area")], [rocket.vr("chute_cd_area")]
+    vals = rocket.fmu.getReal(vr)
+    while t < 3600.0:
+        if use_rec:
+            chute.fmu.setReal(rin, [vals[7], vals[8]])
+            chute.fmu.doStep(t, step)
+            rocket.fmu.setReal(chute_in, chute.fmu.getReal(area_vr))
+        rocket.fmu.doStep(t, step)
+        n += 1
+        t = n * step
+        vals = rocket.fmu.getReal(vr)
+        vmax, mmax, amax = max(vmax, vals[4]), max(mmax, vals[5]), max(amax, vals[6])
+        if vals[2] >= 0:
+            break
+    else:
+        raise FmuError("RocketFMU did not land within 3600 s")
+    # The peaks are sampled at the communication points (the library's at every internal step).
+    return {"apogee_m": vals[0], "apogee_time_s": vals[1], "landing_distance_m": vals[3], "landing_time_s": vals[2],
+            "max_speed_m_s": vmax, "max_mach": mmax, "max_acceleration_m_s2": amax}
+
+
+def _run_chunk(args):
+    spec, chunk = args
+    return [(i, {"case": i, **run_case(spec, c)}) for i, c in chunk]
+
+
+# ------------------------------------------------------------------ engines
+
+class Progress:
+    """A one-line progress bar on stderr, shown once a study has run for a second (TTY only)."""
+
+    def __init__(self, total: int, stream=None):
+        self.total, self.done, self.t0 = total, 0, time.perf_counter()
+        self.stream = stream or sys.stderr
+        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
+
+    def update(self, n: int) -> None:
+        self.done += n
+        elapsed = time.perf_counter() - self.t0
+        if self.enabled and elapsed > 1.0:
+            frac = self.done / self.total
+            bar = "#" * int(30 * frac)
+            self.stream.write(f"\r[{bar:<30}] {self.done}/{self.total} flights, {elapsed:.1f} s")
+            self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled and time.perf_counter() - self.t0 > 1.0:
+            self.stream.write("\n")
+
+
+def run_study(spec: StudySpec, cases: list[dict], out: str | Path | None = None, workers: int | None = None,
+              engine: str = "local", address: str | None = None, progress: bool = True) -> list[dict]:
+    """Fly every case; rows in case order.  workers: processes for the local engine (default: all
+    cores); engine 'ray' runs the same chunks as Ray tasks (address: an existing cluster)."""
+    if engine not in ("local", "ray"):
+        raise ConfigError(f"--engine {engine!r}: allowed are local and ray")
+    workers = workers or os.cpu_count() or 1
+    if workers < 1:
+        raise ConfigError(f"workers {workers!r} must be >= 1")
+    if spec.fmu:
+        from .cosim import ensure_fmus
+        ensure_fmus(spec.fmu_dir)  # build once, before the workers start
+    # Chunks of cases per task: few enough round trips for sub-millisecond flights, enough chunks
+    # (4 per worker) to balance the load and to write results as they come.
+    chunk = max(1, min(250, len(cases) // (4 * workers) or 1))
+    chunks = [list(enumerate(cases))[i:i + chunk] for i in range(0, len(cases), chunk)]
+    bar = Progress(len(cases)) if progress else None
+    rows: list = [None] * len(cases)
+    sink = ParquetSink(out) if out is not None else None
+    try:
+        for part in _iter_results(spec, chunks, workers, engine, address):
+            for i, row in part:
+                rows[i] = row
+            if sink is not None:
+                sink.write([r for _, r in part])
+            if bar:
+                bar.update(len(part))
+    finally:
+        if bar:
+            bar.close()
+        if sink is not None:
+            sink.close()
+    return rows
+
+
+def _iter_results(spec, chunks, workers, engine, address):
+    if engine == "ray":
+        import ray
+
+        if not ray.is_initialized():
+            ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+        remote = ray.remote(_run_chunk)
+        pending = [remote.remote((spec, c)) for c in chunks]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for ref in done:
+                yield ray.get(ref)
+        return
+    if workers == 1:
+        for c in chunks:
+            yield _run_chunk((spec, c))
+        return
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    with ctx.Pool(workers) as pool:
+        yield from pool.imap_unordered(_run_chunk, [(spec, c) for c in chunks])
+
+
+class ParquetSink:
+    """Rows to Parquet as they come (a row group per batch) into a .part file that becomes the
+    target on close, also when the study is interrupted: finished rows are kept."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.part = self.path.with_name(f".{self.path.name}.part")
+        self.writer = None
+        self.schema = None
+
+    def write(self, rows: list[dict]) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        if not rows:
+            return
+        if self.schema is None:
+            fields = []
+            for k in rows[0]:
+                kind = pa.string() if k == "error" else (pa.int64() if k == "case" else pa.float64())
+                fields.append(pa.field(k, kind))
+            self.schema = pa.schema(fields)
+            self.writer = pq.ParquetWriter(self.part, self.schema)
+        cols = {f.name: [r.get(f.name) for r in rows] for f in self.schema}
+        self.writer.write_table(pa.table(cols, schema=self.schema))
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+            os.replace(self.part, self.path)
+
+
+def read_rows(path: str | Path) -> list[dict]:
+    """The rows of a study file, in case order (the file holds them in the order they finished)."""
+    import pyarrow.parquet as pq
+    return sorted(pq.read_table(path).to_pylist(), key=lambda r: r["case"])
+
+
+# ------------------------------------------------------------------ Monte Carlo summary and ellipses
+
+def sigma_ellipse(points: np.ndarray, k: float):
+    """The k-sigma ellipse of 2-D points: (center, semi-axes (a >= b), angle of a from +x, rad).
+
+    From the sample covariance C: semi-axes k sqrt(eigenvalues of C), along its eigenvectors
+    (the points at Mahalanobis distance k from the mean)."""
+    pts = np.asarray(points, dtype=float)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    center = pts.mean(axis=0)
+    cov = np.cov(pts.T)
+    w, v = np.linalg.eigh(cov)
+    order = np.argsort(w)[::-1]
+    w, v = w[order], v[:, order]
+    axes = k * np.sqrt(np.maximum(w, 0.0))
+    return center, axes, float(math.atan2(v[1, 0], v[0, 0]))
+
+
+def summarize(rows: list[dict]) -> dict:
+    ok = [r for r in rows if r["error"] is None]
+    out = {"flights": len(rows), "failed": len(rows) - len(ok)}
+    for k in ("apogee_m", "landing_distance_m", "landing_time_s"):
+        v = np.array([r[k] for r in ok], dtype=float)
+        v = v[np.isfinite(v)]
+        if len(v):
+            out[k] = {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1 else 0.0,
+                      **{f"p{p}": float(np.percentile(v, p)) for p in (1, 5, 50, 95, 99)}}
+    return out
+
+
+def plot_dispersion(rows: list[dict], path: str | Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Ellipse
+
+    from .fileio import atomic_path
+
+    ok = [r for r in rows if r["error"] is None]
+    fig, (ax_h, ax_m) = plt.subplots(1, 2, figsize=(12, 5), constrained_layout=True)
+    ax_h.hist([r["apogee_m"] for r in ok], bins=max(10, int(math.sqrt(len(ok)))), color="tab:blue", alpha=0.8)
+    ax_h.set(xlabel="apogee (m AGL)", ylabel="flights", title=f"apogee of {len(ok)} flights")
+    pts = np.array([[r["landing_east_m"], r["landing_north_m"]] for r in ok])
+    ax_m.plot(pts[:, 0], pts[:, 1], ".", ms=3, alpha=0.6, label="landing points")
+    ax_m.plot([0], [0], "k^", label="pad")
+    if len(pts) > 2:
+        for k, color in ((1, "tab:green"), (2, "tab:orange"), (3, "tab:red")):
+            c, (a, b), ang = sigma_ellipse(pts, k)
+            ax_m.add_patch(Ellipse(c, 2 * a, 2 * b, angle=math.degrees(ang), fill=False, color=color,
+                                   label=f"{k} sigma"))
+    ax_m.set(xlabel="east (m)", ylabel="north (m)", title="landing points")
+    ax_m.set_aspect("equal", adjustable="datalim")
+    ax_m.legend(fontsize=8)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    return Path(path)
