@@ -176,12 +176,6 @@ class CoupledResult:
     params: dict = field(repr=False)
 
 
-def rocket_parameters(cfg_source: dict) -> dict:
-    """RocketFMU parameters from the CLI/API choice: {'preset': name} or {'rocket_file': path}, plus
-    optional frame/method codes etc. (FMI names)."""
-    return dict(cfg_source)
-
-
 def recovery_from_config(cfg: RocketConfig, **overrides) -> RecoverySettings:
     """The rocket file's [recovery] settings with overrides (None values ignored)."""
     base = cfg.recovery or RecoverySettings()

@@ -252,6 +252,11 @@ def finalize(raw: RawLog) -> FlightLog:
     md = dict(raw.metadata)
     md.setdefault("format", raw.fmt)
     md["liftoff_device_time_s"] = float(t0)
+    if "date" in md and "date_device_time_s" in md:
+        # the log's date as the epoch time (ns) of liftoff, the MCAP log times' zero
+        from datetime import datetime
+        epoch = datetime.fromisoformat(md["date"].replace("Z", "+00:00")).timestamp()
+        md["epoch_offset_ns"] = int(round((epoch - (md["date_device_time_s"] - t0)) * 1e9))
     md["ground_level_m"] = ground
     if len(t) > 1:
         md.setdefault("sample_rate_hz", round(1.0 / float(np.median(np.diff(t))), 3))

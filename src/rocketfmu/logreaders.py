@@ -138,6 +138,7 @@ def read_altos(path: Path, text: str) -> RawLog:
             k = ok[0]
             meta["date"] = "%04d-%02d-%02dT%02d:%02d:%02dZ" % tuple(
                 int(numeric[c][k]) for c in ("year", "month", "day", "hour", "minute", "second"))
+            meta["date_device_time_s"] = float(numeric["time"][k])  # the row the GPS date comes from
     if "altitude" in numeric and "height" in numeric:
         pad = numeric["altitude"] - numeric["height"]
         if np.isfinite(pad).any():

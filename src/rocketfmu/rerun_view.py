@@ -135,9 +135,13 @@ def write_rrd(tracks: list[Track], pairs: list[tuple[str, Metrics]], path: str |
     return path
 
 
-def open_viewer(tracks: list[Track], pairs, mode: str, application_id: str = "rocketfmu") -> str | None:
-    """mode 'spawn': the native viewer; 'web': a web viewer on 127.0.0.1 (returns its URL; the
-    caller keeps the process alive until Ctrl-C)."""
+WEB_PORT = 9090
+
+
+def open_viewer(tracks: list[Track], pairs, mode: str, application_id: str = "rocketfmu",
+                web_port: int = WEB_PORT) -> str | None:
+    """mode 'spawn': the native viewer; 'web': a web viewer served on 127.0.0.1:web_port, fed by a
+    gRPC server of this process (returns the viewer's URL; the caller keeps the process alive)."""
     import rerun as rr
 
     rec = rr.RecordingStream(application_id)
@@ -147,8 +151,9 @@ def open_viewer(tracks: list[Track], pairs, mode: str, application_id: str = "ro
         log_tracks(rec, tracks, pairs)
         rec.flush()
         return None
-    url = rec.serve_grpc(default_blueprint=bp)
+    grpc_url = rec.serve_grpc(default_blueprint=bp)
     log_tracks(rec, tracks, pairs)
-    rr.serve_web_viewer(connect_to=url, open_browser=False)
-    return url
+    rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=grpc_url)
+    from urllib.parse import quote
+    return f"http://127.0.0.1:{web_port}/?url={quote(grpc_url, safe='')}"
 

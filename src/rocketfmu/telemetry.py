@@ -181,8 +181,12 @@ def write_flight_log(log: FlightLog, path: str | Path, extra_attachments: dict |
         for c in log.channels:
             groups.setdefault(np.asarray(c.t).tobytes(), []).append(c)
         Row = _CLASSES["RawRow"]
+        unplaced = dict(log.text_channels)
         for gi, members in enumerate(groups.values()):
-            texts = [k for k, v in log.text_channels.items() if len(v) == len(members[0].t)] if gi == 0 else []
+            # text columns go with the first time base of their length (their rows)
+            texts = [k for k, v in unplaced.items() if len(v) == len(members[0].t)]
+            for k in texts:
+                del unplaced[k]
             chm = w.channel(f"/flight/raw/{gi}", "RawRow",
                             {"columns": json.dumps([c.name for c in members]),
                              "units": json.dumps([c.unit for c in members]), "texts": json.dumps(texts)})
@@ -192,6 +196,12 @@ def write_flight_log(log: FlightLog, path: str | Path, extra_attachments: dict |
             for i in range(len(tt)):
                 msg = Row(t_s=float(tt[i]), values=values[i].tolist(), texts=[c[i] for c in text_cols])
                 w.write(chm, float(tt[i]), msg.SerializeToString(), i)
+        if unplaced:  # text columns with no numeric column of their length: a time base of their own
+            chm = w.channel(f"/flight/raw/{len(groups)}", "RawRow", {"columns": "[]", "units": "[]",
+                                                                     "texts": json.dumps(list(unplaced))})
+            cols = list(unplaced.values())
+            for i in range(len(cols[0])):
+                w.write(chm, 0.0, Row(t_s=math.nan, values=[], texts=[c[i] for c in cols]).SerializeToString(), i)
         w.events("/flight/events", [{"t_s": e.time_s, "name": e.name, "source": e.source} for e in log.events])
         if log.source_bytes:
             w.attach(log.source_name or "source", log.source_bytes, "text/plain")

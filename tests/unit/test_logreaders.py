@@ -56,6 +56,8 @@ def test_altos_units_states_gps_and_metadata(flightlogs):
     assert log.temperature[0] == pytest.approx(28.4 + 273.15)
     assert log.latitude[0] == pytest.approx(41.4877342) and log.gps_altitude[0] == pytest.approx(218.0)
     assert log.metadata["serial"] == "2098" and log.metadata["date"] == "2021-10-30T20:07:50Z"
+    # GPS date of the first row (device time -1.08 s): liftoff (t = 0) is 1.08 s later
+    assert log.metadata["epoch_offset_ns"] == 1635624470 * 10**9 + 1_080_000_000
     names = [e.name for e in log.events if e.source == "device" and e.name != "liftoff"]
     assert names[:4] == ["fast", "coast", "drogue", "main"]
     assert {c.name for c in log.channels} >= {"rssi", "lqi", "nsat", "sat01", "pad_dist"}  # nothing dropped

@@ -15,6 +15,7 @@ def add_viewer_options(p) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--spawn", action="store_true", help="open the native Rerun viewer")
     g.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1 (Ctrl-C stops)")
+    p.add_argument("--web-port", type=int, default=9090, help="port of the web viewer (default 9090)")
 
 
 def add_parser(sub) -> None:
@@ -43,8 +44,8 @@ def show(tracks, pairs, args) -> list[str]:
     if args.spawn:
         open_viewer(tracks, pairs, "spawn")
     if args.web:
-        url = open_viewer(tracks, pairs, "web")
-        print(f"web viewer: http://127.0.0.1:9090/?url={url}  (Ctrl-C to stop)", flush=True)
+        url = open_viewer(tracks, pairs, "web", web_port=args.web_port)
+        print(f"web viewer: {url}  (Ctrl-C to stop)", flush=True)
         try:
             while True:
                 time.sleep(1.0)

@@ -354,10 +354,6 @@ class FlightStepper:
             events.append(self._event(EventKind.NO_LIFTOFF, new))
         return new, events
 
-    def _along_rail_speed(self, y) -> float:
-        vx, vy, _, _, _ = to_xy(self.frame, y)
-        return vx * math.cos(self.model.launch_angle_rad) + vy * math.sin(self.model.launch_angle_rad)
-
     def _g_liftoff(self, t: float, y, p: Params) -> float:
         """Net along-rail acceleration of the resting rocket (m/s^2): >= 0 once thrust beats weight."""
         m = y[4]
