@@ -100,6 +100,16 @@ def read_altos(path: Path, text: str) -> RawLog:
     if not cols.get("time"):
         raise DataFileError(path, "no data rows after the header")
     text_cols = {"call", "state_name"}
+    # Columns this reader does not know (other devices, newer AltosUI) are text when their first
+    # value is not a number; a later non-number in a numeric column is an error.
+    for n in names:
+        if n not in text_cols and cols[n]:
+            first = cols[n][0][0].strip()
+            try:
+                if first:
+                    float(first)
+            except ValueError:
+                text_cols.add(n)
 
     def series(name):
         return np.array([_num(path, v, ln, name) for v, ln in cols[name]], dtype=float)

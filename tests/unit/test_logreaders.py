@@ -159,3 +159,20 @@ def test_time_running_backwards(data_dir, tmp_path):
     f.write_text("\n".join(lines) + "\n")
     with pytest.raises(DataFileError, match="time runs backwards"):
         read_log(f)
+
+
+@pytest.mark.parametrize("name, has_accel, has_gps", [("altos_v6_telemega_synthetic.csv", True, True),
+                                                       ("altos_v6_easymini_synthetic.csv", False, False)])
+def test_altos_device_column_sets(data_dir, name, has_accel, has_gps):
+    # Synthetic flight (tests/data/README.md): apogee 200 + 200*10 - 4.9*100 = 1710 m at 12 s after boost.
+    log = read_log(data_dir / name)
+    assert log.metadata["format"] == "altos-csv-v6"
+    assert log.apogee_m == pytest.approx(1710.0) and log.apogee_time_s == pytest.approx(12.0)
+    assert log.metadata["liftoff_device_time_s"] == 0.0
+    assert (log.acceleration is not None) is has_accel
+    assert (log.latitude is not None) is has_gps
+    assert [e.name for e in log.events if e.source == "device" and e.name != "liftoff"] == [
+        "boost", "fast", "coast", "drogue", "main", "landed"]
+    if has_gps:
+        ch = {c.name for c in log.channels}
+        assert {"gyro_roll", "mag_z", "tilt", "pyro", "igniter_d", "pdop"} <= ch
