@@ -1,6 +1,7 @@
 """RocketFMU: FMI 2.0 validity, equality with the library, parameters, errors, reset, state."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -178,3 +179,27 @@ def test_frozen_after_landing(rocket_fmu):
     assert np.all(r["altitude"][i:] == 0.0) and np.all(r["x"][i:] == r["x"][i])
     assert np.all(r["phase"][i:] == 5)
     assert r["landing_time"][-1] == pytest.approx(62.69, abs=0.05)
+
+
+PURE = """
+import json, sys
+from fmpy import simulate_fmu
+from rocketfmu.core import accel
+r = simulate_fmu(sys.argv[1], stop_time=70.0, output_interval=0.01, start_values={"method": 2, "dt": 0.01},
+                 output=["apogee", "landing_time"])
+print(json.dumps({"accelerated": accel.AVAILABLE, "apogee": float(r["apogee"][-1]),
+                  "landing_time": float(r["landing_time"][-1])}))
+"""
+
+
+def test_fmu_in_pure_python_mode(rocket_fmu):
+    # A host where the compiled kernel cannot load runs the same core in pure Python.
+    env = dict(os.environ, ROCKETFMU_PURE_PYTHON="1")
+    r = subprocess.run([sys.executable, "-c", PURE, str(rocket_fmu)], capture_output=True, text=True, env=env,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["accelerated"] is False
+    lib = simulate(build_model(load_preset("enterprise")), Settings(frame="pp", method="rk4", dt_s=0.01)).summary
+    assert out["apogee"] == pytest.approx(lib.apogee_m, rel=1e-9)
+    assert out["landing_time"] == pytest.approx(lib.landing_time_s, rel=1e-9)
