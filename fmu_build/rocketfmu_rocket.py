@@ -102,6 +102,17 @@ class RocketFMU(Fmi2Slave):
         return self._out
 
     def get_real(self, vrs):
+        if self._model is not None:  # the common case: outputs, by their index in RocketOutputs
+            index = self.__dict__.get("_out_index")
+            if index is None:
+                fields = RocketOutputs._fields
+                index = self._out_index = {vr: fields.index(v.name) for vr, v in self.vars.items()
+                                           if isinstance(v, Real) and v.causality == Fmi2Causality.output}
+            try:
+                out = self._outputs()
+                return [out[index[vr]] for vr in vrs]
+            except KeyError:
+                pass
         return read_values(self, Real, vrs, float, super().get_real)
 
     def get_boolean(self, vrs):

@@ -186,6 +186,20 @@ def recovery_from_config(cfg: RocketConfig, **overrides) -> RecoverySettings:
     return out.validated()
 
 
+def _checked(inst: "FmuInstance", name: str):
+    """The FMU's C function ``name`` as fmpy loaded it (argument types set), called directly with a
+    status check: fmpy's Python wrapper around each call costs as much as a 10 ms step of the model."""
+    raw = getattr(inst.fmu.dll, name)
+
+    def call(*args):
+        status = raw(*args)
+        if status > 1:  # fmi2Discard, fmi2Error, fmi2Fatal
+            last = inst.logs[-1] if inst.logs else ""
+            raise FmuError(f"{inst.path.name}: {name} returned status {status}. {last}".strip())
+        return status
+    return call
+
+
 def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params: dict,
                 recovery: RecoverySettings, step_s: float = 0.01, wind_speed_m_s: float = 0.0,
                 t_max_s: float = 3600.0) -> CoupledResult:
@@ -215,10 +229,9 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         i_alt, i_vy = ROCKET_OUTPUTS.index("altitude"), ROCKET_OUTPUTS.index("vy")
         i_land = ROCKET_OUTPUTS.index("landing_time")
         rocket.fmu.setReal([rocket.vr("wind_speed")], [wind_speed_m_s])
-        r_get, r_set, r_step, r_c = rocket.fmu.fmi2GetReal, rocket.fmu.fmi2SetReal, rocket.fmu.fmi2DoStep, \
-            rocket.fmu.component
-        c_get, c_set, c_step, c_c = chute.fmu.fmi2GetReal, chute.fmu.fmi2SetReal, chute.fmu.fmi2DoStep, \
-            chute.fmu.component
+        r_get, r_set, r_step = (_checked(rocket, n) for n in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
+        c_get, c_set, c_step = (_checked(chute, n) for n in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
+        r_c, c_c = rocket.fmu.component, chute.fmu.component
         r_get(r_c, out_vr, n_out, out_val)
         rows = [list(out_val)]
         areas = [0.0]

@@ -177,10 +177,10 @@ class RocketModel:
 
     def outputs(self) -> RocketOutputs:
         o = self.stepper.outputs(self.state, self.inputs)
-        return RocketOutputs(o.x_m, o.altitude_m, o.vx_m_s, o.vy_m_s, o.speed_m_s, o.flight_angle_rad * _DEG,
-                             o.acceleration_m_s2, o.mass_kg, o.thrust_n, o.cd, o.mach, o.dynamic_pressure_pa,
-                             o.stage, int(o.phase), self.state.landed, self.state.max_altitude_m,
-                             self.apogee_time, self.landing_time)
+        # tuple.__new__: made once per communication step, the NamedTuple constructor is slower
+        return tuple.__new__(RocketOutputs, (o[1], o[2], o[3], o[4], o[5], o[6] * _DEG, o[12], o[7], o[8], o[9],
+                                             o[10], o[11], o[13], int(o[14]), self.state.landed,
+                                             self.state.max_altitude_m, self.apogee_time, self.landing_time))
 
     def get_state(self):
         return (self.state, self.inputs, self.apogee_time, self.landing_time)
