@@ -11,10 +11,9 @@
 from __future__ import annotations
 
 import tempfile
-import time
 from pathlib import Path
 
-from timing import interleaved, median_time
+from timing import interleaved
 
 from rocketfmu import build_model, load_preset
 from rocketfmu.core.stepper import FlightStepper

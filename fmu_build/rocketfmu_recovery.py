@@ -69,10 +69,10 @@ class Recovery(Fmi2Slave):
     def get_boolean(self, vrs):
         return read_values(self, Boolean, vrs, bool, super().get_boolean)
 
-    def to_xml(self, model_options=dict()):
+    def to_xml(self, model_options=None):
         units = {n: u for n, u, _, _ in PARAMETERS} | {n: u for n, u, _ in INPUTS}
         units |= {"cd_area": "m2", "drogue_time": "s", "main_time": "s", "apogee_time": "s"}
-        return finish(super().to_xml(model_options), units, stop_time=120.0, step_size=0.05)
+        return finish(super().to_xml(model_options or {}), units, stop_time=120.0, step_size=0.05)
 
     def exit_initialization_mode(self):
         settings = RecoverySettings(**{field: getattr(self, name) for name, _, _, field in PARAMETERS})

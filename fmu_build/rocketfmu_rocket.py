@@ -121,9 +121,9 @@ class RocketFMU(Fmi2Slave):
     def get_integer(self, vrs):
         return read_values(self, Integer, vrs, int, super().get_integer)
 
-    def to_xml(self, model_options=dict()):
+    def to_xml(self, model_options=None):
         units = {n: u for n, _, u, _ in PARAMETERS + OUTPUTS if u} | {n: u for n, u, _ in INPUTS}
-        return finish(super().to_xml(model_options), units, stop_time=120.0, step_size=0.05)
+        return finish(super().to_xml(model_options or {}), units, stop_time=120.0, step_size=0.05)
 
     def exit_initialization_mode(self):
         try:

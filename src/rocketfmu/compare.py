@@ -75,7 +75,7 @@ def track_from_sim_series(series: dict, events: list, label: str) -> Track:
 
 def load_side(spec: str, role: str, settings=None) -> Track:
     """A Track from an MCAP file, a rocket TOML or preset name (predicted side), or a raw log."""
-    from .rocket import build_model, load_preset, load_rocket, preset_names
+    from .rocket import load_preset, load_rocket, preset_names
 
     path = Path(spec)
     if path.suffix == ".mcap":

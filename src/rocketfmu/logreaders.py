@@ -11,7 +11,6 @@ hands a RawLog to rocketfmu.flightlog.finalize.  Errors name the file, line and 
 from __future__ import annotations
 
 import csv
-import io
 import math
 import re
 from pathlib import Path
@@ -154,8 +153,7 @@ def read_altos(path: Path, text: str) -> RawLog:
         if np.isfinite(pad).any():
             meta["site_elevation_m"] = float(np.nanmedian(pad[: max(1, min(len(pad), 50))]))
     speed = numeric.get("speed", numeric.get("baro_speed"))
-    channels = [Channel(n, _ALTOS_UNITS.get(n.replace("gps_", "gps_") if n != "gps_altitude" else n, "1"), t, a)
-                for n, a in numeric.items() if n != "time"]
+    channels = [Channel(n, _ALTOS_UNITS.get(n, "1"), t, a) for n, a in numeric.items() if n != "time"]
     if liftoff is None and len(t) and t[0] <= 0.0 <= t[-1]:
         liftoff = 0.0  # time is from boost
     return RawLog(str(path), meta["format"], t, numeric["height"], True, vertical_velocity=speed,

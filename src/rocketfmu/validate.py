@@ -12,7 +12,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from .compare import Metrics, Track, compare_tracks, load_side, track_from_simulation
+from .compare import Track, compare_tracks, load_side, track_from_simulation
 from .core.errors import ConfigError, DataFileError
 from .fileio import atomic_open
 

@@ -11,7 +11,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from rocketfmu import build_model, load_preset
-from rocketfmu.cosim import FmuError, FmuInstance
+from rocketfmu.cosim import FmuInstance
 from rocketfmu.rocket import preset_path
 from rocketfmu.simulate import Settings, simulate
 

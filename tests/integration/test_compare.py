@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from rocketfmu import build_model, load_preset, load_rocket
-from rocketfmu.calibrate import calibrate, write_calibrated
+from rocketfmu.calibrate import calibrate
 from rocketfmu.cli import main
 from rocketfmu.compare import Track, compare_tracks, load_side, track_from_simulation
 from rocketfmu.logreaders import read_log
