@@ -161,7 +161,12 @@ def detect_liftoff(t: np.ndarray, altitude: np.ndarray, acceleration: np.ndarray
 
 def savgol_velocity(t: np.ndarray, altitude: np.ndarray, window_s: float = 0.5) -> np.ndarray:
     """Vertical velocity (m/s) by Savitzky-Golay differentiation (quadratic, window_s wide) on
-    a uniform resampling of the altitude, then back on the samples' times."""
+    a uniform resampling of the altitude, then back on the samples' times.
+
+    Isolated glitches (a barometer dropout, an ejection-charge pressure spike) would become huge
+    velocities, so samples more than 5 robust sigmas (and 3 m) from a 7-sample running median are
+    replaced by that median first (a Hampel filter); the recorded altitude itself is kept as is."""
+    from scipy.ndimage import median_filter
     from scipy.signal import savgol_filter
 
     ok = np.isfinite(altitude)
@@ -171,6 +176,11 @@ def savgol_velocity(t: np.ndarray, altitude: np.ndarray, window_s: float = 0.5) 
     dt = float(np.median(np.diff(tt)))
     grid = np.arange(tt[0], tt[-1] + 0.5 * dt, dt)
     ag = np.interp(grid, tt, aa)
+    med = median_filter(ag, size=7, mode="nearest")
+    resid = ag - med
+    sigma = 1.4826 * float(np.median(np.abs(resid)))
+    bad = np.abs(resid) > max(5.0 * sigma, 3.0)
+    ag = np.where(bad, med, ag)
     win = max(5, int(round(window_s / dt)) | 1)
     win = min(win, len(grid) - (1 - len(grid) % 2))
     if win < 5:

@@ -168,8 +168,9 @@ def read_altos(path: Path, text: str) -> RawLog:
 
 def read_stratologger_datacap(path: Path, text: str) -> RawLog:
     """DataCap CSV: 'Key: value' header block (apogee ft AGL, ground elevation ft MSL, drogue and
-    main times), then 'Data: (Time, Altitude, Velocity, Temperature (F), Voltage)' rows in s, ft,
-    ft/s, degF, V."""
+    main times), then 'Data: (Time, Altitude, Velocity, Temperature (F), Voltage)' and rows in s,
+    ft, ft/s, degF (or degC when the header says '(C)'), V.  The column list is read from the
+    'Data:' line, so exports without velocity or temperature read too."""
     lines = text.splitlines()
     meta = {"device": lines[0].strip() if lines else "PerfectFlite"}
     di = None
@@ -182,32 +183,44 @@ def read_stratologger_datacap(path: Path, text: str) -> RawLog:
             meta[m.group(1).strip()] = m.group(2).strip()
     if di is None:
         raise DataFileError(path, "no 'Data:' line (not a StratoLogger DataCap export)")
-    cols = [[] for _ in range(5)]
+    m = re.search(r"\((.*)\)\s*$", lines[di])
+    names = [n.strip() for n in re.split(r",\s*(?![^()]*\))", m.group(1))] if m else []
+    key = {n: n.split(" ")[0].lower() for n in names}
+    if not names or "time" not in key.values() or "altitude" not in key.values():
+        raise DataFileError(path, f"the 'Data:' line {lines[di]!r} does not list Time and Altitude", di + 1)
+    cols = {n: [] for n in names}
     for ln_no, row in _rows(path, lines, di + 1):
-        if len(row) != 5:
-            raise DataFileError(path, f"{len(row)} fields where 5 are expected (Time, Altitude, Velocity, "
-                                      "Temperature, Voltage)", ln_no)
-        for k, name in enumerate(("time", "altitude", "velocity", "temperature", "voltage")):
-            cols[k].append(_num(path, row[k], ln_no, name))
-    t, alt_ft, vel_fps, temp_f, volt = (np.array(c) for c in cols)
+        if len(row) != len(names):
+            raise DataFileError(path, f"{len(row)} fields where the 'Data:' line lists {len(names)} ({', '.join(names)})",
+                                ln_no)
+        for n, v in zip(names, row):
+            cols[n].append(_num(path, v, ln_no, key[n]))
+    by = {key[n]: np.array(v) for n, v in cols.items()}
+    t = by["time"]
+    temp_name = next((n for n in names if key[n] == "temperature"), None)
+    celsius = temp_name is not None and "(C)" in temp_name
     events = []
-    for key, name in (("Drogue At", "drogue"), ("Main At", "main")):
-        m = re.match(r"([-\d.]+)", meta.get(key, ""))
+    for hkey, name in (("Drogue At", "drogue"), ("Main At", "main")):
+        m = re.match(r"([-\d.]+)", meta.get(hkey, ""))
         if m:
             events.append(LogEvent(float(m.group(1)), name, "device"))
     md = {"device": meta["device"], "format": "stratologger-datacap", "serial": meta.get("Serial Number", ""),
           "firmware": meta.get("Firmware", ""), "flight": meta.get("Flight Number", ""),
-          "original_units": "s, ft AGL, ft/s, degF, V"}
+          "original_units": "s, ft AGL, ft/s, " + ("degC" if celsius else "degF") + ", V"}
     m = re.match(r"([-\d.]+)", meta.get("Ground Elevation", ""))
     if m:
         md["site_elevation_m"] = float(m.group(1)) * FT
     m = re.match(r"([-\d.]+)", meta.get("Apogee", ""))
     if m:
         md["device_apogee_m"] = float(m.group(1)) * FT
-    channels = [Channel("altitude", "ft", t, alt_ft), Channel("velocity", "ft/s", t, vel_fps),
-                Channel("temperature", "degF", t, temp_f), Channel("voltage", "V", t, volt)]
-    return RawLog(str(path), md["format"], t, alt_ft * FT, True, vertical_velocity=vel_fps * FT,
-                  temperature=(temp_f - 32.0) * 5.0 / 9.0 + 273.15, channels=channels, events=events, metadata=md)
+    units = {"altitude": "ft", "velocity": "ft/s", "temperature": "degC" if celsius else "degF", "voltage": "V"}
+    channels = [Channel(key[n], units.get(key[n], "1"), t, by[key[n]]) for n in names if key[n] != "time"]
+    temp = by.get("temperature")
+    temp_k = None if temp is None else (temp + 273.15 if celsius else (temp - 32.0) * 5.0 / 9.0 + 273.15)
+    vel = by.get("velocity")
+    return RawLog(str(path), md["format"], t, by["altitude"] * FT, True,
+                  vertical_velocity=None if vel is None else vel * FT, temperature=temp_k, channels=channels,
+                  events=events, metadata=md)
 
 
 def read_stratologger_txt(path: Path, text: str) -> RawLog:
@@ -258,8 +271,9 @@ def read_raven(path: Path, text: str) -> RawLog:
         for j, v in enumerate(row):
             data[j].append((v.strip(), ln_no))
     channels, texts = [], {}
-    alt = accel = None
-    t_alt = t_acc = None
+    alt = accel = vel = None
+    t_alt = t_acc = t_vel = None
+    vel_unit = "ft/s"
     for ti, members in groups:
         t = np.array([_num(path, v, ln, header[ti]) for v, ln in data[ti]])
         for j in members:
@@ -273,6 +287,8 @@ def read_raven(path: Path, text: str) -> RawLog:
             channels.append(Channel(name, unit.group(1) if unit else "1", t, vals))
             if name.lower().startswith("altitude"):
                 alt, t_alt = vals, t
+            elif name.lower().startswith("velocity"):
+                vel, t_vel, vel_unit = vals, t, (unit.group(1).lower() if unit else "ft/s")
             elif "accel" in name.lower() and "time" not in name.lower():
                 accel, t_acc = vals, t
     if alt is None:
@@ -280,9 +296,13 @@ def read_raven(path: Path, text: str) -> RawLog:
     acc_on_alt = None
     if accel is not None:
         acc_on_alt = np.interp(t_alt, t_acc, accel) * G0
+    vel_on_alt = None
+    if vel is not None:  # a velocity channel chosen at export (ft/s unless it says m/s)
+        vel_on_alt = np.interp(t_alt, t_vel, vel) * (1.0 if vel_unit.startswith("m") else FT)
     md = {"device": "Featherweight Raven", "format": "raven-fip",
           "original_units": "s, ft AGL, g", "channels": ", ".join(c.name for c in channels)}
-    return RawLog(str(path), md["format"], t_alt, alt * FT, True, acceleration=acc_on_alt, channels=channels,
+    return RawLog(str(path), md["format"], t_alt, alt * FT, True, vertical_velocity=vel_on_alt,
+                  acceleration=acc_on_alt, channels=channels,
                   text_channels=texts, metadata=md,
                   liftoff_accel=None if accel is None else (t_acc, accel * G0))
 

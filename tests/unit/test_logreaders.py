@@ -176,3 +176,19 @@ def test_altos_device_column_sets(data_dir, name, has_accel, has_gps):
     if has_gps:
         ch = {c.name for c in log.channels}
         assert {"gyro_roll", "mag_z", "tilt", "pyro", "igniter_d", "pdop"} <= ch
+
+
+def test_datacap_column_list_from_the_data_line(flightlogs, tmp_path):
+    # The real SL100 export with its Velocity column removed: the reader follows the 'Data:' line.
+    lines = (flightlogs / "samples/ISSUIUC_20221029_SL100_datacap.csv").read_text().splitlines()
+    i = next(k for k, ln in enumerate(lines) if ln.startswith("Data:"))
+    out = lines[:i] + ["Data: (Time, Altitude, Temperature (F), Voltage)"]
+    out += [", ".join(p for j, p in enumerate(ln.split(", ")) if j != 2) for ln in lines[i + 1:] if ln.strip()]
+    f = tmp_path / "novel.csv"
+    f.write_text("\n".join(out) + "\n")
+    log = read_log(f)
+    full = read_log(flightlogs / "samples/ISSUIUC_20221029_SL100_datacap.csv")
+    assert log.velocity_derived and not full.velocity_derived
+    assert log.apogee_m == pytest.approx(full.apogee_m) and len(log.t) == len(full.t)
+    # derived and recorded velocities agree at their peaks within 5 %
+    assert np.max(log.vertical_velocity) == pytest.approx(np.max(full.vertical_velocity), rel=0.05)
