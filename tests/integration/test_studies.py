@@ -166,3 +166,32 @@ def test_cli_bad_input(tmp_path, capsys, monkeypatch, args, match):
     assert main(args) == 2
     err = capsys.readouterr().err
     assert match in err and len(err.strip().splitlines()) == 1
+
+
+class _Tty:
+    def __init__(self):
+        self.text = ""
+
+    def isatty(self):
+        return True
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def test_progress_bar_after_one_second(monkeypatch):
+    clock = iter([0.0, 0.5, 2.0, 2.5, 3.0])
+    monkeypatch.setattr(studies.time, "perf_counter", lambda: next(clock))
+    tty = _Tty()
+    bar = studies.Progress(10, stream=tty)
+    bar.update(3)  # 0.5 s: not yet
+    assert tty.text == ""
+    bar.update(7)  # 2.0 s
+    assert "10/10 flights" in tty.text and "#" * 30 in tty.text
+    bar.close()
+    assert tty.text.endswith("\n")
+    quiet = studies.Progress(10, stream=type("P", (), {"isatty": lambda self: False})())
+    assert not quiet.enabled
