@@ -45,6 +45,8 @@ def test_options_change_the_flight(capsys):
     assert high["apogee_m"] > base["apogee_m"]  # thinner air
     defl = json.loads(run(capsys, "simulate", "--json", "--preset", "intro", "--deflection")[1])
     assert defl["launch_angle_deg"] < 85.0
+    windy = json.loads(run(capsys, "simulate", "--json", "--wind-speed", "8")[1])
+    assert windy["landing_distance_m"] != pytest.approx(base["landing_distance_m"], abs=1.0)
 
 
 def test_thrust_file(capsys, data_dir):

@@ -31,6 +31,8 @@ def add_flight_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--deflection", action=argparse.BooleanOptionalAction, default=None,
                    help="account for launch-rod deflection (needs the rocket's rod_radius_m)")
     p.add_argument("--site-elevation", type=float, metavar="M", help="launch-site elevation above sea level, m")
+    p.add_argument("--wind-speed", type=float, default=0.0, metavar="M_S",
+                   help="horizontal wind along the flight direction (+x), m/s (drag acts on the air-relative velocity)")
 
 
 def load_config(args) -> RocketConfig:

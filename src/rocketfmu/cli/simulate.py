@@ -59,7 +59,11 @@ def run_attachments(cfg) -> dict:
 
 def run(args) -> int:
     cfg, model, settings = resolve_flight(args)
-    result = simulate(model, settings, name=cfg.name)
+    import math
+    if not math.isfinite(args.wind_speed):
+        from ..core.errors import ConfigError
+        raise ConfigError(f"--wind-speed {args.wind_speed!r}: must be a finite number of m/s")
+    result = simulate(model, settings, name=cfg.name, wind_speed_m_s=args.wind_speed)
     outputs = []
     if args.csv:
         from ..export import write_csv
