@@ -42,10 +42,17 @@ def _rows(path, lines, start, delimiter=","):
         yield i + 1, next(csv.reader([ln], delimiter=delimiter))
 
 
-def _check_width(path, n, want, header):
-    if n != want:
-        raise DataFileError(path, f"{n} fields where the header {header!r} has {want} (truncated or malformed row)",
-                            n)
+def _header_block(lines, start: int, marker: str, key_re: str):
+    """('key: value' metadata, index of the first line starting with marker) of a header block;
+    the index is None when no such line exists."""
+    meta = {}
+    for i in range(start, len(lines)):
+        if lines[i].startswith(marker):
+            return meta, i
+        m = re.match(key_re, lines[i])
+        if m:
+            meta[m.group(1).strip()] = m.group(2).strip()
+    return meta, None
 
 
 # ---------------------------------------------------------------- Altus Metrum AltosUI CSV
@@ -65,15 +72,7 @@ def read_altos(path: Path, text: str) -> RawLog:
     and one empty cell for the IMU columns of a device without an IMU: both are repaired.
     """
     lines = text.splitlines()
-    meta = {}
-    hi = None
-    for i, ln in enumerate(lines):
-        if ln.startswith("#version"):
-            hi = i
-            break
-        m = re.match(r"#\s*([^:]+):\s*(.*)$", ln)
-        if m:
-            meta[m.group(1).strip()] = m.group(2).strip()
+    meta, hi = _header_block(lines, 0, "#version", r"#\s*([^:]+):\s*(.*)$")
     if hi is None:
         raise DataFileError(path, "no '#version,...' header line (not an AltosUI CSV)")
     names = [h.strip() for h in lines[hi].lstrip("#").split(",")]
@@ -172,15 +171,8 @@ def read_stratologger_datacap(path: Path, text: str) -> RawLog:
     ft, ft/s, degF (or degC when the header says '(C)'), V.  The column list is read from the
     'Data:' line, so exports without velocity or temperature read too."""
     lines = text.splitlines()
-    meta = {"device": lines[0].strip() if lines else "PerfectFlite"}
-    di = None
-    for i, ln in enumerate(lines[1:], start=1):
-        if ln.startswith("Data:"):
-            di = i
-            break
-        m = re.match(r"\s*([^:]+):\s*(.*)$", ln)
-        if m:
-            meta[m.group(1).strip()] = m.group(2).strip()
+    meta, di = _header_block(lines, 1, "Data:", r"\s*([^:]+):\s*(.*)$")
+    meta["device"] = lines[0].strip() if lines else "PerfectFlite"
     if di is None:
         raise DataFileError(path, "no 'Data:' line (not a StratoLogger DataCap export)")
     m = re.search(r"\((.*)\)\s*$", lines[di])
