@@ -120,3 +120,12 @@ def test_console_script_entry_point():
     r = subprocess.run([sys.executable, "-m", "rocketfmu.cli", "simulate", "--preset", "nope"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.count("\n") == 1
+
+
+def test_recovery_flag(capsys):
+    ballistic = json.loads(run(capsys, "simulate", "--preset", "ndrt-2020", "--json")[1])
+    chutes = json.loads(run(capsys, "simulate", "--preset", "ndrt-2020", "--json", "--recovery")[1])
+    assert chutes["apogee_m"] == pytest.approx(ballistic["apogee_m"])
+    assert chutes["landing_time_s"] > 2 * ballistic["landing_time_s"]
+    code, _, err = run(capsys, "simulate", "--preset", "enterprise", "--recovery")
+    assert code == 2 and "no [recovery] table" in err

@@ -15,6 +15,8 @@ def add_parser(sub) -> None:
                        description="Simulate one flight and print its summary.")
     add_rocket_options(p)
     add_flight_options(p)
+    p.add_argument("--recovery", action="store_true",
+                   help="fly the whole flight with the rocket's parachutes ([recovery]), in-process")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object")
     p.add_argument("--csv", type=Path, metavar="FILE", help="write the time series (units in the header)")
     p.add_argument("--plot", type=Path, metavar="FILE.png", help="write trajectory/altitude/speed/acceleration plots")
@@ -63,7 +65,14 @@ def run(args) -> int:
     if not math.isfinite(args.wind_speed):
         from ..core.errors import ConfigError
         raise ConfigError(f"--wind-speed {args.wind_speed!r}: must be a finite number of m/s")
-    result = simulate(model, settings, name=cfg.name, wind_speed_m_s=args.wind_speed)
+    recovery = None
+    if args.recovery:
+        from ..core.errors import ConfigError
+        from ..recovery import RecoverySettings
+        if cfg.recovery is None:
+            raise ConfigError(f"--recovery: rocket {cfg.name!r} has no [recovery] table")
+        recovery = RecoverySettings(**cfg.recovery.__dict__)
+    result = simulate(model, settings, name=cfg.name, wind_speed_m_s=args.wind_speed, recovery=recovery)
     outputs = []
     if args.csv:
         from ..export import write_csv
