@@ -81,6 +81,45 @@ def message_class(name: str):
     return _CLASSES[name]
 
 
+def flat_encoder(name: str):
+    """A fast encoder of a message made of doubles, small int32s and bools (all fields present,
+    in field order): one struct.pack of the protobuf wire format instead of building a message.
+
+    Wire format: each field is its tag byte (field number << 3 | wire type) then the value:
+    8 little-endian bytes for a double (type 1), one varint byte for an int32 in 0..127 or a bool
+    (type 0).  Decoders read explicitly written defaults the same as omitted ones.  Values outside
+    0..127 for an int32 fall back to the protobuf class.
+    """
+    import struct
+
+    fields = SCHEMAS[name]
+    fmt = "<"
+    ints = []
+    for i, (_, ftype, repeated) in enumerate(fields, start=1):
+        if repeated or ftype not in (_D, _I32, _B) or i > 15:
+            raise ValueError(f"{name} is not a flat message")
+        fmt += "Bd" if ftype == _D else "BB"
+        if ftype != _D:
+            ints.append(i - 1)
+    tags = [(i << 3) | (1 if f[1] == _D else 0) for i, f in enumerate(fields, start=1)]
+    pack = struct.Struct(fmt).pack
+    cls = _CLASSES[name]
+    names = [f[0] for f in fields]
+
+    def encode(*values):
+        for k in ints:
+            v = values[k]
+            if not 0 <= v <= 127:
+                return cls(**dict(zip(names, values))).SerializeToString()
+        args = []
+        for tag, v in zip(tags, values):
+            args.append(tag)
+            args.append(v)
+        return pack(*args)
+
+    return encode
+
+
 # ------------------------------------------------------------------------ writing
 
 class McapWriter:
@@ -148,10 +187,6 @@ class McapWriter:
             self.write(ch, e["t_s"], msg.SerializeToString(), i)
 
 
-def _nan_or(arr, i):
-    return math.nan if arr is None else float(arr[i])
-
-
 def write_flight_log(log: FlightLog, path: str | Path, extra_attachments: dict | None = None) -> Path:
     """A recorded (or predicted) flight to MCAP; the original file goes in as an attachment."""
     t = log.t
@@ -164,18 +199,14 @@ def write_flight_log(log: FlightLog, path: str | Path, extra_attachments: dict |
                    "text_channels": list(log.text_channels)})
         w.metadata("rocketfmu", md)
         ch = w.channel("/flight/state", "FlightState", {"units": "s, m AGL, m/s, m/s2, Pa, K, deg, deg, m MSL"})
-        St = _CLASSES["FlightState"]
-        cols = [log.altitude, log.vertical_velocity, log.acceleration, log.pressure, log.temperature,
+        encode = flat_encoder("FlightState")
+        cols = [t, log.altitude, log.vertical_velocity, log.acceleration, log.pressure, log.temperature,
                 log.latitude, log.longitude, log.gps_altitude]
-        arrs = [None if c is None else np.asarray(c, dtype=float) for c in cols]
-        derived = log.velocity_derived
-        for i in range(len(t)):
-            msg = St(t_s=float(t[i]), altitude_m=float(arrs[0][i]), vertical_velocity_m_s=float(arrs[1][i]),
-                     acceleration_m_s2=_nan_or(arrs[2], i), pressure_pa=_nan_or(arrs[3], i),
-                     temperature_k=_nan_or(arrs[4], i), latitude_deg=_nan_or(arrs[5], i),
-                     longitude_deg=_nan_or(arrs[6], i), gps_altitude_m=_nan_or(arrs[7], i),
-                     velocity_derived=derived)
-            w.write(ch, float(t[i]), msg.SerializeToString(), i)
+        nan = np.full(len(t), math.nan)
+        lists = [(nan if c is None else np.asarray(c, dtype=float)).tolist() for c in cols]
+        lists.append([log.velocity_derived] * len(t))
+        for i, row in enumerate(zip(*lists)):
+            w.write(ch, row[0], encode(*row), i)
         # raw columns, grouped by time base
         groups: dict[bytes, list[Channel]] = {}
         for c in log.channels:
@@ -218,16 +249,14 @@ def write_simulation(result, path: str | Path, config: dict | None = None, attac
               "atol": result.settings.atol, "summary": result.summary.as_dict(), **(config or {})}
         w.metadata("rocketfmu", md)
         ch = w.channel("/sim/state", "SimState", {"units": "s, m, m, m/s, m/s, m/s, rad, kg, N, 1, 1, Pa, m/s2"})
-        St = _CLASSES["SimState"]
+        encode = flat_encoder("SimState")
         cols = [result.t, result.x, result.altitude, result.vx, result.vy, result.speed, result.flight_angle,
                 result.mass, result.thrust, result.cd, result.mach, result.dynamic_pressure, result.acceleration]
         lists = [np.asarray(c, dtype=float).tolist() for c in cols]
-        stage, phase = result.stage.tolist(), result.phase.tolist()
+        lists += [result.stage.tolist(), result.phase.tolist()]
+        write = w.write
         for i, row in enumerate(zip(*lists)):
-            msg = St(t_s=row[0], x_m=row[1], altitude_m=row[2], vx_m_s=row[3], vy_m_s=row[4], speed_m_s=row[5],
-                     flight_angle_rad=row[6], mass_kg=row[7], thrust_n=row[8], cd=row[9], mach=row[10],
-                     dynamic_pressure_pa=row[11], acceleration_m_s2=row[12], stage=stage[i], phase=phase[i])
-            w.write(ch, row[0], msg.SerializeToString(), i)
+            write(ch, row[0], encode(*row), i)
         w.events("/sim/events", [{"t_s": e.time_s, "name": e.kind.value, "source": "simulation", "stage": e.stage,
                                   "altitude_m": e.altitude_m, "x_m": e.x_m, "speed_m_s": e.speed_m_s}
                                  for e in result.events])
