@@ -51,7 +51,7 @@ def calibrate(recorded: Track, cfg, fit: tuple[str, ...] = ("cd_scale",)) -> Cal
     from scipy.optimize import least_squares
 
     from .rocket import build_model
-    from .simulate import Settings, simulate
+    from .simulate import settings_for, simulate
 
     bad = [f for f in fit if f not in FITTABLE]
     if bad or not fit:
@@ -68,7 +68,7 @@ def calibrate(recorded: Track, cfg, fit: tuple[str, ...] = ("cd_scale",)) -> Cal
     if len(tt) < len(fit) + 2:
         raise ConfigError(f"the recorded ascent has {len(tt)} samples from {t_start:.2f} s: too few to fit")
     base_cd, base_thrust = cfg.drag.scale, cfg.thrust_scale
-    settings = Settings(frame=cfg.frame, method="rk45", dt_s=0.05, rtol=1e-7, atol=1e-7)
+    settings = settings_for(cfg)
 
     def configured(p):
         vals = dict(zip(fit, p))
@@ -93,17 +93,16 @@ def calibrate(recorded: Track, cfg, fit: tuple[str, ...] = ("cd_scale",)) -> Cal
         sig = tuple(float(math.sqrt(max(0.0, c))) for c in np.diag(cov)[:-1])
     except np.linalg.LinAlgError:
         sig = tuple(math.nan for _ in fit)
-    best = track_from_simulation(simulate(build_model(configured(sol.x[:-1])),
-                                          Settings(frame=cfg.frame, method="rk45", dt_s=None, rtol=1e-7, atol=1e-7)))
+    best = track_from_simulation(simulate(build_model(configured(sol.x[:-1])), settings))
     return Calibration(tuple(fit), tuple(float(v) for v in sol.x[:-1]), sig, float(sol.x[-1]), float(t_start),
                        float(np.sqrt(np.mean(sol.fun ** 2))), best.apogee_m, recorded.apogee_m, int(sol.nfev))
 
 
 def predict_base(cfg) -> Track:
     from .rocket import build_model
-    from .simulate import Settings, simulate
+    from .simulate import settings_for, simulate
 
-    return track_from_simulation(simulate(build_model(cfg), Settings(method="rk45", dt_s=None)))
+    return track_from_simulation(simulate(build_model(cfg), settings_for(cfg)))
 
 
 def _toml_value(v) -> str:

@@ -105,10 +105,9 @@ def simulate_config(cfg, settings=None):
     """The whole flight of a rocket file: with its parachutes where it has [recovery]."""
     from .recovery import RecoverySettings
     from .rocket import build_model
-    from .simulate import Settings, simulate
+    from .simulate import settings_for, simulate
 
-    settings = settings or Settings(frame=cfg.frame, method=cfg.method, dt_s=0.05 if cfg.method == "rk45" else cfg.dt_s,
-                                    rtol=cfg.rtol)
+    settings = settings or settings_for(cfg)
     rec = RecoverySettings(**cfg.recovery.__dict__) if cfg.recovery is not None else None
     return simulate(build_model(cfg), settings, name=cfg.name, recovery=rec)
 

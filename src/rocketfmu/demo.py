@@ -16,7 +16,7 @@ from .export import write_csv
 from .fileio import atomic_open
 from .plots import plot_flight
 from .rocket import build_model, load_preset
-from .simulate import Settings, simulate
+from .simulate import settings_for, simulate
 
 
 def main(argv=None) -> int:
@@ -28,9 +28,7 @@ def main(argv=None) -> int:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     cfg = load_preset(args.preset)
-    # rk45 with a 0.05 s largest step: the same accuracy, and a time series fine enough to plot.
-    result = simulate(build_model(cfg), Settings(frame=cfg.frame, method=cfg.method, dt_s=0.05, rtol=cfg.rtol),
-                      name=cfg.name)
+    result = simulate(build_model(cfg), settings_for(cfg), name=cfg.name)
     s = result.summary
     summary_path = out / f"{cfg.name}-summary.json"
     with atomic_open(summary_path) as fh:

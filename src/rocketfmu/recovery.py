@@ -92,14 +92,18 @@ def deployed_cd_area(settings: RecoverySettings, state: RecoveryState) -> float:
 class RecoveryController:
     """Recovery logic for ``simulate(..., controller=...)``: the in-process coupled flight.
 
-    It uses the stepper's exactly located apogee event (the FMU version sees samples only)
-    and asks the stepper to end a step at each due deployment time.
+    Every trigger is located exactly by the stepper, in every method: apogee is its own state
+    event, the drogue's "apogee + delay" is a time the step must end on (:meth:`next_time`),
+    and the main's altitude is a state event on the way down (:meth:`watch_altitude_m`), its
+    delay again a time to end on.  (The Recovery FMU sees communication-step samples only.)
+    After each call, ``deployed`` lists the EventKinds (DROGUE, MAIN) that opened at that state.
     """
 
     def __init__(self, settings: RecoverySettings, wind_speed_m_s: float = 0.0):
         self.settings = settings.validated()
         self.state = RecoveryState()
         self.wind_speed_m_s = wind_speed_m_s
+        self.deployed: list[EventKind] = []
 
     def next_time(self) -> float | None:
         """The next time (s) a step should end on: a pending deployment."""
@@ -110,9 +114,27 @@ class RecoveryController:
             return st.main_trigger_time_s + s.main_delay_s
         return None
 
+    def watch_altitude_m(self) -> float | None:
+        """The altitude AGL (m) whose crossing on the way down the stepper must locate."""
+        s, st = self.settings, self.state
+        if s.main_cd_area_m2 > 0 and st.apogee_time_s is not None and st.main_trigger_time_s is None:
+            return s.main_altitude_m
+        return None
+
     def __call__(self, outputs, events) -> Inputs:
+        st = self.state
         for e in events:
-            if e.kind is EventKind.APOGEE and self.state.apogee_time_s is None:
-                self.state = self.state._replace(apogee_time_s=e.time_s, vy_prev=0.0, t_prev=e.time_s)
-        self.state = update(self.settings, self.state, outputs.t, outputs.altitude_m, outputs.vy_m_s)
-        return Inputs(self.wind_speed_m_s, deployed_cd_area(self.settings, self.state))
+            if e.kind is EventKind.APOGEE and st.apogee_time_s is None:
+                st = st._replace(apogee_time_s=e.time_s, vy_prev=0.0, t_prev=e.time_s)
+                if e.altitude_m <= self.settings.main_altitude_m:
+                    st = st._replace(main_trigger_time_s=e.time_s)  # apogee below the main altitude
+            elif e.kind is EventKind.ALTITUDE_TRIGGER and st.main_trigger_time_s is None:
+                st = st._replace(main_trigger_time_s=e.time_s)
+        new = update(self.settings, st, outputs.t, outputs.altitude_m, outputs.vy_m_s)
+        self.deployed = []
+        if new.drogue_time_s is not None and self.state.drogue_time_s is None:
+            self.deployed.append(EventKind.DROGUE)
+        if new.main_time_s is not None and self.state.main_time_s is None:
+            self.deployed.append(EventKind.MAIN)
+        self.state = new
+        return Inputs(self.wind_speed_m_s, deployed_cd_area(self.settings, new))

@@ -76,7 +76,7 @@ class RocketConfig:
     deflection: bool = False
     frame: str = "pp"
     method: str = "rk45"
-    dt_s: float = 0.01
+    dt_s: float | None = None  # None: the method's default step (simulate.default_step_s)
     rtol: float = 1e-6
     thrust_scale: float = 1.0
     dry_mass_scale: float = 1.0
@@ -250,7 +250,7 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
                             positive=True) or 1.93e11,
         deflection=deflection,
         frame=sim.get("frame", "pp"), method=sim.get("method", "rk45"),
-        dt_s=_num(problems, "[simulation] ", "dt_s", sim.get("dt_s", 0.01)) or 0.0,
+        dt_s=_num(problems, "[simulation] ", "dt_s", sim.get("dt_s"), allow_none=True),
         rtol=_num(problems, "[simulation] ", "rtol", sim.get("rtol", 1e-6)) or 0.0,
         thrust_scale=_num(problems, "[scales] ", "thrust_scale", scales.get("thrust_scale", 1.0)) or 0.0,
         dry_mass_scale=_num(problems, "[scales] ", "dry_mass_scale", scales.get("dry_mass_scale", 1.0)) or 0.0,
@@ -356,7 +356,7 @@ def _check_config(cfg: RocketConfig) -> list[str]:
         problems.append(f"frame = {cfg.frame!r} is not one of {', '.join(FRAMES)}")
     if cfg.method not in METHODS:
         problems.append(f"method = {cfg.method!r} is not one of {', '.join(METHODS)}")
-    if not cfg.dt_s > 0.0:
+    if cfg.dt_s is not None and not cfg.dt_s > 0.0:
         problems.append(f"dt_s = {cfg.dt_s:g} must be > 0")
     if not 0.0 < cfg.rtol < 1.0:
         problems.append(f"rtol = {cfg.rtol:g} must be between 0 and 1")

@@ -18,17 +18,46 @@ from .core.model import FlightModel
 from .core.stepper import EventKind, FlightEvent, FlightState, FlightStepper, Inputs, Phase
 
 
+#: The one default every command uses (simulate, compare, validate, calibrate, sweep,
+#: montecarlo) unless the rocket file's [simulation] or an option says otherwise: adaptive
+#: rk45 at rtol 1e-6 with steps of at most 0.05 s (dense enough to plot and compare; every
+#: event, parachutes included, is located exactly whatever the step), and 0.01 s steps for
+#: the fixed-step methods.
+DEFAULT_METHOD = "rk45"
+DEFAULT_RTOL = 1e-6
+DEFAULT_MAX_STEP_S = 0.05
+DEFAULT_FIXED_STEP_S = 0.01
+DEFAULTS_TEXT = (f"default: the rocket file's [simulation], else {DEFAULT_METHOD} at rtol {DEFAULT_RTOL:g} with "
+                 f"steps of at most {DEFAULT_MAX_STEP_S:g} s; euler/rk4 step {DEFAULT_FIXED_STEP_S:g} s")
+
+
+def default_step_s(method: str) -> float:
+    """The default step of a method, s: rk45's largest step or the fixed step."""
+    return DEFAULT_MAX_STEP_S if method == "rk45" else DEFAULT_FIXED_STEP_S
+
+
 @dataclass(frozen=True)
 class Settings:
     """Integrator settings: frame 'xy'|'pp', method 'euler'|'rk4'|'rk45', dt_s (fixed step,
     or rk45's largest step; None = unbounded), rtol/atol (rk45), max_time_s (give up after)."""
 
     frame: str = "pp"
-    method: str = "rk45"
-    dt_s: float | None = 0.01
-    rtol: float = 1e-6
+    method: str = DEFAULT_METHOD
+    dt_s: float | None = DEFAULT_MAX_STEP_S
+    rtol: float = DEFAULT_RTOL
     atol: float = 1e-6
     max_time_s: float = 3600.0
+
+
+def settings_for(cfg, *, frame: str | None = None, method: str | None = None, dt_s: float | None = None,
+                 rtol: float | None = None) -> Settings:
+    """The Settings of a rocket configuration: options given here, else the file's
+    [simulation] values, else the project defaults (DEFAULT_METHOD and its step)."""
+    method = method or cfg.method or DEFAULT_METHOD
+    if dt_s is None:
+        dt_s = cfg.dt_s if cfg.dt_s is not None else default_step_s(method)
+    return Settings(frame=frame or cfg.frame, method=method, dt_s=dt_s,
+                    rtol=rtol if rtol is not None else (cfg.rtol if cfg.rtol is not None else DEFAULT_RTOL))
 
 
 @dataclass(frozen=True)
@@ -48,6 +77,13 @@ class Summary:
     launch_angle_deg: float
     lifted_off: bool
     landed: bool
+    drogue_time_s: float | None = None
+    main_time_s: float | None = None
+    #: Vertical descent speeds (m/s, positive down) at the end of each phase: under the
+    #: drogue just before the main opens (or at landing), under the main at landing.
+    descent_rate_drogue_m_s: float | None = None
+    descent_rate_main_m_s: float | None = None
+    landing_speed_m_s: float | None = None  # ground-relative speed at impact, m/s
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)
@@ -130,15 +166,19 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
         return _pack(stepper, states, None, events, settings, name)
     inputs_log: list[Inputs] = [inputs]
     next_time = getattr(controller, "next_time", lambda: None)
+    watch = getattr(controller, "watch_altitude_m", lambda: None)
     while not state.landed and state.t < t_max:
         t_due = next_time()
         limit = t_max if t_due is None or t_due <= state.t else min(t_max, t_due)
-        state, ev = step(state, limit, inputs)
+        state, ev = step(state, limit, inputs, watch())
         append(state)
         inputs_log.append(inputs)
         if ev:
-            events.extend(ev)
+            # The altitude trigger is the controller's business; its deployments are recorded.
+            events.extend(e for e in ev if e.kind is not EventKind.ALTITUDE_TRIGGER)
         new_inputs = controller(stepper.outputs(state, inputs), ev)
+        for kind in getattr(controller, "deployed", ()):
+            events.append(stepper.event_at(kind, state))
         if new_inputs is not None and new_inputs != inputs:
             inputs = new_inputs
     return _pack(stepper, states, inputs_log, events, settings, name)
@@ -183,6 +223,14 @@ def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summ
     apo = first(EventKind.APOGEE)
     land = first(EventKind.LANDING)
     rail = first(EventKind.RAIL_EXIT)
+    drogue = first(EventKind.DROGUE)
+    main = first(EventKind.MAIN)
+    rate_drogue = rate_main = None
+    if drogue is not None:
+        end = main if main is not None and main.time_s >= drogue.time_s else land
+        rate_drogue = -end.vy_m_s if end is not None else None
+    if main is not None and land is not None:
+        rate_main = -land.vy_m_s
     return Summary(
         apogee_m=float(apo.altitude_m) if apo else float(np.max(a["altitude"])),
         apogee_time_s=apo.time_s if apo else None,
@@ -197,7 +245,13 @@ def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summ
         launch_angle_deg=math.degrees(stepper.model.launch_angle_rad),
         lifted_off=last.lifted_off,
         landed=last.landed and last.lifted_off,
+        drogue_time_s=drogue.time_s if drogue else None,
+        main_time_s=main.time_s if main else None,
+        descent_rate_drogue_m_s=rate_drogue,
+        descent_rate_main_m_s=rate_main,
+        landing_speed_m_s=land.speed_m_s if land else None,
     )
 
 
-__all__ = ["Settings", "Summary", "SimulationResult", "simulate", "SERIES_UNITS", "Phase"]
+__all__ = ["Settings", "Summary", "SimulationResult", "simulate", "settings_for", "SERIES_UNITS", "Phase",
+           "DEFAULT_METHOD", "DEFAULT_RTOL", "DEFAULT_MAX_STEP_S", "DEFAULT_FIXED_STEP_S"]

@@ -110,15 +110,17 @@ class StudySpec:
     rocket: str
     frame: str | None = None
     method: str | None = None
-    recovery: bool = False
+    recovery: bool | None = None  # None: with the rocket's parachutes when it has [recovery]
     fmu: bool = False
     fmu_dir: str = "out/fmu"
+    dt_s: float | None = None
+    rtol: float | None = None
 
 
 _CACHE: dict = {}
 
 
-def _base_config(spec: StudySpec):
+def base_config(spec: StudySpec):
     key = ("cfg", spec.rocket)
     if key not in _CACHE:
         from .rocket import load_preset, load_rocket
@@ -149,7 +151,7 @@ def run_case(spec: StudySpec, case: dict) -> dict:
 
 
 def _configured(spec: StudySpec, case: dict):
-    cfg = _base_config(spec)
+    cfg = base_config(spec)
     ch = {}
     if "angle" in case:
         ch["angle_deg"] = case["angle"]
@@ -167,19 +169,22 @@ def _configured(spec: StudySpec, case: dict):
         ch["frame"] = spec.frame
     if spec.method:
         ch["method"] = spec.method
+    if spec.dt_s is not None:
+        ch["dt_s"] = spec.dt_s
+    if spec.rtol is not None:
+        ch["rtol"] = spec.rtol
     return cfg.with_overrides(**ch) if ch else cfg
 
 
 def _run_library(spec: StudySpec, case: dict) -> dict:
     from .recovery import RecoverySettings
     from .rocket import build_model
-    from .simulate import Settings, simulate
+    from .simulate import settings_for, simulate
 
     cfg = _configured(spec, case)
-    rec = RecoverySettings(**cfg.recovery.__dict__) if spec.recovery and cfg.recovery is not None else None
-    s = simulate(build_model(cfg), Settings(frame=cfg.frame, method=cfg.method,
-                                            dt_s=None if cfg.method == "rk45" else cfg.dt_s, rtol=cfg.rtol),
-                 name=cfg.name, recovery=rec, wind_speed_m_s=case.get("wind_speed", 0.0)).summary
+    rec = RecoverySettings(**cfg.recovery.__dict__) if spec.recovery is not False and cfg.recovery is not None \
+        else None
+    s = simulate(build_model(cfg), settings_for(cfg), name=cfg.name, recovery=rec, wind_speed_m_s=case.get("wind_speed", 0.0)).summary
     return {k: getattr(s, k) for k in OUTPUTS}
 
 
@@ -197,16 +202,17 @@ def _run_fmu(spec: StudySpec, case: dict) -> dict:
     from .cosim import FmuError
     from .recovery import RecoverySettings
     from .rocket import preset_path
+    from .simulate import settings_for
 
     cfg = _configured(spec, case)
     rocket, chute = _fmu_pair(spec)
     path = str(Path(spec.rocket).resolve()) if spec.rocket.endswith(".toml") else str(preset_path(spec.rocket))
     params = {"rocket_file": path, "frame": {"xy": 1, "pp": 2}[cfg.frame],
-              "method": {"euler": 1, "rk4": 2, "rk45": 3}[cfg.method], "dt": 0.05 if cfg.method == "rk45" else cfg.dt_s,
+              "method": {"euler": 1, "rk4": 2, "rk45": 3}[cfg.method], "dt": settings_for(cfg).dt_s,
               "rtol": cfg.rtol, "launch_angle": cfg.angle_deg, "rail_length": cfg.rail_length_m,
               "site_elevation": cfg.site_elevation_m, "cd_scale": case.get("cd_scale", 1.0),
               "thrust_scale": case.get("thrust_scale", 1.0), "dry_mass_scale": case.get("dry_mass_scale", 1.0)}
-    use_rec = spec.recovery and cfg.recovery is not None
+    use_rec = spec.recovery is not False and cfg.recovery is not None
     rec = RecoverySettings(**cfg.recovery.__dict__) if use_rec else RecoverySettings()
     for f in (rocket, chute):
         f.fmu.reset()

@@ -43,7 +43,7 @@ def load_manifest(folder: Path) -> dict:
 def validate_flight(folder: Path) -> FlightReport:
     from .recovery import RecoverySettings
     from .rocket import build_model, load_rocket
-    from .simulate import Settings, simulate
+    from .simulate import Settings, settings_for, simulate
 
     m = load_manifest(folder)
     rec = load_side(str(folder / m["recorded"]), "recorded")
@@ -56,9 +56,9 @@ def validate_flight(folder: Path) -> FlightReport:
             tr = track_from_simulation(r, label=f"{frame}/{method}")
             rows.append((tr.label, tr, compare_tracks(tr, rec)))
         if cfg.recovery is not None:
-            r = simulate(model, Settings(frame="pp", method="rk4", dt_s=0.01), name=cfg.name,
-                         recovery=RecoverySettings(**cfg.recovery.__dict__))
-            tr = track_from_simulation(r, label="pp/rk4 + parachutes")
+            st = settings_for(cfg)
+            r = simulate(model, st, name=cfg.name, recovery=RecoverySettings(**cfg.recovery.__dict__))
+            tr = track_from_simulation(r, label=f"{st.frame}/{st.method} + parachutes")
             rows.append((tr.label, tr, compare_tracks(tr, rec)))
     for p in m.get("predictions", []):
         tr = load_side(str(folder / p), "predicted")

@@ -122,10 +122,42 @@ def test_console_script_entry_point():
     assert r.returncode == 2 and r.stderr.count("\n") == 1
 
 
-def test_recovery_flag(capsys):
-    ballistic = json.loads(run(capsys, "simulate", "--preset", "ndrt-2020", "--json")[1])
-    chutes = json.loads(run(capsys, "simulate", "--preset", "ndrt-2020", "--json", "--recovery")[1])
-    assert chutes["apogee_m"] == pytest.approx(ballistic["apogee_m"])
-    assert chutes["landing_time_s"] > 2 * ballistic["landing_time_s"]
+def test_recovery_on_by_default(capsys):
+    """A rocket with [recovery] flies with its parachutes unless --no-recovery (issue 9)."""
+    default = json.loads(run(capsys, "simulate", "--preset", "ndrt-2020", "--json")[1])
+    ballistic = json.loads(run(capsys, "simulate", "--preset", "ndrt-2020", "--json", "--no-recovery")[1])
+    explicit = json.loads(run(capsys, "simulate", "--preset", "ndrt-2020", "--json", "--recovery")[1])
+    assert default == explicit
+    assert default["apogee_m"] == pytest.approx(ballistic["apogee_m"])
+    assert default["landing_time_s"] > 2 * ballistic["landing_time_s"]
+    # Under the main (16 m2 of drag area) the rocket lands at a few m/s, not at 100+ m/s.
+    assert default["landing_speed_m_s"] < 8 < 100 < ballistic["landing_speed_m_s"]
+    assert ballistic["drogue_time_s"] is None and ballistic["main_time_s"] is None
+    kinds = [e["kind"] for e in default["events"]]
+    assert kinds.index("apogee") < kinds.index("drogue") < kinds.index("main") < kinds.index("landing")
+    for key in ("drogue_time_s", "main_time_s", "descent_rate_drogue_m_s", "descent_rate_main_m_s"):
+        assert default[key] > 0
     code, _, err = run(capsys, "simulate", "--preset", "enterprise", "--recovery")
     assert code == 2 and "no [recovery] table" in err
+    code, out, _ = run(capsys, "simulate", "--preset", "ndrt-2020")
+    assert "drogue" in out and "main" in out and "ballistic" not in out
+
+
+def test_one_default_for_every_command():
+    """simulate, compare, calibrate, sweep and montecarlo resolve the same Settings (issue 9)."""
+    from rocketfmu.cli import build_parser
+    from rocketfmu.rocket import load_preset
+    from rocketfmu.simulate import DEFAULT_MAX_STEP_S, settings_for
+
+    s = settings_for(load_preset("ndrt-2020"))
+    assert (s.method, s.dt_s, s.rtol) == ("rk45", DEFAULT_MAX_STEP_S, 1e-6)
+    assert settings_for(load_preset("ndrt-2020"), method="rk4").dt_s == 0.01
+    parser = build_parser()
+    for cmd in ("simulate", "sweep", "montecarlo"):
+        sub = parser._subparsers._group_actions[0].choices[cmd]
+        assert "else rk45 at rtol 1e-06 with steps of at most 0.05 s" in " ".join(sub.format_help().split())
+
+
+def test_usage_error_has_one_prefix(capsys):
+    code, _, err = run(capsys, "simulate", "--frame", "zz")
+    assert code == 2 and err.startswith("rocketfmu: error: simulate: ") and err.count("rocketfmu:") == 1

@@ -36,7 +36,8 @@ class UsageError(RocketfmuError):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2 (argparse prints usage too by default)
-        raise UsageError(f"{self.prog}: {message}")
+        sub = self.prog.removeprefix("rocketfmu").strip()  # main() prints "rocketfmu: error: " itself
+        raise UsageError(f"{sub}: {message}" if sub else message)
 
 
 def build_parser() -> argparse.ArgumentParser:

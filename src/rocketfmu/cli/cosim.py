@@ -37,6 +37,12 @@ def run(args) -> int:
     recovery = recovery_from_config(cfg, drogue_cd_area_m2=args.drogue_cd_area, drogue_delay_s=args.drogue_delay,
                                     main_cd_area_m2=args.main_cd_area, main_altitude_m=args.main_altitude,
                                     main_delay_s=args.main_delay)
+    ballistic = recovery.drogue_cd_area_m2 == 0.0 and recovery.main_cd_area_m2 == 0.0
+    if ballistic:
+        import sys
+        why = "has no [recovery] table" if cfg.recovery is None else "has no parachute with a drag area > 0"
+        print(f"rocketfmu: warning: rocket {cfg.name!r} {why} and no --drogue-cd-area/--main-cd-area was given: "
+              f"this is a ballistic flight (no parachutes)", file=sys.stderr)
     rocket_fmu, recovery_fmu = ensure_fmus(args.fmu_dir)
     source = str(Path(args.rocket).resolve()) if args.rocket else str(preset_path(args.preset or args.default_preset))
     params = {"rocket_file": source, "frame": {"xy": 1, "pp": 2}[args.frame],
@@ -50,12 +56,18 @@ def run(args) -> int:
                                                 "wind_speed_m_s": args.wind_speed})
     if args.json:
         print(json.dumps({"rocket": cfg.name, **s.as_dict(), "step_s": args.step, "wind_speed_m_s": args.wind_speed,
+                          "ballistic": ballistic,
                           **{f"recovery_{k}": v for k, v in recovery.__dict__.items()}}))
         return 0
     print(f"{cfg.name}: coupled flight (RocketFMU + Recovery, fmpy, step {args.step} s)")
     print(f"  apogee   {s.apogee_m:10.2f} m AGL at {s.apogee_time_s if s.apogee_time_s is not None else float('nan'):.3f} s")
+    if ballistic:
+        print("  parachutes none: ballistic flight")
     for label, value in (("drogue", s.drogue_time_s), ("main", s.main_time_s), ("landing", s.landing_time_s)):
-        print(f"  {label:8s} {'-' if value is None else f'{value:.3f} s'}")
+        if value is not None:
+            print(f"  {label:8s} {value:.3f} s")
+        elif not ballistic and label != "landing":
+            print(f"  {label:8s} not deployed")
     if s.landing_time_s is not None:
         print(f"  landing  {s.landing_distance_m:10.2f} m downrange at {s.landing_speed_m_s:.2f} m/s")
     if args.out:

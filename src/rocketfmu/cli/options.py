@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..core.errors import ConfigError
 from ..rocket import RocketConfig, build_model, load_preset, load_rocket, parse_drag_option
-from ..simulate import Settings
+from ..simulate import DEFAULTS_TEXT, settings_for
 
 
 def add_rocket_options(p: argparse.ArgumentParser, default_preset: str | None = "enterprise") -> None:
@@ -21,9 +21,7 @@ def add_rocket_options(p: argparse.ArgumentParser, default_preset: str | None = 
 def add_flight_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--angle", type=float, metavar="DEG", help="launch angle above the horizontal, 0-90 deg")
     p.add_argument("--frame", choices=("xy", "pp"), help="x-y or velocity-aligned frame (default: the rocket's, else pp)")
-    p.add_argument("--method", choices=("euler", "rk4", "rk45"), help="integration method (default: the rocket's, else rk45)")
-    p.add_argument("--dt", type=float, metavar="S", help="step for euler/rk4 (default 0.01 s); largest step for rk45")
-    p.add_argument("--rtol", type=float, metavar="R", help="rk45 relative tolerance (default 1e-6)")
+    add_method_options(p)
     p.add_argument("--drag", metavar="SPEC", help="constant:CD, no-fins, small-fins, large-fins, delta-fins or a Mach,Cd CSV")
     p.add_argument("--thrust", metavar="average|FILE", help="'average' (each motor's average thrust over its burn) "
                                                            "or a motor file (.eng, .rse, CSV s,N) for stage 1; "
@@ -33,6 +31,39 @@ def add_flight_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--site-elevation", type=float, metavar="M", help="launch-site elevation above sea level, m")
     p.add_argument("--wind-speed", type=float, default=0.0, metavar="M_S",
                    help="horizontal wind along the flight direction (+x), m/s (drag acts on the air-relative velocity)")
+
+
+def add_method_options(p: argparse.ArgumentParser) -> None:
+    """--method, --dt, --rtol: one default for every command (simulate.DEFAULT_*)."""
+    p.add_argument("--method", choices=("euler", "rk4", "rk45"), help=f"integration method ({DEFAULTS_TEXT})")
+    p.add_argument("--dt", type=float, metavar="S", help="the step of euler/rk4 (default 0.01 s), rk45's largest "
+                                                         "step (default 0.05 s)")
+    p.add_argument("--rtol", type=float, metavar="R", help="rk45 relative tolerance (default 1e-6)")
+
+
+def settings_from_args(cfg: RocketConfig, args):
+    """Settings of the shared options over the rocket's own (simulate.settings_for)."""
+    return settings_for(cfg, frame=getattr(args, "frame", None), method=getattr(args, "method", None),
+                        dt_s=getattr(args, "dt", None), rtol=getattr(args, "rtol", None))
+
+
+def add_recovery_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--recovery", action=argparse.BooleanOptionalAction, default=None,
+                   help="fly with the rocket's parachutes ([recovery]); on by default when the rocket has them, "
+                        "--no-recovery for a ballistic flight")
+
+
+def recovery_from_args(cfg: RocketConfig, args):
+    """RecoverySettings of the rocket unless --no-recovery; --recovery on a rocket without them is an error."""
+    from ..recovery import RecoverySettings
+
+    if args.recovery is False:
+        return None
+    if cfg.recovery is None:
+        if args.recovery:
+            raise ConfigError(f"--recovery: rocket {cfg.name!r} has no [recovery] table")
+        return None
+    return RecoverySettings(**cfg.recovery.__dict__)
 
 
 def load_config(args) -> RocketConfig:
@@ -45,9 +76,7 @@ def resolve_flight(args):
     """(config, model, settings) from the shared options; every problem raised as ConfigError."""
     cfg = load_config(args)
     changes = dict(angle_deg=args.angle, frame=args.frame, method=args.method, rtol=args.rtol,
-                   deflection=args.deflection, site_elevation_m=args.site_elevation)
-    if args.dt is not None:
-        changes["dt_s"] = args.dt
+                   deflection=args.deflection, site_elevation_m=args.site_elevation, dt_s=args.dt)
     if args.drag is not None:
         drag = parse_drag_option(args.drag)
         changes["drag"] = type(drag)(**{**drag.__dict__, "scale": cfg.drag.scale})
@@ -68,5 +97,4 @@ def resolve_flight(args):
             changes["stages"] = tuple(stages)
     cfg = cfg.with_overrides(**changes)
     model = build_model(cfg, thrust=thrust_mode)
-    dt = cfg.dt_s if cfg.method != "rk45" else args.dt
-    return cfg, model, Settings(frame=cfg.frame, method=cfg.method, dt_s=dt, rtol=cfg.rtol)
+    return cfg, model, settings_for(cfg)

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..simulate import simulate
-from .options import add_flight_options, add_rocket_options, resolve_flight
+from .options import add_flight_options, add_recovery_option, add_rocket_options, recovery_from_args, resolve_flight
 
 
 def add_parser(sub) -> None:
@@ -15,8 +15,7 @@ def add_parser(sub) -> None:
                        description="Simulate one flight and print its summary.")
     add_rocket_options(p)
     add_flight_options(p)
-    p.add_argument("--recovery", action="store_true",
-                   help="fly the whole flight with the rocket's parachutes ([recovery]), in-process")
+    add_recovery_option(p)
     p.add_argument("--json", action="store_true", help="print exactly one JSON object")
     p.add_argument("--csv", type=Path, metavar="FILE", help="write the time series (units in the header)")
     p.add_argument("--plot", type=Path, metavar="FILE.png", help="write trajectory/altitude/speed/acceleration plots")
@@ -65,13 +64,7 @@ def run(args) -> int:
     if not math.isfinite(args.wind_speed):
         from ..core.errors import ConfigError
         raise ConfigError(f"--wind-speed {args.wind_speed!r}: must be a finite number of m/s")
-    recovery = None
-    if args.recovery:
-        from ..core.errors import ConfigError
-        from ..recovery import RecoverySettings
-        if cfg.recovery is None:
-            raise ConfigError(f"--recovery: rocket {cfg.name!r} has no [recovery] table")
-        recovery = RecoverySettings(**cfg.recovery.__dict__)
+    recovery = recovery_from_args(cfg, args)
     result = simulate(model, settings, name=cfg.name, wind_speed_m_s=args.wind_speed, recovery=recovery)
     outputs = []
     if args.csv:
@@ -94,8 +87,14 @@ def run(args) -> int:
     print(f"{cfg.name}: {settings.frame}/{settings.method}, launch angle {s.launch_angle_deg:.2f} deg")
     if s.apogee_time_s is not None:
         print(f"  apogee          {s.apogee_m:10.2f} m AGL at {s.apogee_time_s:.3f} s")
+    if s.drogue_time_s is not None:
+        print(f"  drogue          {s.drogue_time_s:10.3f} s, descent {s.descent_rate_drogue_m_s:.2f} m/s")
+    if s.main_time_s is not None:
+        print(f"  main            {s.main_time_s:10.3f} s, descent {s.descent_rate_main_m_s:.2f} m/s")
     if s.landing_time_s is not None:
-        print(f"  landing         {s.landing_distance_m:10.2f} m downrange at {s.landing_time_s:.3f} s")
+        chutes = "" if recovery is not None else " (ballistic: no parachutes)"
+        print(f"  landing         {s.landing_distance_m:10.2f} m downrange at {s.landing_time_s:.3f} s, "
+              f"{s.landing_speed_m_s:.2f} m/s{chutes}")
     print(f"  max speed       {s.max_speed_m_s:10.2f} m/s (Mach {s.max_mach:.3f})")
     print(f"  max accel.      {s.max_acceleration_m_s2:10.2f} m/s2")
     print(f"  max q           {s.max_dynamic_pressure_pa:10.1f} Pa")

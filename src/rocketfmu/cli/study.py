@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from ..core.errors import ConfigError
+from .options import add_method_options, add_recovery_option
 from ..studies import (PARAMS, StudySpec, grid_cases, monte_carlo_cases, parse_distribution, parse_range,
                        plot_dispersion, run_study, summarize)
 
@@ -14,8 +15,8 @@ def _common(p) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--preset", metavar="NAME", help="a shipped rocket (default enterprise)")
     g.add_argument("--rocket", type=Path, metavar="FILE.toml")
-    p.add_argument("--frame", choices=("xy", "pp"))
-    p.add_argument("--method", choices=("euler", "rk4", "rk45"))
+    p.add_argument("--frame", choices=("xy", "pp"), help="frame (default: the rocket's, else pp)")
+    add_method_options(p)
     p.add_argument("--fmu", action="store_true", help="fly each case through RocketFMU (and Recovery) in fmpy")
     p.add_argument("--fmu-dir", type=Path, default=Path("out/fmu"), help="where the FMUs are (built if missing)")
     p.add_argument("--workers", type=int, help="processes (default: all cores)")
@@ -32,7 +33,7 @@ def add_parser(sub) -> None:
     _common(s)
     s.add_argument("--param", action="append", default=[], metavar="NAME=START:STOP:STEP|V1,V2,...",
                    help="a swept parameter (repeatable)")
-    s.add_argument("--recovery", action="store_true", help="fly with the rocket's parachutes")
+    add_recovery_option(s)
     s.set_defaults(func=run_sweep)
     m = sub.add_parser("montecarlo", help="Monte Carlo dispersion",
                        description=f"Fly N cases drawn from --disperse distributions. Parameters: {names}.")
@@ -40,7 +41,7 @@ def add_parser(sub) -> None:
     m.add_argument("-n", type=int, required=True, help="number of flights")
     m.add_argument("--seed", type=int, help="random seed (the same rows for any number of workers)")
     m.add_argument("--disperse", action="append", default=[], metavar="NAME=normal:MEAN,SIGMA|uniform:LOW,HIGH")
-    m.add_argument("--recovery", action="store_true", help="fly with the rocket's parachutes")
+    add_recovery_option(m)
     m.add_argument("--plot", type=Path, help="PNG: apogee histogram and landing ellipses (default next to -o)")
     m.set_defaults(func=run_montecarlo)
 
@@ -54,8 +55,13 @@ def _spec(args) -> StudySpec:
         preset_path(rocket)  # raises for an unknown preset
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers {args.workers}: must be >= 1")
-    return StudySpec(rocket, args.frame, args.method, recovery=args.recovery, fmu=args.fmu,
-                     fmu_dir=str(args.fmu_dir))
+    spec = StudySpec(rocket, args.frame, args.method, recovery=args.recovery, fmu=args.fmu,
+                     fmu_dir=str(args.fmu_dir), dt_s=args.dt, rtol=args.rtol)
+    if args.recovery:
+        from ..studies import base_config
+        if base_config(spec).recovery is None:
+            raise ConfigError(f"--recovery: rocket {rocket!r} has no [recovery] table")
+    return spec
 
 
 def _report(args, rows, extra: dict) -> int:

@@ -36,6 +36,11 @@ class EventKind(str, Enum):
     APOGEE = "apogee"
     LANDING = "landing"
     NO_LIFTOFF = "no_liftoff"
+    #: The descending rocket passed a watched altitude (step(..., watch_altitude_m=)): the main
+    #: parachute's trigger.  Located exactly like apogee.
+    ALTITUDE_TRIGGER = "altitude_trigger"
+    DROGUE = "drogue"  # drogue parachute deployed (recorded by the recovery logic)
+    MAIN = "main"  # main parachute deployed (recorded by the recovery logic)
 
 
 class Phase(int, Enum):
@@ -366,9 +371,18 @@ class FlightStepper:
         vcr = critical_velocity(motor_thrust(p, t), m, self._ls)
         return min(travelled - self._rail_len, vx * p.rail_cos + vy * p.rail_sin - vcr)
 
+    def event_at(self, kind: EventKind, state: FlightState) -> FlightEvent:
+        """A typed event stamped with a state (for event kinds decided outside the stepper)."""
+        return self._event(kind, state)
+
     def step(self, state: FlightState, t_limit: float = math.inf,
-             inputs: Inputs = _NO_INPUTS) -> tuple[FlightState, list[FlightEvent]]:
-        """One internal step (or one stage-schedule transition) from ``state``; never past t_limit."""
+             inputs: Inputs = _NO_INPUTS, watch_altitude_m: float | None = None
+             ) -> tuple[FlightState, list[FlightEvent]]:
+        """One internal step (or one stage-schedule transition) from ``state``; never past t_limit.
+
+        watch_altitude_m: an altitude AGL (m) whose crossing on the way down (after apogee) ends
+        the step exactly there with an ALTITUDE_TRIGGER event (a main parachute's trigger).
+        """
         if state.landed:
             return state, []
         seg = self.model.segments[state.segment]
@@ -441,6 +455,14 @@ class FlightStepper:
             if not state.past_apogee and k1[3] > 0.0 and k_new[3] <= 0.0:
                 fired = (EventKind.APOGEE,) + self._locate(st, self._vy, t, y, h, p, k1, k1[3], k_new[3],
                                                                  yn, k_new)
+            if (watch_altitude_m is not None and state.past_apogee
+                    and y[3] > watch_altitude_m >= yn[3]):
+                def g_watch(t_, y_, p_, _w=watch_altitude_m):
+                    return y_[3] - _w
+                trig = (EventKind.ALTITUDE_TRIGGER,) + self._locate(st, g_watch, t, y, h, p, k1, g_watch(t, y, p),
+                                                                      g_watch(t_new, yn, p), yn, k_new)
+                if fired is None or trig[1] < fired[1]:
+                    fired = trig
             if yn[3] < 0.0 <= y[3]:
                 land = (EventKind.LANDING,) + self._locate(st, _altitude, t, y, h, p, k1, y[3], yn[3], yn, k_new)
                 if fired is None or land[1] < fired[1]:
@@ -457,7 +479,7 @@ class FlightStepper:
                           k_new, fr_new, p))
         if fired is None:
             return new, ([] if liftoff_now is None else [liftoff_now])
-        if kind is EventKind.LIFTOFF:
+        if kind is EventKind.LIFTOFF or kind is EventKind.ALTITUDE_TRIGGER:
             return new, [self._event(kind, new)]
         if kind is EventKind.RAIL_EXIT:
             new = self._refresh(new._replace(on_rail=False), inputs)
@@ -498,16 +520,20 @@ class FlightStepper:
                 raise ArithmeticError(f"rk45 step size underflow at t = {t} s")
 
     def advance(self, state: FlightState, t_target: float,
-                inputs: Inputs = _NO_INPUTS) -> tuple[FlightState, list[FlightEvent]]:
-        """Step until t_target (or landing); stage transitions due at t_target are applied."""
+                inputs: Inputs = _NO_INPUTS, watch_altitude_m: float | None = None
+                ) -> tuple[FlightState, list[FlightEvent]]:
+        """Step until t_target (or landing); stage transitions due at t_target are applied.
+        With watch_altitude_m, stop early at its crossing (see :meth:`step`)."""
         events: list[FlightEvent] = []
         segs = self.model.segments
         while not state.landed:
             if state.t >= t_target and state.t < segs[state.segment].t_end_s:
                 break
-            state, ev = self.step(state, t_target, inputs)
+            state, ev = self.step(state, t_target, inputs, watch_altitude_m)
             if ev:
                 events.extend(ev)
+                if any(e.kind is EventKind.ALTITUDE_TRIGGER for e in ev):
+                    break
         return state, events
 
     def _locate(self, st, g, t, y, h, p, k1, g0, g1, yn, kn):
