@@ -10,12 +10,17 @@ real altimeters do:
   boost the baro readings are distorted (pressure transients, lag at high climb rates), and drag
   is what shapes the coast.  Fitting thrust_scale too uses the whole ascent from liftoff.
 The uncertainty is the square root of the diagonal of s^2 (J^T J)^-1, s^2 the residual variance.
+
+A fit is not trusted blindly: fitted parameters whose correlation (from that covariance)
+exceeds CORRELATION_LIMIT in magnitude, or values outside PLAUSIBLE, are named in warnings
+(cd_scale and thrust_scale trade against each other on one altitude trace).  The fitted time
+offset is part of the result and is written into the calibrated rocket file's [calibration]
+table, which ``compare`` and ``validate`` apply, so all three report the same residuals.
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -26,6 +31,12 @@ from .core.errors import ConfigError
 from .fileio import atomic_open
 
 FITTABLE = ("cd_scale", "thrust_scale")
+#: Plausible ranges of the fitted factors.  Drag: real rockets fly within about -30 %/+50 % of a
+#: decent drag estimate; thrust: certified motors deliver their nominal impulse within about
+#: +-10 % (NAR/TRA certification tolerance is of that order), so beyond +-15 % the fit is
+#: absorbing something else (mass, drag, a baro error).
+PLAUSIBLE = {"cd_scale": (0.7, 1.5), "thrust_scale": (0.85, 1.15)}
+CORRELATION_LIMIT = 0.9
 
 
 @dataclass(frozen=True)
@@ -35,16 +46,22 @@ class Calibration:
     sigmas: tuple[float, ...]
     time_offset_s: float  # recorded minus predicted time of the same altitude (nuisance)
     t_start_s: float  # fitted span: t_start_s to apogee, s from liftoff
-    rmse_m: float
+    rmse_m: float  # over the fitted span, m
     apogee_m: float
     recorded_apogee_m: float
     evaluations: int
+    ascent_rmse_m: float = math.nan  # over the whole ascent with the offset applied, as compare reports, m
+    correlation: tuple = ()  # ((name_a, name_b, r), ...) between fitted parameters
+    warnings: tuple[str, ...] = ()
 
     def as_dict(self) -> dict:
         return {"fitted": dict(zip(self.names, self.values)), "sigma": dict(zip(self.names, self.sigmas)),
                 "time_offset_s": self.time_offset_s, "fit_start_s": self.t_start_s,
-                "residual_rmse_m": self.rmse_m, "predicted_apogee_m": self.apogee_m,
-                "recorded_apogee_m": self.recorded_apogee_m, "evaluations": self.evaluations}
+                "residual_rmse_m": self.rmse_m, "ascent_rmse_m": self.ascent_rmse_m,
+                "predicted_apogee_m": self.apogee_m,
+                "recorded_apogee_m": self.recorded_apogee_m, "evaluations": self.evaluations,
+                "correlation": [{"a": a, "b": b, "r": r} for a, b, r in self.correlation],
+                "warnings": list(self.warnings)}
 
 
 def calibrate(recorded: Track, cfg, fit: tuple[str, ...] = ("cd_scale",)) -> Calibration:
@@ -88,14 +105,35 @@ def calibrate(recorded: Track, cfg, fit: tuple[str, ...] = ("cd_scale",)) -> Cal
     sol = least_squares(residuals, x0, bounds=(lo, hi), diff_step=1e-4, xtol=1e-10, ftol=1e-10)
     dof = max(1, len(tt) - len(x0))
     s2 = 2 * sol.cost / dof
+    corr = []
     try:
         cov = np.linalg.inv(sol.jac.T @ sol.jac) * s2
         sig = tuple(float(math.sqrt(max(0.0, c))) for c in np.diag(cov)[:-1])
+        d = np.sqrt(np.maximum(np.diag(cov), 1e-300))
+        for i in range(len(fit)):
+            for j in range(i + 1, len(fit)):
+                corr.append((fit[i], fit[j], float(cov[i, j] / (d[i] * d[j]))))
     except np.linalg.LinAlgError:
         sig = tuple(math.nan for _ in fit)
+    values = tuple(float(v) for v in sol.x[:-1])
+    notes = []
+    for a, b, r in corr:
+        if abs(r) > CORRELATION_LIMIT:
+            notes.append(f"{a} and {b} are strongly correlated on this log (r = {r:+.3f}): one altitude trace "
+                         f"cannot tell them apart, so their values are not individually meaningful; fit {a} alone "
+                         f"or fix {b} from a static test")
+    for name, v in zip(fit, values):
+        lo_p, hi_p = PLAUSIBLE[name]
+        if not lo_p <= v <= hi_p:
+            notes.append(f"{name} = {v:.3f} is outside its plausible range {lo_p:g} to {hi_p:g}: check the rocket's "
+                         f"mass, motor and drag data and the log before trusting it")
     best = track_from_simulation(simulate(build_model(configured(sol.x[:-1])), settings))
-    return Calibration(tuple(fit), tuple(float(v) for v in sol.x[:-1]), sig, float(sol.x[-1]), float(t_start),
-                       float(np.sqrt(np.mean(sol.fun ** 2))), best.apogee_m, recorded.apogee_m, int(sol.nfev))
+    from .compare import compare_tracks
+    offset = float(sol.x[-1])
+    ascent = compare_tracks(best.shifted(offset), recorded).altitude_rmse_m
+    return Calibration(tuple(fit), values, sig, offset, float(t_start),
+                       float(np.sqrt(np.mean(sol.fun ** 2))), best.apogee_m, recorded.apogee_m, int(sol.nfev),
+                       ascent, tuple(corr), tuple(notes))
 
 
 def predict_base(cfg) -> Track:
@@ -105,50 +143,55 @@ def predict_base(cfg) -> Track:
     return track_from_simulation(simulate(build_model(cfg), settings_for(cfg)))
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(float(v)) if isinstance(v, float) else str(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+def write_calibrated(rocket_path: Path, cal: Calibration, out: Path, recorded: str | None = None) -> Path:
+    """The rocket file with the fitted scales applied, atomically.
 
+    The document is edited in place with tomlkit, so the user's comments, order and layout stay;
+    relative motor and drag paths are rewritten relative to ``out`` (unchanged when ``out`` is
+    beside the rocket file).  A [calibration] table records what was fitted, the time offset
+    (which compare and validate apply) and the log it came from.
+    """
+    import os
 
-def dumps_rocket(data: dict) -> str:
-    """TOML text of a rocket document (scalars, tables, one array of tables 'stage')."""
-    out = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, (dict, list)) or
-           (isinstance(v, list) and not (v and isinstance(v[0], dict)))]
-    for k, v in data.items():
-        if isinstance(v, dict):
-            out += ["", f"[{k}]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in v.items()]
-    for k, v in data.items():
-        if isinstance(v, list) and v and isinstance(v[0], dict):
-            for item in v:
-                out += ["", f"[[{k}]]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in item.items()]
-    return "\n".join(out) + "\n"
+    import tomlkit
 
-
-def write_calibrated(rocket_path: Path, cal: Calibration, out: Path) -> Path:
-    """The rocket file with the fitted scales applied (motor paths made absolute), atomically."""
-    data = tomllib.loads(Path(rocket_path).read_text(encoding="utf-8"))
+    rocket_path = Path(rocket_path)
+    doc = tomlkit.parse(rocket_path.read_text(encoding="utf-8-sig"))
     vals = dict(zip(cal.names, cal.values))
-    drag = data.setdefault("drag", {})
+    if "drag" not in doc:
+        doc["drag"] = tomlkit.table()
+    drag = doc["drag"]
     if "cd_scale" in vals:
-        drag["scale"] = float(drag.get("scale", 1.0)) * vals["cd_scale"]
+        drag["scale"] = round(float(drag.get("scale", 1.0)) * vals["cd_scale"], 6)
     if "thrust_scale" in vals:
-        scales = data.setdefault("scales", {})
-        scales["thrust_scale"] = float(scales.get("thrust_scale", 1.0)) * vals["thrust_scale"]
-    base = Path(rocket_path).resolve().parent
-    for st in data.get("stage", []):
-        if "motor_file" in st and not Path(st["motor_file"]).is_absolute():
-            st["motor_file"] = str(base / st["motor_file"])
-    if "file" in drag and not Path(drag["file"]).is_absolute():
-        drag["file"] = str(base / drag["file"])
-    data["description"] = (data.get("description", "") + " — calibrated: "
-                           + ", ".join(f"{k} {v:.4f}" for k, v in vals.items())).strip(" —")
+        if "scales" not in doc:
+            doc["scales"] = tomlkit.table()
+        scales = doc["scales"]
+        scales["thrust_scale"] = round(float(scales.get("thrust_scale", 1.0)) * vals["thrust_scale"], 6)
+    src_dir = rocket_path.resolve().parent
+    out_dir = Path(out).resolve().parent
+
+    def moved(p: str) -> str:
+        if Path(p).expanduser().is_absolute():
+            return p
+        return Path(os.path.relpath(src_dir / p, out_dir)).as_posix()
+
+    for st in doc.get("stage", []):
+        if "motor_file" in st:
+            st["motor_file"] = moved(str(st["motor_file"]))
+    tables = [drag] + [drag[k] for k in ("power_on", "power_off") if k in drag]
+    for t in tables:
+        if "file" in t:
+            t["file"] = moved(str(t["file"]))
+    cal_t = tomlkit.table()
+    cal_t.comment("written by rocketfmu calibrate; compare and validate apply time_offset_s")
+    for k, v in vals.items():
+        cal_t[k] = round(v, 6)
+    cal_t["time_offset_s"] = round(cal.time_offset_s, 6)
+    cal_t["ascent_rmse_m"] = round(cal.ascent_rmse_m, 3)
+    if recorded:
+        cal_t["recorded"] = str(recorded)
+    doc["calibration"] = cal_t
     with atomic_open(out) as fh:
-        fh.write(dumps_rocket(data))
+        fh.write(tomlkit.dumps(doc))
     return out

@@ -31,6 +31,20 @@ class Track:
     events: tuple = ()  # (time_s, name)
     landing_time_s: float | None = None
     landing_distance_m: float | None = None
+    #: Predictions: axial specific force (what an accelerometer reads, +g0 at rest), m/s^2.
+    specific_force: np.ndarray | None = None
+    #: What ``acceleration`` is: 'specific_force' (an accelerometer, +1 g at rest),
+    #: 'gravity_removed' (1 g subtracted, 0 at rest, as AltosUI) or 'kinematic' (|d2r/dt2|).
+    acceleration_kind: str | None = None
+
+    def shifted(self, dt_s: float) -> "Track":
+        """The same track dt_s seconds later: a time offset (s) fitted by calibrate, applied."""
+        from dataclasses import replace
+
+        if not dt_s:
+            return self
+        return replace(self, t=self.t + dt_s, events=tuple((t + dt_s, n) for t, n in self.events),
+                       landing_time_s=None if self.landing_time_s is None else self.landing_time_s + dt_s)
 
     @property
     def apogee_index(self) -> int:
@@ -60,21 +74,38 @@ def track_from_simulation(result, label: str | None = None) -> Track:
     land = result.event("landing")
     return Track(label or result.name or "simulation", "predicted", result.t - t0, result.altitude, result.vy,
                  result.acceleration, result.x, tuple((e.time_s - t0, e.kind.value) for e in result.events),
-                 land.time_s - t0 if land else None, land.x_m if land else None)
+                 land.time_s - t0 if land else None, land.x_m if land else None,
+                 specific_force=result.specific_force, acceleration_kind="kinematic")
 
 
 def track_from_sim_series(series: dict, events: list, label: str) -> Track:
     lift = next((e["t_s"] for e in events if e["name"] == "liftoff"), 0.0)
     land = next((e for e in events if e["name"] == "landing"), None)
     acc = series.get("acceleration_m_s2")
+    sf = series.get("specific_force_m_s2")
+    if sf is not None and (np.all(np.isnan(sf)) or not np.any(sf)):
+        sf = None  # a file written before the field existed reads zeros
     return Track(label, "predicted", series["t_s"] - lift, series["altitude_m"], series["vy_m_s"],
                  None if acc is None or np.all(np.isnan(acc)) else acc, series["x_m"],
                  tuple((e["t_s"] - lift, e["name"]) for e in events),
-                 land["t_s"] - lift if land else None, land["x_m"] if land and not math.isnan(land["x_m"]) else None)
+                 land["t_s"] - lift if land else None, land["x_m"] if land and not math.isnan(land["x_m"]) else None,
+                 specific_force=sf, acceleration_kind="kinematic")
 
 
-def load_side(spec: str, role: str, settings=None) -> Track:
-    """A Track from an MCAP file, a rocket TOML or preset name (predicted side), or a raw log."""
+def load_side(spec: str, role: str, settings=None, time_offset_s: float | None = None) -> Track:
+    """A Track from an MCAP file, a rocket TOML or preset name (predicted side), or a raw log.
+
+    time_offset_s: shift a predicted side by this many seconds (recorded minus predicted time,
+    as calibrate fits it); None = a calibrated rocket file's own [calibration] time_offset_s, else 0.
+    """
+    track, own_offset = _load_side(spec, role, settings)
+    if role != "predicted":
+        return track
+    return track.shifted(time_offset_s if time_offset_s is not None else own_offset)
+
+
+def _load_side(spec: str, role: str, settings) -> tuple[Track, float]:
+    """(track, the time offset its rocket file carries, s)."""
     from .rocket import load_preset, load_rocket, preset_names
 
     path = Path(spec)
@@ -83,22 +114,63 @@ def load_side(spec: str, role: str, settings=None) -> Track:
 
         c = read_mcap(path)
         if c.flight is not None:
-            return track_from_log(c.flight, label=path.stem)
+            return track_from_log(c.flight, label=path.stem), 0.0
         if c.sim is not None:
-            return track_from_sim_series(c.sim["series"], c.sim["events"], label=path.stem)
+            return track_from_sim_series(c.sim["series"], c.sim["events"], label=path.stem), 0.0
         raise DataFileError(path, "holds neither /flight/state nor /sim/state")
-    if role == "predicted" and (path.suffix == ".toml" or (not path.exists() and spec in preset_names())):
+    if role == "predicted" and (path.suffix == ".toml" or (not path.exists() and _is_preset(spec))):
         cfg = load_rocket(path) if path.suffix == ".toml" else load_preset(spec)
-        return track_from_simulation(simulate_config(cfg, settings), label=f"{cfg.name} (rocketfmu)")
+        return track_from_simulation(simulate_config(cfg, settings), label=cfg.name), cfg.time_offset_s or 0.0
     if path.is_file():
         from .logreaders import read_log
 
         log = read_log(path)
-        return track_from_log(log, label=path.stem, kind="predicted" if role == "predicted" else None)
+        return track_from_log(log, label=path.stem, kind="predicted" if role == "predicted" else None), 0.0
     if role == "predicted":
         raise ConfigError(f"predicted side {spec!r} is not an .mcap file, a rocket .toml, a preset "
                           f"({', '.join(preset_names())}) or a log file")
     raise ConfigError(f"recorded side {spec!r} is not an .mcap file or a log file")
+
+
+def _is_preset(name: str) -> bool:
+    from .rocket import find_preset
+    try:
+        find_preset(name)
+        return True
+    except ConfigError:
+        return False
+
+
+G0_M_S2 = 9.80665
+
+
+def recorded_acceleration_kind(rec: Track) -> str:
+    """What a log's acceleration channel measures, from its samples at rest before liftoff:
+    a median near +g0 is an accelerometer's specific force, near 0 one with 1 g subtracted
+    (AltosUI).  Without pad samples: the track's declared kind, else 'specific_force' (a raw
+    accelerometer, as the Raven and ARTS2 exports)."""
+    if rec.acceleration is not None:
+        pad = (rec.t >= -2.0) & (rec.t <= -0.1) & np.isfinite(rec.acceleration)
+        if pad.sum() >= 3:
+            med = float(np.median(rec.acceleration[pad]))
+            if abs(med - G0_M_S2) < 3.0:
+                return "specific_force"
+            if abs(med) < 3.0:
+                return "gravity_removed"
+    return rec.acceleration_kind or "specific_force"
+
+
+def like_recorded(pred: Track, rec: Track) -> Track:
+    """The prediction with the acceleration an accelerometer like the log's would have read:
+    its axial specific force, less g0 where the log subtracts 1 g.  Unchanged without a log
+    acceleration or a predicted specific force."""
+    from dataclasses import replace
+
+    if pred.kind != "predicted" or pred.specific_force is None or rec.acceleration is None:
+        return pred
+    kind = recorded_acceleration_kind(rec)
+    acc = pred.specific_force if kind == "specific_force" else pred.specific_force - G0_M_S2
+    return replace(pred, acceleration=acc, acceleration_kind=kind)
 
 
 def simulate_config(cfg, settings=None):

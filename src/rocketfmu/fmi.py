@@ -101,6 +101,7 @@ def build_rocket(params: RocketParameters, presets_dir: str | Path | None = None
                    drag=replace(cfg.drag, scale=cfg.drag.scale * params.cd_scale))
     if params.cd_constant > 0:
         changes["drag"] = DragConfig("constant", cd=params.cd_constant, scale=params.cd_scale)
+        cfg = replace(cfg, drag_power_on=None)  # one constant Cd for the whole flight
     if params.launch_angle != USE_ROCKET:
         changes["angle_deg"] = float(params.launch_angle)
     if params.rail_length != USE_ROCKET:

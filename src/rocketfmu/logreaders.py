@@ -287,7 +287,7 @@ def read_raven(path: Path, text: str) -> RawLog:
         raise DataFileError(path, "no 'Altitude (Ft-AGL)' channel", 1)
     acc_on_alt = None
     if accel is not None:
-        acc_on_alt = np.interp(t_alt, t_acc, accel) * G0
+        acc_on_alt = np.interp(t_alt, t_acc, accel, left=np.nan, right=np.nan) * G0  # none outside its span
     vel_on_alt = None
     if vel is not None:  # a velocity channel chosen at export (ft/s unless it says m/s)
         vel_on_alt = np.interp(t_alt, t_vel, vel) * (1.0 if vel_unit.startswith("m") else FT)

@@ -13,7 +13,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from .core.errors import DataFileError
+from .core.errors import DataFileError, warn
 from .core.tables import ThrustCurve
 
 
@@ -50,17 +50,38 @@ def _number(path, text, line, column):
     return v
 
 
+#: Negative thrust samples down to this fraction of the peak are a load cell's zero offset
+#: and are clipped to 0 (with a warning); deeper ones mean a broken file.
+NEGATIVE_THRUST_TOLERANCE = 0.05
+
+
+def read_text(path: Path, what: str) -> str:
+    """A text file's content: UTF-8 with or without a byte-order mark, undecodable bytes replaced."""
+    try:
+        return path.read_bytes().decode("utf-8-sig", errors="replace")
+    except OSError as exc:
+        raise DataFileError(path, f"cannot read {what}: {exc.strerror}") from None
+
+
 def _curve(path, points, lines):
     if len(points) < 2:
         raise DataFileError(path, f"a thrust curve needs at least two (time, thrust) points, found {len(points)}")
     for (t0, _), (t1, _), ln in zip(points, points[1:], lines[1:]):
         if not t1 > t0:
             raise DataFileError(path, f"time {t1} s does not increase after {t0} s", ln, "time")
+    peak = max(f for _, f in points)
+    negative = [(f, ln) for (_, f), ln in zip(points, lines) if f < 0]
     for (t, f), ln in zip(points, lines):
         if t < 0:
             raise DataFileError(path, f"negative time {t} s", ln, "time")
-        if f < 0:
-            raise DataFileError(path, f"negative thrust {f} N", ln, "thrust")
+        if f < -NEGATIVE_THRUST_TOLERANCE * peak:
+            raise DataFileError(path, f"negative thrust {f} N (more than {NEGATIVE_THRUST_TOLERANCE:.0%} of the "
+                                      f"peak {peak:g} N below zero: not a load-cell offset)", ln, "thrust")
+    if negative:
+        worst = min(f for f, _ in negative)
+        warn(f"{path}: {len(negative)} thrust sample(s) below zero (down to {worst:g} N, a load-cell offset) "
+             f"clipped to 0 N")
+        points = [(t, max(0.0, f)) for t, f in points]
     curve = ThrustCurve.from_points(points)
     if curve.total_impulse_ns <= 0:
         raise DataFileError(path, "the thrust curve has no impulse (all thrust values are zero)")
@@ -72,10 +93,7 @@ def read_eng(path: str | Path) -> Motor:
     propellant_kg total_kg manufacturer``, then ``time_s thrust_N`` lines (the last one
     usually at zero thrust; a trailing ';' on a data line is a comment)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except OSError as exc:
-        raise DataFileError(path, f"cannot read motor file: {exc.strerror}") from None
+    text = read_text(path, "motor file")
     header = None
     points: list[tuple[float, float]] = []
     lines: list[int] = []
@@ -84,6 +102,8 @@ def read_eng(path: str | Path) -> Motor:
         if not body:
             continue
         parts = body.split()
+        if header is None and not points and len(parts) == 2 and all(is_number(x) for x in parts):
+            header = False  # data without a header line: the file gives no masses
         if header is None:
             if len(parts) < 7:
                 raise DataFileError(path, "RASP header needs 7 fields: name diameter_mm length_mm delays "
@@ -96,6 +116,10 @@ def read_eng(path: str | Path) -> Motor:
         lines.append(n)
     if header is None:
         raise DataFileError(path, "no RASP header line found (is this an .eng file?)")
+    if header is False:
+        warn(f"{path}: no RASP header line (name diameter length delays propellant total maker): the file "
+             f"gives no propellant or casing mass; give propellant_mass_kg (and motor_dry_mass_kg) in the rocket file")
+        return Motor(path.stem, _curve(path, points, lines), source=str(path))
     parts, hn = header
     dia = _number(path, parts[1], hn, "diameter")
     length = _number(path, parts[2], hn, "length")
@@ -105,6 +129,14 @@ def read_eng(path: str | Path) -> Motor:
         raise DataFileError(path, f"propellant mass {mp} kg and total mass {mt} kg: need 0 <= propellant <= total", hn)
     return Motor(parts[0], _curve(path, points, lines), " ".join(parts[6:]), dia / 1000.0, length / 1000.0,
                  mp, mt, str(path))
+
+
+def is_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
 
 
 def read_rse(path: str | Path) -> Motor:
@@ -138,10 +170,7 @@ def read_rse(path: str | Path) -> Motor:
 def read_thrust_csv(path: str | Path) -> Motor:
     """Two columns, time (s) and thrust (N); an optional header line of names."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except OSError as exc:
-        raise DataFileError(path, f"cannot read thrust file: {exc.strerror}") from None
+    text = read_text(path, "thrust file")
     points, lines = [], []
     header_seen = False
     for n, row in enumerate(csv.reader(text.splitlines()), start=1):
@@ -166,10 +195,11 @@ def read_motor(path: str | Path) -> Motor:
     path = Path(path)
     if not path.is_file():
         raise DataFileError(path, "motor file not found")
-    head = path.read_text(encoding="utf-8", errors="replace").lstrip()[:200]
+    head = read_text(path, "motor file").lstrip()[:400]
     if head.startswith("<"):
         return read_rse(path)
     first = next((ln.split(";", 1)[0].strip() for ln in head.splitlines() if ln.split(";", 1)[0].strip()), "")
-    if len(first.split()) >= 7 and "," not in first:
+    if "," not in first and (len(first.split()) >= 7 or path.suffix.lower() == ".eng"
+                             or head.startswith(";")):
         return read_eng(path)
     return read_thrust_csv(path)

@@ -4,8 +4,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .fileio import atomic_path
+from .fileio import atomic_path, format_by_extension
 from .simulate import SimulationResult
+
+#: Image formats by extension (what matplotlib writes without extra packages).
+IMAGE_FORMATS = {".png": "png", ".jpg": "jpeg", ".jpeg": "jpeg", ".pdf": "pdf", ".svg": "svg"}
+
+
+def image_format(path: str | Path, option: str = "--plot") -> str:
+    """The format an image path's extension names; ConfigError for any other extension."""
+    return format_by_extension(path, IMAGE_FORMATS, option, "image")
 
 _EVENT_STYLE = {"rail_exit": "tab:green", "burnout": "tab:red", "separation": "tab:purple",
                 "ignition": "tab:orange", "apogee": "tab:blue", "landing": "k"}
@@ -23,7 +31,15 @@ def plot_flight(result: SimulationResult, path: str | Path) -> Path:
     (ax_tr, ax_alt), (ax_v, ax_a) = axes
     ax_tr.plot(result.x, result.altitude, lw=1.4)
     ax_tr.set(xlabel="range x (m)", ylabel="altitude AGL (m)", title="trajectory")
-    ax_tr.set_aspect("equal", adjustable="datalim")
+    # The panel spans the data: equal axes only while the range is comparable with the
+    # altitude (a vertical flight would otherwise sit in a wide empty frame).
+    span_x = float(result.x.max() - result.x.min())
+    span_h = float(result.altitude.max() - result.altitude.min())
+    if span_h > 0 and span_x > 0.2 * span_h:
+        ax_tr.set_aspect("equal", adjustable="datalim")
+    else:
+        pad = max(1.0, 0.05 * span_x)
+        ax_tr.set_xlim(float(result.x.min()) - pad, float(result.x.max()) + pad)
     for ax, y, label in ((ax_alt, result.altitude, "altitude AGL (m)"), (ax_v, result.speed, "speed (m/s)"),
                          (ax_a, result.acceleration, "acceleration (m/s²)")):
         ax.plot(result.t, y, lw=1.2)
@@ -45,33 +61,81 @@ def plot_flight(result: SimulationResult, path: str | Path) -> Path:
     fig.suptitle(f"{result.name or 'flight'} — {result.settings.frame}/{result.settings.method}: apogee "
                  f"{s.apogee_m:.1f} m at {s.apogee_time_s or 0:.2f} s, max speed {s.max_speed_m_s:.1f} m/s")
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=110, format=image_format(path))
     plt.close(fig)
     return Path(path)
 
 
-def plot_comparison(tracks, path: str | Path) -> Path:
-    """PNG: altitude and vertical velocity against time from liftoff for each track, events marked."""
+#: Colour families: predictions in blues, recordings in oranges (the same in every view).
+PREDICTED_COLORS = ("#1f5fbf", "#4f9be8", "#0b3a7a", "#7fb8f0", "#2c7fb8", "#08519c")
+RECORDED_COLORS = ("#e6700a", "#f4a259", "#a34700", "#ffbe7a", "#d95f02", "#fd8d3c")
+_ACC_LABEL = {"specific_force": "accelerometer reading (m/s²)", "gravity_removed": "acceleration, 1 g removed (m/s²)",
+              "kinematic": "acceleration (m/s²)"}
+_LABELED_EVENTS = ("burnout", "apogee", "drogue", "main", "landing")
+
+
+def track_colors(tracks) -> list[str]:
+    """A stable colour per track: the n-th prediction and the n-th recording always get the same."""
+    n = {"predicted": 0, "recorded": 0}
+    out = []
+    for tr in tracks:
+        fam = PREDICTED_COLORS if tr.kind == "predicted" else RECORDED_COLORS
+        out.append(fam[n[tr.kind] % len(fam)])
+        n[tr.kind] += 1
+    return out
+
+
+def plot_comparison(tracks, path: str | Path, metrics=None) -> Path:
+    """Figure: altitude, vertical velocity and (where any side has it) acceleration against time
+    from liftoff for each track; labelled event lines; metrics (label, Metrics) pairs in a box."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax_h, ax_v) = plt.subplots(2, 1, figsize=(10, 7), sharex=True, constrained_layout=True)
-    for tr in tracks:
+    has_acc = any(tr.acceleration is not None for tr in tracks)
+    n = 3 if has_acc else 2
+    fig, axes = plt.subplots(n, 1, figsize=(11, 3.0 * n + 1), sharex=True, constrained_layout=True)
+    ax_h, ax_v = axes[0], axes[1]
+    colors = track_colors(tracks)
+    t_end = max(float(tr.t[-1]) for tr in tracks)
+    for tr, color in zip(tracks, colors):
         style = "-" if tr.kind == "predicted" else "."
-        kw = {"ms": 2} if tr.kind == "recorded" else {"lw": 1.4}
-        ax_h.plot(tr.t, tr.altitude, style, label=f"{tr.label} ({tr.kind})", **kw)
-        ax_v.plot(tr.t, tr.vertical_velocity, style, **kw)
+        kw = {"ms": 2.5} if tr.kind == "recorded" else {"lw": 1.5}
+        label = tr.label if tr.kind in tr.label else f"{tr.label} ({tr.kind})"
+        ax_h.plot(tr.t, tr.altitude, style, color=color, label=label, **kw)
+        ax_v.plot(tr.t, tr.vertical_velocity, style, color=color, **kw)
+        if has_acc and tr.acceleration is not None:
+            axes[2].plot(tr.t, tr.acceleration, style, color=color, **kw)
+        seen = set()
         for t_e, name in tr.events:
-            if name in ("apogee", "burnout", "drogue", "main", "landing"):
-                ax_h.axvline(t_e, lw=0.6, ls="--", color="gray")
-    ax_h.set(ylabel="altitude AGL (m)", title="predicted vs recorded")
-    ax_v.set(xlabel="time from liftoff (s)", ylabel="vertical velocity (m/s)")
-    for ax in (ax_h, ax_v):
+            if name in _LABELED_EVENTS and name not in seen:
+                seen.add(name)
+                for ax in axes:
+                    ax.axvline(t_e, lw=0.7, ls="--", color=color, alpha=0.7)
+                ax_h.annotate(name, (t_e, 1.0), xycoords=("data", "axes fraction"), rotation=90, va="top",
+                              ha="right", fontsize=7, color=color)
+    ax_h.set(ylabel="altitude AGL (m)", title="predicted vs recorded, aligned at liftoff")
+    ax_v.set(ylabel="vertical velocity (m/s)")
+    if has_acc:
+        kinds = {tr.acceleration_kind for tr in tracks if tr.acceleration is not None} - {None}
+        axes[2].set(ylabel=_ACC_LABEL.get(next(iter(kinds)), "acceleration (m/s²)") if len(kinds) == 1
+                    else "acceleration (m/s²)")
+    axes[-1].set(xlabel="time from liftoff (s)")
+    t0 = min(float(tr.t[0]) for tr in tracks)
+    for ax in axes:
         ax.grid(alpha=0.3)
-    ax_h.legend(fontsize=8)
+        ax.set_xlim(max(t0, -2.0), t_end)
+    ax_h.legend(fontsize=8, loc="upper right")
+    if metrics:
+        lines = []
+        for label, m in metrics:
+            lines.append(f"{label}: apogee {m.predicted_apogee_m:.1f} m vs {m.recorded_apogee_m:.1f} m "
+                         f"({m.apogee_error_pct:+.2f} %), apogee time {m.apogee_time_error_s:+.2f} s, "
+                         f"ascent RMSE {m.altitude_rmse_m:.1f} m")
+        ax_h.text(0.01, 0.02, "\n".join(lines), transform=ax_h.transAxes, fontsize=7.5, va="bottom",
+                  family="monospace", bbox=dict(boxstyle="round", fc="white", ec="0.7", alpha=0.9))
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=110, format=image_format(path))
     plt.close(fig)
     return Path(path)

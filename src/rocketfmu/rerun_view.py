@@ -39,6 +39,7 @@ def entity_roots(tracks: list[Track]) -> list[str]:
 def blueprint(tracks: list[Track]):
     """Altitude, vertical velocity and acceleration against time for all sides; the trajectory;
     the events; the metrics."""
+    import rerun as rr
     import rerun.blueprint as rrb
 
     roots = entity_roots(tracks)
@@ -46,12 +47,21 @@ def blueprint(tracks: list[Track]):
     def series(name):
         return [f"{r}/{name}" for r in roots]
 
+    # The time plots open on the whole flight: 2 s before liftoff to the last landing.
+    t_end = max(float(t.t[-1]) for t in tracks)
+    full = rrb.archetypes.TimeAxis(view_range=rr.TimeRange(start=rr.TimeRangeBoundary.absolute(seconds=-2.0),
+                                                           end=rr.TimeRangeBoundary.absolute(seconds=t_end)))
+
+    def plot(name, what):
+        return rrb.TimeSeriesView(name=name, contents=series(what), axis_x=full,
+                                  plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop))
+
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.TimeSeriesView(name="Altitude (m AGL)", contents=series("altitude")),
-                rrb.TimeSeriesView(name="Vertical velocity (m/s)", contents=series("vertical_velocity")),
-                rrb.TimeSeriesView(name="Acceleration (m/s²)", contents=series("acceleration")),
+                plot("Altitude (m AGL)", "altitude"),
+                plot("Vertical velocity (m/s)", "vertical_velocity"),
+                plot("Acceleration as the altimeter measures it (m/s²)", "acceleration"),
             ),
             rrb.Vertical(
                 rrb.Spatial2DView(name="Trajectory: range (m) right, altitude (m) up",

@@ -13,11 +13,11 @@ from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 
-from .core.errors import ConfigError, DataFileError, RocketfmuError
+from .core.errors import ConfigError, DataFileError, RocketfmuError, warn
 from .core.integrators import METHODS
 from .core.model import FRAMES, FlightModel, Stage, deflected_launch_angle_deg
 from .core.tables import DRAG_PROFILES, Table1D, ThrustCurve
-from .motors import Motor, read_motor
+from .motors import Motor, is_number, read_motor
 
 PRESETS_PACKAGE = "rocketfmu.presets"
 MAX_STAGES = 4
@@ -25,7 +25,13 @@ MAX_STAGES = 4
 
 @dataclass(frozen=True)
 class StageConfig:
-    """One stage as written in the file (SI).  Either average_thrust_n with burn_time_s, or motor_file."""
+    """One stage as written in the file (SI).  Either average_thrust_n with burn_time_s, or motor_file
+    (then burn_time_s, if given, cuts the curve there, as RocketPy's burn_time).
+
+    structure_mass_kg: the stage without its motor (airframe, payload, recovery), kg.
+    motor_dry_mass_kg: the motor's casing, kg; None = what the motor file says (RASP header
+    total minus propellant, RSE initWt minus propWt), 0 where it says nothing.
+    """
 
     diameter_m: float
     structure_mass_kg: float
@@ -35,6 +41,7 @@ class StageConfig:
     motor_file: Path | None = None
     separation_delay_s: float = 3.0
     ignition_delay_s: float = 3.0
+    motor_dry_mass_kg: float | None = None
 
 
 @dataclass(frozen=True)
@@ -84,6 +91,11 @@ class RocketConfig:
     source: str = ""
     recovery: RecoveryConfig | None = None
     path: Path | None = field(default=None, compare=False)
+    #: Cd while a motor burns ([drag.power_on]); ``drag`` is then the power-off table.
+    drag_power_on: DragConfig | None = None
+    #: From a calibrated file's [calibration] table: recorded minus predicted time, s, which
+    #: compare and validate apply to this rocket's prediction.
+    time_offset_s: float | None = None
 
     def with_overrides(self, **changes) -> "RocketConfig":
         """A copy with the given fields changed (None values are ignored), validated again."""
@@ -97,13 +109,13 @@ class RocketConfig:
 
 # -- reading --------------------------------------------------------------------
 
-_TOP = {"name", "description", "source", "structure_length_m", "launch", "drag", "simulation", "stage",
-        "recovery", "scales"}
+_TOP = {"name", "description", "source", "structure_length_m", "length_m", "launch", "drag", "simulation", "stage",
+        "recovery", "scales", "calibration"}
 _LAUNCH = {"angle_deg", "rail_length_m", "site_elevation_m", "rod_radius_m", "rod_modulus_pa", "deflection"}
 _SIM = {"frame", "method", "dt_s", "rtol"}
 _STAGE = {"diameter_m", "structure_mass_kg", "propellant_mass_kg", "average_thrust_n", "burn_time_s",
-          "motor_file", "separation_delay_s", "ignition_delay_s"}
-_DRAG = {"profile", "cd", "mach", "file", "scale"}
+          "motor_file", "separation_delay_s", "ignition_delay_s", "motor_dry_mass_kg"}
+_DRAG = {"profile", "cd", "mach", "file", "scale", "power_on", "power_off"}
 _RECOVERY = {"drogue_cd_area_m2", "drogue_delay_s", "main_cd_area_m2", "main_altitude_m", "main_delay_s"}
 _SCALES = {"thrust_scale", "dry_mass_scale"}
 
@@ -113,8 +125,16 @@ def load_rocket(path: str | Path) -> RocketConfig:
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"rocket file {str(path)!r} not found")
+    raw = path.read_bytes()
+    if raw[:2] == b"PK" or path.suffix.lower() in (".ork", ".rkt"):
+        kind = "an OpenRocket design (.ork)" if path.suffix.lower() != ".rkt" else "a RockSim design (.rkt)"
+        raise DataFileError(path, f"this is {kind}, not a rocket TOML file; write a rocket TOML "
+                                  f"(docs/rocket-format.md) with its masses, diameter, drag table and motor file")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(raw.decode("utf-8-sig"))
+    except UnicodeDecodeError as exc:
+        raise DataFileError(path, f"not a text file (byte {exc.start} is not UTF-8): a rocket file is TOML "
+                                  f"(docs/rocket-format.md)") from None
     except tomllib.TOMLDecodeError as exc:
         raise DataFileError(path, f"not valid TOML: {exc}") from None
     return replace(parse_rocket(data, base_dir=path.parent, origin=str(path)), path=path)
@@ -124,11 +144,23 @@ def preset_names() -> list[str]:
     return sorted(p.name[:-5] for p in resources.files(PRESETS_PACKAGE).iterdir() if p.name.endswith(".toml"))
 
 
-def preset_path(name: str) -> Path:
+def find_preset(name: str) -> str:
+    """The preset's canonical name, matched case-insensitively (NDRT-2020 -> ndrt-2020);
+    ConfigError with a "did you mean" suggestion for an unknown one."""
+    import difflib
+
     names = preset_names()
-    if name not in names:
-        raise ConfigError(f"preset {name!r} is unknown; presets are {', '.join(names)}")
-    return Path(str(resources.files(PRESETS_PACKAGE) / f"{name}.toml"))
+    folded = {n.casefold(): n for n in names}
+    key = name.strip().casefold()
+    if key in folded:
+        return folded[key]
+    close = difflib.get_close_matches(key, list(folded), n=1, cutoff=0.6)
+    hint = f" (did you mean {folded[close[0]]!r}?)" if close else ""
+    raise ConfigError(f"preset {name!r} is unknown{hint}; presets are {', '.join(names)}")
+
+
+def preset_path(name: str) -> Path:
+    return Path(str(resources.files(PRESETS_PACKAGE) / f"{find_preset(name)}.toml"))
 
 
 def load_preset(name: str) -> RocketConfig:
@@ -212,6 +244,8 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
         tb = _num(problems, where, "burn_time_s", st.get("burn_time_s"), positive=True, allow_none=True)
         if motor_file is None and (avg is None or tb is None):
             problems.append(f"{where}needs motor_file, or average_thrust_n and burn_time_s")
+        if motor_file is not None and avg is not None:
+            problems.append(f"{where}average_thrust_n = {avg:g} and motor_file both given: choose one")
         stages.append(StageConfig(
             diameter_m=_num(problems, where, "diameter_m", st.get("diameter_m"), positive=True) or 0.0,
             structure_mass_kg=_num(problems, where, "structure_mass_kg", st.get("structure_mass_kg"),
@@ -223,24 +257,27 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
                                     nonneg=True) or 0.0,
             ignition_delay_s=_num(problems, where, "ignition_delay_s", st.get("ignition_delay_s", 3.0),
                                   nonneg=True) or 0.0,
+            motor_dry_mass_kg=_num(problems, where, "motor_dry_mass_kg", st.get("motor_dry_mass_kg"), nonneg=True,
+                                   allow_none=True),
         ))
 
-    drag = _parse_drag(problems, drag_t, base_dir)
+    drag, drag_on = _parse_drag_tables(problems, drag_t, base_dir)
     recovery = None
     if "recovery" in data:
         rt = _table(problems, "", data.get("recovery"), "[recovery]")
         _unknown(problems, "[recovery] ", rt, _RECOVERY)
         recovery = RecoveryConfig(**{k: _num(problems, "[recovery] ", k, rt.get(k, 0.0), nonneg=True) or 0.0
                                      for k in sorted(_RECOVERY)})
+    calib = _table(problems, "", data.get("calibration"), "[calibration]")
+    time_offset = _num(problems, "[calibration] ", "time_offset_s", calib.get("time_offset_s"), allow_none=True)
     deflection = launch.get("deflection", False)
     if not isinstance(deflection, bool):
         problems.append(f"[launch] deflection = {deflection!r} must be true or false")
         deflection = False
     cfg = RocketConfig(
         name=name, stages=tuple(stages),
-        structure_length_m=_num(problems, "", "structure_length_m", data.get("structure_length_m"), positive=True,
-                                allow_none=True),
-        drag=drag,
+        structure_length_m=_length(problems, data),
+        drag=drag, drag_power_on=drag_on,
         angle_deg=_num(problems, "[launch] ", "angle_deg", launch.get("angle_deg", 85.0)) or 0.0,
         rail_length_m=_num(problems, "[launch] ", "rail_length_m", launch.get("rail_length_m", 2.0)) or 0.0,
         site_elevation_m=_num(problems, "[launch] ", "site_elevation_m", launch.get("site_elevation_m", 0.0)) or 0.0,
@@ -255,7 +292,7 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
         thrust_scale=_num(problems, "[scales] ", "thrust_scale", scales.get("thrust_scale", 1.0)) or 0.0,
         dry_mass_scale=_num(problems, "[scales] ", "dry_mass_scale", scales.get("dry_mass_scale", 1.0)) or 0.0,
         description=str(data.get("description", "")), source=str(data.get("source", "")),
-        recovery=recovery, path=None,
+        recovery=recovery, path=None, time_offset_s=time_offset,
     )
     problems.extend(_check_config(cfg))
     if problems:
@@ -263,41 +300,71 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
     return cfg
 
 
+def _length(problems, data) -> float | None:
+    """The rocket's length, m: ``length_m`` (or the thesis' name ``structure_length_m``)."""
+    if "length_m" in data and "structure_length_m" in data:
+        problems.append("length_m and structure_length_m are the same thing (the rocket's length): give one")
+    key = "length_m" if "length_m" in data else "structure_length_m"
+    return _num(problems, "", key, data.get(key), positive=True, allow_none=True)
+
+
 def _resolve(base_dir: Path, p: str) -> Path:
     q = Path(p).expanduser()
     return q if q.is_absolute() else (base_dir / q)
 
 
-def _parse_drag(problems, t: dict, base_dir: Path) -> DragConfig:
-    scale = _num(problems, "[drag] ", "scale", t.get("scale", 1.0), positive=True) or 1.0
+def _parse_drag_tables(problems, t: dict, base_dir: Path) -> tuple[DragConfig, DragConfig | None]:
+    """[drag] as one table, or as [drag.power_off] and [drag.power_on] (switched at burnout)."""
+    if "power_on" not in t and "power_off" not in t:
+        return _parse_drag(problems, t, base_dir), None
+    both = {k: _table(problems, "[drag] ", t.get(k), f"[drag.{k}]") for k in ("power_off", "power_on")}
+    for k, v in both.items():
+        _unknown(problems, f"[drag.{k}] ", v, {"profile", "cd", "mach", "file"})
+    missing = [k for k in both if k not in t]
+    if missing:
+        problems.append(f"[drag] gives {'power_on' if missing == ['power_off'] else 'power_off'} without "
+                        f"[drag.{missing[0]}]: give both tables, or one [drag] table for the whole flight")
+    extra = sorted(set(t) - {"power_on", "power_off", "scale"})
+    if extra:
+        problems.append(f"[drag] {', '.join(extra)} cannot stand beside [drag.power_off]/[drag.power_on] "
+                        f"(only scale can)")
+    scale = t.get("scale", 1.0)
+    off, on = (_parse_drag(problems, {**both[k], "scale": scale}, base_dir, f"[drag.{k}] ")
+               for k in ("power_off", "power_on"))
+    return off, on
+
+
+def _parse_drag(problems, t: dict, base_dir: Path, where: str = "[drag] ") -> DragConfig:
+    scale = _num(problems, where, "scale", t.get("scale", 1.0), positive=True) or 1.0
     if "cd" in t and "mach" not in t:
-        cd = _num(problems, "[drag] ", "cd", t["cd"], nonneg=True)
+        cd = _num(problems, where, "cd", t["cd"], nonneg=True)
         return DragConfig("constant", cd=cd if cd is not None else 0.0, scale=scale)
     if "mach" in t:
         mach, cd = t.get("mach"), t.get("cd")
         if not isinstance(mach, list) or not isinstance(cd, list) or len(mach) != len(cd) or not mach:
-            problems.append("[drag] mach and cd must be lists of the same non-zero length")
+            problems.append(f"{where}mach and cd must be lists of the same non-zero length")
             return DragConfig("table", mach=(0.0,), cd_table=(0.5,), scale=scale)
-        m = tuple(_num(problems, "[drag] ", f"mach[{i}]", v, nonneg=True) or 0.0 for i, v in enumerate(mach))
-        c = tuple(_num(problems, "[drag] ", f"cd[{i}]", v, nonneg=True) or 0.0 for i, v in enumerate(cd))
-        if any(not b > a for a, b in zip(m, m[1:])):
-            problems.append(f"[drag] mach = {list(m)} must increase strictly")
+        m = tuple(_num(problems, where, f"mach[{i}]", v, nonneg=True) or 0.0 for i, v in enumerate(mach))
+        c = tuple(_num(problems, where, f"cd[{i}]", v, nonneg=True) or 0.0 for i, v in enumerate(cd))
+        m, c, notes = tidy_drag_table(m, c)
+        if notes:
+            warn(f"{where}mach/cd table: " + "; ".join(notes))
         return DragConfig("table", mach=m, cd_table=c, scale=scale)
     if "file" in t:
         f = t["file"]
         if not isinstance(f, str):
-            problems.append("[drag] file must be a path string")
+            problems.append(f"{where}file must be a path string")
             return DragConfig(scale=scale)
         path = _resolve(base_dir, f)
         try:
             table = read_drag_csv(path)
         except RocketfmuError as exc:
-            problems.append(f"[drag] {exc}")
+            problems.append(f"{where}{exc}")
             return DragConfig(scale=scale)
         return DragConfig("table", mach=table.x, cd_table=table.y, file=path, scale=scale)
     profile = t.get("profile", "small-fins")
     if profile not in DRAG_PROFILES:
-        problems.append(f"[drag] profile = {profile!r} is not one of {', '.join(DRAG_PROFILES)}")
+        problems.append(f"{where}profile = {profile!r} is not one of {', '.join(DRAG_PROFILES)}")
         profile = "small-fins"
     return DragConfig(profile, scale=scale)
 
@@ -306,12 +373,14 @@ def read_drag_csv(path: str | Path) -> Table1D:
     """A user Mach-Cd table: two columns (Mach, Cd), optional header line, increasing Mach."""
     import csv
 
+    from .motors import read_text
+
     path = Path(path)
     if not path.is_file():
         raise DataFileError(path, "drag file not found")
     rows = []
     header_seen = False
-    for n, row in enumerate(csv.reader(path.read_text(encoding="utf-8", errors="replace").splitlines()), 1):
+    for n, row in enumerate(csv.reader(read_text(path, "drag file").splitlines()), 1):
         row = [c.strip() for c in row]
         if not row or not any(row) or row[0].startswith("#"):
             continue
@@ -321,26 +390,55 @@ def read_drag_csv(path: str | Path) -> Table1D:
             rows.append((float(row[0]), float(row[1]), n))
         except ValueError:
             if rows or header_seen:
-                col = 1 if not _isfloat(row[0]) else 2
+                col = 1 if not is_number(row[0]) else 2
                 raise DataFileError(path, f"{row[col - 1]!r} is not a number", n, col) from None
             header_seen = True
     if not rows:
         raise DataFileError(path, "no (Mach, Cd) rows found")
-    for (m0, _, _), (m1, _, n) in zip(rows, rows[1:]):
-        if not m1 > m0:
-            raise DataFileError(path, f"Mach {m1} does not increase after {m0}", n, 1)
     for m, c, n in rows:
         if m < 0 or c < 0 or not (math.isfinite(m) and math.isfinite(c)):
             raise DataFileError(path, f"Mach {m} and Cd {c} must be finite and >= 0", n)
-    return Table1D(tuple(r[0] for r in rows), tuple(r[1] for r in rows))
+    mach, cd, notes = tidy_drag_table([r[0] for r in rows], [r[1] for r in rows])
+    if notes:
+        warn(f"{path}: " + "; ".join(notes))
+    return Table1D(mach, cd)
 
 
-def _isfloat(s: str) -> bool:
-    try:
-        float(s)
-        return True
-    except ValueError:
-        return False
+def tidy_drag_table(mach, cd) -> tuple[tuple, tuple, list[str]]:
+    """A Cd(Mach) table as exported (RocketPy, RASAero, flight data) made a function of Mach.
+
+    Rows in descending order are reversed; rows out of order (a table traced from a flight,
+    Mach rising then falling) are sorted by Mach; the Cd values of a repeated Mach are
+    averaged.  Returns (mach, cd, notes), the notes saying what was done (empty if nothing).
+    """
+    pairs = list(zip(mach, cd))
+    notes = []
+    if all(b[0] > a[0] for a, b in zip(pairs, pairs[1:])):
+        return tuple(mach), tuple(cd), notes
+    if len(pairs) > 1 and all(b[0] <= a[0] for a, b in zip(pairs, pairs[1:])):
+        pairs.reverse()
+        notes.append("rows in descending Mach order reversed")
+    elif any(b[0] < a[0] for a, b in zip(pairs, pairs[1:])):
+        pairs.sort(key=lambda r: r[0])  # stable: repeats keep their order
+        notes.append("rows not in Mach order (a loop, as from flight data) sorted by Mach")
+    out_m, out_c, groups = [], [], 0
+    spread = 0.0
+    i = 0
+    while i < len(pairs):
+        j = i
+        while j + 1 < len(pairs) and pairs[j + 1][0] == pairs[i][0]:
+            j += 1
+        vals = [c for _, c in pairs[i:j + 1]]
+        if j > i:
+            groups += 1
+            spread = max(spread, max(vals) - min(vals))
+        out_m.append(pairs[i][0])
+        out_c.append(sum(vals) / len(vals))
+        i = j + 1
+    if groups:
+        notes.append(f"{groups} repeated Mach value(s) averaged into one row each "
+                     f"(their Cd differed by up to {spread:.4g})")
+    return tuple(out_m), tuple(out_c), notes
 
 
 def _check_config(cfg: RocketConfig) -> list[str]:
@@ -401,13 +499,24 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
             if mp is None:
                 problems.append(f"stage {i}: propellant_mass_kg is missing and the motor file does not give it")
                 continue
+        dry_motor = 0.0
         if motor is not None:
             curve = motor.curve
+            if st.burn_time_s is not None:
+                if st.burn_time_s > curve.burn_time_s:
+                    problems.append(f"stage {i}: burn_time_s = {st.burn_time_s:g} is past the end of the thrust "
+                                    f"curve of {st.motor_file} ({curve.burn_time_s:g} s); give at most that")
+                    continue
+                if st.burn_time_s < curve.burn_time_s:
+                    curve = curve.cut(st.burn_time_s)
             if thrust == "average":
                 curve = ThrustCurve.constant(curve.average_thrust_n, curve.burn_time_s)
+            casing = motor.casing_mass_kg
+            dry_motor = st.motor_dry_mass_kg if st.motor_dry_mass_kg is not None else (casing or 0.0)
         else:
             curve = ThrustCurve.constant(st.average_thrust_n, st.burn_time_s)
-        stages.append(Stage(st.diameter_m, st.structure_mass_kg * cfg.dry_mass_scale, mp, curve,
+            dry_motor = st.motor_dry_mass_kg or 0.0
+        stages.append(Stage(st.diameter_m, (st.structure_mass_kg + dry_motor) * cfg.dry_mass_scale, mp, curve,
                             st.separation_delay_s, st.ignition_delay_s))
     if problems:
         raise ConfigError(problems, cfg.name)
@@ -420,18 +529,25 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
         except ValueError as exc:
             raise ConfigError(str(exc), cfg.name) from None
     d = cfg.drag
-    if d.profile == "constant":
-        table = Table1D((0.0,), (d.cd,))
-    elif d.profile == "table":
-        table = Table1D(d.mach, d.cd_table)
-    else:
-        table = DRAG_PROFILES[d.profile]
     return FlightModel(
-        stages=tuple(stages), drag=table, launch_angle_rad=math.radians(angle), rail_length_m=cfg.rail_length_m,
-        structure_length_m=cfg.structure_length_m if cfg.structure_length_m is not None else cfg.rail_length_m,
+        stages=tuple(stages), drag=drag_table(d), launch_angle_rad=math.radians(angle),
+        drag_power_on=drag_table(cfg.drag_power_on) if cfg.drag_power_on is not None else None,
+        rail_length_m=cfg.rail_length_m,
+        # Without the rocket's length the critical-velocity rule (thesis eq. 2.4) has no length to
+        # use: the rocket leaves the rail at its end (Vcr = 0), never at a rule on the rail's length.
+        structure_length_m=cfg.structure_length_m if cfg.structure_length_m is not None else 0.0,
         site_elevation_m=cfg.site_elevation_m, cd_scale=d.scale, thrust_scale=cfg.thrust_scale,
         drag_enabled=drag_enabled, gravity=gravity,
     )
+
+
+def drag_table(d: DragConfig) -> Table1D:
+    """The core Cd(Mach) table of a drag configuration (the scale is applied by the model)."""
+    if d.profile == "constant":
+        return Table1D((0.0,), (d.cd,))
+    if d.profile == "table":
+        return Table1D(d.mach, d.cd_table)
+    return DRAG_PROFILES[d.profile]
 
 
 def parse_drag_option(text: str, base_dir: Path | None = None) -> DragConfig:

@@ -93,7 +93,7 @@ class Summary:
 SERIES_UNITS = {
     "t": "s", "x": "m", "altitude": "m", "vx": "m/s", "vy": "m/s", "speed": "m/s",
     "flight_angle": "rad", "mass": "kg", "thrust": "N", "cd": "1", "mach": "1",
-    "dynamic_pressure": "Pa", "acceleration": "m/s2", "stage": "1", "phase": "1",
+    "dynamic_pressure": "Pa", "acceleration": "m/s2", "stage": "1", "phase": "1", "specific_force": "m/s2",
 }
 
 
@@ -122,6 +122,10 @@ class SimulationResult:
     acceleration: np.ndarray
     stage: np.ndarray
     phase: np.ndarray
+    #: What an axial accelerometer reads, m/s^2: (thrust - drag)/m along the flight direction
+    #: (along the rail on it; against the velocity after apogee, the nose up under a parachute).
+    #: Reads g0 at rest on the pad; altimeters that subtract 1 g (AltosUI) read this minus g0.
+    specific_force: np.ndarray
     events: tuple[FlightEvent, ...]
     summary: Summary
     model: FlightModel = field(repr=False, compare=False)
@@ -204,16 +208,34 @@ def _pack(stepper: FlightStepper, states, inputs_log, events, settings: Settings
     thrust = frs[:, 3]
     phase = np.array([stepper.phase(s, th) for s, th in zip(states, thrust)], dtype=np.int64)
     acc = np.hypot(frs[:, 0], frs[:, 1])
+    specific = _axial_specific_force(stepper.model, ys[:, 3], frs[:, 0], frs[:, 1], vx, vy, states)
     arrays = dict(t=np.array([s.t for s in states]), x=ys[:, 2].copy(), altitude=ys[:, 3].copy(), vx=vx, vy=vy,
                   speed=speed, flight_angle=angle, mass=ys[:, 4].copy(), thrust=thrust.copy(), cd=frs[:, 4].copy(),
                   mach=frs[:, 5].copy(), dynamic_pressure=frs[:, 6].copy(), acceleration=acc, stage=stage,
-                  phase=phase)
+                  phase=phase, specific_force=specific)
     for a in arrays.values():
         a.setflags(write=False)
     events = tuple(events)
     summary = _summary(arrays, events, stepper, states[-1])
     return SimulationResult(settings=settings, name=name, events=events, summary=summary, model=stepper.model,
                             **arrays)
+
+
+def _axial_specific_force(model, altitude, ax, ay, vx, vy, states) -> np.ndarray:
+    """Specific force (a - g) along the rocket's axis, m/s^2 (see SimulationResult.specific_force)."""
+    from .core.model import gravity_m_s2
+
+    g = np.array([gravity_m_s2(model, float(h)) for h in altitude])
+    fx, fy = ax, ay + g  # a - g_vector, with g_vector = (0, -g)
+    speed = np.hypot(vx, vy)
+    c0, s0 = math.cos(model.launch_angle_rad), math.sin(model.launch_angle_rad)
+    ux = np.where(speed > 0, vx / np.where(speed > 0, speed, 1.0), c0)
+    uy = np.where(speed > 0, vy / np.where(speed > 0, speed, 1.0), s0)
+    on_rail = np.array([s.on_rail for s in states])
+    past = np.array([s.past_apogee for s in states])
+    ux = np.where(on_rail, c0, np.where(past, -ux, ux))
+    uy = np.where(on_rail, s0, np.where(past, -uy, uy))
+    return fx * ux + fy * uy
 
 
 def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summary:

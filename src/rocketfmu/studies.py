@@ -24,6 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from .core.errors import ConfigError
+from .fileio import format_by_extension, part_path, publish
+from .plots import image_format
 
 PARAMS = {
     "angle": "launch angle, deg", "rail_length": "rail length, m", "site_elevation": "site elevation, m",
@@ -129,9 +131,19 @@ def base_config(spec: StudySpec):
     return _CACHE[key]
 
 
+def effective_case(case: dict) -> dict:
+    """A drawn launch angle past the vertical (e.g. 90.4 deg from a +-1 deg tilt about vertical) is
+    a tilt toward the opposite heading: 180 - angle at heading + 180 deg."""
+    angle = case.get("angle")
+    if angle is not None and 90.0 < angle <= 180.0:
+        return {**case, "angle": 180.0 - angle, "heading": (case.get("heading", 0.0) + 180.0) % 360.0}
+    return case
+
+
 def run_case(spec: StudySpec, case: dict) -> dict:
     """Fly one case; the row holds the case's inputs, the summary outputs and an error (or None)."""
     row = dict(case)
+    case = effective_case(case)
     try:
         out = _run_fmu(spec, case) if spec.fmu else _run_library(spec, case)
         row.update(out)
@@ -291,10 +303,11 @@ def run_study(spec: StudySpec, cases: list[dict], out: str | Path | None = None,
     # Chunks of cases per task: few enough round trips for sub-millisecond flights, enough chunks
     # (4 per worker) to balance the load and to write results as they come.
     chunk = max(1, min(250, len(cases) // (4 * workers) or 1))
-    chunks = [list(enumerate(cases))[i:i + chunk] for i in range(0, len(cases), chunk)]
+    indexed = list(enumerate(cases))
+    chunks = [indexed[i:i + chunk] for i in range(0, len(indexed), chunk)]
     bar = Progress(len(cases)) if progress else None
     rows: list = [None] * len(cases)
-    sink = ParquetSink(out) if out is not None else None
+    sink = open_sink(out) if out is not None else None
     try:
         for part in _iter_results(spec, chunks, workers, engine, address):
             for i, row in part:
@@ -335,14 +348,26 @@ def _iter_results(spec, chunks, workers, engine, address):
         yield from pool.imap_unordered(_run_chunk, [(spec, c) for c in chunks])
 
 
+#: Result-table formats by file extension.
+TABLE_FORMATS = {".parquet": "parquet", ".pq": "parquet", ".csv": "csv"}
+
+
+def table_format(path: str | Path, option: str = "-o") -> str:
+    """'parquet' or 'csv' by the extension; ConfigError naming the allowed ones otherwise."""
+    return format_by_extension(path, TABLE_FORMATS, option, "table")
+
+
+def open_sink(path: str | Path):
+    return CsvSink(path) if table_format(path) == "csv" else ParquetSink(path)
+
+
 class ParquetSink:
     """Rows to Parquet as they come (a row group per batch) into a .part file that becomes the
     target on close, also when the study is interrupted: finished rows are kept."""
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.part = self.path.with_name(f".{self.path.name}.part")
+        self.part = part_path(self.path)
         self.writer = None
         self.schema = None
 
@@ -365,11 +390,52 @@ class ParquetSink:
     def close(self) -> None:
         if self.writer is not None:
             self.writer.close()
-            os.replace(self.part, self.path)
+            publish(self.part, self.path)
+        else:
+            os.unlink(self.part)
+
+
+class CsvSink:
+    """Rows to CSV (a header line of column names, units in the names), for spreadsheets;
+    written to a .part file that becomes the target on close, as ParquetSink."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.part = part_path(self.path)
+        self.fh = open(self.part, "w", newline="", encoding="utf-8")
+        self.writer = None
+
+    def write(self, rows: list[dict]) -> None:
+        import csv
+
+        if not rows:
+            return
+        if self.writer is None:
+            self.writer = csv.DictWriter(self.fh, fieldnames=list(rows[0]), extrasaction="ignore")
+            self.writer.writeheader()
+        for r in rows:
+            self.writer.writerow({k: ("" if v is None else v) for k, v in r.items()})
+
+    def close(self) -> None:
+        self.fh.close()
+        if self.writer is not None:
+            publish(self.part, self.path)
+        else:
+            os.unlink(self.part)
 
 
 def read_rows(path: str | Path) -> list[dict]:
-    """The rows of a study file, in case order (the file holds them in the order they finished)."""
+    """The rows of a study file (Parquet or CSV), in case order (the file holds them in the order
+    they finished)."""
+    if table_format(path) == "csv":
+        import csv
+
+        rows = []
+        with open(path, newline="", encoding="utf-8") as fh:
+            for r in csv.DictReader(fh):
+                rows.append({k: (int(v) if k == "case" else (v or None) if k == "error" else
+                                 (float(v) if v != "" else math.nan)) for k, v in r.items()})
+        return sorted(rows, key=lambda r: r["case"])
     import pyarrow.parquet as pq
     return sorted(pq.read_table(path).to_pylist(), key=lambda r: r["case"])
 
@@ -429,6 +495,6 @@ def plot_dispersion(rows: list[dict], path: str | Path) -> Path:
     ax_m.set_aspect("equal", adjustable="datalim")
     ax_m.legend(fontsize=8)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=110, format=image_format(path))
     plt.close(fig)
     return Path(path)

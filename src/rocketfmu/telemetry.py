@@ -46,7 +46,7 @@ SCHEMAS = {
                  ("vy_m_s", _D, False), ("speed_m_s", _D, False), ("flight_angle_rad", _D, False),
                  ("mass_kg", _D, False), ("thrust_n", _D, False), ("cd", _D, False), ("mach", _D, False),
                  ("dynamic_pressure_pa", _D, False), ("acceleration_m_s2", _D, False), ("stage", _I32, False),
-                 ("phase", _I32, False)],
+                 ("phase", _I32, False), ("specific_force_m_s2", _D, False)],
     "Event": [("t_s", _D, False), ("name", _S, False), ("source", _S, False), ("stage", _I32, False),
               ("altitude_m", _D, False), ("x_m", _D, False), ("speed_m_s", _D, False)],
     "RawRow": [("t_s", _D, False), ("values", _D, True), ("texts", _S, True)],
@@ -85,7 +85,8 @@ def flat_encoder(name: str):
     """A fast encoder of a message made of doubles, small int32s and bools (all fields present,
     in field order): one struct.pack of the protobuf wire format instead of building a message.
 
-    Wire format: each field is its tag byte (field number << 3 | wire type) then the value:
+    Wire format: each field is its tag varint (field number << 3 | wire type: one byte up to
+    field 15, two bytes up to field 2047) then the value:
     8 little-endian bytes for a double (type 1), one varint byte for an int32 in 0..127 or a bool
     (type 0).  Decoders read explicitly written defaults the same as omitted ones.  Values outside
     0..127 for an int32 fall back to the protobuf class.
@@ -95,13 +96,16 @@ def flat_encoder(name: str):
     fields = SCHEMAS[name]
     fmt = "<"
     ints = []
+    tags = []
     for i, (_, ftype, repeated) in enumerate(fields, start=1):
-        if repeated or ftype not in (_D, _I32, _B) or i > 15:
+        if repeated or ftype not in (_D, _I32, _B) or i > 2047:
             raise ValueError(f"{name} is not a flat message")
-        fmt += "Bd" if ftype == _D else "BB"
+        tag = (i << 3) | (1 if ftype == _D else 0)
+        tag_bytes = (tag,) if tag < 128 else ((tag & 0x7F) | 0x80, tag >> 7)
+        fmt += "B" * len(tag_bytes) + ("d" if ftype == _D else "B")
+        tags.append(tag_bytes)
         if ftype != _D:
             ints.append(i - 1)
-    tags = [(i << 3) | (1 if f[1] == _D else 0) for i, f in enumerate(fields, start=1)]
     pack = struct.Struct(fmt).pack
     cls = _CLASSES[name]
     names = [f[0] for f in fields]
@@ -113,7 +117,7 @@ def flat_encoder(name: str):
                 return cls(**dict(zip(names, values))).SerializeToString()
         args = []
         for tag, v in zip(tags, values):
-            args.append(tag)
+            args.extend(tag)
             args.append(v)
         return pack(*args)
 
@@ -248,12 +252,13 @@ def write_simulation(result, path: str | Path, config: dict | None = None, attac
               "method": result.settings.method, "dt_s": result.settings.dt_s, "rtol": result.settings.rtol,
               "atol": result.settings.atol, "summary": result.summary.as_dict(), **(config or {})}
         w.metadata("rocketfmu", md)
-        ch = w.channel("/sim/state", "SimState", {"units": "s, m, m, m/s, m/s, m/s, rad, kg, N, 1, 1, Pa, m/s2"})
+        ch = w.channel("/sim/state", "SimState", {"units": "s, m, m, m/s, m/s, m/s, rad, kg, N, 1, 1, Pa, m/s2, 1, 1, "
+                                                           "m/s2"})
         encode = flat_encoder("SimState")
         cols = [result.t, result.x, result.altitude, result.vx, result.vy, result.speed, result.flight_angle,
                 result.mass, result.thrust, result.cd, result.mach, result.dynamic_pressure, result.acceleration]
         lists = [np.asarray(c, dtype=float).tolist() for c in cols]
-        lists += [result.stage.tolist(), result.phase.tolist()]
+        lists += [result.stage.tolist(), result.phase.tolist(), np.asarray(result.specific_force, float).tolist()]
         write = w.write
         for i, row in enumerate(zip(*lists)):
             write(ch, row[0], encode(*row), i)
@@ -404,7 +409,7 @@ def write_coupled(result, path: str | Path, config: dict | None = None) -> Path:
             msg = St(t_s=t, x_m=x[i], altitude_m=alt[i], vx_m_s=vx[i], vy_m_s=vy[i], speed_m_s=speed[i],
                      flight_angle_rad=math.atan2(vy[i], vx[i]) if speed[i] > 0 else nan[i], mass_kg=mass[i],
                      thrust_n=thrust[i], cd=cd[i], mach=nan[i], dynamic_pressure_pa=nan[i],
-                     acceleration_m_s2=nan[i])
+                     acceleration_m_s2=nan[i], specific_force_m_s2=nan[i])
             w.write(ch, t, msg.SerializeToString(), i)
         sm = result.summary
         ev = [("apogee", sm.apogee_time_s), ("drogue", sm.drogue_time_s), ("main", sm.main_time_s),

@@ -12,7 +12,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from .compare import Track, compare_tracks, load_side, track_from_simulation
+from .compare import Track, compare_tracks, like_recorded, load_side, track_from_simulation
 from .core.errors import ConfigError, DataFileError
 from .fileio import atomic_open
 
@@ -40,7 +40,8 @@ def load_manifest(folder: Path) -> dict:
     return m
 
 
-def validate_flight(folder: Path) -> FlightReport:
+def validate_flight(folder: Path, time_offset_s: float | None = None) -> FlightReport:
+    """time_offset_s: delay every prediction of the rocket (s); None = its [calibration] offset, else 0."""
     from .recovery import RecoverySettings
     from .rocket import build_model, load_rocket
     from .simulate import Settings, settings_for, simulate
@@ -51,18 +52,20 @@ def validate_flight(folder: Path) -> FlightReport:
     if "rocket" in m:
         cfg = load_rocket(folder / m["rocket"])
         model = build_model(cfg)
+        offset = time_offset_s if time_offset_s is not None else (cfg.time_offset_s or 0.0)
         for frame, method, dt in CONFIGS:
             r = simulate(model, Settings(frame=frame, method=method, dt_s=dt, rtol=1e-6), name=cfg.name)
-            tr = track_from_simulation(r, label=f"{frame}/{method}")
+            tr = track_from_simulation(r, label=f"{frame}/{method}").shifted(offset)
             rows.append((tr.label, tr, compare_tracks(tr, rec)))
         if cfg.recovery is not None:
             st = settings_for(cfg)
             r = simulate(model, st, name=cfg.name, recovery=RecoverySettings(**cfg.recovery.__dict__))
-            tr = track_from_simulation(r, label=f"{st.frame}/{st.method} + parachutes")
+            tr = track_from_simulation(r, label=f"{st.frame}/{st.method} + parachutes").shifted(offset)
             rows.append((tr.label, tr, compare_tracks(tr, rec)))
     for p in m.get("predictions", []):
         tr = load_side(str(folder / p), "predicted")
         rows.append((tr.label, tr, compare_tracks(tr, rec)))
+    rows = [(label, like_recorded(tr, rec), met) for label, tr, met in rows]
     return FlightReport(m["name"], folder, rec, rows)
 
 
@@ -81,7 +84,8 @@ def report_markdown(reports: list[FlightReport]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def validate(root: str | Path = "flightlogs", out: str | Path = "out/validate", rrd: bool = True) -> dict:
+def validate(root: str | Path = "flightlogs", out: str | Path = "out/validate", rrd: bool = True,
+             time_offset_s: float | None = None) -> dict:
     """Run every flight of root; write report.md, a PNG and (rrd) an .rrd per flight into out."""
     from .plots import plot_comparison
 
@@ -89,13 +93,13 @@ def validate(root: str | Path = "flightlogs", out: str | Path = "out/validate", 
     folders = flight_folders(root)
     if not folders:
         raise ConfigError(f"no flight folders (with a flight.toml) under {str(root)!r}")
-    reports = [validate_flight(f) for f in folders]
+    reports = [validate_flight(f, time_offset_s) for f in folders]
     out.mkdir(parents=True, exist_ok=True)
     files = []
     for rep in reports:
         slug = rep.folder.name
         tracks = [t for _, t, _ in rep.rows] + [rep.recorded]
-        files.append(plot_comparison(tracks, out / f"{slug}.png"))
+        files.append(plot_comparison(tracks, out / f"{slug}.png", [(label, m) for label, _, m in rep.rows]))
         if rrd:
             from .rerun_view import write_rrd
             files.append(write_rrd(tracks, [(label, m) for label, _, m in rep.rows], out / f"{slug}.rrd"))

@@ -165,3 +165,66 @@ def test_validate_matches_compare(flightlogs, tmp_path, capsys):
 def rep_recorded(rep):
     import tomllib
     return tomllib.loads((rep.folder / "flight.toml").read_text())["recorded"]
+
+
+def test_calibrated_file_keeps_comments_and_carries_the_offset(flightlogs, tmp_path, capsys):
+    """calibrate and compare report the same ascent RMSE: the fitted time offset travels in the
+    calibrated file's [calibration] table (issue 9)."""
+    log = flightlogs / "ndrt_2020/ndrt_2020_flight_data.csv"
+    out = tmp_path / "sub" / "cal.toml"
+    assert main(["calibrate", str(log), "--rocket", str(flightlogs / "ndrt_2020/rocket.toml"), "-o", str(out),
+                 "--json"]) == 0
+    cal = json.loads(capsys.readouterr().out)
+    text = out.read_text()
+    src = (flightlogs / "ndrt_2020/rocket.toml").read_text()
+    for line in src.splitlines():
+        if line.startswith("#"):
+            assert line in text  # the user's comments stay
+    assert 'motor_file = "../' in text  # still relative, now to the new file's folder
+    cfg = load_rocket(out)
+    assert cfg.time_offset_s == pytest.approx(cal["time_offset_s"], abs=1e-6) and cfg.stages[0].motor_file.is_file()
+    assert main(["compare", str(out), str(log), "--json"]) == 0
+    cmp_ = json.loads(capsys.readouterr().out)
+    assert cmp_["altitude_rmse_m"] == pytest.approx(cal["ascent_rmse_m"], abs=2e-3)
+    assert main(["compare", str(out), str(log), "--json", "--time-offset", "0"]) == 0
+    assert json.loads(capsys.readouterr().out)["altitude_rmse_m"] > cmp_["altitude_rmse_m"] + 5
+
+
+def test_correlated_fit_warns(flightlogs, tmp_path, capsys):
+    """cd_scale with thrust_scale on one altitude log: nearly interchangeable (issue 9: 0.61 came out)."""
+    code = main(["calibrate", str(flightlogs / "ndrt_2020/ndrt_2020_flight_data.csv"), "--rocket",
+                 str(flightlogs / "ndrt_2020/rocket.toml"), "-o", str(tmp_path / "c.toml"), "--fit",
+                 "cd_scale,thrust_scale", "--json"])
+    out, err = capsys.readouterr()
+    d = json.loads(out)
+    assert code == 0
+    assert abs(d["correlation"][0]["r"]) > 0.9
+    assert "strongly correlated" in err and any("strongly correlated" in w for w in d["warnings"])
+    if not 0.7 <= d["fitted"]["cd_scale"] <= 1.5:
+        assert "outside its plausible range" in err
+
+
+def test_single_parameter_fit_has_no_warning(flightlogs, tmp_path, capsys):
+    assert main(["calibrate", str(flightlogs / "ndrt_2020/ndrt_2020_flight_data.csv"), "--rocket",
+                 str(flightlogs / "ndrt_2020/rocket.toml"), "-o", str(tmp_path / "c.toml"), "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["warnings"] == [] and "warning" not in err
+
+
+@pytest.mark.parametrize("log, kind", [
+    ("psas_launch10_2013/2013-06-30_PSAS_Launc_10_TeleMetrum_Data.csv", "gravity_removed"),  # AltosUI: 0 on the pad
+    ("ndrt_2020/ndrt_2020_flight_data.csv", "specific_force"),  # Raven axial accelerometer: +1 g on the pad
+])
+def test_prediction_acceleration_like_the_log(flightlogs, log, kind):
+    from rocketfmu.compare import G0_M_S2, like_recorded, recorded_acceleration_kind
+
+    rec = load_side(str(flightlogs / log), "recorded")
+    assert recorded_acceleration_kind(rec) == kind
+    r = simulate(build_model(load_preset("ndrt-2020")), Settings())
+    pred = like_recorded(track_from_simulation(r), rec)
+    assert pred.acceleration_kind == kind
+    # Coasting at 10 s after liftoff an accelerometer reads -D/m (analytic: D = q Cd A).
+    i = int(np.searchsorted(r.t, 10.0))
+    drag = r.dynamic_pressure[i] * r.cd[i] * np.pi * 0.203 ** 2 / 4
+    expected = -drag / r.mass[i] - (G0_M_S2 if kind == "gravity_removed" else 0.0)
+    assert pred.acceleration[i] == pytest.approx(expected, rel=1e-9)

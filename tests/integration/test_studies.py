@@ -104,10 +104,10 @@ def test_ellipse_of_known_covariance():
 
 
 def test_failing_case_does_not_stop_the_run(tmp_path):
-    rows = run_study(StudySpec("enterprise"), [{"angle": 80.0}, {"angle": 120.0}, {"angle": 60.0}],
+    rows = run_study(StudySpec("enterprise"), [{"angle": 80.0}, {"angle": -5.0}, {"angle": 60.0}],
                      tmp_path / "r.parquet", workers=1, progress=False)
     assert rows[0]["error"] is None and rows[2]["error"] is None
-    assert "angle_deg = 120" in rows[1]["error"] and math.isnan(rows[1]["apogee_m"])
+    assert "angle_deg = -5" in rows[1]["error"] and math.isnan(rows[1]["apogee_m"])
     assert [r["error"] is None for r in read_rows(tmp_path / "r.parquet")] == [True, False, True]
 
 

@@ -74,8 +74,8 @@ average_thrust_n = 100
     ('name = "x"\n[launch]\ndeflection = true\n[[stage]]\ndiameter_m=0.1\nstructure_mass_kg=1\n'
      'average_thrust_n=1\nburn_time_s=1\n', "rod_radius_m"),
     ('name = "x"\n[[stage]]\ndiameter_m=0.1\nstructure_mass_kg=1\nmotor_file="nope.eng"\n', "not found"),
-    ('name = "x"\n[drag]\nmach=[0,1,0.5]\ncd=[1,1,1]\n[[stage]]\ndiameter_m=0.1\nstructure_mass_kg=1\n'
-     'average_thrust_n=1\nburn_time_s=1\n', "increase strictly"),
+    ('name = "x"\n[drag]\nmach=[0,1,0.5]\ncd=[1,-1,1]\n[[stage]]\ndiameter_m=0.1\nstructure_mass_kg=1\n'
+     'average_thrust_n=1\nburn_time_s=1\n', "must be >= 0"),
     ('name = "x\n', "not valid TOML"),
 ])
 def test_invalid_files(tmp_path, body, match):

@@ -9,8 +9,11 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 
-from ..core.errors import RocketfmuError
+from ..core.errors import DataWarning, RocketfmuError
+
+_default_showwarning = warnings.showwarning
 
 #: subcommand name -> module in this package defining add_parser(subparsers) and run(args).
 SUBCOMMANDS = {
@@ -51,7 +54,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    # Data warnings are for the user: one line, no source location.
+    if issubclass(category, DataWarning):
+        print(f"rocketfmu: warning: {message}", file=sys.stderr)
+    else:
+        _default_showwarning(message, category, filename, lineno, file, line)
+
+
+def _terminate(signum, frame):
+    # SIGTERM unwinds like Ctrl-C, so that atomic writers remove their .part files.
+    print("rocketfmu: terminated", file=sys.stderr)
+    raise SystemExit(128 + signum)
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+    import threading
+
+    warnings.showwarning = _show_warning
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         args = build_parser().parse_args(argv)
         return int(args.func(args) or 0)
@@ -69,4 +92,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("rocketfmu: interrupted", file=sys.stderr)
         return 130
+    finally:
+        warnings.showwarning = _default_showwarning
 

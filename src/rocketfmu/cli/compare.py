@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..compare import compare_tracks, load_side
+from ..compare import compare_tracks, like_recorded, load_side
 
 
 def add_viewer_options(p) -> None:
@@ -18,19 +18,28 @@ def add_viewer_options(p) -> None:
     p.add_argument("--web-port", type=int, default=9090, help="port of the web viewer (default 9090)")
 
 
+def add_time_offset_option(p) -> None:
+    p.add_argument("--time-offset", type=float, metavar="S",
+                   help="delay the prediction by S seconds (recorded minus predicted time, as 'calibrate' fits it; "
+                        "default: the calibrated rocket file's [calibration] time_offset_s, else 0)")
+
+
 def add_parser(sub) -> None:
     p = sub.add_parser("compare", help="a prediction against a recorded flight",
                        description="Compare PREDICTED (an MCAP file, a rocket .toml or preset to simulate, or a log) "
                                    "with RECORDED (an MCAP file or a raw log), aligned at liftoff.")
-    p.add_argument("predicted")
-    p.add_argument("recorded")
+    p.add_argument("predicted", help="the prediction: an MCAP file, a rocket .toml or preset name (simulated "
+                                     "here with the default settings and its parachutes), or another log")
+    p.add_argument("recorded", help="the recorded flight: an altimeter log (format found from its content) or an "
+                                    "MCAP file")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
-    p.add_argument("--plot", type=Path, metavar="OUT.png", help="write a PNG of both flights")
+    p.add_argument("--plot", type=Path, metavar="OUT.png", help="write a figure of both flights (.png, .jpg, .pdf, .svg)")
+    add_time_offset_option(p)
     add_viewer_options(p)
     p.set_defaults(func=run)
     v = sub.add_parser("view", help="replay MCAP files in Rerun", description="Play back MCAP files of ours "
                                                                               "(recorded or simulated) in Rerun.")
-    v.add_argument("files", nargs="+", type=Path)
+    v.add_argument("files", nargs="+", type=Path, help="MCAP files (logs ingested or runs simulated by rocketfmu)")
     add_viewer_options(v)
     v.set_defaults(func=run_view)
 
@@ -55,13 +64,20 @@ def show(tracks, pairs, args) -> list[str]:
 
 
 def run(args) -> int:
-    pred = load_side(args.predicted, "predicted")
+    from ..fileio import refuse_overwriting_inputs
+    from ..plots import image_format
+
+    if args.plot:
+        image_format(args.plot)
+    refuse_overwriting_inputs([("predicted", args.predicted), ("recorded", args.recorded)],
+                              [("--plot", args.plot), ("--rrd", args.rrd)])
     rec = load_side(args.recorded, "recorded")
+    pred = like_recorded(load_side(args.predicted, "predicted", time_offset_s=args.time_offset), rec)
     m = compare_tracks(pred, rec)
     extra = show([pred, rec], [(pred.label, m)], args)
     if args.plot:
         from ..plots import plot_comparison
-        extra.append(f"plot: {plot_comparison([pred, rec], args.plot)}")
+        extra.append(f"plot: {plot_comparison([pred, rec], args.plot, [(pred.label, m)])}")
     if args.json:
         print(json.dumps({"predicted": pred.label, "recorded": rec.label, **m.as_dict()}))
         return 0
@@ -80,10 +96,13 @@ def run(args) -> int:
 
 
 def run_view(args) -> int:
+    from ..fileio import refuse_overwriting_inputs
+    refuse_overwriting_inputs([("input", f) for f in args.files], [("--rrd", args.rrd)])
     tracks = [load_side(str(f), "recorded") for f in args.files]
     pairs = []
     recorded = [t for t in tracks if t.kind == "recorded"]
     if recorded:
+        tracks = [like_recorded(t, recorded[0]) for t in tracks]
         pairs = [(t.label, compare_tracks(t, recorded[0])) for t in tracks if t.kind == "predicted"]
     lines = show(tracks, pairs, args)
     for line in lines:

@@ -24,12 +24,14 @@ def add_parser(sub) -> None:
     i.set_defaults(func=run_ingest)
     n = lsub.add_parser("info", help="summarize an MCAP file", description="Channels, counts, duration, apogee, "
                                                                              "metadata of an MCAP file.")
-    n.add_argument("file", type=Path)
+    n.add_argument("file", type=Path, help="an MCAP file")
     n.add_argument("--json", action="store_true")
     n.set_defaults(func=run_info)
 
 
 def run_ingest(args) -> int:
+    from ..fileio import refuse_overwriting_inputs
+    refuse_overwriting_inputs([("log", args.file)], [("-o", args.out)])
     log = read_log(args.file, fmt=args.format, mapping=args.map)
     write_flight_log(log, args.out)
     s = {"file": str(args.out), "format": log.metadata.get("format"), "samples": int(len(log.t)),

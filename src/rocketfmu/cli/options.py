@@ -95,6 +95,9 @@ def resolve_flight(args):
             for i, f in enumerate(files):
                 stages[i] = type(stages[i])(**{**stages[i].__dict__, "motor_file": f})
             changes["stages"] = tuple(stages)
+    if args.drag is not None:
+        from dataclasses import replace
+        cfg = replace(cfg, drag_power_on=None)  # --drag is one table for the whole flight
     cfg = cfg.with_overrides(**changes)
     model = build_model(cfg, thrust=thrust_mode)
     return cfg, model, settings_for(cfg)

@@ -27,6 +27,9 @@ def summary_dict(cfg, result) -> dict:
     s = result.summary
     d = {"rocket": cfg.name, **s.as_dict(), "frame": result.settings.frame, "method": result.settings.method,
          "dt_s": result.settings.dt_s, "rtol": result.settings.rtol, "samples": int(len(result.t)),
+         "stages": [{"stage": i, "total_impulse_ns": st.thrust.total_impulse_ns, "burn_time_s": st.thrust.burn_time_s,
+                     "liftoff_mass_kg": st.structure_mass_kg + st.propellant_mass_kg}
+                    for i, st in enumerate(result.model.stages, start=1)],
          "events": [{"kind": e.kind.value, "time_s": e.time_s, "stage": e.stage, "altitude_m": e.altitude_m,
                      "x_m": e.x_m, "speed_m_s": e.speed_m_s} for e in result.events]}
     return d
@@ -59,7 +62,14 @@ def run_attachments(cfg) -> dict:
 
 
 def run(args) -> int:
+    from ..fileio import refuse_overwriting_inputs
+    from ..plots import image_format
+
+    if args.plot:
+        image_format(args.plot)
     cfg, model, settings = resolve_flight(args)
+    inputs = [("rocket", cfg.path)] + [("motor", st.motor_file) for st in cfg.stages] + [("drag", cfg.drag.file)]
+    refuse_overwriting_inputs(inputs, [("--csv", args.csv), ("--plot", args.plot), ("--out", args.out)])
     import math
     if not math.isfinite(args.wind_speed):
         from ..core.errors import ConfigError
@@ -85,6 +95,8 @@ def run(args) -> int:
         print(json.dumps(summary_dict(cfg, result)))
         return 0
     print(f"{cfg.name}: {settings.frame}/{settings.method}, launch angle {s.launch_angle_deg:.2f} deg")
+    for i, st in enumerate(model.stages, start=1):
+        print(f"  stage {i} motor   {st.thrust.total_impulse_ns:10.1f} N s over {st.thrust.burn_time_s:.3f} s")
     if s.apogee_time_s is not None:
         print(f"  apogee          {s.apogee_m:10.2f} m AGL at {s.apogee_time_s:.3f} s")
     if s.drogue_time_s is not None:

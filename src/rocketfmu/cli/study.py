@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from ..core.errors import ConfigError
+from ..fileio import refuse_overwriting_inputs
+from ..plots import image_format
+from ..studies import table_format
 from .options import add_method_options, add_recovery_option
 from ..studies import (PARAMS, StudySpec, grid_cases, monte_carlo_cases, parse_distribution, parse_range,
                        plot_dispersion, run_study, summarize)
@@ -22,8 +26,11 @@ def _common(p) -> None:
     p.add_argument("--workers", type=int, help="processes (default: all cores)")
     p.add_argument("--engine", choices=("local", "ray"), default="local", help="local processes or Ray tasks")
     p.add_argument("--address", help="Ray cluster address (default: start or join a local Ray)")
-    p.add_argument("-o", "--out", type=Path, required=True, metavar="RESULTS.parquet")
+    p.add_argument("-o", "--out", type=Path, required=True, metavar="RESULTS.parquet|.csv",
+                   help="result table, one row per flight: Parquet, or CSV for spreadsheets (by the extension)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--allow-failures", action="store_true",
+                   help="exit 0 even when some flights failed (default: exit status 1)")
 
 
 def add_parser(sub) -> None:
@@ -53,6 +60,10 @@ def _spec(args) -> StudySpec:
     if not args.rocket:
         from ..rocket import preset_path
         preset_path(rocket)  # raises for an unknown preset
+    table_format(args.out)
+    if getattr(args, "plot", None) is not None:
+        image_format(args.plot)
+    refuse_overwriting_inputs([("rocket", args.rocket)], [("-o", args.out), ("--plot", getattr(args, "plot", None))])
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers {args.workers}: must be >= 1")
     spec = StudySpec(rocket, args.frame, args.method, recovery=args.recovery, fmu=args.fmu,
@@ -64,12 +75,27 @@ def _spec(args) -> StudySpec:
     return spec
 
 
+#: How many failed cases' errors are printed.
+SHOW_ERRORS = 3
+
+
 def _report(args, rows, extra: dict) -> int:
     summary = summarize(rows)
     summary.update(extra)
+    failed = [r for r in rows if r["error"] is not None]
+    code = 1 if failed and not args.allow_failures else 0
+    if failed:
+        summary["first_errors"] = [{"case": r["case"], "error": r["error"]} for r in failed[:SHOW_ERRORS]]
+        print(f"rocketfmu: {'warning' if args.allow_failures else 'error'}: {len(failed)} of {len(rows)} flights "
+              f"failed; the statistics cover the {len(rows) - len(failed)} that did not. First errors:",
+              file=sys.stderr)
+        for r in failed[:SHOW_ERRORS]:
+            print(f"  case {r['case']}: {r['error']}", file=sys.stderr)
+        if not args.allow_failures:
+            print("  (the failed rows are in the table with their error; --allow-failures exits 0)", file=sys.stderr)
     if args.json:
         print(json.dumps(summary))
-        return 0
+        return code
     print(f"{summary['flights']} flights ({summary['failed']} failed) -> {args.out}")
     for k in ("apogee_m", "landing_distance_m"):
         if k in summary:
@@ -77,7 +103,7 @@ def _report(args, rows, extra: dict) -> int:
             print(f"  {k:20s} mean {s['mean']:10.2f}  std {s['std']:8.2f}  p5 {s['p5']:10.2f}  p95 {s['p95']:10.2f}")
     for k, v in extra.items():
         print(f"  {k}: {v}")
-    return 0
+    return code
 
 
 def run_sweep(args) -> int:

@@ -38,3 +38,18 @@ class DataFileError(RocketfmuError):
         if column is not None:
             where += f", column {column}"
         super().__init__(f"{where}: {message}")
+
+
+class DataWarning(UserWarning):
+    """Damaged but usable input was read: the message says what was dropped or changed.
+
+    The CLI prints each on one line as ``rocketfmu: warning: ...``; library users see an
+    ordinary Python warning (filter it with the warnings module).
+    """
+
+
+def warn(message: str) -> None:
+    """Emit a DataWarning (stacklevel: the caller of the reader that calls this)."""
+    import warnings
+
+    warnings.warn(message, DataWarning, stacklevel=3)

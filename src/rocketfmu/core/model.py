@@ -88,7 +88,9 @@ class FlightModel:
     """A fully specified flight: vehicle, drag, launch and environment (no simulation runs here).
 
     launch_angle_rad is the angle after rod deflection, from the horizontal.
-    drag: Cd against Mach (a one-point table for constant Cd).
+    drag: Cd against Mach (a one-point table for constant Cd); with drag_power_on, the
+    power-off table, and drag_power_on applies while a motor burns (switched at burnout).
+    structure_length_m: the rocket's length for the critical-velocity rule (0: none).
     gravity: 'inverse-square' (g0 (RE/(RE+h))^2, thesis eq. 3.19) or 'constant' (g0).
     """
 
@@ -102,6 +104,7 @@ class FlightModel:
     thrust_scale: float = 1.0
     drag_enabled: bool = True
     gravity: str = "inverse-square"
+    drag_power_on: Table1D | None = None
     segments: tuple[Segment, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -190,9 +193,10 @@ class Params(NamedTuple):
 def make_params(model: FlightModel, seg: Segment, on_rail: bool,
                 wind_speed_m_s: float = 0.0, extra_cd_area_m2: float = 0.0) -> Params:
     motor = seg.motor
+    drag = model.drag_power_on if (seg.kind == "burn" and model.drag_power_on is not None) else model.drag
     return Params(
         on_rail, motor.t if motor else (), motor.thrust if motor else (), seg.t_ignition_s,
-        model.thrust_scale, seg.propellant_per_impulse_kg_ns, model.drag.x, model.drag.y,
+        model.thrust_scale, seg.propellant_per_impulse_kg_ns, drag.x, drag.y,
         model.cd_scale, seg.area_m2, extra_cd_area_m2, wind_speed_m_s, model.site_elevation_m,
         math.cos(model.launch_angle_rad), math.sin(model.launch_angle_rad),
         model.gravity == "constant", model.drag_enabled,
@@ -295,6 +299,14 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params):
             return tm * vax - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q
         return thrust / m * c0, thrust / m * s0 - g, mdot, thrust, cd, mach, q
     return -k * vax, -k * vy - g, mdot, thrust, cd, mach, q
+
+
+def gravity_m_s2(model: FlightModel, h: float) -> float:
+    """Gravity at altitude h AGL (m) of a model, m/s^2 (the same law as :func:`forces`)."""
+    if model.gravity == "constant":
+        return G0_M_S2
+    r = EARTH_RADIUS_M / (EARTH_RADIUS_M + model.site_elevation_m + h)
+    return G0_M_S2 * r * r
 
 
 def derivatives_xy(t: float, y, p: Params):

@@ -113,6 +113,15 @@ class ThrustCurve:
         f = f0 + (self.thrust[i] - f0) * (tau - t0) / (ts[i] - t0)
         return self._cumulative[i - 1] + 0.5 * (f0 + f) * (tau - t0)
 
+    def cut(self, burn_time_s: float) -> "ThrustCurve":
+        """The curve up to burn_time_s (s since ignition), thrust zero after: RocketPy's burn_time.
+        The cut ends on the curve's value there, so the impulse is the integral up to the cut."""
+        if not self.t[0] < burn_time_s <= self.t[-1]:
+            raise ValueError(f"cut at {burn_time_s} s is outside the curve's {self.t[0]}..{self.t[-1]} s")
+        keep = [(a, b) for a, b in zip(self.t, self.thrust) if a < burn_time_s]
+        keep.append((burn_time_s, self(burn_time_s)))
+        return ThrustCurve(tuple(p[0] for p in keep), tuple(p[1] for p in keep))
+
     def scaled(self, factor: float) -> "ThrustCurve":
         return ThrustCurve(self.t, tuple(f * factor for f in self.thrust))
 
