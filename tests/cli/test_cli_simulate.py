@@ -161,3 +161,10 @@ def test_one_default_for_every_command():
 def test_usage_error_has_one_prefix(capsys):
     code, _, err = run(capsys, "simulate", "--frame", "zz")
     assert code == 2 and err.startswith("rocketfmu: error: simulate: ") and err.count("rocketfmu:") == 1
+
+
+def test_json_reports_each_stages_impulse(capsys):
+    d = json.loads(run(capsys, "simulate", "--preset", "bella-lui-2020", "--json")[1])
+    (st,) = d["stages"]
+    # The K828FJ curve cut at RocketPy's burn_time 2.43 s flies 2071 N s (flights README), not 2157.
+    assert st["burn_time_s"] == 2.43 and st["total_impulse_ns"] == pytest.approx(2071.0, rel=0.005)

@@ -81,3 +81,16 @@ def test_cosim_cli(rocket_fmu):
     bad = subprocess.run([sys.executable, "-m", "rocketfmu", "cosim", "--main-cd-area", "-3", "--fmu-dir",
                           str(rocket_fmu.parent)], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "main_cd_area_m2 = -3.0" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_cosim_of_a_rocket_without_recovery_says_so(fmus, capsys):
+    """No silent 'drogue - main -' and a 175 m/s 'landing' (issue 9)."""
+    from rocketfmu.cli import main
+
+    fmu_dir = str(fmus[0].parent)
+    assert main(["cosim", "--preset", "model", "--fmu-dir", fmu_dir]) == 0
+    out, err = capsys.readouterr()
+    assert "no [recovery] table" in err and "ballistic flight" in err
+    assert "parachutes none: ballistic flight" in out and "drogue" not in out
+    assert main(["cosim", "--preset", "model", "--fmu-dir", fmu_dir, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["ballistic"] is True

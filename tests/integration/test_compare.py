@@ -228,3 +228,56 @@ def test_prediction_acceleration_like_the_log(flightlogs, log, kind):
     drag = r.dynamic_pressure[i] * r.cd[i] * np.pi * 0.203 ** 2 / 4
     expected = -drag / r.mass[i] - (G0_M_S2 if kind == "gravity_removed" else 0.0)
     assert pred.acceleration[i] == pytest.approx(expected, rel=1e-9)
+
+
+def test_validate_time_offset_matches_compare(flightlogs, tmp_path, capsys):
+    res = validate(flightlogs, tmp_path, rrd=False, time_offset_s=0.5)
+    rep = next(r for r in res["reports"] if r.folder.name == "ndrt_2020")
+    row = next(r for r in rep.rows if r[0] == "pp/rk45 + parachutes")
+    assert main(["compare", str(rep.folder / "rocket.toml"), str(rep.folder / rep_recorded(rep)), "--json",
+                 "--time-offset", "0.5"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["altitude_rmse_m"] == pytest.approx(row[2].altitude_rmse_m, abs=1e-9)
+    base = validate(flightlogs, tmp_path / "b", rrd=False)
+    row0 = next(r for r in next(r for r in base["reports"] if r.folder.name == "ndrt_2020").rows
+                if r[0] == "pp/rk45 + parachutes")
+    assert row0[2].apogee_time_error_s == pytest.approx(row[2].apogee_time_error_s - 0.5, abs=1e-9)
+
+
+def test_comparison_figure_labels_events_and_carries_metrics(flightlogs, tmp_path):
+    import matplotlib
+
+    from rocketfmu.compare import like_recorded
+    from rocketfmu.plots import plot_comparison
+
+    rec = load_side(str(flightlogs / "ndrt_2020/ndrt_2020_flight_data.csv"), "recorded")
+    pred = like_recorded(load_side("ndrt-2020", "predicted"), rec)
+    with matplotlib.rc_context({"svg.fonttype": "none"}):  # text stays text in the SVG
+        svg = plot_comparison([pred, rec], tmp_path / "c.svg", [(pred.label, compare_tracks(pred, rec))]).read_text()
+    for word in ("apogee", "drogue", "main", "landing", "ascent RMSE", "accelerometer reading"):
+        assert word in svg, word
+    assert "(rocketfmu)" not in svg and "(predicted) (predicted)" not in svg
+
+
+def test_vertical_flight_plot_spans_its_data(tmp_path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rocketfmu.plots import plot_flight
+
+    r = simulate(build_model(load_preset("ndrt-2020")), Settings())
+    seen = {}
+    orig = plt.Figure.savefig
+
+    def grab(fig, *a, **k):
+        seen["xlim"] = fig.axes[0].get_xlim()
+        return orig(fig, *a, **k)
+
+    plt.Figure.savefig = grab
+    try:
+        plot_flight(r, tmp_path / "f.png")
+    finally:
+        plt.Figure.savefig = orig
+    lo, hi = seen["xlim"]
+    assert hi - lo < 0.1 * r.summary.apogee_m  # not a 1300 m wide frame around a vertical line
