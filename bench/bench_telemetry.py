@@ -13,7 +13,7 @@ from pathlib import Path
 from timing import interleaved, median_time
 
 from rocketfmu import build_model, load_preset
-from rocketfmu.logreaders import read_log
+from rocketfmu.telemetry import read_log
 from rocketfmu.simulate import Settings, simulate
 from rocketfmu.telemetry import read_mcap, write_flight_log, write_simulation
 

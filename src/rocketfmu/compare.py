@@ -64,7 +64,8 @@ def track_from_log(log, label: str | None = None, kind: str | None = None) -> Tr
     return Track(label or log.source_name or "recorded", kind or ("predicted" if log.is_prediction else "recorded"),
                  np.asarray(log.t, float), np.asarray(log.altitude, float), np.asarray(log.vertical_velocity, float),
                  None if log.acceleration is None else np.asarray(log.acceleration, float), None,
-                 tuple((e.time_s, e.name) for e in log.events), land.time_s if land else None, None)
+                 tuple((e.time_s, e.name) for e in log.events), land.time_s if land else None, None,
+                 acceleration_kind=log.acceleration_kind)
 
 
 def track_from_simulation(result, label: str | None = None) -> Track:
@@ -92,19 +93,21 @@ def track_from_sim_series(series: dict, events: list, label: str) -> Track:
                  specific_force=sf, acceleration_kind="kinematic")
 
 
-def load_side(spec: str, role: str, settings=None, time_offset_s: float | None = None) -> Track:
+def load_side(spec: str, role: str, settings=None, time_offset_s: float | None = None, fmt: str | None = None,
+              mapping: str | None = None) -> Track:
     """A Track from an MCAP file, a rocket TOML or preset name (predicted side), or a raw log.
 
     time_offset_s: shift a predicted side by this many seconds (recorded minus predicted time,
     as calibrate fits it); None = a calibrated rocket file's own [calibration] time_offset_s, else 0.
+    fmt, mapping: how to read a log side (see rocketfmu.telemetry.read_log).
     """
-    track, own_offset = _load_side(spec, role, settings)
+    track, own_offset = _load_side(spec, role, settings, fmt, mapping)
     if role != "predicted":
         return track
     return track.shifted(time_offset_s if time_offset_s is not None else own_offset)
 
 
-def _load_side(spec: str, role: str, settings) -> tuple[Track, float]:
+def _load_side(spec: str, role: str, settings, fmt=None, mapping=None) -> tuple[Track, float]:
     """(track, the time offset its rocket file carries, s)."""
     from .rocket import load_preset, load_rocket, preset_names
 
@@ -122,9 +125,9 @@ def _load_side(spec: str, role: str, settings) -> tuple[Track, float]:
         cfg = load_rocket(path) if path.suffix == ".toml" else load_preset(spec)
         return track_from_simulation(simulate_config(cfg, settings), label=cfg.name), cfg.time_offset_s or 0.0
     if path.is_file():
-        from .logreaders import read_log
+        from .telemetry import read_log
 
-        log = read_log(path)
+        log = read_log(path, fmt=fmt, mapping=mapping)
         return track_from_log(log, label=path.stem, kind="predicted" if role == "predicted" else None), 0.0
     if role == "predicted":
         raise ConfigError(f"predicted side {spec!r} is not an .mcap file, a rocket .toml, a preset "

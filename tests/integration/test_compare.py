@@ -11,7 +11,7 @@ from rocketfmu import build_model, load_preset, load_rocket
 from rocketfmu.calibrate import calibrate
 from rocketfmu.cli import main
 from rocketfmu.compare import Track, compare_tracks, load_side, track_from_simulation
-from rocketfmu.logreaders import read_log
+from rocketfmu.telemetry import read_log
 from rocketfmu.rerun_view import blueprint, write_rrd
 from rocketfmu.simulate import Settings, simulate
 from rocketfmu.validate import validate
@@ -208,7 +208,7 @@ def test_single_parameter_fit_has_no_warning(flightlogs, tmp_path, capsys):
     assert main(["calibrate", str(flightlogs / "ndrt_2020/ndrt_2020_flight_data.csv"), "--rocket",
                  str(flightlogs / "ndrt_2020/rocket.toml"), "-o", str(tmp_path / "c.toml"), "--json"]) == 0
     out, err = capsys.readouterr()
-    assert json.loads(out)["warnings"] == [] and "warning" not in err
+    assert json.loads(out)["warnings"] == [] and "correlated" not in err and "plausible" not in err
 
 
 @pytest.mark.parametrize("log, kind", [

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from ..compare import compare_tracks, like_recorded, load_side
+from .options import add_log_format_options
 
 
 def add_viewer_options(p) -> None:
@@ -35,6 +36,7 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     p.add_argument("--plot", type=Path, metavar="OUT.png", help="write a figure of both flights (.png, .jpg, .pdf, .svg)")
     add_time_offset_option(p)
+    add_log_format_options(p)
     add_viewer_options(p)
     p.set_defaults(func=run)
     v = sub.add_parser("view", help="replay MCAP files in Rerun", description="Play back MCAP files of ours "
@@ -71,7 +73,7 @@ def run(args) -> int:
         image_format(args.plot)
     refuse_overwriting_inputs([("predicted", args.predicted), ("recorded", args.recorded)],
                               [("--plot", args.plot), ("--rrd", args.rrd)])
-    rec = load_side(args.recorded, "recorded")
+    rec = load_side(args.recorded, "recorded", fmt=args.format, mapping=args.map)
     pred = like_recorded(load_side(args.predicted, "predicted", time_offset_s=args.time_offset), rec)
     m = compare_tracks(pred, rec)
     extra = show([pred, rec], [(pred.label, m)], args)

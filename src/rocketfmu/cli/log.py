@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..logreaders import FORMATS, read_log
+from ..telemetry import read_log
+from .options import add_log_format_options
 from ..telemetry import mcap_info, write_flight_log
 
 
@@ -16,9 +17,7 @@ def add_parser(sub) -> None:
     lsub.required = True
     i = lsub.add_parser("ingest", help="convert a log to MCAP", description="Convert an altimeter log to MCAP.")
     i.add_argument("file", type=Path, help="the log as it came off the device's software")
-    i.add_argument("--format", choices=sorted(FORMATS), help="skip detection and read as this format")
-    i.add_argument("--map", metavar="FIELD=COLUMN:UNIT,...",
-                   help="read any CSV: e.g. time=t:s,altitude=alt:ft,vertical_velocity=v:ft/s")
+    add_log_format_options(i)
     i.add_argument("-o", "--out", type=Path, required=True, metavar="FLIGHT.mcap", help="output MCAP file")
     i.add_argument("--json", action="store_true", help="print a JSON summary")
     i.set_defaults(func=run_ingest)

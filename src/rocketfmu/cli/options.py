@@ -66,6 +66,16 @@ def recovery_from_args(cfg: RocketConfig, args):
     return RecoverySettings(**cfg.recovery.__dict__)
 
 
+def add_log_format_options(p) -> None:
+    from ..telemetry import FORMATS, MAP_FIELDS
+
+    p.add_argument("--format", choices=sorted(FORMATS),
+                   help="read the log as this format (default: found from its content)")
+    p.add_argument("--map", metavar="FIELD=COLUMN:UNIT,...",
+                   help=f"read the log as any CSV through a column mapping (fields: {', '.join(MAP_FIELDS)}),"
+                        " e.g. time=t:s,altitude=alt:ft")
+
+
 def load_config(args) -> RocketConfig:
     if getattr(args, "rocket", None) is not None:
         return load_rocket(args.rocket)
