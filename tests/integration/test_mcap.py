@@ -221,3 +221,24 @@ def test_cli_simulate_out(tmp_path, capsys):
     c = read_mcap(out)
     assert c.sim is not None and c.metadata["rocket"]["name"] == "ndrt-2020"
     assert set(c.attachments) == {"ndrt-2020.toml", "Cesaroni_4895L1395-P.eng"}
+
+
+def test_rerun_opens_our_mcap_with_ground_track_and_events(flightlogs, tmp_path):
+    """`rerun FILE.mcap`: Rerun's MCAP importer turns /flight/gps into GeoPoints (its map view) and
+    /flight/log into a TextLog (issue 10)."""
+    path = write_flight_log(read_log(flightlogs / "samples/ISSUIUC_20211030_TeleMetrum.csv"), tmp_path / "g.mcap")
+    rrd = tmp_path / "g.rrd"
+    conv = subprocess.run([RERUN, "mcap", "convert", str(path), "-o", str(rrd)], capture_output=True, text=True,
+                          timeout=120)
+    assert conv.returncode == 0, conv.stderr
+    import rerun.chunk as rc
+
+    cols: dict = {}
+    n_points = 0
+    for chunk in rc.RrdReader(rrd).stream().collect().stream():
+        batch = chunk.to_record_batch()
+        cols.setdefault(chunk.entity_path, set()).update(f.name for f in batch.schema)
+        if chunk.entity_path == "/flight/gps" and "GeoPoints:positions" in batch.schema.names:
+            n_points += sum(1 for v in batch.column("GeoPoints:positions").to_pylist() if v)
+    assert "GeoPoints:positions" in cols["/flight/gps"] and n_points > 10
+    assert "TextLog:text" in cols["/flight/log"]

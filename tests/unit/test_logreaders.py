@@ -363,3 +363,20 @@ def test_two_altimeters_of_one_flight_share_a_timeline(flightlogs, tmp_path):
     b = read_mcap(write_flight_log(sl, tmp_path / "sl.mcap"))
     assert (a.metadata["time_base"], b.metadata["time_base"]) == ("utc", "fixed-epoch")
     assert a.flight.event("liftoff").time_s == b.flight.event("liftoff").time_s == 0.0
+
+
+def test_garbled_cell_row_dropped_by_the_line_reader(flightlogs, tmp_path):
+    """A row of the right length with a garbled number: the fast reader hands over to the line reader,
+    which drops just that row and names it."""
+    lines = (flightlogs / "samples/ISSUIUC_20211030_TeleMetrum.csv").read_text().split("\n")
+    cells = lines[100].split(",")
+    cells[10] = "  98.1.35"  # pressure
+    lines[100] = ",".join(cells)
+    f = tmp_path / "garbled.csv"
+    f.write_text("\n".join(lines))
+    with pytest.warns(DataWarning, match=r"dropped 1 damaged row\(s\) of 590: line 101 \(pressure '98.1.35' is not"):
+        log = read_log(f)
+    assert len(log.t) == 589
+    clean = quiet_read(flightlogs / "samples/ISSUIUC_20211030_TeleMetrum.csv")
+    assert log.apogee_m == clean.apogee_m and log.raw_groups[0].batches is None
+    assert sum(1 for _ in log.raw_groups[0].rows()) == 589

@@ -149,6 +149,70 @@ def _encoder(fields):
     return encode
 
 
+class BatchEncoder:
+    """Vectorized encoding of many flat messages at once (the wire format of :func:`_encoder`):
+    the numeric fields of a batch of rows are laid into one packed numpy record array whose
+    records are the messages' bytes (tags as constant fields), then sliced; string fields are
+    appended per row.  Used for the long streams (a 200 MB log has half a million raw rows)."""
+
+    def __init__(self, fields):
+        parts, self.numeric, self.strings, self.small_ints = [], [], [], []
+        for i, (_, ftype, repeated) in enumerate(fields, start=1):
+            if repeated or ftype not in (_D, _I32, _B, _S) or i > 2047:
+                raise ValueError("not a flat message")
+            wire = 1 if ftype == _D else (2 if ftype == _S else 0)
+            tag = (i << 3) | wire
+            tag_bytes = bytes([tag]) if tag < 128 else bytes([(tag & 0x7F) | 0x80, tag >> 7])
+            if ftype == _S:
+                self.strings.append((i - 1, tag_bytes))
+                continue
+            for j, b in enumerate(tag_bytes):
+                parts.append((f"g{i}_{j}", "u1", b))
+            parts.append((f"v{i}", "<f8" if ftype == _D else "u1", None))
+            self.numeric.append(i - 1)
+            if ftype != _D:
+                self.small_ints.append(i - 1)
+        self.dtype = np.dtype([(n, t) for n, t, _ in parts])
+        self.tags = [(n, b) for n, _, b in parts if b is not None]
+        self.names = [n for n, _, b in parts if b is None]
+
+    def encode(self, columns: list) -> list[bytes] | None:
+        """columns: one sequence per field (all the same length); None if a small int is out of 0..127."""
+        m = len(columns[0])
+        arr = np.empty(m, self.dtype)
+        for n, b in self.tags:
+            arr[n] = b
+        for n, k in zip(self.names, self.numeric):
+            col = np.asarray(columns[k], dtype=float)
+            if k in self.small_ints:
+                if m and (np.nanmin(col) < 0 or np.nanmax(col) > 127 or np.isnan(col).any()):
+                    return None
+            arr[n] = col
+        raw = arr.tobytes()
+        rec = self.dtype.itemsize
+        out = [raw[i * rec:(i + 1) * rec] for i in range(m)]
+        for k, tag in self.strings:
+            col = columns[k]
+            for i in range(m):
+                b = str(col[i]).encode("utf-8")
+                out[i] += tag + _varint(len(b)) + b
+        return out
+
+
+def _varint(n: int) -> bytes:
+    out = bytearray()
+    while True:
+        byte = n & 0x7F
+        n >>= 7
+        out.append(byte | 0x80 if n else byte)
+        if not n:
+            return bytes(out)
+
+
+#: Rows per batch of the streaming writers.
+BATCH = 8192
+
+
 def flat_encoder(name: str):
     """The fast encoder of one of our flat message types (falls back to the protobuf class)."""
     fields = SCHEMAS[name]
@@ -182,7 +246,7 @@ def _message_name(group: str) -> str:
 
 
 def raw_schema(group: RawGroup):
-    """(message full name, FileDescriptorSet bytes, field names, encoder) of a raw group:
+    """(message full name, FileDescriptorSet bytes, field names, per-row encoder) of a raw group:
     t_s, then one field per source column (double, or string for text columns)."""
     taken: set = set()
     fnames = [field_name(c, taken) for c in group.columns]
@@ -287,6 +351,13 @@ class McapWriter:
         lt = self.log_time(t_s)
         self._w.add_message(channel_id=channel_id, log_time=lt, data=data, publish_time=lt, sequence=seq)
 
+    def write_many(self, channel_id: int, t_s, datas, seq0: int = 0) -> None:
+        """Messages of one channel at times t_s (s): one log time computation for the batch."""
+        lts = np.maximum(0, np.round(np.asarray(t_s, dtype=float) * NS).astype(np.int64) + self.base_ns).tolist()
+        add = self._w.add_message
+        for i, (lt, data) in enumerate(zip(lts, datas)):
+            add(channel_id=channel_id, log_time=lt, data=data, publish_time=lt, sequence=seq0 + i)
+
     def metadata(self, name: str, values: dict) -> None:
         self._w.add_metadata(name, _plain_metadata(values))
 
@@ -345,15 +416,15 @@ def write_flight_log(log: FlightLog, path: str | Path, extra_attachments: dict |
                    "acceleration_kind": log.acceleration_kind or ""})
         w.metadata("rocketfmu", md)
         ch = w.channel("/flight/state", "FlightState", {"units": "s, m AGL, m/s, m/s2, Pa, K, deg, deg, m MSL, -"})
-        encode = flat_encoder("FlightState")
+        enc = BatchEncoder(SCHEMAS["FlightState"])
         nan = np.full(len(t), math.nan)
-        cols = [t, log.altitude, log.vertical_velocity, log.acceleration, log.pressure, log.temperature,
-                log.latitude, log.longitude, log.gps_altitude]
-        lists = [(nan if c is None else np.asarray(c, dtype=float)).tolist() for c in cols]
-        lists.append([bool(log.velocity_derived)] * len(t))
-        write = w.write
-        for i, row in enumerate(zip(*lists)):
-            write(ch, row[0], encode(*row), i)
+        cols = [np.asarray(t, dtype=float)] + [nan if c is None else np.asarray(c, dtype=float) for c in
+                                               (log.altitude, log.vertical_velocity, log.acceleration, log.pressure,
+                                                log.temperature, log.latitude, log.longitude, log.gps_altitude)]
+        cols.append(np.full(len(t), 1.0 if log.velocity_derived else 0.0))
+        for i0 in range(0, len(t), BATCH):
+            part = [c[i0:i0 + BATCH] for c in cols]
+            w.write_many(ch, part[0], enc.encode(part), i0)
         _write_gps(w, log)
         for g in log.raw_groups:
             _write_raw_group(w, g)
@@ -401,12 +472,17 @@ def _write_raw_group(w: McapWriter, g: RawGroup) -> None:
         md[f"column.{f}"] = c
         md[f"unit.{f}"] = u
     ch = w.channel(f"/flight/raw/{g.name}", full, md, schema_data=fds)
-    write = w.write
-    n = len(g.columns)
-    for i, row in enumerate(g.rows()):
-        if len(row) != n + 1:
-            row = tuple(row[:n + 1]) + (math.nan,) * (n + 1 - len(row))
-        write(ch, row[0], encode(*row), i)
+    fields = [("t_s", _D, False)] + [(f, _S if is_text else _D, False) for f, is_text in zip(fnames, g.text)]
+    enc = BatchEncoder(fields)
+    n = len(g.columns) + 1
+    seq = 0
+    for cols in g.column_batches():
+        cols = [c if is_text else np.asarray(c, dtype=float) for c, is_text in zip(cols, (False,) + g.text)]
+        if len(cols) < n:  # a memory group's short rows: missing trailing cells
+            m = len(cols[0])
+            cols += [np.full(m, math.nan)] * (n - len(cols))
+        w.write_many(ch, cols[0], enc.encode(cols), seq)
+        seq += len(cols[0])
 
 
 def write_simulation(result, path: str | Path, config: dict | None = None, attachments: dict | None = None) -> Path:
@@ -422,14 +498,20 @@ def write_simulation(result, path: str | Path, config: dict | None = None, attac
         w.metadata("rocketfmu", md)
         ch = w.channel("/sim/state", "SimState", {"units": "s, m, m, m/s, m/s, m/s, rad, kg, N, 1, 1, Pa, m/s2, 1, 1, "
                                                            "m/s2"})
-        encode = flat_encoder("SimState")
-        cols = [result.t, result.x, result.altitude, result.vx, result.vy, result.speed, result.flight_angle,
-                result.mass, result.thrust, result.cd, result.mach, result.dynamic_pressure, result.acceleration]
-        lists = [np.asarray(c, dtype=float).tolist() for c in cols]
-        lists += [result.stage.tolist(), result.phase.tolist(), np.asarray(result.specific_force, float).tolist()]
-        write = w.write
-        for i, row in enumerate(zip(*lists)):
-            write(ch, row[0], encode(*row), i)
+        enc = BatchEncoder(SCHEMAS["SimState"])
+        cols = [np.asarray(c, dtype=float) for c in (
+            result.t, result.x, result.altitude, result.vx, result.vy, result.speed, result.flight_angle, result.mass,
+            result.thrust, result.cd, result.mach, result.dynamic_pressure, result.acceleration, result.stage,
+            result.phase, result.specific_force)]
+        for i0 in range(0, len(result.t), BATCH):
+            part = [c[i0:i0 + BATCH] for c in cols]
+            datas = enc.encode(part)
+            if datas is None:  # a stage or phase number past 127: the protobuf class encodes it
+                St = _CLASSES["SimState"]
+                names = [f[0] for f in SCHEMAS["SimState"]]
+                datas = [St(**{k: (int(v) if k in ("stage", "phase") else float(v)) for k, v in zip(names, row)})
+                         .SerializeToString() for row in zip(*part)]
+            w.write_many(ch, part[0], datas, i0)
         w.events("/sim/events", [{"t_s": e.time_s, "name": e.kind.value, "source": "simulation", "stage": e.stage,
                                   "altitude_m": e.altitude_m, "x_m": e.x_m, "speed_m_s": e.speed_m_s,
                                   "label": result.name} for e in result.events], log_topic="/sim/log")

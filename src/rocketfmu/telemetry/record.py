@@ -47,6 +47,9 @@ class RawGroup:
     source: Callable[[], Iterable[tuple]] = field(repr=False, compare=False)
     t0_s: float = 0.0
     n_rows: int | None = None
+    #: Optional faster access for long groups: yields batches [t, column 1, ...] (numeric columns
+    #: as float arrays, text columns as lists of str), t in device time.
+    batches: Callable[[], Iterable[list]] | None = field(default=None, repr=False, compare=False)
 
     def rows(self) -> Iterator[tuple]:
         """Rows with t in s from liftoff."""
@@ -55,7 +58,23 @@ class RawGroup:
             yield (r[0] - t0,) + tuple(r[1:])
 
     def shifted(self, t0_s: float) -> "RawGroup":
-        return RawGroup(self.name, self.columns, self.units, self.text, self.source, t0_s, self.n_rows)
+        return RawGroup(self.name, self.columns, self.units, self.text, self.source, t0_s, self.n_rows,
+                        self.batches)
+
+    def column_batches(self) -> Iterator[list]:
+        """Batches [t from liftoff, column 1, ...] (from ``batches`` where there is one, else rows)."""
+        if self.batches is not None:
+            for b in self.batches():
+                yield [np.asarray(b[0], dtype=float) - self.t0_s] + list(b[1:])
+            return
+        chunk = []
+        for r in self.rows():
+            chunk.append(r)
+            if len(chunk) >= 8192:
+                yield [list(c) for c in zip(*chunk)]
+                chunk = []
+        if chunk:
+            yield [list(c) for c in zip(*chunk)]
 
     def arrays(self) -> dict[str, np.ndarray]:
         """Every column as an array ('t' too, s from liftoff); text columns as object arrays."""

@@ -19,7 +19,7 @@ import numpy as np
 
 from ...core.errors import DataFileError
 from ..record import LogEvent, RawGroup, RawLog
-from .common import Damage, Source, header_block, number
+from .common import REPLACEMENT, Damage, Source, header_block, number
 
 ALTOS_INVALID = 2147483647.0
 #: AltosLib's flight states (ao_flight_*), by the number in the 'state' column.
@@ -63,22 +63,162 @@ def read(path, src: Source) -> RawLog:
     if hi is None:
         raise DataFileError(path, "no '#version,...' header line (not an AltosUI CSV)")
     names = _names(head[hi])
-    n = len(names)
     idx = {c: names.index(c) for c in MAIN if c in names}
     if "time" not in idx or "height" not in idx:
         raise DataFileError(path, "no 'time' and 'height' columns in the '#version' header", hi + 1)
     speed_col = "speed" if "speed" in idx else ("baro_speed" if "baro_speed" in idx else None)
-    i_state_name = names.index("state_name") if "state_name" in names else None
-    damage = Damage(path)
-    cols: dict[str, list] = {c: [] for c in idx}
-    state_names: list[str] = []
+    first = next((ln.split(",") for ln in head[hi + 1:] if ln.strip() and not ln.startswith("#")
+                  and ln.count(",") == len(names) - 1), None)
+    # Columns this reader does not know are text when their first value is not a number.
     text_cols = set(KNOWN_TEXT) | ({"imu"} if "imu" in names else set())
-    first_row = None
+    if first is not None:
+        text_cols |= {c for c, cell in zip(names, first) if cell.strip() and not _isnum(cell)}
+    damage = Damage(path)
+    fast = _read_arrow(path, hi, names, text_cols, idx, damage)
+    if fast is None:  # a garbled cell or an odd line end: the line-by-line reader handles it
+        damage = Damage(path)
+        arr, state_codes, dropped = _read_python(path, src, names, idx, damage)
+    else:
+        arr, state_codes, dropped, src.undecodable = fast
+    warnings = damage.finish()
+    if not len(arr["time"]):
+        raise DataFileError(path, "no data rows after the '#version' header")
+    if src.undecodable:
+        warnings.append(f"{path}: {src.undecodable} byte(s) that are not UTF-8 replaced; no event is taken from "
+                        "text that did not decode")
+    for c in arr:
+        arr[c][arr[c] == ALTOS_INVALID] = math.nan
+    t = arr["time"]
+    states = _states(arr.get("state"), state_codes)
+    events, liftoff, notes = _events(t, states)
+    warnings += notes
+    cell = (lambda c: first[names.index(c)].strip() if first is not None and c in names else "")
+    version = cell("version") or "?"
+    md = {"device": meta.get("Product", "Altus Metrum"), "format": f"altos-csv-v{version}",
+          "serial": cell("serial"), "flight": cell("flight"), "firmware": meta.get("Software version", ""),
+          "original_units": "s, m (height AGL, altitude MSL), m/s, m/s2 (1 g subtracted), Pa, degC"}
+    md.update({f"header_{k}": v for k, v in meta.items()})
+    if "altitude" in arr:
+        pad = arr["altitude"] - arr["height"]
+        if np.isfinite(pad).any():
+            md["site_elevation_m"] = float(np.nanmedian(pad[: max(1, min(len(pad), 50))]))
+    utc = _gps_utc(arr)
+    if fast is not None:
+        batches = _arrow_batches(path, hi, names, text_cols, src)
+        group = RawGroup("altos", tuple(names), tuple(UNITS.get(c, "1") for c in names),
+                         tuple(c in text_cols for c in names), _rows_of(batches), 0.0, len(t), batches)
+    else:
+        group = RawGroup("altos", tuple(names), tuple(UNITS.get(c, "1") for c in names),
+                         tuple(c in text_cols for c in names), _row_source(src, names, text_cols, dropped), 0.0,
+                         len(t))
+    return RawLog(str(path), md["format"], t, arr["height"], True,
+                  vertical_velocity=arr.get(speed_col) if speed_col else None,
+                  acceleration=arr.get("acceleration"), pressure=arr.get("pressure"),
+                  temperature=(arr["temperature"] + 273.15) if "temperature" in arr else None,
+                  latitude=arr.get("latitude"), longitude=arr.get("longitude"),
+                  gps_altitude=arr.get("gps_altitude"), raw_groups=[group], events=events, metadata=md,
+                  liftoff_time=liftoff, zero_ground=False, acceleration_kind="gravity_removed",
+                  utc_at_device_time=utc, warnings=warnings, device_events=True)
+
+
+def _arrow_options(hi, names, text_cols, on_invalid):
+    import pyarrow as pa
+    import pyarrow.csv as pc
+
+    types = {c: (pa.binary() if c in text_cols else pa.float64()) for c in names}
+    return dict(read_options=pc.ReadOptions(skip_rows=hi + 1, column_names=names, block_size=1 << 22,
+                                            use_threads=False),
+                parse_options=pc.ParseOptions(invalid_row_handler=on_invalid),
+                convert_options=pc.ConvertOptions(column_types=types, quoted_strings_can_be_null=False))
+
+
+def _read_arrow(path, hi, names, text_cols, idx, damage: Damage):
+    """The columns rocketfmu uses, parsed by pyarrow's CSV reader (C++, streaming in 4 MB blocks):
+    ({name: array}, state-name codes, dropped line numbers), or None when a cell is not a number
+    (then the line-by-line reader finds and drops the damaged rows)."""
+    import pyarrow as pa
+    import pyarrow.csv as pc
+
     dropped: set[int] = set()
-    lines = src.lines()
+    n = len(names)
+
+    def on_invalid(row):
+        if row.text.lstrip().startswith("#"):
+            return "skip"
+        damage.total += 1
+        damage.drop_row(row.number, f"{row.actual_columns} fields where the header has {n} (cut off or garbled)")
+        dropped.add(row.number)
+        return "skip"
+
+    parts: dict[str, list] = {c: [] for c in idx}
+    codes: list = []
+    undecodable = [0]
+    try:
+        reader = pc.open_csv(path, **_arrow_options(hi, names, text_cols, on_invalid))
+        for batch in reader:
+            damage.total += batch.num_rows
+            for c in idx:
+                parts[c].append(batch.column(names.index(c)).to_numpy(zero_copy_only=False))
+            for c in text_cols & set(names):
+                col = [(v or b"").decode("utf-8", "replace") for v in batch.column(names.index(c)).to_pylist()]
+                undecodable[0] += sum(v.count(REPLACEMENT) for v in col)
+                if c == "state_name":
+                    codes.append(np.array([STATE_NUMBERS.get(v.strip(), -1) for v in col], dtype=np.int8))
+    except (pa.ArrowInvalid, pa.ArrowNotImplementedError, ValueError):
+        return None
+    arr = {c: (np.concatenate(v).astype(float) if v else np.array([], float)) for c, v in parts.items()}
+    ok = np.isfinite(arr["time"]) & np.isfinite(arr["height"])
+    if not ok.all():
+        return None  # rows without time or height: let the line reader name them
+    state_codes = np.concatenate(codes) if codes else np.full(len(arr["time"]), -1, dtype=np.int8)
+    return arr, state_codes, dropped, undecodable[0]
+
+
+def _arrow_batches(path, hi, names, text_cols, src: Source):
+    """Column batches [time, every column...] of the rows, re-read by pyarrow (the raw group)."""
+    i_time = names.index("time")
+    is_text = [c in text_cols for c in names]
+
+    def batches():
+        import pyarrow.csv as pc
+
+        reader = pc.open_csv(path, **_arrow_options(hi, names, text_cols, lambda row: "skip"))
+        for batch in reader:
+            cols = []
+            for k, text in enumerate(is_text):
+                col = batch.column(k)
+                if text:
+                    cols.append([(v or b"").decode("utf-8", "replace").strip() for v in col.to_pylist()])
+                else:
+                    cols.append(col.to_numpy(zero_copy_only=False).astype(float))
+            yield [cols[i_time]] + cols
+
+    return batches
+
+
+def _rows_of(batches):
+    def rows():
+        for b in batches():
+            yield from zip(*b)
+    return rows
+
+
+def _read_python(path, src: Source, names, idx, damage: Damage):
+    """The line-by-line reader (any file the fast one refuses): the same columns, damaged rows
+    dropped and named."""
+    from array import array
+
+    n = len(names)
+    i_state_name = names.index("state_name") if "state_name" in names else None
+    # array('d'), not lists: 8 bytes a value (a 200 MB log has half a million rows).
+    cols = {c: array("d") for c in idx}
+    state_codes = array("b")  # the state name as its AltosLib number (-1: not a known name)
+    dropped: set[int] = set()
     hdr_seen = False
-    ln = 0
-    for ln, line in enumerate(lines, start=1):
+    items = list(idx.items())
+    appenders = [(cols[c].append, i) for c, i in items]
+    i_time, i_height = idx["time"], idx["height"]
+    for ln, line in enumerate(src.lines(), start=1):
         if not hdr_seen:
             hdr_seen = line.startswith("#version")
             continue
@@ -91,61 +231,25 @@ def read(path, src: Source) -> RawLog:
             dropped.add(ln)
             continue
         try:
-            vals = {c: number(cells[i]) for c, i in idx.items()}
+            vals = [float(cells[i]) for _, i in appenders]
         except ValueError:
-            bad = next(c for c, i in idx.items() if not _isnum(cells[i]))
-            damage.drop_row(ln, f"{bad} {cells[idx[bad]].strip()!r} is not a number")
-            dropped.add(ln)
-            continue
-        if math.isnan(vals["time"]) or math.isnan(vals["height"]):
+            try:
+                vals = [number(cells[i]) for _, i in appenders]
+            except ValueError:
+                bad = next(c for c, i in items if not _isnum(cells[i]))
+                damage.drop_row(ln, f"{bad} {cells[idx[bad]].strip()!r} is not a number")
+                dropped.add(ln)
+                continue
+        if not (_isnum(cells[i_time]) and _isnum(cells[i_height])) or math.isnan(number(cells[i_time])) \
+                or math.isnan(number(cells[i_height])):
             damage.drop_row(ln, "no time or height")
             dropped.add(ln)
             continue
-        if first_row is None:
-            first_row = cells
-        for c, v in vals.items():
-            cols[c].append(v)
-        state_names.append(cells[i_state_name].strip() if i_state_name is not None else "")
-    warnings = damage.finish()
-    if not cols["time"]:
-        raise DataFileError(path, "no data rows after the '#version' header")
-    if src.undecodable:
-        warnings.append(f"{path}: {src.undecodable} byte(s) that are not UTF-8 replaced; no event is taken from "
-                        "text that did not decode")
-    # Columns this reader does not know are text when their first value is not a number.
-    for j, c in enumerate(names):
-        if c not in text_cols and first_row[j].strip() and not _isnum(first_row[j]):
-            text_cols.add(c)
+        for (append, _), v in zip(appenders, vals):
+            append(v)
+        state_codes.append(STATE_NUMBERS.get(cells[i_state_name].strip(), -1) if i_state_name is not None else -1)
     arr = {c: np.array(v, dtype=float) for c, v in cols.items()}
-    for c in arr:
-        arr[c][arr[c] == ALTOS_INVALID] = math.nan
-    t = arr["time"]
-    states = _states(arr.get("state"), state_names)
-    events, liftoff, notes = _events(t, states)
-    warnings += notes
-    version = first_row[names.index("version")].strip() if "version" in names else "?"
-    md = {"device": meta.get("Product", "Altus Metrum"), "format": f"altos-csv-v{version}",
-          "serial": first_row[names.index("serial")].strip() if "serial" in names else "",
-          "flight": first_row[names.index("flight")].strip() if "flight" in names else "",
-          "firmware": meta.get("Software version", ""),
-          "original_units": "s, m (height AGL, altitude MSL), m/s, m/s2 (1 g subtracted), Pa, degC"}
-    md.update({f"header_{k}": v for k, v in meta.items()})
-    if "altitude" in arr:
-        pad = arr["altitude"] - arr["height"]
-        if np.isfinite(pad).any():
-            md["site_elevation_m"] = float(np.nanmedian(pad[: max(1, min(len(pad), 50))]))
-    utc = _gps_utc(arr)
-    source = _row_source(src, names, text_cols, dropped)
-    group = RawGroup("altos", tuple(names), tuple(UNITS.get(c, "1") for c in names),
-                     tuple(c in text_cols for c in names), source, 0.0, len(t))
-    return RawLog(str(path), md["format"], t, arr["height"], True,
-                  vertical_velocity=arr.get(speed_col) if speed_col else None,
-                  acceleration=arr.get("acceleration"), pressure=arr.get("pressure"),
-                  temperature=(arr["temperature"] + 273.15) if "temperature" in arr else None,
-                  latitude=arr.get("latitude"), longitude=arr.get("longitude"),
-                  gps_altitude=arr.get("gps_altitude"), raw_groups=[group], events=events, metadata=md,
-                  liftoff_time=liftoff, zero_ground=False, acceleration_kind="gravity_removed",
-                  utc_at_device_time=utc, warnings=warnings, device_events=True)
+    return arr, np.array(state_codes, dtype=np.int8), dropped
 
 
 def _isnum(cell: str) -> bool:
@@ -156,16 +260,17 @@ def _isnum(cell: str) -> bool:
         return False
 
 
-def _states(numbers, names) -> list[str | None]:
+def _states(numbers, name_codes) -> list[str | None]:
     """The state of each row: the 'state' number where there is one (robust to garbled text),
-    else the name when it is a known AltosLib state; None where neither is readable."""
+    else the name when it is a known AltosLib state (name_codes: its number, -1 if unknown);
+    None where neither is readable."""
     out: list[str | None] = []
-    for k, name in enumerate(names):
+    for k, code in enumerate(name_codes):
         s = None
         if numbers is not None and math.isfinite(numbers[k]):
             s = STATES.get(int(numbers[k]))
-        if s is None and name in STATE_NUMBERS:
-            s = name
+        if s is None and code >= 0:
+            s = STATES[code]
         out.append(s)
     return out
 
@@ -239,7 +344,8 @@ def _gps_utc(arr) -> tuple | None:
 def _row_source(src: Source, names, text_cols, dropped: set[int]):
     """Rows (time, every column) re-read from the file; the rows dropped in the first pass are
     skipped, a cell that is not a number in a numeric column is NaN."""
-    is_text = [c in text_cols for c in names]
+    num_idx = [j for j, c in enumerate(names) if c not in text_cols]
+    txt_idx = [j for j, c in enumerate(names) if c in text_cols]  # ascending: inserted in order below
     i_time = names.index("time")
 
     def rows():
@@ -251,15 +357,12 @@ def _row_source(src: Source, names, text_cols, dropped: set[int]):
             if ln in dropped or not line.strip() or line.startswith("#"):
                 continue
             cells = line.split(",")
-            out = []
-            for j, cell in enumerate(cells):
-                if is_text[j]:
-                    out.append(cell.strip())
-                else:
-                    try:
-                        out.append(float(cell))
-                    except ValueError:
-                        out.append(_float_or_nan(cell))
+            try:
+                out = [float(cells[j]) for j in num_idx]
+            except ValueError:  # an empty or garbled cell: NaN for it
+                out = [_float_or_nan(cells[j]) for j in num_idx]
+            for j in txt_idx:
+                out.insert(j, cells[j].strip())
             yield (out[i_time], *out)
 
     return rows
