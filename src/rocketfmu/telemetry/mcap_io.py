@@ -91,64 +91,6 @@ def message_class(name: str):
     return _CLASSES[name]
 
 
-def _encoder(fields):
-    """A fast encoder of a message of doubles, small int32s, bools and strings, every field
-    written, in field order: one struct.pack of the numeric part of the protobuf wire format,
-    then the strings.
-
-    Wire format: each field is its tag varint (field number << 3 | wire type: one byte up to
-    field 15, two bytes up to field 2047) then the value: 8 little-endian bytes for a double
-    (type 1), one varint byte for an int32 in 0..127 or a bool (type 0), a varint length and
-    the UTF-8 bytes for a string (type 2).  Decoders read explicitly written defaults the same as
-    omitted ones.  Returns encode(*values) or None (an int32 outside 0..127: use the class).
-    """
-    fmt = "<"
-    ints, numeric, strings = [], [], []
-    tags = []
-    for i, (_, ftype, repeated) in enumerate(fields, start=1):
-        if repeated or ftype not in (_D, _I32, _B, _S) or i > 2047:
-            raise ValueError("not a flat message")
-        wire = 1 if ftype == _D else (2 if ftype == _S else 0)
-        tag = (i << 3) | wire
-        tag_bytes = bytes([tag]) if tag < 128 else bytes([(tag & 0x7F) | 0x80, tag >> 7])
-        if ftype == _S:
-            strings.append((i - 1, tag_bytes))
-            continue
-        numeric.append(i - 1)
-        fmt += "B" * len(tag_bytes) + ("d" if ftype == _D else "B")
-        tags.append(tuple(tag_bytes))
-        if ftype != _D:
-            ints.append(i - 1)
-    pack = struct.Struct(fmt).pack
-
-    def encode(*values):
-        for k in ints:
-            if not 0 <= values[k] <= 127:
-                return None
-        args = []
-        for tag, k in zip(tags, numeric):
-            args.extend(tag)
-            args.append(values[k])
-        out = pack(*args)
-        if strings:
-            parts = [out]
-            for k, tag in strings:
-                b = str(values[k]).encode("utf-8")
-                n = len(b)
-                ln = bytearray()
-                while True:
-                    byte = n & 0x7F
-                    n >>= 7
-                    ln.append(byte | 0x80 if n else byte)
-                    if not n:
-                        break
-                parts += [tag, bytes(ln), b]
-            out = b"".join(parts)
-        return out
-
-    return encode
-
-
 class BatchEncoder:
     """Vectorized encoding of many flat messages at once (the wire format of :func:`_encoder`):
     the numeric fields of a batch of rows are laid into one packed numpy record array whose
@@ -214,15 +156,16 @@ BATCH = 8192
 
 
 def flat_encoder(name: str):
-    """The fast encoder of one of our flat message types (falls back to the protobuf class)."""
+    """An encoder of one message of our flat types: encode(*values) -> bytes (the BatchEncoder's
+    wire format; the protobuf class where a small int is out of its 0..127 range)."""
     fields = SCHEMAS[name]
-    enc = _encoder(fields)
+    enc = BatchEncoder(fields)
     cls = _CLASSES[name]
     names = [f[0] for f in fields]
 
     def encode(*values):
-        out = enc(*values)
-        return out if out is not None else cls(**dict(zip(names, values))).SerializeToString()
+        out = enc.encode([[v] for v in values])
+        return out[0] if out is not None else cls(**dict(zip(names, values))).SerializeToString()
 
     return encode
 
@@ -246,8 +189,8 @@ def _message_name(group: str) -> str:
 
 
 def raw_schema(group: RawGroup):
-    """(message full name, FileDescriptorSet bytes, field names, per-row encoder) of a raw group:
-    t_s, then one field per source column (double, or string for text columns)."""
+    """(message full name, FileDescriptorSet bytes, field names, fields) of a raw group: t_s, then
+    one field per source column (double, or string for text columns)."""
     taken: set = set()
     fnames = [field_name(c, taken) for c in group.columns]
     fields = [("t_s", _D, False)] + [(f, _S if is_text else _D, False) for f, is_text in zip(fnames, group.text)]
@@ -256,7 +199,7 @@ def raw_schema(group: RawGroup):
     fdp = _file_descriptor(name, fields, pkg)
     fds = descriptor_pb2.FileDescriptorSet()
     fds.file.append(fdp)
-    return f"{pkg}.{name}", fds.SerializeToString(), fnames, _encoder(fields)
+    return f"{pkg}.{name}", fds.SerializeToString(), fnames, fields
 
 
 # ------------------------------------------------------------------------ writing
@@ -466,13 +409,12 @@ def _write_gps(w: McapWriter, log: FlightLog) -> None:
 
 
 def _write_raw_group(w: McapWriter, g: RawGroup) -> None:
-    full, fds, fnames, encode = raw_schema(g)
+    full, fds, fnames, fields = raw_schema(g)
     md = {"group": g.name}
     for f, c, u in zip(fnames, g.columns, g.units):
         md[f"column.{f}"] = c
         md[f"unit.{f}"] = u
     ch = w.channel(f"/flight/raw/{g.name}", full, md, schema_data=fds)
-    fields = [("t_s", _D, False)] + [(f, _S if is_text else _D, False) for f, is_text in zip(fnames, g.text)]
     enc = BatchEncoder(fields)
     n = len(g.columns) + 1
     seq = 0
