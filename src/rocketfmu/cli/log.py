@@ -35,7 +35,8 @@ def run_ingest(args) -> int:
     write_flight_log(log, args.out)
     s = {"file": str(args.out), "format": log.metadata.get("format"), "samples": int(len(log.t)),
          "apogee_m": log.apogee_m, "apogee_time_s": log.apogee_time_s, "velocity_derived": log.velocity_derived,
-         "events": [{"name": e.name, "time_s": e.time_s, "source": e.source} for e in log.events]}
+         "events": [{"name": e.name, "time_s": e.time_s, "source": e.source} for e in log.events],
+         "liftoff_utc": log.metadata.get("liftoff_utc"), "warnings": log.metadata.get("warnings", [])}
     if args.json:
         print(json.dumps(s))
     else:
