@@ -102,6 +102,12 @@ def read_eng(path: str | Path) -> Motor:
         if not body:
             continue
         parts = body.split()
+        if header is not None and points and len(parts) >= 7 and not is_number(parts[0]):
+            # RASP files may hold several motors, each with its header: the first one is used.
+            more = sum(1 for ln in text.splitlines()[n - 1:] if len(ln.split(";", 1)[0].split()) >= 7
+                       and not is_number(ln.split()[0]))
+            warn(f"{path}: holds {more + 1} motors; the first ({header[0][0] if header else '?'}) is used")
+            break
         if header is None and not points and len(parts) == 2 and all(is_number(x) for x in parts):
             header = False  # data without a header line: the file gives no masses
         if header is None:
@@ -173,7 +179,7 @@ def read_thrust_csv(path: str | Path) -> Motor:
     text = read_text(path, "thrust file")
     points, lines = [], []
     header_seen = False
-    for n, row in enumerate(csv.reader(text.splitlines()), start=1):
+    for n, row in enumerate(table_rows(text), start=1):
         row = [c.strip() for c in row]
         if not row or not any(row) or row[0].startswith("#"):
             continue
@@ -188,6 +194,23 @@ def read_thrust_csv(path: str | Path) -> Motor:
         points.append((_number(path, row[0], n, 1), _number(path, row[1], n, 2)))
         lines.append(n)
     return Motor(path.stem, _curve(path, points, lines), source=str(path))
+
+
+def table_rows(text: str):
+    """Rows of a two-column table as spreadsheets and test stands write it: comma-, semicolon-,
+    tab- or space-separated (the first data line decides), a decimal comma with ';'."""
+    lines = text.splitlines()
+    sample = next((ln for ln in lines if ln.strip() and not ln.lstrip().startswith(("#", ";"))
+                   and is_number(ln.replace(";", " ").replace(",", " ").replace("\t", " ").split()[0].replace(",", "."))),
+                  "")
+    if "," in sample and ";" not in sample:
+        yield from csv.reader(lines)
+    elif ";" in sample:
+        for row in csv.reader(lines, delimiter=";"):
+            yield [c.replace(",", ".") for c in row]
+    else:
+        for ln in lines:
+            yield ln.split("\t") if "\t" in ln else ln.split()
 
 
 def read_motor(path: str | Path) -> Motor:

@@ -370,17 +370,16 @@ def _parse_drag(problems, t: dict, base_dir: Path, where: str = "[drag] ") -> Dr
 
 
 def read_drag_csv(path: str | Path) -> Table1D:
-    """A user Mach-Cd table: two columns (Mach, Cd), optional header line, increasing Mach."""
-    import csv
-
-    from .motors import read_text
+    """A user Mach-Cd table: two columns (Mach, Cd), optional header line (see tidy_drag_table
+    for the orders and repeats accepted, motors.table_rows for the separators)."""
+    from .motors import read_text, table_rows
 
     path = Path(path)
     if not path.is_file():
         raise DataFileError(path, "drag file not found")
     rows = []
     header_seen = False
-    for n, row in enumerate(csv.reader(read_text(path, "drag file").splitlines()), 1):
+    for n, row in enumerate(table_rows(read_text(path, "drag file")), 1):
         row = [c.strip() for c in row]
         if not row or not any(row) or row[0].startswith("#"):
             continue

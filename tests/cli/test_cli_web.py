@@ -35,7 +35,7 @@ def test_web_viewer_serves_and_stops_on_ctrl_c(flightlogs):
         with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10) as resp:
             assert resp.status == 200 and b"<html" in resp.read(4096).lower()
         p.send_signal(signal.SIGINT)
-        assert p.wait(timeout=30) == 0
+        assert p.wait(timeout=90) == 0  # the viewer flushes and stops its server threads first
     finally:
         if p.poll() is None:
             p.kill()

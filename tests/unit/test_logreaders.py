@@ -380,3 +380,38 @@ def test_garbled_cell_row_dropped_by_the_line_reader(flightlogs, tmp_path):
     clean = quiet_read(flightlogs / "samples/ISSUIUC_20211030_TeleMetrum.csv")
     assert log.apogee_m == clean.apogee_m and log.raw_groups[0].batches is None
     assert sum(1 for _ in log.raw_groups[0].rows()) == 589
+
+
+def test_utf16_export(flightlogs, tmp_path):
+    """A log re-saved by a spreadsheet as 'Unicode text' (UTF-16 with its mark) reads the same."""
+    src = flightlogs / "samples/ISSUIUC_20211030_TeleMetrum.csv"
+    f = tmp_path / "u16.csv"
+    f.write_bytes(src.read_text().encode("utf-16"))
+    a, b = quiet_read(f), quiet_read(src)
+    assert len(a.t) == len(b.t) and a.apogee_m == b.apogee_m and a.events == b.events
+
+
+def test_semicolon_csv_with_decimal_commas(tmp_path):
+    f = tmp_path / "eu.csv"
+    rows = ["Zeit;Hoehe;Notiz"] + [f"{0.1 * i:.1f};{max(0.0, 50 * (0.1 * i - 1) * (6 - 0.1 * i)):.2f};x".replace(".", ",")
+                                   for i in range(80)]
+    f.write_text("\n".join(rows) + "\n")
+    log = read_log(f, mapping="time=Zeit:s,altitude=Hoehe:m")
+    # 50 (t - 1)(6 - t) peaks at t = 3.5 s: 312.5 m (the pad is 0 until 1 s)
+    assert log.apogee_m == pytest.approx(312.5) and len(log.t) == 80
+
+
+def test_datacap_in_metres(flightlogs, tmp_path):
+    text = (flightlogs / "samples/ISSUIUC_20221029_SL100_datacap.csv").read_text()
+    head, data = text.split("Data: (Time, Altitude, Velocity, Temperature (F), Voltage)")
+    rows = []
+    for ln in data.strip().splitlines():
+        c = [x.strip() for x in ln.split(",")]
+        c[1] = f"{float(c[1]) * FT:.3f}"
+        rows.append(", ".join(c))
+    f = tmp_path / "m.csv"
+    f.write_text(head.replace("2450' AGL", "746.8m AGL") + "Data: (Time, Altitude (m), Velocity, Temperature (F), "
+                 "Voltage)\n" + "\n".join(rows) + "\n")
+    log = quiet_read(f)
+    assert log.apogee_m == pytest.approx(2459 * FT, abs=0.01)
+    assert log.metadata["device_apogee_m"] == pytest.approx(746.8)

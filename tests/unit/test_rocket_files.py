@@ -139,3 +139,20 @@ def test_no_warning_for_clean_files(data_dir):
         warnings.simplefilter("error")
         read_motor(data_dir / "sample_motor.rse")
     assert math.isfinite(read_motor(data_dir / "sample_motor.rse").curve.total_impulse_ns)
+
+
+def test_tables_from_spreadsheets_and_test_stands(tmp_path):
+    """Semicolon-separated with decimal commas (a European spreadsheet), tab- and space-separated."""
+    (tmp_path / "d.csv").write_text("Mach;Cd\n0,1;0,45\n0,5;0,47\n0,9;0,60\n")
+    assert read_drag_csv(tmp_path / "d.csv").y == (0.45, 0.47, 0.6)
+    (tmp_path / "t.txt").write_text("# time thrust\n0 0\n0.1\t300\n1.0 280\n1.1 0\n")
+    assert read_motor(tmp_path / "t.txt").curve(0.1) == 300.0
+
+
+def test_eng_with_several_motors_uses_the_first(tmp_path):
+    f = tmp_path / "two.eng"
+    f.write_text("A8 18 70 3-5 0.0033 0.0163 Estes\n0.1 10\n0.5 2\n0.7 0\n;\n"
+                 "B6 18 70 0-4-6 0.0062 0.0196 Estes\n0.1 12\n0.8 5\n0.9 0\n")
+    with pytest.warns(DataWarning, match=r"holds 2 motors; the first \(A8\) is used"):
+        m = read_motor(f)
+    assert m.name == "A8" and m.curve.burn_time_s == pytest.approx(0.7)

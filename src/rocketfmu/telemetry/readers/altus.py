@@ -74,7 +74,7 @@ def read(path, src: Source) -> RawLog:
     if first is not None:
         text_cols |= {c for c, cell in zip(names, first) if cell.strip() and not _isnum(cell)}
     damage = Damage(path)
-    fast = _read_arrow(path, hi, names, text_cols, idx, damage)
+    fast = _read_arrow(path, src, hi, names, text_cols, idx, damage)
     if fast is None:  # a garbled cell or an odd line end: the line-by-line reader handles it
         damage = Damage(path)
         arr, state_codes, dropped = _read_python(path, src, names, idx, damage)
@@ -132,7 +132,7 @@ def _arrow_options(hi, names, text_cols, on_invalid):
                 convert_options=pc.ConvertOptions(column_types=types, quoted_strings_can_be_null=False))
 
 
-def _read_arrow(path, hi, names, text_cols, idx, damage: Damage):
+def _read_arrow(path, src, hi, names, text_cols, idx, damage: Damage):
     """The columns rocketfmu uses, parsed by pyarrow's CSV reader (C++, streaming in 4 MB blocks):
     ({name: array}, state-name codes, dropped line numbers), or None when a cell is not a number
     (then the line-by-line reader finds and drops the damaged rows)."""
@@ -153,17 +153,21 @@ def _read_arrow(path, hi, names, text_cols, idx, damage: Damage):
     parts: dict[str, list] = {c: [] for c in idx}
     codes: list = []
     undecodable = [0]
+
+    def _take(batch):
+        damage.total += batch.num_rows
+        for c in idx:
+            parts[c].append(batch.column(names.index(c)).to_numpy(zero_copy_only=False))
+        for c in text_cols & set(names):
+            col = [(v or b"").decode("utf-8", "replace") for v in batch.column(names.index(c)).to_pylist()]
+            undecodable[0] += sum(v.count(REPLACEMENT) for v in col)
+            if c == "state_name":
+                codes.append(np.array([STATE_NUMBERS.get(v.strip(), -1) for v in col], dtype=np.int8))
+
     try:
-        reader = pc.open_csv(path, **_arrow_options(hi, names, text_cols, on_invalid))
-        for batch in reader:
-            damage.total += batch.num_rows
-            for c in idx:
-                parts[c].append(batch.column(names.index(c)).to_numpy(zero_copy_only=False))
-            for c in text_cols & set(names):
-                col = [(v or b"").decode("utf-8", "replace") for v in batch.column(names.index(c)).to_pylist()]
-                undecodable[0] += sum(v.count(REPLACEMENT) for v in col)
-                if c == "state_name":
-                    codes.append(np.array([STATE_NUMBERS.get(v.strip(), -1) for v in col], dtype=np.int8))
+        with src.binary() as fh:
+            for batch in pc.open_csv(fh, **_arrow_options(hi, names, text_cols, on_invalid)):
+                _take(batch)
     except (pa.ArrowInvalid, pa.ArrowNotImplementedError, ValueError):
         return None
     arr = {c: (np.concatenate(v).astype(float) if v else np.array([], float)) for c, v in parts.items()}
@@ -182,16 +186,16 @@ def _arrow_batches(path, hi, names, text_cols, src: Source):
     def batches():
         import pyarrow.csv as pc
 
-        reader = pc.open_csv(path, **_arrow_options(hi, names, text_cols, lambda row: "skip"))
-        for batch in reader:
-            cols = []
-            for k, text in enumerate(is_text):
-                col = batch.column(k)
-                if text:
-                    cols.append([(v or b"").decode("utf-8", "replace").strip() for v in col.to_pylist()])
-                else:
-                    cols.append(col.to_numpy(zero_copy_only=False).astype(float))
-            yield [cols[i_time]] + cols
+        with src.binary() as fh:
+            for batch in pc.open_csv(fh, **_arrow_options(hi, names, text_cols, lambda row: "skip")):
+                cols = []
+                for k, text in enumerate(is_text):
+                    col = batch.column(k)
+                    if text:
+                        cols.append([(v or b"").decode("utf-8", "replace").strip() for v in col.to_pylist()])
+                    else:
+                        cols.append(col.to_numpy(zero_copy_only=False).astype(float))
+                yield [cols[i_time]] + cols
 
     return batches
 

@@ -24,7 +24,13 @@ REPLACEMENT = "\ufffd"
 
 def decode(data: bytes) -> tuple[str, int]:
     """(text, count of undecodable bytes replaced by U+FFFD): UTF-8 with or without a byte-order
-    mark, Windows and old Mac line ends made '\\n'."""
+    mark, or UTF-16 with its mark (a spreadsheet's "Unicode text"); Windows and old Mac line
+    ends made '\\n'."""
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        text = data.decode("utf-16", errors="replace")
+        bad = text.count(REPLACEMENT)
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
+        return text, bad
     try:
         text = data.decode("utf-8")
         bad = 0
@@ -123,7 +129,7 @@ def parse_rows(path, numbered_lines, names, *, delimiter=",", essential=None, te
         if not line.strip():
             continue
         damage.total += 1
-        cells = line.split(delimiter) if delimiter != "," or '"' not in line else _csv_split(line)
+        cells = line.split(delimiter) if '"' not in line else _csv_split(line, delimiter)
         if len(cells) != n and short == "drop":
             damage.drop_row(ln, f"{len(cells)} fields where the header has {n}")
             continue
@@ -156,10 +162,10 @@ def parse_rows(path, numbered_lines, names, *, delimiter=",", essential=None, te
     return cols
 
 
-def _csv_split(line: str) -> list[str]:
+def _csv_split(line: str, delimiter: str = ",") -> list[str]:
     import csv
 
-    return next(csv.reader([line]))
+    return next(csv.reader([line], delimiter=delimiter))
 
 
 def numbered(lines, start: int = 0, skip_comments: bool = False):
@@ -191,6 +197,10 @@ class Source:
                 head = fh.read(64 * 1024) if data is None else data[:64 * 1024]
         except OSError as exc:
             raise DataFileError(self.path, f"cannot read: {exc.strerror}") from None
+        if head[:2] in (b"\xff\xfe", b"\xfe\xff"):  # UTF-16: held decoded, as UTF-8 for every reader
+            text, self.undecodable = decode(self.path.read_bytes())
+            self._data = text.encode("utf-8")
+            head = self._data[:64 * 1024]
         text, _ = decode(head)
         self.head = text.split("\n", self.HEAD_LINES)[:self.HEAD_LINES]
         self._text = None
@@ -201,6 +211,12 @@ class Source:
             data = self._data if self._data is not None else self.path.read_bytes()
             self._text, self.undecodable = decode(data)
         return self._text
+
+    def binary(self):
+        """The content as a binary file object (UTF-8): the file itself, or the re-encoded copy."""
+        import io
+
+        return io.BytesIO(self._data) if self._data is not None else open(self.path, "rb")
 
     def lines(self):
         """The lines (without line ends), streamed from the file."""

@@ -46,17 +46,32 @@ def parse_map(spec: str) -> dict:
     return out
 
 
+def sniff(header_line: str) -> tuple[str, bool]:
+    """(delimiter, decimal comma) of a CSV from its header line: ',' unless the line holds more
+    ';' or tabs (a spreadsheet in a locale with decimal commas writes ';' and '0,05')."""
+    counts = {d: header_line.count(d) for d in (",", ";", "\t")}
+    delim = max(counts, key=counts.get) if max(counts.values()) else ","
+    return delim, delim == ";"
+
+
 def read_mapped(path, src: Source, mapping: dict, fmt: str = "mapped-csv", device: str = "CSV") -> RawLog:
     lines = src.text.split("\n")
-    header = [h.strip() for h in next(csv.reader([lines[0]]))]
+    while lines and not lines[0].strip():
+        lines = lines[1:]
+    if not lines:
+        raise DataFileError(path, "the file is empty")
+    delim, decimal_comma = sniff(lines[0])
+    header = [h.strip() for h in next(csv.reader([lines[0]], delimiter=delim))]
     missing = [f"{c!r} (for {f})" for f, (c, _) in mapping.items() if c not in header]
     if missing:
         raise DataFileError(path, f"mapped column(s) {', '.join(missing)} not in the header {header}", 1)
     mapped = {c for c, _ in mapping.values()}
     text = [h for h in header if h not in mapped]
     damage = Damage(path)
-    cols = parse_rows(path, numbered(lines, 1), header, essential=(mapping["time"][0], mapping["altitude"][0]),
-                      text=text, short="pad", damage=damage)
+    clean = {c: (lambda v: v.replace(",", ".")) for c in mapped} if decimal_comma else None
+    cols = parse_rows(path, numbered(lines, 1), header, delimiter=delim,
+                      essential=(mapping["time"][0], mapping["altitude"][0]), text=text, short="pad", clean=clean,
+                      damage=damage)
 
     def si(fld):
         if fld not in mapping:

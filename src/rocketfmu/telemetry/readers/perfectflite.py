@@ -80,13 +80,24 @@ def read_datacap(path, src: Source) -> RawLog:
     if mm:
         device_apogee = float(mm.group(1)) * FT
         md["device_apogee_m"] = device_apogee
-    units = {"altitude": "ft", "velocity": "ft/s", "temperature": "degC" if celsius else "degF", "voltage": "V"}
+    # DataCap writes feet ("2450' AGL"); an export set to metres says so in its Data line or header.
+    alt_name = next(n for n in names if key[n] == "altitude")
+    metric = "(m)" in alt_name or bool(re.match(r"[-\d.]+\s*m\b", meta.get("Apogee", "")))
+    scale = 1.0 if metric else FT
+    if metric:
+        md["original_units"] = md["original_units"].replace("ft AGL, ft/s", "m AGL, m/s")
+        if device_apogee is not None:
+            device_apogee = md["device_apogee_m"] = device_apogee / FT
+        if "site_elevation_m" in md:
+            md["site_elevation_m"] /= FT
+    units = {"altitude": "m" if metric else "ft", "velocity": "m/s" if metric else "ft/s",
+             "temperature": "degC" if celsius else "degF", "voltage": "V"}
     group = memory_group("datacap", t, {k: by[k] for k in keys if k != "time"}, units)
     temp = by.get("temperature")
     temp_k = None if temp is None else (temp + 273.15 if celsius else (temp - 32.0) * 5.0 / 9.0 + 273.15)
     vel = by.get("velocity")
-    return RawLog(str(path), md["format"], t, by["altitude"] * FT, True,
-                  vertical_velocity=None if vel is None else vel * FT, temperature=temp_k, raw_groups=[group],
+    return RawLog(str(path), md["format"], t, by["altitude"] * scale, True,
+                  vertical_velocity=None if vel is None else vel * scale, temperature=temp_k, raw_groups=[group],
                   events=events, metadata=md, zero_ground=False, device_apogee_m=device_apogee,
                   warnings=damage.finish(), device_events="Drogue At" in meta or "Main At" in meta)
 
@@ -119,8 +130,10 @@ def read_txt(path, src: Source, headerless: bool = False) -> RawLog:
                          units)
     temp = np.array(cols[temp_cols[0]], dtype=float) if temp_cols else None
     temp_k = None if temp is None else (temp + 273.15 if temp_unit == "degC" else (temp - 32.0) * 5.0 / 9.0 + 273.15)
-    return RawLog(str(path), md["format"], t, alt_ft * FT, True, temperature=temp_k, raw_groups=[group],
-                  metadata=md, zero_ground=False, warnings=damage.finish())
+    vel_col = next((h for h in header if h.lower().startswith("velocity")), None)  # exports that include it: ft/s
+    vel = np.array(cols[vel_col], dtype=float) * FT if vel_col else None
+    return RawLog(str(path), md["format"], t, alt_ft * FT, True, vertical_velocity=vel, temperature=temp_k,
+                  raw_groups=[group], metadata=md, zero_ground=False, warnings=damage.finish())
 
 
 def read_headerless(path, src: Source) -> RawLog:
