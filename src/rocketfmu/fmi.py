@@ -89,9 +89,10 @@ def build_rocket(params: RocketParameters, presets_dir: str | Path | None = None
         else:
             folder = Path(presets_dir) if presets_dir is not None and Path(presets_dir).is_dir() else None
             names = sorted(p.stem for p in folder.glob("*.toml")) if folder else preset_names()
-            if params.preset not in names:
+            name = {n.casefold(): n for n in names}.get(str(params.preset).strip().casefold())
+            if name is None:
                 raise ConfigError(f"preset = {params.preset!r} is unknown; allowed: {', '.join(names)}")
-            cfg = load_rocket(folder / f"{params.preset}.toml") if folder else load_preset(params.preset)
+            cfg = load_rocket(folder / f"{name}.toml") if folder else load_preset(name)
     except RocketfmuError as exc:
         problems.append(str(exc))
     if problems:

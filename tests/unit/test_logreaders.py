@@ -415,3 +415,19 @@ def test_datacap_in_metres(flightlogs, tmp_path):
     log = quiet_read(f)
     assert log.apogee_m == pytest.approx(2459 * FT, abs=0.01)
     assert log.metadata["device_apogee_m"] == pytest.approx(746.8)
+
+
+def test_rrc3_header_with_units(data_dir, tmp_path):
+    """An mDACS export whose header carries units ('Altitude (ft)') is read in those units."""
+    lines = (data_dir / "rrc3_synthetic.csv").read_text().splitlines()
+    out = ["Time (s),Altitude (ft),Pressure (Pa),Velocity (ft/s),Temperature (C),Events,Voltages (V)"]
+    for ln in lines[1:]:
+        c = ln.split(",")
+        c[1] = f"{float(c[1]) / FT:.4f}"
+        c[3] = f"{float(c[3]) / FT:.4f}"
+        out.append(",".join(c))
+    f = tmp_path / "ft.csv"
+    f.write_text("\n".join(out) + "\n")
+    log = read_log(f)
+    assert log.metadata["format"] == "rrc3-mdacs" and log.apogee_m == pytest.approx(72.0, abs=1e-3)
+    assert log.raw_groups[0].units[0] == "ft"
