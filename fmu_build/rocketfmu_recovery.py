@@ -72,18 +72,27 @@ class Recovery(Fmi2Slave):
     def to_xml(self, model_options=None):
         units = {n: u for n, u, _, _ in PARAMETERS} | {n: u for n, u, _ in INPUTS}
         units |= {"cd_area": "m2", "drogue_time": "s", "main_time": "s", "apogee_time": "s"}
-        return finish(super().to_xml(model_options or {}), units, stop_time=120.0, step_size=0.05)
+        # Outputs change only in doStep (from the inputs at the step's start): no direct feedthrough.
+        return finish(super().to_xml(model_options or {}), units, stop_time=120.0, step_size=0.05, dependencies={})
 
     def exit_initialization_mode(self):
         settings = RecoverySettings(**{field: getattr(self, name) for name, _, _, field in PARAMETERS})
         try:
             self._model = RecoveryModel(settings)
         except RocketfmuError as exc:
-            self.log(f"Recovery: {exc}", Fmi2Status.error)
+            self.log(f"Recovery: {exc}", Fmi2Status.error, category="logStatusError")
             raise
 
     def do_step(self, current_time, step_size):
-        self._model.do_step(current_time, self.altitude, self.vertical_velocity)
+        if self._model is None:  # no exception may leave do_step (pythonfmu makes it fatal)
+            self.log("Recovery: doStep before a successful initialization", Fmi2Status.error,
+                     category="logStatusError")
+            return False
+        try:
+            self._model.do_step(current_time, self.altitude, self.vertical_velocity)
+        except Exception as exc:  # noqa: BLE001 - reported to the host, the step refused
+            self.log(f"Recovery: {exc}", Fmi2Status.error, category="logStatusError")
+            return False
         return True
 
     def _get_fmu_state(self):

@@ -64,6 +64,7 @@ class RocketFMU(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        self._start_time = 0.0
         self._params = RocketParameters()
         self._out = RocketOutputs()
         self._model = None
@@ -90,7 +91,19 @@ class RocketFMU(Fmi2Slave):
         return lambda: getattr(self._params, name)
 
     def _param_setter(self, name):
-        return lambda v: setattr(self._params, name, v)
+        def setter(v):
+            if self._model is not None:
+                # Fixed parameters: the model was built from them at initialization.
+                self.log(f"RocketFMU: parameter {name} is fixed; it can be set only before initialization "
+                         f"(value {v!r} ignored, {getattr(self._params, name)!r} stays)", Fmi2Status.error,
+                         category="logStatusError")
+                return
+            setattr(self._params, name, v)
+        return setter
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        # The flight starts at the experiment's start time: model time = host time - startTime.
+        self._start_time = float(start_time or 0.0)
 
     def _out_getter(self, name):
         return lambda: getattr(self._outputs(), name)
@@ -123,18 +136,30 @@ class RocketFMU(Fmi2Slave):
 
     def to_xml(self, model_options=None):
         units = {n: u for n, _, u, _ in PARAMETERS + OUTPUTS if u} | {n: u for n, u, _ in INPUTS}
-        return finish(super().to_xml(model_options or {}), units, stop_time=120.0, step_size=0.05)
+        # No output depends directly on an input: outputs are computed from the state and the
+        # inputs in force at the last doStep (so coupling loops through RocketFMU are not algebraic).
+        return finish(super().to_xml(model_options or {}), units, stop_time=120.0, step_size=0.05, dependencies={})
 
     def exit_initialization_mode(self):
         try:
-            self._model = RocketModel(self._params, self._presets_dir())
+            self._model = RocketModel(self._params, self._presets_dir(), self._start_time)
         except RocketfmuError as exc:
-            self.log(f"RocketFMU: {exc}", Fmi2Status.error)
+            self.log(f"RocketFMU: {exc}", Fmi2Status.error, category="logStatusError")
             raise
         self._out = self._model.outputs()
 
     def do_step(self, current_time, step_size):
-        self._model.do_step(current_time + step_size, self.wind_speed, self.chute_cd_area)
+        # No exception may leave do_step (pythonfmu 0.7 makes it fmi2Fatal and leaves the process
+        # unstable): a problem is logged and the step refused (fmi2Discard).
+        if self._model is None:
+            self.log("RocketFMU: doStep before a successful initialization", Fmi2Status.error,
+                     category="logStatusError")
+            return False
+        try:
+            self._model.do_step(current_time + step_size - self._start_time, self.wind_speed, self.chute_cd_area)
+        except RocketfmuError as exc:
+            self.log(f"RocketFMU: {exc}", Fmi2Status.error, category="logStatusError")
+            return False
         self._out = None
         return True
 

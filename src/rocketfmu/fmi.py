@@ -150,8 +150,10 @@ class RocketModel:
     object (with the inputs in force), and reset returns to the initial one.
     """
 
-    def __init__(self, params: RocketParameters, presets_dir: str | Path | None = None):
+    def __init__(self, params: RocketParameters, presets_dir: str | Path | None = None, start_time_s: float = 0.0):
+        """start_time_s: the host's time at ignition (FMI startTime); event-time outputs are in host time."""
         self.params = params
+        self.start_time_s = start_time_s
         self.config, self.stepper = build_rocket(params, presets_dir)
         self.reset()
 
@@ -173,9 +175,9 @@ class RocketModel:
         self.state, events = self.stepper.advance(self.state, t_end, self.inputs)
         for e in events:
             if e.kind.value == "apogee":
-                self.apogee_time = e.time_s
+                self.apogee_time = e.time_s + self.start_time_s
             elif e.kind.value == "landing":
-                self.landing_time = e.time_s
+                self.landing_time = e.time_s + self.start_time_s
 
     def outputs(self) -> RocketOutputs:
         o = self.stepper.outputs(self.state, self.inputs)

@@ -1,9 +1,11 @@
 """Helpers of the pythonfmu slaves: modelDescription finishing, fast getters (standard library only).
 
-pythonfmu 0.7 writes no units, no initial="exact" on outputs and "continuous" variability
-on Integer/Boolean outputs, which fmpy's validation rejects.  The slaves call
-:func:`finish` from their ``to_xml`` to add UnitDefinitions, unit attributes, output
-initial/variability and a DefaultExperiment.
+pythonfmu 0.7 writes no units, outputs without an ``initial`` and "continuous" variability
+on Integer/Boolean outputs, which fmpy's validation rejects, and no output dependencies (so
+hosts assume every output depends directly on every input and report algebraic loops).  The
+slaves call :func:`finish` from their ``to_xml`` to add UnitDefinitions, unit attributes,
+output initial/variability, the log categories, the output dependencies and a
+DefaultExperiment.
 """
 
 from __future__ import annotations
@@ -24,9 +26,21 @@ UNITS = {
 }
 
 
+#: Log categories the slaves use for their messages (never an empty category: a host may
+#: build a string from it, and pythonfmu passes NULL for an empty one).
+LOG_CATEGORIES = {"logStatusError": "Errors: bad parameters, inputs or states",
+                  "logStatusWarning": "Warnings", "logAll": "Every message"}
+
+
 def finish(root: Element, units: dict[str, str], stop_time: float | None = None,
-           step_size: float | None = None) -> Element:
-    """Add units (name -> unit of each Real), UnitDefinitions and output attributes, in place."""
+           step_size: float | None = None, dependencies: dict[str, list[str]] | None = None) -> Element:
+    """Add units (name -> unit of each Real), UnitDefinitions and output attributes, in place.
+
+    Outputs are initial="calculated" (their values at t = 0 follow from the parameters, so no
+    start value can be exact).  dependencies: output name -> the inputs it depends on directly
+    (no entry: none; the outputs are then functions of the state only, as in these slaves,
+    whose outputs are computed from the inputs in force at the last doStep).
+    """
     used = sorted({u for u in units.values()})
     defs = Element("UnitDefinitions")
     for u in used:
@@ -43,9 +57,31 @@ def finish(root: Element, units: dict[str, str], stop_time: float | None = None,
         if real is not None and name in units:
             real.set("unit", units[name])
         if var.get("causality") == "output":
-            var.set("initial", "exact")
+            var.set("initial", "calculated")
+            for typ in var:
+                typ.attrib.pop("start", None)
             if real is None:
                 var.set("variability", "discrete")
+    if root.find("LogCategories") is None:
+        cats = Element("LogCategories")
+        for name, desc in LOG_CATEGORIES.items():
+            SubElement(cats, "Category", name=name, description=desc)
+        children = list(root)
+        root.insert(next(i for i, c in enumerate(children) if c.tag == "UnitDefinitions") + 1, cats)
+    index = {v.get("name"): i for i, v in enumerate(root.iter("ScalarVariable"), start=1)}
+    structure = root.find("ModelStructure")
+    outputs = structure.find("Outputs") if structure is not None else None
+    if outputs is not None:
+        names = {i: n for n, i in index.items()}
+        for unknown in outputs.findall("Unknown"):
+            deps = (dependencies or {}).get(names.get(int(unknown.get("index"))), [])
+            unknown.set("dependencies", " ".join(str(index[d]) for d in deps))
+        if structure.find("InitialUnknowns") is None:
+            # FMI 2.0: outputs with initial="calculated" are initial unknowns; no dependencies
+            # attribute = they may depend on every parameter.
+            initial = SubElement(structure, "InitialUnknowns")
+            for unknown in outputs.findall("Unknown"):
+                SubElement(initial, "Unknown", index=unknown.get("index"))
     if stop_time is not None and root.find("DefaultExperiment") is None:
         attrs = {"startTime": "0.0", "stopTime": repr(float(stop_time))}
         if step_size is not None:

@@ -33,7 +33,7 @@ def test_model_description_contract(rocket_fmu):
     for name in ("wind_speed", "chute_cd_area"):
         assert v[name].causality == "input"
     for name in OUTPUTS + ["stage", "phase", "landed"]:
-        assert v[name].causality == "output" and v[name].initial == "exact", name
+        assert v[name].causality == "output" and v[name].initial == "calculated", name
     assert v["stage"].type == "Integer" and v["stage"].variability == "discrete"
     assert v["landed"].type == "Boolean"
     assert v["frame"].type == "Integer" and "1 = xy" in v["frame"].description
@@ -203,3 +203,87 @@ def test_fmu_in_pure_python_mode(rocket_fmu):
     lib = simulate(build_model(load_preset("enterprise")), Settings(frame="pp", method="rk4", dt_s=0.01)).summary
     assert out["apogee"] == pytest.approx(lib.apogee_m, rel=1e-9)
     assert out["landing_time"] == pytest.approx(lib.landing_time_s, rel=1e-9)
+
+
+FAULTS = r"""
+import json, sys
+from rocketfmu.cosim import FmuInstance
+path, case = sys.argv[1], sys.argv[2]
+out = {}
+fmu = FmuInstance(path, "f")
+f = fmu.fmu
+if case == "start_time":
+    fmu.initialize(10.0, {"method": 2, "dt": 0.01})
+    f.doStep(10.0, 0.01)
+    out["altitude"] = f.getReal([fmu.vr("altitude")])[0]
+    t = 10.01
+    while t < 10.0 + 40.0 - 1e-9:
+        f.doStep(t, 0.05)
+        t += 0.05
+    out["apogee_time"] = f.getReal([fmu.vr("apogee_time")])[0]
+elif case == "fixed_after_init":
+    fmu.initialize(0.0, {"thrust_scale": 1.0})
+    f.setReal([fmu.vr("thrust_scale")], [2.0])
+    f.setInteger([fmu.vr("method")], [1])
+    out["thrust_scale"] = f.getReal([fmu.vr("thrust_scale")])[0]
+    out["method"] = f.getInteger([fmu.vr("method")])[0]
+elif case == "bad_input":
+    fmu.initialize(0.0, {})
+    f.setReal([fmu.vr("chute_cd_area")], [-1.0])
+    try:
+        f.doStep(0.0, 0.05)
+        out["status"] = "ok"
+    except Exception as exc:
+        out["status"] = str(exc)
+    f.setReal([fmu.vr("chute_cd_area")], [0.0])
+    f.doStep(0.0, 0.05)  # the instance goes on once the input is good again
+    out["altitude"] = f.getReal([fmu.vr("altitude")])[0]
+out["logs"] = fmu.logs
+print(json.dumps(out))
+"""
+
+
+def fault(rocket_fmu, case):
+    r = subprocess.run([sys.executable, "-c", FAULTS, str(rocket_fmu), case], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def test_flight_starts_at_start_time(rocket_fmu):
+    """setupExperiment(startTime=10): the first doStep(10, 0.01) is the flight's first 10 ms (issue 11)."""
+    out = fault(rocket_fmu, "start_time")
+    from rocketfmu import FlightStepper, build_model, load_preset
+    st = FlightStepper(build_model(load_preset("enterprise")), "pp", "rk4", 0.01)
+    s, _ = st.advance(st.start()[0], 0.01)
+    assert out["altitude"] == pytest.approx(s.y[3], abs=1e-12) and out["altitude"] < 1.0
+    lib = simulate(build_model(load_preset("enterprise")), Settings(method="rk4", dt_s=0.01)).summary.apogee_time_s
+    assert out["apogee_time"] == pytest.approx(10.0 + lib, abs=0.02)
+
+
+def test_fixed_parameters_after_initialization_are_refused(rocket_fmu):
+    out = fault(rocket_fmu, "fixed_after_init")
+    assert out["thrust_scale"] == 1.0 and out["method"] == 2  # what the model runs with
+    errs = [m for m in out["logs"] if m.startswith("error: logStatusError:")]
+    assert any("thrust_scale is fixed" in m for m in errs) and any("method is fixed" in m for m in errs)
+
+
+def test_bad_input_is_a_discard_not_fatal(rocket_fmu):
+    out = fault(rocket_fmu, "bad_input")
+    assert "status 2" in out["status"] or "discard" in out["status"].lower(), out["status"]
+    assert any(m.startswith("error: logStatusError:") and "chute_cd_area" in m for m in out["logs"])
+    assert out["altitude"] >= 0.0
+
+
+def test_model_structure_declares_no_direct_feedthrough(rocket_fmu, recovery_fmu):
+    """Outputs depend on the state only (no algebraic loop through either FMU); they are initial unknowns."""
+    import zipfile
+    from xml.etree import ElementTree as ET
+
+    for path in (rocket_fmu, recovery_fmu):
+        root = ET.fromstring(zipfile.ZipFile(path).read("modelDescription.xml"))
+        outs = root.find("ModelStructure/Outputs").findall("Unknown")
+        assert outs and all(u.get("dependencies") == "" for u in outs)
+        init = {u.get("index") for u in root.find("ModelStructure/InitialUnknowns").findall("Unknown")}
+        assert init == {u.get("index") for u in outs}
+        assert {c.get("name") for c in root.find("LogCategories")} >= {"logStatusError"}
