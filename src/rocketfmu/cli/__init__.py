@@ -75,6 +75,9 @@ def main(argv: list[str] | None = None) -> int:
     warnings.showwarning = _show_warning
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _terminate)
+        # Ctrl-C stops a run even when started from a shell that ignores SIGINT for background
+        # jobs (Python then leaves it ignored): the viewer's --web loop waits for it.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         args = build_parser().parse_args(argv)
         return int(args.func(args) or 0)
