@@ -33,15 +33,23 @@ def package_copy(dest: Path) -> Path:
 def build(out: Path) -> list[Path]:
     from pythonfmu import FmuBuilder
 
+    from rocketfmu.fmu.loader import add_loader, compile_loader
+
     out.mkdir(parents=True, exist_ok=True)
     built = []
     with tempfile.TemporaryDirectory(prefix="rocketfmu_fmu_") as tmp:
         pkg = package_copy(Path(tmp))
+        loader = compile_loader(Path(tmp))
+        if loader is None:
+            print("warning: no C compiler: the FMUs keep pythonfmu's binary alone (C/C++ hosts then need "
+                  "libpython preloaded)", file=sys.stderr)
         staging = Path(tempfile.mkdtemp(prefix=".fmu-build-", dir=out))
         try:
             for name, script in ENTRY_SCRIPTS.items():
                 made = FmuBuilder.build_FMU(script, dest=staging, project_files=[pkg], canGetAndSetFMUstate=True,
                                             canSerializeFMUstate=True)
+                if loader is not None:
+                    add_loader(Path(made), name, loader)
                 target = out / f"{name}.fmu"
                 Path(made).replace(target)  # atomic: a failed build never leaves a half-written FMU
                 built.append(target)

@@ -9,7 +9,8 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmi import RecoveryModel
-from rocketfmu.fmi_xml import finish, read_values, state_from_bytes, state_to_bytes
+from rocketfmu.fmi_xml import (finish, guarded_set, read_values, report_error, state_from_bytes,
+                               state_to_bytes)
 from rocketfmu.recovery import RecoverySettings
 
 PARAMETERS = [
@@ -66,6 +67,12 @@ class Recovery(Fmi2Slave):
     def get_real(self, vrs):
         return read_values(self, Real, vrs, float, super().get_real)
 
+    def set_real(self, vrs, values):
+        guarded_set(self, Real, vrs, values, "Recovery")
+
+    def set_boolean(self, vrs, values):
+        guarded_set(self, Boolean, vrs, values, "Recovery")
+
     def get_boolean(self, vrs):
         return read_values(self, Boolean, vrs, bool, super().get_boolean)
 
@@ -80,8 +87,8 @@ class Recovery(Fmi2Slave):
         try:
             self._model = RecoveryModel(settings)
         except RocketfmuError as exc:
-            self.log(f"Recovery: {exc}", Fmi2Status.error, category="logStatusError")
-            raise
+            self._model = None
+            report_error(self, f"Recovery: {exc}")
 
     def do_step(self, current_time, step_size):
         if self._model is None:  # no exception may leave do_step (pythonfmu makes it fatal)

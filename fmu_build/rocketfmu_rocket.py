@@ -9,7 +9,8 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmi import RocketModel, RocketOutputs, RocketParameters
-from rocketfmu.fmi_xml import finish, read_values, state_from_bytes, state_to_bytes
+from rocketfmu.fmi_xml import (finish, guarded_set, read_values, report_error, state_from_bytes,
+                               state_to_bytes)
 
 PARAMETERS = [
     # (name, type, unit, description)
@@ -94,9 +95,8 @@ class RocketFMU(Fmi2Slave):
         def setter(v):
             if self._model is not None:
                 # Fixed parameters: the model was built from them at initialization.
-                self.log(f"RocketFMU: parameter {name} is fixed; it can be set only before initialization "
-                         f"(value {v!r} ignored, {getattr(self._params, name)!r} stays)", Fmi2Status.error,
-                         category="logStatusError")
+                report_error(self, f"RocketFMU: parameter {name} is fixed; it can be set only before "
+                                   f"initialization (value {v!r} ignored, {getattr(self._params, name)!r} stays)")
                 return
             setattr(self._params, name, v)
         return setter
@@ -131,6 +131,18 @@ class RocketFMU(Fmi2Slave):
     def get_boolean(self, vrs):
         return read_values(self, Boolean, vrs, bool, super().get_boolean)
 
+    def set_real(self, vrs, values):
+        guarded_set(self, Real, vrs, values, "RocketFMU")
+
+    def set_integer(self, vrs, values):
+        guarded_set(self, Integer, vrs, values, "RocketFMU")
+
+    def set_boolean(self, vrs, values):
+        guarded_set(self, Boolean, vrs, values, "RocketFMU")
+
+    def set_string(self, vrs, values):
+        guarded_set(self, String, vrs, values, "RocketFMU")
+
     def get_integer(self, vrs):
         return read_values(self, Integer, vrs, int, super().get_integer)
 
@@ -144,8 +156,9 @@ class RocketFMU(Fmi2Slave):
         try:
             self._model = RocketModel(self._params, self._presets_dir(), self._start_time)
         except RocketfmuError as exc:
-            self.log(f"RocketFMU: {exc}", Fmi2Status.error, category="logStatusError")
-            raise
+            self._model = None
+            report_error(self, f"RocketFMU: {exc}")
+            return
         self._out = self._model.outputs()
 
     def do_step(self, current_time, step_size):

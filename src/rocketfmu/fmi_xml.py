@@ -116,3 +116,56 @@ def state_to_bytes(state) -> bytes:
 def state_from_bytes(data: bytes):
     import pickle
     return pickle.loads(data)
+
+
+def under_loader() -> bool:
+    """True inside rocketfmu's loader.  It sets ROCKETFMU_LOADER in the process environment, read
+    here from the C library: in a Python host os.environ is a copy taken before the FMU loaded."""
+    import ctypes
+    import os
+
+    if os.environ.get("ROCKETFMU_LOADER"):
+        return True
+    try:
+        libc = ctypes.CDLL(None)
+        libc.getenv.restype = ctypes.c_char_p
+        return bool(libc.getenv(b"ROCKETFMU_LOADER"))
+    except (OSError, AttributeError):
+        return False
+
+
+def report_error(slave, message: str) -> None:
+    """Log an error for the host (category logStatusError).  Under rocketfmu's loader (the FMU's
+    binary, which sets ROCKETFMU_LOADER) that is all: the loader turns the call's status into
+    fmi2Error.  Without it (pythonfmu's own binary) the error is raised, which pythonfmu reports
+    as fmi2Fatal: the only failure it has."""
+    import os
+
+    from pythonfmu.enums import Fmi2Status
+
+    slave.log(message, Fmi2Status.error, category="logStatusError")
+    if not under_loader():
+        from .core.errors import RocketfmuError
+        raise RocketfmuError(message)
+
+
+def guarded_set(slave, kind, vrs, values, prefix: str) -> None:
+    """set_real/integer/boolean/string: every refused value is an error message, never an
+    exception out of the FMU (an output, a wrong type, an unknown reference, a bad value)."""
+    from pythonfmu import Fmi2Causality
+
+    for vr, value in zip(vrs, values):
+        var = slave.vars.get(vr)
+        if var is None:
+            report_error(slave, f"{prefix}: no variable has valueReference {vr}")
+            continue
+        if not isinstance(var, kind):
+            report_error(slave, f"{prefix}: {var.name} (valueReference {vr}) is not a {kind.__name__}")
+            continue
+        if var.causality == Fmi2Causality.output or var.setter is None:
+            report_error(slave, f"{prefix}: {var.name} is an output; it cannot be set")
+            continue
+        try:
+            var.setter(value)
+        except Exception as exc:  # noqa: BLE001 - reported to the host
+            report_error(slave, f"{prefix}: {var.name} = {value!r}: {exc}")

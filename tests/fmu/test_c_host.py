@@ -1,7 +1,7 @@
 """RocketFMU in a C++ host process: the ``ecos`` command-line simulator shipped with ecospy.
 
-A host that is not Python must preload libpython (pythonfmu's binary links against it
-dynamically): without LD_PRELOAD the FMU cannot start, with it the run matches the library.
+pythonfmu's binary needs libpython's symbols, which a C++ host does not have; rocketfmu's loader
+(the FMU's binary) finds and loads libpython itself, so the host needs no LD_PRELOAD (issue 11).
 """
 
 import csv
@@ -43,8 +43,7 @@ def run_ecos(exe, fmu, cwd, preload):
     return r, cwd / "RocketFMU.csv"
 
 
-def test_c_host_with_libpython_preloaded(ecos, rocket_fmu, tmp_path):
-    r, out = run_ecos(ecos, rocket_fmu, tmp_path, preload=True)
+def check_run(r, out):
     assert r.returncode == 0, r.stderr
     rows = list(csv.reader(out.open()))
     head = [c.strip() for c in rows[0]]
@@ -55,6 +54,91 @@ def test_c_host_with_libpython_preloaded(ecos, rocket_fmu, tmp_path):
     assert float(last["instance::landing_time[REAL]"]) == pytest.approx(lib.landing_time_s, abs=2e-6)
 
 
-def test_c_host_without_preload_produces_nothing(ecos, rocket_fmu, tmp_path):
-    r, out = run_ecos(ecos, rocket_fmu, tmp_path, preload=False)
-    assert not out.exists() or len(out.read_text().splitlines()) <= 2  # the documented pitfall
+def test_c_host_without_preload(ecos, rocket_fmu, tmp_path):
+    check_run(*run_ecos(ecos, rocket_fmu, tmp_path, preload=False))
+
+
+def test_c_host_with_libpython_preloaded_still_works(ecos, rocket_fmu, tmp_path):
+    check_run(*run_ecos(ecos, rocket_fmu, tmp_path, preload=True))
+
+
+def moved_python_fmu(rocket_fmu, tmp_path):
+    """The FMU as on a host without the build interpreter: its libpython path leads nowhere."""
+    import zipfile
+
+    fmu = tmp_path / "RocketFMU.fmu"
+    with zipfile.ZipFile(rocket_fmu) as zin, zipfile.ZipFile(fmu, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "resources/rocketfmu_loader.cfg":
+                data = b"libpython=/nowhere/libpython3.11.so.1.0\npythonhome=/nowhere\n"
+            zout.writestr(item, data)
+    return fmu
+
+
+def test_host_python_found_on_the_library_path(ecos, rocket_fmu, tmp_path):
+    """Without the build interpreter the loader takes a Python 3.11+ of the host (here Debian's)."""
+    import ctypes.util
+
+    if not any((ctypes.util.find_library(f"python3.{m}") for m in (11, 12, 13))):
+        pytest.skip("this host has no libpython 3.11+ on its library path")
+    check_run(*run_ecos(ecos, moved_python_fmu(rocket_fmu, tmp_path), tmp_path, preload=False))
+
+
+PROBE_HOST = r"""
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+typedef struct { void (*logger)(void*, const char*, int, const char*, const char*, ...);
+                 void* (*alloc)(size_t, size_t); void (*free)(void*); void* step_finished; void* env; } Callbacks;
+static void logger(void* env, const char* name, int status, const char* category, const char* fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    printf("[%d %s] ", status, category ? category : "(null)");
+    vprintf(fmt, ap);
+    printf("\n");
+    va_end(ap);
+}
+int main(int argc, char** argv)
+{
+    void* lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!lib) { printf("dlopen failed: %s\n", dlerror()); return 1; }
+    void* (*instantiate)(const char*, int, const char*, const char*, const Callbacks*, int, int) =
+        dlsym(lib, "fmi2Instantiate");
+    Callbacks cb = {logger, 0, 0, 0, 0};
+    void* c = instantiate("probe", 1, "", argv[2], &cb, 0, 0);
+    printf("instance %s\n", c ? "made" : "NULL");
+    return 0;
+}
+"""
+
+
+def probe(rocket_fmu, tmp_path, env_extra):
+    """Instantiate the FMU in a minimal C host (ecos itself crashes on a NULL instance)."""
+    import zipfile
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler for the probe host")
+    (tmp_path / "host.c").write_text(PROBE_HOST)
+    subprocess.run([cc, "-o", str(tmp_path / "host"), str(tmp_path / "host.c"), "-ldl"], check=True)
+    unz = tmp_path / "fmu"
+    zipfile.ZipFile(rocket_fmu).extractall(unz)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"} | env_extra
+    r = subprocess.run([str(tmp_path / "host"), str(unz / "binaries/linux64/RocketFMU.so"),
+                        (unz / "resources").as_uri()], env=env, capture_output=True, text=True, timeout=120)
+    return r.stdout + r.stderr
+
+
+def test_no_usable_python_is_a_clear_message(rocket_fmu, tmp_path):
+    """No libpython 3.11+ to be had (ROCKETFMU_LIBPYTHON forces the one path to try): fmi2Instantiate
+    returns NULL after naming what it searched, with a category."""
+    out = probe(rocket_fmu, tmp_path, {"ROCKETFMU_LIBPYTHON": "/nowhere/else/libpython3.11.so.1.0"})
+    assert "[3 logStatusError] rocketfmu loader: no usable Python 3.11+ library" in out, out
+    assert "searched: /nowhere/else/libpython3.11.so.1.0" in out and "instance NULL" in out
+
+
+def test_probe_host_instantiates(rocket_fmu, tmp_path):
+    out = probe(rocket_fmu, tmp_path, {})
+    assert "instance made" in out and "(null)" not in out, out

@@ -223,8 +223,11 @@ if case == "start_time":
     out["apogee_time"] = f.getReal([fmu.vr("apogee_time")])[0]
 elif case == "fixed_after_init":
     fmu.initialize(0.0, {"thrust_scale": 1.0})
-    f.setReal([fmu.vr("thrust_scale")], [2.0])
-    f.setInteger([fmu.vr("method")], [1])
+    for call in (lambda: f.setReal([fmu.vr("thrust_scale")], [2.0]), lambda: f.setInteger([fmu.vr("method")], [1])):
+        try:
+            call()
+        except Exception as exc:  # fmi2Error (the loader); the error message is in the logs
+            out.setdefault("errors", []).append(str(exc))
     out["thrust_scale"] = f.getReal([fmu.vr("thrust_scale")])[0]
     out["method"] = f.getInteger([fmu.vr("method")])[0]
 elif case == "bad_input":
@@ -264,6 +267,7 @@ def test_flight_starts_at_start_time(rocket_fmu):
 def test_fixed_parameters_after_initialization_are_refused(rocket_fmu):
     out = fault(rocket_fmu, "fixed_after_init")
     assert out["thrust_scale"] == 1.0 and out["method"] == 2  # what the model runs with
+    assert len(out["errors"]) == 2 and all("status 3 (error)" in e for e in out["errors"])
     errs = [m for m in out["logs"] if m.startswith("error: logStatusError:")]
     assert any("thrust_scale is fixed" in m for m in errs) and any("method is fixed" in m for m in errs)
 

@@ -1,0 +1,79 @@
+"""Build step of the FMUs' loader (loader.c): compiled with the system C compiler and put into the
+FMU's binary slot, pythonfmu's own binary moved next to it as ``<model>.pythonfmu.so``.
+
+The loader finds libpython itself, so C and C++ hosts load the FMU as it is (no LD_PRELOAD);
+``resources/rocketfmu_loader.cfg`` names the build interpreter's libpython and prefix, which it
+tries first.  Where no C compiler is found the FMU keeps pythonfmu's binary alone (and then needs
+a host that provides libpython), with a warning.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shutil
+import subprocess
+import sysconfig
+import tempfile
+import zipfile
+from pathlib import Path
+
+SOURCE = Path(__file__).with_name("loader.c")
+PLATFORM_DIR = "binaries/linux64"
+
+
+def libpython_path() -> str | None:
+    """The running interpreter's shared libpython, or None (a static build)."""
+    libdir, name = sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME") or \
+        sysconfig.get_config_var("LDLIBRARY")
+    if not libdir or not name:
+        return None
+    p = Path(libdir) / name
+    return str(p) if p.exists() else None
+
+
+def compile_loader(out_dir: Path) -> Path | None:
+    """The loader compiled into out_dir/rocketfmu_loader.so, or None without a C compiler."""
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if cc is None or platform.system() != "Linux" or platform.machine() not in ("x86_64", "AMD64"):
+        return None
+    target = out_dir / "rocketfmu_loader.so"
+    r = subprocess.run([cc, "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-o", str(target),
+                        str(SOURCE), "-ldl"], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"compiling the FMU loader failed:\n{r.stderr}")
+    return target
+
+
+def add_loader(fmu: Path, model_identifier: str, loader_so: Path) -> None:
+    """Rewrite the FMU (atomically): the loader as <id>.so, pythonfmu's binary as <id>.pythonfmu.so,
+    and resources/rocketfmu_loader.cfg."""
+    import sys
+
+    fmu = Path(fmu)
+    lib = libpython_path() or ""
+    cfg = f"libpython={lib}\npythonhome={sys.base_prefix}\nbuilt_with=Python {platform.python_version()}\n"
+    own = f"{PLATFORM_DIR}/{model_identifier}.so"
+    fd, tmp = tempfile.mkstemp(suffix=".fmu", dir=fmu.parent)
+    os.close(fd)
+    try:
+        with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
+            for item in zin.infolist():
+                data = zin.read(item.filename)
+                if item.filename == own:
+                    zout.writestr(f"{PLATFORM_DIR}/{model_identifier}.pythonfmu.so", data)
+                    zout.write(loader_so, own)
+                elif item.filename != "resources/rocketfmu_loader.cfg":
+                    zout.writestr(item, data)
+            zout.writestr("resources/rocketfmu_loader.cfg", cfg)
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, fmu)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _umask() -> int:
+    m = os.umask(0)
+    os.umask(m)
+    return m

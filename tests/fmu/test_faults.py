@@ -1,0 +1,118 @@
+"""Fault injection through the FMU's own binary (rocketfmu's loader in front of pythonfmu), each in
+a fresh process: errors are fmi2Error with a message and a category, never fatal, and the host
+can free the instance and carry on (issue 11)."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+SCRIPT = r"""
+import json, sys
+from ctypes import byref
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from rocketfmu.cosim import _capturing_callbacks
+
+path, case = sys.argv[1], sys.argv[2]
+md = read_model_description(path)
+unzip = extract(path)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+out = {"statuses": []}
+
+def new(logging_on, logs):
+    f = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="i")
+    cb = _capturing_callbacks(logs)
+    f.instantiate(loggingOn=logging_on, callbacks=cb)
+    return f, cb
+
+def call(fn, *a):
+    try:
+        fn(*a)
+        return "ok"
+    except Exception as exc:
+        return str(exc)
+
+if case == "bad_preset_logging_off":
+    logs = []
+    f, cb = new(False, logs)
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.setString([vr["preset"]], ["nope"])
+    out["exit"] = call(f.exitInitializationMode)
+    out["step"] = call(f.doStep, 0.0, 0.05)
+    f.freeInstance()
+    out["logs"] = logs
+elif case == "hundred_failures_then_a_flight":
+    for k in range(100):
+        logs = []
+        f, cb = new(False, logs)
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
+        f.setInteger([vr["frame"]], [7])
+        s = call(f.exitInitializationMode)
+        assert "Error" in s or "3" in s, s
+        call(f.doStep, 0.0, 0.05)
+        f.freeInstance()
+    logs = []
+    f, cb = new(False, logs)
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    t = 0.0
+    while t < 70.0:
+        f.doStep(t, 0.05)
+        t += 0.05
+    out["apogee"] = f.getReal([vr["apogee"]])[0]
+    out["landed"] = f.getBoolean([vr["landed"]])[0]
+    f.terminate()
+    f.freeInstance()
+elif case == "set_output_and_fixed":
+    logs = []
+    f, cb = new(True, logs)
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    out["set_output"] = call(f.setReal, [vr["altitude"]], [5.0])
+    out["set_fixed"] = call(f.setReal, [vr["thrust_scale"]], [2.0])
+    out["step"] = call(f.doStep, 0.0, 0.05)
+    out["logs"] = logs
+    f.freeInstance()
+print(json.dumps(out))
+"""
+
+
+def run(fmu, case):
+    r = subprocess.run([sys.executable, "-c", SCRIPT, str(fmu), case], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def test_bad_parameter_is_an_error_with_a_message_even_with_logging_off(rocket_fmu):
+    out = run(rocket_fmu, "bad_preset_logging_off")
+    assert "status 3 (error)" in out["exit"], out["exit"]
+    assert "fatal" not in out["exit"]
+    assert "status 3 (error)" in out["step"]  # refused, no segfault
+    errors = [m for m in out["logs"] if m.startswith("error: logStatusError:")]
+    assert any("preset = 'nope' is unknown" in m for m in errors), out["logs"]
+    assert all(not m.startswith(("ok:", "fatal:")) for m in out["logs"])  # logging off: errors only
+
+
+@pytest.mark.slow
+def test_hundred_failed_instances_then_a_good_flight(rocket_fmu):
+    from rocketfmu import build_model, load_preset
+    from rocketfmu.simulate import Settings, simulate
+
+    out = run(rocket_fmu, "hundred_failures_then_a_flight")
+    lib = simulate(build_model(load_preset("enterprise")), Settings(method="rk4", dt_s=0.01)).summary
+    assert out["landed"] and out["apogee"] == pytest.approx(lib.apogee_m, rel=1e-9)
+
+
+def test_setting_an_output_or_a_fixed_parameter_is_an_error(rocket_fmu):
+    out = run(rocket_fmu, "set_output_and_fixed")
+    assert "status 3 (error)" in out["set_output"] and "status 3 (error)" in out["set_fixed"], out
+    assert out["step"] == "ok"  # the instance goes on
+    text = " ".join(out["logs"])
+    assert "altitude is an output" in text and "thrust_scale is fixed" in text
