@@ -6,6 +6,8 @@
   launch to landing): <= 1.5x the in-process library run of the same flight, side by side.
 - the coupled ndrt-2020 flight to landing at a 0.01 s comm step: <= 3x the same coupled flight
   run in-process.
+- rocketfmu's loader (the FMU's binary, forwarding to pythonfmu's): at most 0.5 us added per FMI
+  call, against pythonfmu's binary loaded directly, the same calls side by side.
 """
 
 from __future__ import annotations
@@ -61,6 +63,49 @@ def run(quick: bool = False):
                      unit="us", target="<= 15 us",
                      note=f"fmpy loop {times['fmu'] / steps * 1e6:.1f} us/step, model alone "
                           f"{times['model'] / steps * 1e6:.1f} us/step", **{"pass": per_step_us <= 15}))
+
+    # 1b. the loader's cost per call: the same getReal calls through the loader and directly into
+    #     pythonfmu's binary (a copy of the unpacked FMU with that binary in the slot).
+    import shutil
+
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    from rocketfmu.cosim import _capturing_callbacks
+
+    direct_dir = Path(extract(str(rocket_fmu)))
+    lib = direct_dir / "binaries/linux64"
+    shutil.copy(lib / "RocketFMU.pythonfmu.so", lib / "RocketFMU.so")
+    md_fmu = FmuInstance(rocket_fmu, "loader")
+    md_fmu.initialize(0.0, {})
+    logs: list = []
+    direct = FMU2Slave(guid=md_fmu.md.guid, unzipDirectory=str(direct_dir), modelIdentifier="RocketFMU",
+                       instanceName="direct")
+    cb = _capturing_callbacks(logs)
+    direct.instantiate(callbacks=cb)
+    direct.setupExperiment(startTime=0.0)
+    direct.enterInitializationMode()
+    direct.exitInitializationMode()
+    one = [md_fmu.vr("altitude")]
+    calls = 20000
+
+    def via_loader():
+        g = md_fmu.fmu.getReal
+        for _ in range(calls):
+            g(one)
+
+    def via_pythonfmu():
+        g = direct.getReal
+        for _ in range(calls):
+            g(one)
+
+    times = interleaved({"loader": via_loader, "direct": via_pythonfmu}, 5 if quick else 11)
+    added_us = (times["loader"] - times["direct"]) / calls * 1e6
+    rows.append(dict(name="loader overhead per FMI call (getReal, loader vs pythonfmu's binary directly)",
+                     value=added_us, unit="us", target="<= 0.5 us",
+                     note=f"{times['loader'] / calls * 1e6:.2f} vs {times['direct'] / calls * 1e6:.2f} us per call",
+                     **{"pass": added_us <= 0.5}))
+    md_fmu.close()
 
     # 2. simulate_fmu vs the library
     from fmpy import simulate_fmu

@@ -58,10 +58,102 @@ def build(out: Path) -> list[Path]:
     return built
 
 
+def model_name(text: str) -> str:
+    """An FMI model identifier from a name: letters, digits and '_', starting with a letter."""
+    import re
+
+    parts = re.split(r"[^A-Za-z0-9]+", text)
+    name = "".join(p[:1].upper() + p[1:] for p in parts if p)
+    if not name or not name[0].isalpha():
+        name = "Rocket" + name
+    return name
+
+
+def pack_rocket(toml: Path, dest: Path) -> Path:
+    """The rocket file and the files it names, copied into dest/rocket/ with paths made local."""
+    import tomlkit
+
+    from rocketfmu.rocket import load_rocket
+
+    cfg = load_rocket(toml)  # every problem of the file, before anything is built
+    folder = dest / "rocket"
+    folder.mkdir(parents=True)
+    doc = tomlkit.parse(Path(toml).read_text(encoding="utf-8-sig"))
+    for st, sc in zip(doc.get("stage", []), cfg.stages):
+        if sc.motor_file is not None:
+            shutil.copy(sc.motor_file, folder / Path(sc.motor_file).name)
+            st["motor_file"] = Path(sc.motor_file).name
+    drag = doc.get("drag")
+    for table, dc in ((drag, cfg.drag), (drag.get("power_off") if drag else None, cfg.drag),
+                      (drag.get("power_on") if drag else None, cfg.drag_power_on)):
+        if table is not None and dc is not None and "file" in table and dc.file is not None:
+            shutil.copy(dc.file, folder / Path(dc.file).name)
+            table["file"] = Path(dc.file).name
+    target = folder / Path(toml).name
+    target.write_text(tomlkit.dumps(doc), encoding="utf-8")
+    return target
+
+
+def build_rocket_fmu(toml: Path, name: str | None, out: Path) -> Path:
+    """An FMU of one rocket: RocketFMU's entry script under the model's name, the rocket packed in
+    its resources (the default of rocket_file), a default experiment past the predicted landing."""
+    import math
+    import re
+
+    from pythonfmu import FmuBuilder
+
+    from rocketfmu.fmu.loader import add_loader, compile_loader
+    from rocketfmu.recovery import RecoverySettings
+    from rocketfmu.rocket import build_model, load_rocket
+    from rocketfmu.simulate import Settings, simulate
+
+    cfg = load_rocket(toml)
+    ident = model_name(name or cfg.name)
+    rec = RecoverySettings(**cfg.recovery.__dict__) if cfg.recovery is not None else None
+    flight = simulate(build_model(cfg), Settings(frame="pp", method="rk4", dt_s=0.01), recovery=rec)
+    land = flight.summary.landing_time_s or flight.t[-1]
+    stop = float(math.ceil(land * 1.1 + 5.0))
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="rocketfmu_fmu_") as tmp:
+        tmp = Path(tmp)
+        pkg = package_copy(tmp)
+        packed = pack_rocket(toml, tmp)
+        text = ENTRY_SCRIPTS["RocketFMU"].read_text()
+        text = text.replace("class RocketFMU(Fmi2Slave):", f"class {ident}(Fmi2Slave):")
+        text = re.sub(r'PACKED_ROCKET = ""', f'PACKED_ROCKET = "rocket/{packed.name}"', text, count=1)
+        text = re.sub(r"STOP_TIME = 120\.0", f"STOP_TIME = {stop!r}", text, count=1)
+        text = text.replace('description = "2-DOF multistage rocket flight', f'description = "{cfg.name}: 2-DOF '
+                            'multistage rocket flight')
+        script = tmp / f"rocketfmu_{ident.lower()}.py"
+        script.write_text(text)
+        loader = compile_loader(tmp)
+        staging = Path(tempfile.mkdtemp(prefix=".fmu-build-", dir=out))
+        try:
+            made = FmuBuilder.build_FMU(script, dest=staging, project_files=[pkg, packed.parent],
+                                        canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+            if loader is not None:
+                add_loader(Path(made), ident, loader)
+            target = out / f"{ident}.fmu"
+            Path(made).replace(target)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
+    return target
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("out/fmu"), help="output folder (default out/fmu)")
+    ap.add_argument("--rocket", type=Path, help="build an FMU of this rocket file instead")
+    ap.add_argument("--name", help="model name of that FMU (default from the rocket's name)")
     args = ap.parse_args(argv)
+    if args.rocket is not None:
+        from rocketfmu.core.errors import RocketfmuError
+        try:
+            print(build_rocket_fmu(args.rocket, args.name, args.out))
+        except RocketfmuError as exc:
+            print(f"rocketfmu: error: {exc}", file=sys.stderr)
+            return 2
+        return 0
     for path in build(args.out):
         print(path)
     return 0

@@ -16,7 +16,8 @@ PARAMETERS = [
     # (name, type, unit, description)
     ("preset", String, None, "Shipped rocket: enterprise, irec, intro, model, mostly-harmless, jot-at, ndrt-2020, "
                              "bella-lui-2020"),
-    ("rocket_file", String, None, "Path to a rocket TOML file; overrides preset when not empty"),
+    ("rocket_file", String, None, "Path to a rocket TOML file (absolute, or relative to the FMU's resources: "
+                                  "the packed rocket of an FMU built with --rocket); overrides preset when not empty"),
     ("frame", Integer, None, "Frame: 1 = xy, 2 = pp (velocity-aligned)"),
     ("method", Integer, None, "Method: 1 = euler, 2 = rk4, 3 = rk45"),
     ("dt", Real, "s", "Internal step: fixed step of euler/rk4, largest step of rk45"),
@@ -58,6 +59,10 @@ OUTPUTS = [
 
 
 class RocketFMU(Fmi2Slave):
+    #: An FMU of one rocket ('rocketfmu fmu build --rocket'): its TOML in the resources, the default
+    #: of rocket_file; and the default experiment's stop time (s).  Set in the generated script.
+    PACKED_ROCKET = ""
+    STOP_TIME = 120.0
     author = "rocketfmu"
     description = "2-DOF multistage rocket flight (thesis model): thrust, drag, mass, position, velocity"
     license = "MIT"
@@ -66,7 +71,7 @@ class RocketFMU(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._start_time = 0.0
-        self._params = RocketParameters()
+        self._params = RocketParameters(rocket_file=self.PACKED_ROCKET)
         self._out = RocketOutputs()
         self._model = None
         self.wind_speed = 0.0
@@ -150,11 +155,20 @@ class RocketFMU(Fmi2Slave):
         units = {n: u for n, _, u, _ in PARAMETERS + OUTPUTS if u} | {n: u for n, u, _ in INPUTS}
         # No output depends directly on an input: outputs are computed from the state and the
         # inputs in force at the last doStep (so coupling loops through RocketFMU are not algebraic).
-        return finish(super().to_xml(model_options or {}), units, stop_time=120.0, step_size=0.05, dependencies={})
+        return finish(super().to_xml(model_options or {}), units, stop_time=self.STOP_TIME, step_size=0.05,
+                      dependencies={})
 
     def exit_initialization_mode(self):
+        import dataclasses
+        import os
+
+        params = self._params
+        if params.rocket_file and not os.path.isabs(params.rocket_file) and self.resources:
+            packed = os.path.join(self.resources, params.rocket_file)
+            if os.path.isfile(packed):  # a file inside the FMU: wherever it was unpacked
+                params = dataclasses.replace(params, rocket_file=packed)
         try:
-            self._model = RocketModel(self._params, self._presets_dir(), self._start_time)
+            self._model = RocketModel(params, self._presets_dir(), self._start_time)
         except RocketfmuError as exc:
             self._model = None
             report_error(self, f"RocketFMU: {exc}")
@@ -177,10 +191,21 @@ class RocketFMU(Fmi2Slave):
         return True
 
     def _get_fmu_state(self):
-        return {"model": self._model.get_state() if self._model else None, "out": self._outputs(),
-                "inputs": (self.wind_speed, self.chute_cd_area)}
+        import dataclasses
+        return {"model": self._model.get_state() if self._model else None,
+                "out": self._outputs() if self._model else None,
+                "inputs": (self.wind_speed, self.chute_cd_area), "params": dataclasses.asdict(self._params),
+                "start_time": self._start_time}
 
     def _set_fmu_state(self, state):
+        import dataclasses
+        mine = dataclasses.asdict(self._params)
+        theirs = state.get("params")
+        if theirs is not None and theirs != mine:
+            diff = ", ".join(f"{k} {theirs[k]!r} (here {mine.get(k)!r})" for k in theirs if theirs[k] != mine.get(k))
+            report_error(self, f"RocketFMU: this FMU state was saved by an instance with other parameters: {diff}; "
+                               "it is not restored")
+            return
         if self._model is not None and state["model"] is not None:
             self._model.set_state(state["model"])
         self._out = state["out"]

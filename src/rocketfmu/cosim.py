@@ -55,6 +55,20 @@ def build_fmus(out_dir: str | Path = DEFAULT_FMU_DIR) -> tuple[Path, Path]:
     return out_dir / "RocketFMU.fmu", out_dir / "Recovery.fmu"
 
 
+def build_rocket_fmu(rocket: str | Path, out_dir: str | Path, name: str | None = None) -> Path:
+    """Build the FMU of one rocket file into out_dir (fmu_build/build.py --rocket), in a fresh
+    interpreter as build_fmus; returns its path."""
+    args = [sys.executable, str(fmu_build_dir() / "build.py"), "--out", str(out_dir), "--rocket", str(rocket)]
+    if name:
+        args += ["--name", name]
+    r = subprocess.run(args, capture_output=True, text=True)
+    if r.returncode != 0:
+        last = (r.stderr.strip().splitlines() or ["unknown error"])[-1]
+        from .core.errors import ConfigError
+        raise ConfigError(last.removeprefix("rocketfmu: error: "))
+    return Path(r.stdout.strip().splitlines()[-1])
+
+
 def ensure_fmus(fmu_dir: str | Path = DEFAULT_FMU_DIR, rebuild: bool = False) -> tuple[Path, Path]:
     fmu_dir = Path(fmu_dir)
     rocket, recovery = fmu_dir / "RocketFMU.fmu", fmu_dir / "Recovery.fmu"

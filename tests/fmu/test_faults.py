@@ -116,3 +116,31 @@ def test_setting_an_output_or_a_fixed_parameter_is_an_error(rocket_fmu):
     assert out["step"] == "ok"  # the instance goes on
     text = " ".join(out["logs"])
     assert "altitude is an output" in text and "thrust_scale is fixed" in text
+
+
+STATE = r"""
+import json, sys
+from rocketfmu.cosim import FmuInstance
+a = FmuInstance(sys.argv[1], "a")
+b = FmuInstance(sys.argv[1], "b")
+a.initialize(0.0, {"launch_angle": 70.0})
+b.initialize(0.0, {"launch_angle": 80.0})
+for t in range(20):
+    a.fmu.doStep(t * 0.05, 0.05)
+blob = a.fmu.serializeFMUstate(a.fmu.getFMUstate())
+state = b.fmu.deSerializeFMUstate(blob)
+try:
+    b.fmu.setFMUstate(state)
+    status = "ok"
+except Exception as exc:
+    status = str(exc)
+print(json.dumps({"status": status, "altitude_b": b.fmu.getReal([b.vr("altitude")])[0], "logs": b.logs}))
+"""
+
+
+def test_state_of_an_instance_with_other_parameters_is_refused(rocket_fmu):
+    r = subprocess.run([sys.executable, "-c", STATE, str(rocket_fmu)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert "status 3 (error)" in out["status"] and out["altitude_b"] == 0.0
+    assert any("other parameters: launch_angle 70.0 (here 80.0)" in m for m in out["logs"])
