@@ -77,11 +77,13 @@ def finish(root: Element, units: dict[str, str], stop_time: float | None = None,
             deps = (dependencies or {}).get(names.get(int(unknown.get("index"))), [])
             unknown.set("dependencies", " ".join(str(index[d]) for d in deps))
         if structure.find("InitialUnknowns") is None:
-            # FMI 2.0: outputs with initial="calculated" are initial unknowns; no dependencies
-            # attribute = they may depend on every parameter.
+            # FMI 2.0: outputs with initial="calculated" are initial unknowns.  Their values at the
+            # start follow from the parameters, not from the inputs (so no loop at initialization).
+            params = " ".join(str(i) for i, v in enumerate(root.iter("ScalarVariable"), start=1)
+                              if v.get("causality") == "parameter")
             initial = SubElement(structure, "InitialUnknowns")
             for unknown in outputs.findall("Unknown"):
-                SubElement(initial, "Unknown", index=unknown.get("index"))
+                SubElement(initial, "Unknown", index=unknown.get("index"), dependencies=params)
     if stop_time is not None and root.find("DefaultExperiment") is None:
         attrs = {"startTime": "0.0", "stopTime": repr(float(stop_time))}
         if step_size is not None:
