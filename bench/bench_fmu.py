@@ -19,7 +19,7 @@ from timing import interleaved
 
 from rocketfmu import build_model, load_preset
 from rocketfmu.core.stepper import FlightStepper
-from rocketfmu.cosim import FmuInstance, build_fmus, recovery_from_config, run_coupled
+from rocketfmu.fmu.master import FmuInstance, build_fmus, recovery_from_config, run_coupled
 from rocketfmu.simulate import Settings, simulate
 
 
@@ -71,7 +71,7 @@ def run(quick: bool = False):
     from fmpy import extract
     from fmpy.fmi2 import FMU2Slave
 
-    from rocketfmu.cosim import _capturing_callbacks
+    from rocketfmu.fmu.master import _capturing_callbacks
 
     direct_dir = Path(extract(str(rocket_fmu)))
     lib = direct_dir / "binaries/linux64"

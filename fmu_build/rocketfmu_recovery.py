@@ -1,4 +1,4 @@
-"""Recovery FMU entry script (pythonfmu): an adapter over rocketfmu.fmi.RecoveryModel.
+"""Recovery FMU entry script (pythonfmu): an adapter over rocketfmu.fmu.slaves.RecoveryModel.
 
 Drogue after apogee (detected from the inputs), main below an altitude; it knows nothing of
 the rocket's internals.
@@ -8,8 +8,8 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variab
 from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
-from rocketfmu.fmi import RecoveryModel
-from rocketfmu.fmi_xml import (finish, guarded_set, read_values, report_error, state_from_bytes,
+from rocketfmu.fmu.slaves import RecoveryModel
+from rocketfmu.fmu.description import (finish, guarded_set, read_values, report_error, state_from_bytes,
                                state_to_bytes)
 from rocketfmu.recovery import RecoverySettings
 

@@ -1,4 +1,4 @@
-"""RocketFMU entry script (pythonfmu): an adapter over rocketfmu.fmi.RocketModel.
+"""RocketFMU entry script (pythonfmu): an adapter over rocketfmu.fmu.slaves.RocketModel.
 
 It registers the FMI variables and hands every call to the package; no physics here.
 The module name is unique (rocketfmu_rocket) so it can share a process with Recovery.
@@ -8,8 +8,8 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variab
 from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
-from rocketfmu.fmi import RocketModel, RocketOutputs, RocketParameters
-from rocketfmu.fmi_xml import (finish, guarded_set, read_values, report_error, state_from_bytes,
+from rocketfmu.fmu.slaves import RocketModel, RocketOutputs, RocketParameters
+from rocketfmu.fmu.description import (finish, guarded_set, read_values, report_error, state_from_bytes,
                                state_to_bytes)
 
 PARAMETERS = [
@@ -89,7 +89,7 @@ class RocketFMU(Fmi2Slave):
                                         initial=Fmi2Initial.exact, description=desc, getter=self._out_getter(name)))
 
     def _presets_dir(self):
-        # This FMU's own copy of the presets (see rocketfmu.fmi.build_rocket).
+        # This FMU's own copy of the presets (see rocketfmu.fmu.slaves.build_rocket).
         import os
         return os.path.join(self.resources, "rocketfmu", "presets") if self.resources else None
 

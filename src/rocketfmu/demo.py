@@ -49,7 +49,7 @@ def main(argv=None) -> int:
 
 def _fmu_demo(out: Path) -> list[Path]:
     """Build the FMUs and fly ndrt-2020 with its parachutes, RocketFMU + Recovery in fmpy."""
-    from .cosim import build_fmus, recovery_from_config, run_coupled
+    from .fmu.master import build_fmus, recovery_from_config, run_coupled
 
     rocket_fmu, recovery_fmu = build_fmus(out / "fmu")
     cfg = load_preset("ndrt-2020")

@@ -204,14 +204,14 @@ def _fmu_pair(spec: StudySpec):
     """This worker's FMU instances, loaded once and reset between runs."""
     key = ("fmu", spec.fmu_dir)
     if key not in _CACHE:
-        from .cosim import FmuInstance, ensure_fmus
+        from .fmu.master import FmuInstance, ensure_fmus
         rocket, recovery = ensure_fmus(spec.fmu_dir)
         _CACHE[key] = (FmuInstance(rocket, f"rocket-{os.getpid()}"), FmuInstance(recovery, f"recovery-{os.getpid()}"))
     return _CACHE[key]
 
 
 def _run_fmu(spec: StudySpec, case: dict) -> dict:
-    from .cosim import FmuError
+    from .fmu.master import FmuError
     from .recovery import RecoverySettings
     from .rocket import preset_path
     from .simulate import settings_for
@@ -298,7 +298,7 @@ def run_study(spec: StudySpec, cases: list[dict], out: str | Path | None = None,
     if workers < 1:
         raise ConfigError(f"workers {workers!r} must be >= 1")
     if spec.fmu:
-        from .cosim import ensure_fmus
+        from .fmu.master import ensure_fmus
         ensure_fmus(spec.fmu_dir)  # build once, before the workers start
     # Chunks of cases per task: few enough round trips for sub-millisecond flights, enough chunks
     # (4 per worker) to balance the load and to write results as they come.

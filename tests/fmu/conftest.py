@@ -1,8 +1,8 @@
-"""The FMUs are built once per test session, in a fresh interpreter (rocketfmu.cosim.build_fmus)."""
+"""The FMUs are built once per test session, in a fresh interpreter (rocketfmu.fmu.master.build_fmus)."""
 
 import pytest
 
-from rocketfmu.cosim import build_fmus
+from rocketfmu.fmu.master import build_fmus
 
 
 @pytest.fixture(scope="session")

@@ -9,7 +9,7 @@ import pytest
 
 from rocketfmu import build_model, load_preset
 from rocketfmu.core.atmosphere import standard_atmosphere
-from rocketfmu.cosim import recovery_from_config, run_coupled
+from rocketfmu.fmu.master import recovery_from_config, run_coupled
 from rocketfmu.recovery import RecoverySettings
 from rocketfmu.simulate import Settings, simulate
 

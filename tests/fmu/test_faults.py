@@ -13,7 +13,7 @@ import json, sys
 from ctypes import byref
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
-from rocketfmu.cosim import _capturing_callbacks
+from rocketfmu.fmu.master import _capturing_callbacks
 
 path, case = sys.argv[1], sys.argv[2]
 md = read_model_description(path)
@@ -120,7 +120,7 @@ def test_setting_an_output_or_a_fixed_parameter_is_an_error(rocket_fmu):
 
 STATE = r"""
 import json, sys
-from rocketfmu.cosim import FmuInstance
+from rocketfmu.fmu.master import FmuInstance
 a = FmuInstance(sys.argv[1], "a")
 b = FmuInstance(sys.argv[1], "b")
 a.initialize(0.0, {"launch_angle": 70.0})

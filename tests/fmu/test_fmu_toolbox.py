@@ -39,7 +39,7 @@ print(json.dumps({"landing_time": float(r["landing_time"][-1]), "apogee": float(
 MASTER = """
 import json, sys
 from rocketfmu import load_preset
-from rocketfmu.cosim import recovery_from_config, run_coupled
+from rocketfmu.fmu.master import recovery_from_config, run_coupled
 s = run_coupled(sys.argv[1], sys.argv[2], {"preset": "ndrt-2020"}, recovery_from_config(load_preset("ndrt-2020")),
                 step_s=0.01).summary
 print(json.dumps({"landing_time": s.landing_time_s, "apogee": s.apogee_m}))

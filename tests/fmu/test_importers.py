@@ -12,12 +12,12 @@ import sys
 import pytest
 
 from rocketfmu import load_preset
-from rocketfmu.cosim import recovery_from_config, run_coupled
+from rocketfmu.fmu.master import recovery_from_config, run_coupled
 
 RUN = """
 import json, sys
-from rocketfmu import importers
-from rocketfmu.cosim import recovery_from_config
+from rocketfmu.fmu import importers
+from rocketfmu.fmu.master import recovery_from_config
 from rocketfmu import load_preset
 rec = recovery_from_config(load_preset("ndrt-2020"))
 fn = {"libcosim": importers.run_libcosim, "ecos": importers.run_ecos}[sys.argv[1]]

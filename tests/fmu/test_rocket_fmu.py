@@ -11,7 +11,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from rocketfmu import build_model, load_preset
-from rocketfmu.cosim import FmuInstance
+from rocketfmu.fmu.master import FmuInstance
 from rocketfmu.rocket import preset_path
 from rocketfmu.simulate import Settings, simulate
 
@@ -101,7 +101,7 @@ def test_every_parameter_has_an_effect(rocket_fmu, tmp_path):
 
 BAD_INIT = """
 import json, sys
-from rocketfmu.cosim import FmuError, FmuInstance
+from rocketfmu.fmu.master import FmuError, FmuInstance
 fmu = FmuInstance(sys.argv[1], "bad")
 try:
     fmu.initialize(0.0, json.loads(sys.argv[2]))
@@ -207,7 +207,7 @@ def test_fmu_in_pure_python_mode(rocket_fmu):
 
 FAULTS = r"""
 import json, sys
-from rocketfmu.cosim import FmuInstance
+from rocketfmu.fmu.master import FmuInstance
 path, case = sys.argv[1], sys.argv[2]
 out = {}
 fmu = FmuInstance(path, "f")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..cosim import DEFAULT_FMU_DIR, ensure_fmus, recovery_from_config, run_coupled
+from ..fmu.master import DEFAULT_FMU_DIR, ensure_fmus, recovery_from_config, run_coupled
 from ..rocket import preset_path
 from .options import add_rocket_options, load_config
 

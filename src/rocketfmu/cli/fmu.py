@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..cosim import DEFAULT_FMU_DIR, build_fmus
+from ..fmu.master import DEFAULT_FMU_DIR, build_fmus
 
 
 def add_parser(sub) -> None:
@@ -22,7 +22,7 @@ def add_parser(sub) -> None:
 
 def run_build(args) -> int:
     if args.rocket is not None:
-        from ..cosim import build_rocket_fmu
+        from ..fmu.master import build_rocket_fmu
         print(build_rocket_fmu(args.rocket, args.out, args.name))
         return 0
     if args.name:

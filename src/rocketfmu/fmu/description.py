@@ -147,7 +147,7 @@ def report_error(slave, message: str) -> None:
 
     slave.log(message, Fmi2Status.error, category="logStatusError")
     if not under_loader():
-        from .core.errors import RocketfmuError
+        from ..core.errors import RocketfmuError
         raise RocketfmuError(message)
 
 

@@ -12,10 +12,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NamedTuple
 
-from .core.errors import ConfigError, RocketfmuError
-from .core.stepper import FlightStepper, Inputs, Phase
-from .recovery import RecoverySettings, RecoveryState, deployed_cd_area, update
-from .rocket import DragConfig, build_model, load_preset, load_rocket, preset_names
+from ..core.errors import ConfigError, RocketfmuError
+from ..core.stepper import FlightStepper, Inputs, Phase
+from ..recovery import RecoverySettings, RecoveryState, deployed_cd_area, update
+from ..rocket import DragConfig, build_model, load_preset, load_rocket, preset_names
 
 FRAME_CODES = {1: "xy", 2: "pp"}
 METHOD_CODES = {1: "euler", 2: "rk4", 3: "rk45"}

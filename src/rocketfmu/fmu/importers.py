@@ -1,6 +1,6 @@
 """The coupled flight in two other real FMI importers: libcosim (libcosimpy) and ecos (ecospy).
 
-The same two FMUs and the same wiring as the fmpy master (rocketfmu.cosim): rocket altitude
+The same two FMUs and the same wiring as the fmpy master (rocketfmu.fmu.master): rocket altitude
 and vy -> recovery altitude and vertical_velocity; recovery cd_area -> rocket chute_cd_area.
 Both are optional (``pip install rocketfmu[importers]``; ecospy needs Debian's libtbb12).
 
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .cosim import CoupledSummary, FmuError
-from .recovery import RecoverySettings
+from .master import CoupledSummary, FmuError
+from ..recovery import RecoverySettings
 
 NS = 1_000_000_000
 

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .core.errors import ConfigError, RocketfmuError
-from .recovery import RecoverySettings
-from .rocket import RocketConfig
+from ..core.errors import ConfigError, RocketfmuError
+from ..recovery import RecoverySettings
+from ..rocket import RocketConfig
 
 #: Rocket outputs the master reads every communication step (one getReal call); landing_time
 #: (>= 0 once landed) spares a getBoolean call per step.
@@ -64,7 +64,7 @@ def build_rocket_fmu(rocket: str | Path, out_dir: str | Path, name: str | None =
     r = subprocess.run(args, capture_output=True, text=True)
     if r.returncode != 0:
         last = (r.stderr.strip().splitlines() or ["unknown error"])[-1]
-        from .core.errors import ConfigError
+        from ..core.errors import ConfigError
         raise ConfigError(last.removeprefix("rocketfmu: error: "))
     return Path(r.stdout.strip().splitlines()[-1])
 
