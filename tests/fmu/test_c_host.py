@@ -142,3 +142,18 @@ def test_no_usable_python_is_a_clear_message(rocket_fmu, tmp_path):
 def test_probe_host_instantiates(rocket_fmu, tmp_path):
     out = probe(rocket_fmu, tmp_path, {})
     assert "instance made" in out and "(null)" not in out, out
+
+
+def test_old_python_is_named(rocket_fmu, tmp_path):
+    """A host whose only libpython is 3.10: the loader names what it found and what is needed (the
+    'Failed to instantiate model' of pythonfmu alone said neither).  The 3.10 library is a stand-in
+    exporting Py_GetVersion, as a real one does, before anything else is called."""
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    src = tmp_path / "fake.c"
+    src.write_text('const char* Py_GetVersion(void) { return "3.10.12 (main, Jun 11 2023)"; }\n')
+    lib = tmp_path / "libpython3.10.so.1.0"
+    subprocess.run([cc, "-shared", "-fPIC", "-o", str(lib), str(src)], check=True)
+    out = probe(rocket_fmu, tmp_path, {"ROCKETFMU_LIBPYTHON": str(lib)})
+    assert "(found Python 3.10, too old)" in out and "instance NULL" in out, out

@@ -41,7 +41,7 @@ import json, sys
 from rocketfmu import load_preset
 from rocketfmu.fmu.master import recovery_from_config, run_coupled
 s = run_coupled(sys.argv[1], sys.argv[2], {"preset": "ndrt-2020"}, recovery_from_config(load_preset("ndrt-2020")),
-                step_s=0.01).summary
+                step_s=0.01, scheme=sys.argv[3]).summary
 print(json.dumps({"landing_time": s.landing_time_s, "apogee": s.apogee_m}))
 """
 
@@ -62,16 +62,17 @@ def test_fmutool_check(rocket_fmu, recovery_fmu, which):
     assert "compliant with FMI-2.0" in out and "No semantic error" in out, out
 
 
-def test_container_agrees_with_our_master(rocket_fmu, recovery_fmu, tmp_path):
-    """The toolbox's container in sequential mode (Gauss-Seidel, as our fmpy master) gives the same
-    flight: landing time within 0.05 % (it is the same to 1e-9)."""
+@pytest.mark.parametrize("mode, scheme", [(["-sequential"], "gauss-seidel"), ([], "jacobi")])
+def test_container_agrees_with_our_master(rocket_fmu, recovery_fmu, tmp_path, mode, scheme):
+    """The toolbox's container, sequential (Gauss-Seidel) or parallel (Jacobi, its default), and our
+    fmpy master with the same scheme give the same NDRT flight: landing time within 0.05 %."""
     for f in (rocket_fmu, recovery_fmu):
         shutil.copy(f, tmp_path)
     (tmp_path / "ndrt.csv").write_text(CONTAINER)
     r = subprocess.run([os.path.join(BIN, "fmucontainer"), "-container", "ndrt.csv:0.01", "-fmu-directory",
-                        str(tmp_path), "-sequential"], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+                        str(tmp_path), *mode], cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert (tmp_path / "ndrt.fmu").is_file(), r.stdout + r.stderr
     box = fresh(RUN, tmp_path / "ndrt.fmu")
-    ours = fresh(MASTER, rocket_fmu, recovery_fmu)
+    ours = fresh(MASTER, rocket_fmu, recovery_fmu, scheme)
     assert box["apogee"] == pytest.approx(ours["apogee"], rel=1e-9)
     assert box["landing_time"] == pytest.approx(ours["landing_time"], rel=5e-4)

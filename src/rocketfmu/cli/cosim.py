@@ -27,6 +27,9 @@ def add_parser(sub) -> None:
     p.add_argument("--dt", type=float, default=0.01, metavar="S", help="RocketFMU internal step (default 0.01 s)")
     p.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR,
                    help=f"where the FMUs are (built there if missing; default {DEFAULT_FMU_DIR})")
+    p.add_argument("--scheme", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
+                   help="coupling: gauss-seidel (default: a deployment acts in the step it is decided) or jacobi "
+                        "(both FMUs on each other's last outputs, as parallel masters)")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object")
     p.add_argument("--out", type=Path, metavar="FILE.mcap", help="write the coupled run as MCAP")
     p.set_defaults(func=run)
@@ -48,7 +51,7 @@ def run(args) -> int:
     params = {"rocket_file": source, "frame": {"xy": 1, "pp": 2}[args.frame],
               "method": {"euler": 1, "rk4": 2, "rk45": 3}[args.method], "dt": args.dt}
     result = run_coupled(rocket_fmu, recovery_fmu, params, recovery, step_s=args.step,
-                         wind_speed_m_s=args.wind_speed)
+                         wind_speed_m_s=args.wind_speed, scheme=args.scheme)
     s = result.summary
     if args.out:
         from ..telemetry import write_coupled

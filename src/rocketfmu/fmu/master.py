@@ -216,10 +216,19 @@ def _checked(inst: "FmuInstance", name: str):
 
 def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params: dict,
                 recovery: RecoverySettings, step_s: float = 0.01, wind_speed_m_s: float = 0.0,
-                t_max_s: float = 3600.0) -> CoupledResult:
-    """Step both FMUs with fmpy until the rocket reports ``landed``."""
+                t_max_s: float = 3600.0, scheme: str = "gauss-seidel") -> CoupledResult:
+    """Step both FMUs with fmpy until the rocket reports ``landed``.
+
+    scheme: 'gauss-seidel' (Recovery steps first on the rocket's outputs at t, the rocket then
+    steps with Recovery's new drag area: a deployment acts in the step it is decided) or 'jacobi'
+    (both step on each other's outputs at t, as parallel masters do: a deployment reaches the
+    rocket one communication step later).
+    """
     if not (step_s > 0 and math.isfinite(step_s)):
         raise ConfigError(f"step {step_s!r} s must be a positive number of seconds")
+    if scheme not in ("gauss-seidel", "jacobi"):
+        raise ConfigError(f"scheme {scheme!r} is not one of gauss-seidel, jacobi")
+    jacobi = scheme == "jacobi"
     recovery.validated()
     rocket = FmuInstance(rocket_fmu, "rocket")
     chute = FmuInstance(recovery_fmu, "recovery")
@@ -257,8 +266,11 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
             cur = rows[-1]
             rec_in_val[0], rec_in_val[1] = cur[i_alt], cur[i_vy]
             c_set(c_c, rec_in_vr, 2, rec_in_val)
+            if jacobi:  # the rocket steps with Recovery's output at t, before Recovery steps
+                c_get(c_c, area_vr, 1, area_val)
             c_step(c_c, t, step_s, 1)
-            c_get(c_c, area_vr, 1, area_val)
+            if not jacobi:
+                c_get(c_c, area_vr, 1, area_val)
             area = area_val[0]
             if area != area_set:  # FMI inputs keep their value: set only on change
                 r_set(r_c, chute_in_vr, 1, area_val)
