@@ -31,15 +31,13 @@ def plot_flight(result: SimulationResult, path: str | Path) -> Path:
     (ax_tr, ax_alt), (ax_v, ax_a) = axes
     ax_tr.plot(result.x, result.altitude, lw=1.4)
     ax_tr.set(xlabel="range x (m)", ylabel="altitude AGL (m)", title="trajectory")
-    # The panel spans the data: equal axes only while the range is comparable with the
-    # altitude (a vertical flight would otherwise sit in a wide empty frame).
+    # The panel spans the data (5 % margins), each axis on its own scale: true to scale, a
+    # vertical flight would sit in a wide empty frame and a flat one in a thin strip.
     span_x = float(result.x.max() - result.x.min())
     span_h = float(result.altitude.max() - result.altitude.min())
-    if span_h > 0 and span_x > 0.2 * span_h:
-        ax_tr.set_aspect("equal", adjustable="datalim")
-    else:
-        pad = max(1.0, 0.05 * span_x)
-        ax_tr.set_xlim(float(result.x.min()) - pad, float(result.x.max()) + pad)
+    pad_x, pad_h = max(1.0, 0.05 * span_x), max(1.0, 0.05 * span_h)
+    ax_tr.set_xlim(float(result.x.min()) - pad_x, float(result.x.max()) + pad_x)
+    ax_tr.set_ylim(float(result.altitude.min()) - pad_h, float(result.altitude.max()) + pad_h)
     for ax, y, label in ((ax_alt, result.altitude, "altitude AGL (m)"), (ax_v, result.speed, "speed (m/s)"),
                          (ax_a, result.acceleration, "acceleration (m/s²)")):
         ax.plot(result.t, y, lw=1.2)

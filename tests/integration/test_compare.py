@@ -281,3 +281,13 @@ def test_vertical_flight_plot_spans_its_data(tmp_path):
         plt.Figure.savefig = orig
     lo, hi = seen["xlim"]
     assert hi - lo < 0.1 * r.summary.apogee_m  # not a 1300 m wide frame around a vertical line
+    # enterprise at 85 deg: range 0 to 1070 m, apogee 4680 m: the x-axis spans the range, 5 % margins
+    e = simulate(build_model(load_preset("enterprise")), Settings())
+    plt.Figure.savefig = grab
+    try:
+        plot_flight(e, tmp_path / "e.png")
+    finally:
+        plt.Figure.savefig = orig
+    lo, hi = seen["xlim"]
+    span = float(e.x.max() - e.x.min())
+    assert hi - lo == pytest.approx(1.1 * span, rel=1e-6)
