@@ -343,7 +343,9 @@ def _iter_results(spec, chunks, workers, engine, address):
         return
     import multiprocessing as mp
 
-    ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    # forkserver, not fork: workers forked from a process that has threads (pyarrow's pools after a
+    # log was read, Rerun's) can deadlock; the fork server is a clean, single-threaded parent.
+    ctx = mp.get_context("forkserver" if sys.platform.startswith("linux") else "spawn")
     with ctx.Pool(workers) as pool:
         yield from pool.imap_unordered(_run_chunk, [(spec, c) for c in chunks])
 
