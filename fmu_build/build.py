@@ -20,14 +20,32 @@ HERE = Path(__file__).resolve().parent
 ENTRY_SCRIPTS = {"RocketFMU": HERE / "rocketfmu_rocket.py", "Recovery": HERE / "rocketfmu_recovery.py"}
 
 
+def bundle_name() -> str:
+    """The name the package has inside the FMUs: versioned, so that an FMU never runs a host's
+    rocketfmu (or another version's) nor leaves its copy where the host imports rocketfmu."""
+    import rocketfmu
+
+    return "rocketfmu_fmu_" + rocketfmu.__version__.replace(".", "_").replace("-", "_")
+
+
 def package_copy(dest: Path) -> Path:
-    """A clean copy of the installed rocketfmu package (no caches) to bundle."""
+    """A clean copy of the installed rocketfmu package (no caches) to bundle, under bundle_name()."""
     import rocketfmu
 
     src = Path(rocketfmu.__file__).resolve().parent
-    target = dest / "rocketfmu"
+    target = dest / bundle_name()
     shutil.copytree(src, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.c"))
     return target
+
+
+def entry_script(template: Path, dest: Path, stem: str | None = None, text: str | None = None) -> Path:
+    """An entry script importing the bundled package; its module name carries the version too."""
+    bundle = bundle_name()
+    text = text if text is not None else template.read_text()
+    text = text.replace("from rocketfmu.", f"from {bundle}.").replace('"rocketfmu", "presets"', f'"{bundle}", "presets"')
+    out = dest / f"{stem or template.stem}_{bundle.removeprefix('rocketfmu_fmu_')}.py"
+    out.write_text(text)
+    return out
 
 
 def build(out: Path) -> list[Path]:
@@ -45,7 +63,8 @@ def build(out: Path) -> list[Path]:
                   "libpython preloaded)", file=sys.stderr)
         staging = Path(tempfile.mkdtemp(prefix=".fmu-build-", dir=out))
         try:
-            for name, script in ENTRY_SCRIPTS.items():
+            for name, template in ENTRY_SCRIPTS.items():
+                script = entry_script(template, Path(tmp))
                 made = FmuBuilder.build_FMU(script, dest=staging, project_files=[pkg], canGetAndSetFMUstate=True,
                                             canSerializeFMUstate=True)
                 if loader is not None:
@@ -124,8 +143,7 @@ def build_rocket_fmu(toml: Path, name: str | None, out: Path) -> Path:
         text = re.sub(r"STOP_TIME = 120\.0", f"STOP_TIME = {stop!r}", text, count=1)
         text = text.replace('description = "2-DOF multistage rocket flight', f'description = "{cfg.name}: 2-DOF '
                             'multistage rocket flight')
-        script = tmp / f"rocketfmu_{ident.lower()}.py"
-        script.write_text(text)
+        script = entry_script(ENTRY_SCRIPTS["RocketFMU"], tmp, f"rocketfmu_{ident.lower()}", text)
         loader = compile_loader(tmp)
         staging = Path(tempfile.mkdtemp(prefix=".fmu-build-", dir=out))
         try:

@@ -19,7 +19,7 @@ from .core.model import FRAMES, FlightModel, Stage, deflected_launch_angle_deg
 from .core.tables import DRAG_PROFILES, Table1D, ThrustCurve
 from .motors import Motor, is_number, read_motor
 
-PRESETS_PACKAGE = "rocketfmu.presets"
+PRESETS_PACKAGE = f"{__package__}.presets"  # also inside an FMU, where the package has another name
 MAX_STAGES = 4
 
 

@@ -144,3 +144,27 @@ def test_state_of_an_instance_with_other_parameters_is_refused(rocket_fmu):
     out = json.loads(r.stdout.strip().splitlines()[-1])
     assert "status 3 (error)" in out["status"] and out["altitude_b"] == 0.0
     assert any("other parameters: launch_angle 70.0 (here 80.0)" in m for m in out["logs"])
+
+
+ISOLATION = r"""
+import json, sys
+import rocketfmu  # the host's own rocketfmu, imported first
+from fmpy import simulate_fmu
+r = simulate_fmu(sys.argv[1], stop_time=70.0, output=["apogee"])
+import rocketfmu.telemetry  # the host can still import the rest of its package afterwards
+print(json.dumps({"apogee": float(r["apogee"][-1]), "host": rocketfmu.__file__,
+                  "bundles": sorted(m for m in sys.modules if m.startswith("rocketfmu_fmu_") and "." not in m)}))
+"""
+
+
+def test_fmu_runs_its_own_bundled_package(rocket_fmu):
+    """An FMU never runs the host's rocketfmu (nor another version's), and leaves the host's alone."""
+    import rocketfmu
+
+    r = subprocess.run([sys.executable, "-c", ISOLATION, str(rocket_fmu)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["host"] == rocketfmu.__file__
+    assert out["bundles"] == ["rocketfmu_fmu_" + rocketfmu.__version__.replace(".", "_")]
+    assert out["apogee"] > 4000
