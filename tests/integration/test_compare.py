@@ -259,14 +259,14 @@ def test_comparison_figure_labels_events_and_carries_metrics(flightlogs, tmp_pat
     assert "(rocketfmu)" not in svg and "(predicted) (predicted)" not in svg
 
 
-def test_vertical_flight_plot_spans_its_data(tmp_path):
+def trajectory_xlim(result, path):
+    """The x-limits of plot_flight's trajectory panel (read as the figure is saved)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from rocketfmu.plots import plot_flight
 
-    r = simulate(build_model(load_preset("ndrt-2020")), Settings())
     seen = {}
     orig = plt.Figure.savefig
 
@@ -276,18 +276,18 @@ def test_vertical_flight_plot_spans_its_data(tmp_path):
 
     plt.Figure.savefig = grab
     try:
-        plot_flight(r, tmp_path / "f.png")
+        plot_flight(result, path)
     finally:
         plt.Figure.savefig = orig
-    lo, hi = seen["xlim"]
+    return seen["xlim"]
+
+
+def test_vertical_flight_plot_spans_its_data(tmp_path):
+    r = simulate(build_model(load_preset("ndrt-2020")), Settings())
+    lo, hi = trajectory_xlim(r, tmp_path / "f.png")
     assert hi - lo < 0.1 * r.summary.apogee_m  # not a 1300 m wide frame around a vertical line
     # enterprise at 85 deg: range 0 to 1070 m, apogee 4680 m: the x-axis spans the range, 5 % margins
     e = simulate(build_model(load_preset("enterprise")), Settings())
-    plt.Figure.savefig = grab
-    try:
-        plot_flight(e, tmp_path / "e.png")
-    finally:
-        plt.Figure.savefig = orig
-    lo, hi = seen["xlim"]
+    lo, hi = trajectory_xlim(e, tmp_path / "e.png")
     span = float(e.x.max() - e.x.min())
     assert hi - lo == pytest.approx(1.1 * span, rel=1e-6)
