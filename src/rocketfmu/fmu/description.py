@@ -141,8 +141,6 @@ def report_error(slave, message: str) -> None:
     binary, which sets ROCKETFMU_LOADER) that is all: the loader turns the call's status into
     fmi2Error.  Without it (pythonfmu's own binary) the error is raised, which pythonfmu reports
     as fmi2Fatal: the only failure it has."""
-    import os
-
     from pythonfmu.enums import Fmi2Status
 
     slave.log(message, Fmi2Status.error, category="logStatusError")
