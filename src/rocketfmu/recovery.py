@@ -99,10 +99,13 @@ class RecoveryController:
     After each call, ``deployed`` lists the EventKinds (DROGUE, MAIN) that opened at that state.
     """
 
-    def __init__(self, settings: RecoverySettings, wind_speed_m_s: float = 0.0):
+    def __init__(self, settings: RecoverySettings, wind_speed_m_s: float = 0.0, wind_east_m_s: float = 0.0,
+                 wind_north_m_s: float = 0.0):
         self.settings = settings.validated()
         self.state = RecoveryState()
         self.wind_speed_m_s = wind_speed_m_s
+        self.wind_east_m_s = wind_east_m_s
+        self.wind_north_m_s = wind_north_m_s
         self.deployed: list[EventKind] = []
 
     def next_time(self) -> float | None:
@@ -137,4 +140,5 @@ class RecoveryController:
         if new.main_time_s is not None and self.state.main_time_s is None:
             self.deployed.append(EventKind.MAIN)
         self.state = new
-        return Inputs(self.wind_speed_m_s, deployed_cd_area(self.settings, new))
+        return Inputs(self.wind_speed_m_s, deployed_cd_area(self.settings, new), self.wind_east_m_s,
+                      self.wind_north_m_s)

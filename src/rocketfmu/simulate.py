@@ -84,9 +84,31 @@ class Summary:
     descent_rate_drogue_m_s: float | None = None
     descent_rate_main_m_s: float | None = None
     landing_speed_m_s: float | None = None  # ground-relative speed at impact, m/s
+    #: Where it lands and where apogee is, m from the pad (east, north; cross-range is to the
+    #: right of the launch azimuth).  landing_distance_m above is the downrange component.
+    landing_east_m: float | None = None
+    landing_north_m: float | None = None
+    landing_cross_m: float | None = None
+    apogee_east_m: float | None = None
+    apogee_north_m: float | None = None
+
+    @property
+    def landing_radius_m(self) -> float | None:
+        """Horizontal distance of the landing point from the pad, m."""
+        if self.landing_east_m is None:
+            return None
+        return math.hypot(self.landing_east_m, self.landing_north_m)
+
+    @property
+    def landing_bearing_deg(self) -> float | None:
+        """Bearing of the landing point from the pad, deg clockwise from north (0-360)."""
+        if self.landing_east_m is None:
+            return None
+        return math.degrees(math.atan2(self.landing_east_m, self.landing_north_m)) % 360.0
 
     def as_dict(self) -> dict:
-        return dict(self.__dict__)
+        return {**self.__dict__, "landing_radius_m": self.landing_radius_m,
+                "landing_bearing_deg": self.landing_bearing_deg}
 
 
 #: Time-series fields of a result, with their units (for CSV headers and the MCAP layout).
@@ -94,6 +116,7 @@ SERIES_UNITS = {
     "t": "s", "x": "m", "altitude": "m", "vx": "m/s", "vy": "m/s", "speed": "m/s",
     "flight_angle": "rad", "mass": "kg", "thrust": "N", "cd": "1", "mach": "1",
     "dynamic_pressure": "Pa", "acceleration": "m/s2", "stage": "1", "phase": "1", "specific_force": "m/s2",
+    "cross": "m", "vcross": "m/s", "east": "m", "north": "m",
 }
 
 
@@ -126,6 +149,12 @@ class SimulationResult:
     #: (along the rail on it; against the velocity after apogee, the nose up under a parachute).
     #: Reads g0 at rest on the pad; altimeters that subtract 1 g (AltosUI) read this minus g0.
     specific_force: np.ndarray
+    #: Cross-range position (m, to the right of the launch azimuth) and velocity (m/s), and the
+    #: position east and north of the pad (m).  x and vx are downrange, along the azimuth.
+    cross: np.ndarray
+    vcross: np.ndarray
+    east: np.ndarray
+    north: np.ndarray
     events: tuple[FlightEvent, ...]
     summary: Summary
     model: FlightModel = field(repr=False, compare=False)
@@ -140,12 +169,14 @@ class SimulationResult:
 
 
 def simulate(model: FlightModel, settings: Settings = Settings(), name: str = "", *,
-             recovery=None, wind_speed_m_s: float = 0.0, controller=None) -> SimulationResult:
+             recovery=None, wind_speed_m_s: float = 0.0, controller=None, wind_east_m_s: float = 0.0,
+             wind_north_m_s: float = 0.0) -> SimulationResult:
     """Fly ``model`` from the pad to landing (or until settings.max_time_s).
 
     recovery: RecoverySettings (rocketfmu.recovery) to fly the whole flight with parachutes,
     the same logic as the Recovery FMU, in-process.  wind_speed_m_s: constant horizontal
-    wind along +x, m/s.  controller: optional object called ``controller(outputs, events) ->
+    wind along +x, m/s; wind_east_m_s / wind_north_m_s: a constant wind towards east / north,
+    m/s (all add to the model's atmosphere wind).  controller: optional object called ``controller(outputs, events) ->
     Inputs`` after every step (with an optional ``next_time()`` giving a time a step must end
     on); it replaces recovery and wind.
     """
@@ -153,10 +184,10 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
         raise ConfigError(f"max_time_s {settings.max_time_s!r} must be > 0")
     if controller is None and recovery is not None:
         from .recovery import RecoveryController
-        controller = RecoveryController(recovery, wind_speed_m_s)
+        controller = RecoveryController(recovery, wind_speed_m_s, wind_east_m_s, wind_north_m_s)
     stepper = FlightStepper(model, settings.frame, settings.method, settings.dt_s, settings.rtol, settings.atol)
     state, events = stepper.start()
-    inputs = Inputs(wind_speed_m_s=wind_speed_m_s)
+    inputs = Inputs(wind_speed_m_s=wind_speed_m_s, wind_east_m_s=wind_east_m_s, wind_north_m_s=wind_north_m_s)
     states: list[FlightState] = [state]
     step = stepper.step
     t_max = settings.max_time_s
@@ -191,28 +222,36 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
 def _pack(stepper: FlightStepper, states, inputs_log, events, settings: Settings, name: str) -> SimulationResult:
     n = len(states)
     ys = np.array([s.y for s in states], dtype=float)
-    frs = np.empty((n, 7))
+    frs = np.empty((n, 8))
     for i, s in enumerate(states):
         fr = s.fr
         if fr is None:
             fr = stepper._rates(s, inputs_log[i] if inputs_log is not None else Inputs())[1]
         frs[i] = fr
     if stepper.frame == "xy":
-        vx, vy = ys[:, 0], ys[:, 1]
+        vx, vy, vc = ys[:, 0], ys[:, 1], ys[:, 5]
     else:
-        vx, vy = ys[:, 0] * np.cos(ys[:, 1]), ys[:, 0] * np.sin(ys[:, 1])
-    speed = np.hypot(vx, vy)
-    angle = np.where(speed > 0, np.arctan2(vy, vx), stepper.model.launch_angle_rad)
+        vh = ys[:, 0] * np.cos(ys[:, 1])
+        vx, vy, vc = vh * np.cos(ys[:, 5]), ys[:, 0] * np.sin(ys[:, 1]), vh * np.sin(ys[:, 5])
+    speed = np.sqrt(vx * vx + vy * vy + vc * vc)
+    # In the launch plane the angle may pass 90 deg (atan2(vy, vx)); out of it, above the horizontal.
+    angle = np.where(speed > 0, np.where(vc != 0, np.arctan2(vy, np.hypot(vx, vc)), np.arctan2(vy, vx)),
+                     stepper.model.launch_angle_rad)
+    heading = stepper.model.heading_rad
+    sa, ca = math.sin(heading), math.cos(heading)
+    cross = ys[:, 6].copy()
+    east = ys[:, 2] * sa + cross * ca
+    north = ys[:, 2] * ca - cross * sa
     segs = stepper.model.segments
     stage = np.array([segs[s.segment].stage for s in states], dtype=np.int64)
     thrust = frs[:, 3]
     phase = np.array([stepper.phase(s, th) for s, th in zip(states, thrust)], dtype=np.int64)
-    acc = np.hypot(frs[:, 0], frs[:, 1])
-    specific = _axial_specific_force(stepper.model, ys[:, 3], frs[:, 0], frs[:, 1], vx, vy, states)
+    acc = np.sqrt(frs[:, 0] ** 2 + frs[:, 1] ** 2 + frs[:, 7] ** 2)
+    specific = _axial_specific_force(stepper.model, ys[:, 3], frs[:, 0], frs[:, 1], frs[:, 7], vx, vy, vc, states)
     arrays = dict(t=np.array([s.t for s in states]), x=ys[:, 2].copy(), altitude=ys[:, 3].copy(), vx=vx, vy=vy,
                   speed=speed, flight_angle=angle, mass=ys[:, 4].copy(), thrust=thrust.copy(), cd=frs[:, 4].copy(),
                   mach=frs[:, 5].copy(), dynamic_pressure=frs[:, 6].copy(), acceleration=acc, stage=stage,
-                  phase=phase, specific_force=specific)
+                  phase=phase, specific_force=specific, cross=cross, vcross=vc, east=east, north=north)
     for a in arrays.values():
         a.setflags(write=False)
     events = tuple(events)
@@ -221,21 +260,25 @@ def _pack(stepper: FlightStepper, states, inputs_log, events, settings: Settings
                             **arrays)
 
 
-def _axial_specific_force(model, altitude, ax, ay, vx, vy, states) -> np.ndarray:
+def _axial_specific_force(model, altitude, ax, ay, ac, vx, vy, vc, states) -> np.ndarray:
     """Specific force (a - g) along the rocket's axis, m/s^2 (see SimulationResult.specific_force)."""
     from .core.model import gravity_m_s2
 
     g = np.array([gravity_m_s2(model, float(h)) for h in altitude])
     fx, fy = ax, ay + g  # a - g_vector, with g_vector = (0, -g)
-    speed = np.hypot(vx, vy)
+    speed = np.sqrt(vx * vx + vy * vy + vc * vc)
     c0, s0 = math.cos(model.launch_angle_rad), math.sin(model.launch_angle_rad)
-    ux = np.where(speed > 0, vx / np.where(speed > 0, speed, 1.0), c0)
-    uy = np.where(speed > 0, vy / np.where(speed > 0, speed, 1.0), s0)
+    safe = np.where(speed > 0, speed, 1.0)
+    ux = np.where(speed > 0, vx / safe, c0)
+    uy = np.where(speed > 0, vy / safe, s0)
+    uc = np.where(speed > 0, vc / safe, 0.0)
     on_rail = np.array([s.on_rail for s in states])
     past = np.array([s.past_apogee for s in states])
-    ux = np.where(on_rail, c0, np.where(past, -ux, ux))
-    uy = np.where(on_rail, s0, np.where(past, -uy, uy))
-    return fx * ux + fy * uy
+    sign = np.where(past, -1.0, 1.0)
+    ux = np.where(on_rail, c0, sign * ux)
+    uy = np.where(on_rail, s0, sign * uy)
+    uc = np.where(on_rail, 0.0, sign * uc)
+    return fx * ux + fy * uy + ac * uc
 
 
 def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summary:
@@ -272,6 +315,11 @@ def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summ
         descent_rate_drogue_m_s=rate_drogue,
         descent_rate_main_m_s=rate_main,
         landing_speed_m_s=land.speed_m_s if land else None,
+        landing_east_m=land.east_m if land else None,
+        landing_north_m=land.north_m if land else None,
+        landing_cross_m=land.cross_m if land else None,
+        apogee_east_m=apo.east_m if apo else None,
+        apogee_north_m=apo.north_m if apo else None,
     )
 
 

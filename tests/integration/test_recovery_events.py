@@ -6,7 +6,8 @@ opens within 0.5 m of the rk4 reference altitude, landing time within 0.2 %.
 
 import pytest
 
-from rocketfmu import Settings, build_model, load_preset, simulate
+from rocketfmu import build_model, load_preset
+from rocketfmu.simulate import Settings, simulate
 from rocketfmu.core.stepper import EventKind
 from rocketfmu.recovery import RecoverySettings
 from rocketfmu.simulate import settings_for

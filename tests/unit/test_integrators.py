@@ -5,7 +5,7 @@ from fractions import Fraction
 
 import pytest
 
-from rocketfmu.core.integrators import METHODS
+from rocketfmu.core.integrators import METHODS, N_STATE
 
 
 @pytest.mark.parametrize("name", list(METHODS))
@@ -23,7 +23,7 @@ def _decay(t, y, p):
 
 
 def _integrate(method, h, t_end=1.0):
-    y = (1.0,) * 5
+    y = (1.0,) * N_STATE
     t = 0.0
     n = round(t_end / h)
     for _ in range(n):
@@ -45,7 +45,7 @@ def test_observed_order(name, order):
 
 def test_dp45_error_estimate_is_fourth_order_difference():
     m = METHODS["rk45"]
-    y = (1.0,) * 5
+    y = (1.0,) * N_STATE
     _, k_last, err = m.step(_decay, 0.0, y, 0.1, None, _decay(0.0, y, None))
     assert k_last is not None  # FSAL
     # The embedded estimate is small and nonzero for a smooth problem at h = 0.1.

@@ -5,11 +5,13 @@ The Python functions are the reference; the C file repeats them statement for st
 
 import math
 import random
+from dataclasses import replace
 
 import pytest
 
 from rocketfmu import build_model, load_preset
 from rocketfmu.core import accel
+from rocketfmu.core.atmosphere import AtmosphereTable, standard_atmosphere
 from rocketfmu.core.integrators import METHODS
 from rocketfmu.core.model import DERIVATIVES, DERIVATIVES_AND_FORCES, make_params
 from rocketfmu.core.stepper import FlightStepper
@@ -18,20 +20,33 @@ from rocketfmu.simulate import Settings, _pack
 pytestmark = pytest.mark.skipif(not accel.AVAILABLE, reason="compiled kernel not built on this machine")
 
 
+def _windy_table(rnd):
+    """A synthetic atmosphere table (density falling, wind turning with height) up to 20 km."""
+    n = 401
+    z = [-100.0 + 50.0 * i for i in range(n)]
+    std = [standard_atmosphere(v) for v in z]
+    return AtmosphereTable(-100.0, 50.0, tuple(s[2] * 0.95 for s in std), tuple(s[3] for s in std),
+                           tuple(s[0] for s in std), tuple(s[1] for s in std),
+                           tuple(rnd.uniform(-15, 15) for _ in z), tuple(rnd.uniform(-15, 15) for _ in z), 0.95)
+
+
 def random_cases(n=300, seed=7):
     rnd = random.Random(seed)
     models = [build_model(load_preset(name)) for name in ("enterprise", "ndrt-2020", "bella-lui-2020", "jot-at")]
+    table = _windy_table(rnd)
+    models += [replace(models[1], atmosphere=table, heading_rad=3.16), replace(models[0], atmosphere=table)]
     for _ in range(n):
         m = rnd.choice(models)
         seg = rnd.choice(m.segments)
-        p = make_params(m, seg, rnd.random() < 0.3, rnd.uniform(-10, 10), rnd.choice([0.0, 0.5]))
+        p = make_params(m, seg, rnd.random() < 0.3, rnd.uniform(-10, 10), rnd.choice([0.0, 0.5]),
+                        rnd.choice([0.0, rnd.uniform(-10, 10)]), rnd.choice([0.0, rnd.uniform(-10, 10)]))
         frame = rnd.choice(["xy", "pp"])
         if frame == "xy":
             y = (rnd.uniform(-300, 300), rnd.uniform(-300, 800), rnd.uniform(0, 5000), rnd.uniform(-50, 90000),
-                 rnd.uniform(1, 30))
+                 rnd.uniform(1, 30), rnd.uniform(-30, 30), rnd.uniform(-500, 500))
         else:
             y = (rnd.uniform(-100, 900), rnd.uniform(-1.6, 1.6), rnd.uniform(0, 5000), rnd.uniform(-50, 90000),
-                 rnd.uniform(1, 30))
+                 rnd.uniform(1, 30), rnd.uniform(-3.2, 3.2), rnd.uniform(-500, 500))
         t = seg.t_start_s + rnd.uniform(0, 3)
         yield frame, p, t, y
 

@@ -87,7 +87,7 @@ def test_forces_free_flight_drag_and_gravity():
     m = _model(thrust=100.0)
     p = make_params(m, m.segments[1], on_rail=False)  # burnt out
     vx, vy, h, mass = 30.0, 40.0, 1000.0, 4.0
-    ax, ay, _, thrust, cd, mach, q = forces(10.0, mass, vx, vy, h, p)
+    ax, ay, _, thrust, cd, mach, q, ac = forces(10.0, mass, vx, vy, h, p)
     _, _, rho, a = standard_atmosphere(1000.0)
     v = 50.0
     drag = 0.5 * rho * v * v * 0.5 * math.pi / 4 * 0.1 ** 2   # eq. 2.7

@@ -7,7 +7,8 @@ import warnings
 
 import pytest
 
-from rocketfmu import build_model, load_rocket, simulate
+from rocketfmu import build_model, load_rocket
+from rocketfmu.simulate import simulate
 from rocketfmu.core.errors import ConfigError, DataFileError, DataWarning
 from rocketfmu.core.stepper import EventKind
 from rocketfmu.motors import read_motor

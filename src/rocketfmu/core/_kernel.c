@@ -26,11 +26,17 @@ typedef struct {
 } Tableau;
 static Tableau TAB[4];
 
+/* state components (core/model.py N_STATE): 5 planar, then the cross-range pair */
+#define NS 7
+
 typedef struct {
     PyObject_HEAD
-    int on_rail, nm, nd, const_g, drag_on;
+    int on_rail, nm, nd, const_g, drag_on, na;
     double *mt, *mf, *dm, *dc;
-    double t_ig, thrust_scale, ppi, cd_scale, area, cda, wind, site, c0, s0;
+    double t_ig, thrust_scale, ppi, cd_scale, area, cda, wind, site, c0, s0, windc;
+    /* atmosphere table (FlightModel.plane_atmosphere), na = 0 without one */
+    double az0, ainv, alast, aratio;
+    double *arho, *aa, *awx, *awc;
 } Kernel;
 
 static void atmosphere(double z, double *rho, double *a)
@@ -66,10 +72,11 @@ static Py_ssize_t bisect_right(const double *xs, int n, double x)
     return lo;
 }
 
-/* forces(): out = ax, ay, mdot, thrust, cd, mach, q (core/model.py forces) */
-static void forces(const Kernel *k, double t, double m, double vx, double vy, double h, double *out)
+/* forces(): out = ax, ay, mdot, thrust, cd, mach, q, ac (core/model.py forces) */
+static void forces(const Kernel *k, double t, double m, double vx, double vy, double vc, double h, double *out)
 {
-    double thrust, mdot, f, z, g, r, vax, va, mach, cd, q, kk, rho, a;
+    double thrust, mdot, f, z, g, r, vax, vac, va, mach, cd, q, kk, rho, a, fi = 0.0;
+    Py_ssize_t ai = 0;
     if (k->nm) {
         double tau = t - k->t_ig;
         const double *mt = k->mt, *mf = k->mf;
@@ -94,10 +101,35 @@ static void forces(const Kernel *k, double t, double m, double vx, double vy, do
         r = RE / (RE + z);
         g = G0 * r * r;
     }
-    vax = vx - k->wind;
-    va = sqrt(vax * vax + vy * vy);
+    if (!k->na) {
+        vax = vx - k->wind;
+        vac = vc - k->windc;
+    } else {
+        double sidx = (z - k->az0) * k->ainv;
+        if (sidx >= k->alast) ai = -1;
+        else if (sidx > 0.0) { ai = (Py_ssize_t)sidx; fi = sidx - (double)ai; }
+        else { ai = 0; fi = 0.0; }
+        if (ai >= 0) {
+            double w0 = k->awx[ai];
+            vax = vx - k->wind - (w0 + (k->awx[ai + 1] - w0) * fi);
+            w0 = k->awc[ai];
+            vac = vc - k->windc - (w0 + (k->awc[ai + 1] - w0) * fi);
+        } else {
+            vax = vx - k->wind;
+            vac = vc - k->windc;
+        }
+    }
+    va = sqrt(vax * vax + vy * vy + vac * vac);
     if (k->drag_on) {
-        atmosphere(z, &rho, &a);
+        if (!k->na) atmosphere(z, &rho, &a);
+        else if (ai >= 0) {
+            double r0 = k->arho[ai], a0 = k->aa[ai];
+            rho = r0 + (k->arho[ai + 1] - r0) * fi;
+            a = a0 + (k->aa[ai + 1] - a0) * fi;
+        } else {
+            atmosphere(z, &rho, &a);
+            rho *= k->aratio;
+        }
         mach = va / a;
         if (mach <= k->dm[0]) cd = k->dc[0];
         else if (mach >= k->dm[k->nd - 1]) cd = k->dc[k->nd - 1];
@@ -117,49 +149,55 @@ static void forces(const Kernel *k, double t, double m, double vx, double vy, do
         double c0 = k->c0, s0 = k->s0;
         double a_along = thrust / m - kk * (vax * c0 + vy * s0) - g * s0;
         if (a_along < 0.0 && vx * c0 + vy * s0 <= 0.0) a_along = 0.0;
-        out[0] = a_along * c0; out[1] = a_along * s0;
+        out[0] = a_along * c0; out[1] = a_along * s0; out[7] = 0.0;
         return;
     }
     if (thrust != 0.0) {
         if (va > 0.0) {
             double tm = thrust / (m * va);
-            out[0] = tm * vax - kk * vax; out[1] = tm * vy - kk * vy - g;
+            out[0] = tm * vax - kk * vax; out[1] = tm * vy - kk * vy - g; out[7] = tm * vac - kk * vac;
         } else {
-            out[0] = thrust / m * k->c0; out[1] = thrust / m * k->s0 - g;
+            out[0] = thrust / m * k->c0; out[1] = thrust / m * k->s0 - g; out[7] = 0.0;
         }
         return;
     }
-    out[0] = -kk * vax; out[1] = -kk * vy - g;
+    out[0] = -kk * vax; out[1] = -kk * vy - g; out[7] = -kk * vac;
 }
 
 /* frame 0 = xy, 1 = pp (core/model.py derivatives_xy / derivatives_pp) */
 static void deriv(const Kernel *k, int frame, double t, const double *y, double *dy, double *fr)
 {
     if (frame == 0) {
-        forces(k, t, y[4], y[0], y[1], y[3], fr);
-        dy[0] = fr[0]; dy[1] = fr[1]; dy[2] = y[0]; dy[3] = y[1]; dy[4] = -fr[2];
+        forces(k, t, y[4], y[0], y[1], y[5], y[3], fr);
+        dy[0] = fr[0]; dy[1] = fr[1]; dy[2] = y[0]; dy[3] = y[1]; dy[4] = -fr[2]; dy[5] = fr[7]; dy[6] = y[5];
     } else {
-        double speed = y[0], c = cos(y[1]), s = sin(y[1]);
-        double vx = speed * c, vy = speed * s, ax, ay;
-        forces(k, t, y[4], vx, vy, y[3], fr);
-        ax = fr[0]; ay = fr[1];
-        dy[0] = ax * c + ay * s;
-        dy[1] = (k->on_rail || (-V_HOLD < speed && speed < V_HOLD)) ? 0.0 : (ay * c - ax * s) / speed;
-        dy[2] = vx; dy[3] = vy; dy[4] = -fr[2];
+        double speed = y[0], c = cos(y[1]), s = sin(y[1]), cp = cos(y[5]), sp = sin(y[5]);
+        double vh = speed * c, vx = vh * cp, vc = vh * sp, vy = speed * s, ax, ay, ac, ah;
+        forces(k, t, y[4], vx, vy, vc, y[3], fr);
+        ax = fr[0]; ay = fr[1]; ac = fr[7];
+        ah = ax * cp + ac * sp;
+        dy[0] = ah * c + ay * s;
+        if (k->on_rail) {
+            dy[1] = 0.0; dy[5] = 0.0;
+        } else {
+            dy[1] = (-V_HOLD < speed && speed < V_HOLD) ? 0.0 : (ay * c - ah * s) / speed;
+            dy[5] = (-V_HOLD < vh && vh < V_HOLD) ? 0.0 : (ac * cp - ax * sp) / vh;
+        }
+        dy[2] = vx; dy[3] = vy; dy[4] = -fr[2]; dy[6] = vc;
     }
 }
 
-static int read5(PyObject *seq, double *out)
+static int readns(PyObject *seq, double *out)
 {
-    PyObject *fast = PySequence_Fast(seq, "state must be a sequence of 5 floats");
+    PyObject *fast = PySequence_Fast(seq, "state must be a sequence of 7 floats");
     Py_ssize_t i;
     if (!fast) return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != 5) {
+    if (PySequence_Fast_GET_SIZE(fast) != NS) {
         Py_DECREF(fast);
-        PyErr_SetString(PyExc_ValueError, "state must have 5 components");
+        PyErr_SetString(PyExc_ValueError, "state must have 7 components");
         return -1;
     }
-    for (i = 0; i < 5; i++) {
+    for (i = 0; i < NS; i++) {
         out[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(fast, i));
         if (out[i] == -1.0 && PyErr_Occurred()) { Py_DECREF(fast); return -1; }
     }
@@ -200,10 +238,11 @@ static int read_array(PyObject *seq, double **out, int *n)
 static void Kernel_dealloc(Kernel *self)
 {
     PyMem_Free(self->mt); PyMem_Free(self->mf); PyMem_Free(self->dm); PyMem_Free(self->dc);
+    PyMem_Free(self->arho); PyMem_Free(self->aa); PyMem_Free(self->awx); PyMem_Free(self->awc);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
-/* Kernel(params): params is core.model.Params (17 fields, in its order) */
+/* Kernel(params): params is core.model.Params (20 fields, in its order; the last, inputs, unused) */
 static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
 {
     PyObject *p, *fast;
@@ -211,9 +250,9 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
     if (!PyArg_ParseTuple(args, "O", &p)) return -1;
     fast = PySequence_Fast(p, "params must be a sequence");
     if (!fast) return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != 17) {
+    if (PySequence_Fast_GET_SIZE(fast) != 20) {
         Py_DECREF(fast);
-        PyErr_SetString(PyExc_ValueError, "params must have 17 fields");
+        PyErr_SetString(PyExc_ValueError, "params must have 20 fields");
         return -1;
     }
 #define ITEM(i) PySequence_Fast_GET_ITEM(fast, i)
@@ -230,6 +269,31 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
     DBL(12, self->site); DBL(13, self->c0); DBL(14, self->s0);
     self->const_g = PyObject_IsTrue(ITEM(15));
     self->drag_on = PyObject_IsTrue(ITEM(16));
+    DBL(17, self->windc);
+    self->na = 0;
+    if (ITEM(18) != Py_None) {
+        /* (z0, 1/dz, last index, density, sound speed, wind along, wind cross, ratio above) */
+        PyObject *atm = ITEM(18);
+        int n1, n2, n3, n4;
+        if (!PyTuple_Check(atm) || PyTuple_GET_SIZE(atm) != 8) {
+            PyErr_SetString(PyExc_ValueError, "atmosphere table must be an 8-tuple");
+            goto fail;
+        }
+        self->az0 = PyFloat_AsDouble(PyTuple_GET_ITEM(atm, 0));
+        self->ainv = PyFloat_AsDouble(PyTuple_GET_ITEM(atm, 1));
+        self->alast = PyFloat_AsDouble(PyTuple_GET_ITEM(atm, 2));
+        self->aratio = PyFloat_AsDouble(PyTuple_GET_ITEM(atm, 7));
+        if (PyErr_Occurred()) goto fail;
+        if (read_array(PyTuple_GET_ITEM(atm, 3), &self->arho, &n1) < 0 ||
+            read_array(PyTuple_GET_ITEM(atm, 4), &self->aa, &n2) < 0 ||
+            read_array(PyTuple_GET_ITEM(atm, 5), &self->awx, &n3) < 0 ||
+            read_array(PyTuple_GET_ITEM(atm, 6), &self->awc, &n4) < 0) goto fail;
+        if (n1 < 2 || n1 != n2 || n1 != n3 || n1 != n4 || (double)(n1 - 1) != self->alast) {
+            PyErr_SetString(PyExc_ValueError, "atmosphere table columns malformed");
+            goto fail;
+        }
+        self->na = n1;
+    }
 #undef DBL
 #undef ITEM
     Py_DECREF(fast);
@@ -243,13 +307,13 @@ fail:
 static PyObject *Kernel_deriv(Kernel *self, PyObject *args)
 {
     int frame;
-    double t, y[5], dy[5], fr[7];
+    double t, y[NS], dy[NS], fr[8];
     PyObject *ys, *a, *b, *res;
     if (!PyArg_ParseTuple(args, "idO", &frame, &t, &ys)) return NULL;
-    if (read5(ys, y) < 0) return NULL;
+    if (readns(ys, y) < 0) return NULL;
     deriv(self, frame, t, y, dy, fr);
-    a = tuple_n(dy, 5);
-    b = tuple_n(fr, 7);
+    a = tuple_n(dy, NS);
+    b = tuple_n(fr, 8);
     if (!a || !b) { Py_XDECREF(a); Py_XDECREF(b); return NULL; }
     res = PyTuple_Pack(2, a, b);
     Py_DECREF(a); Py_DECREF(b);
@@ -258,11 +322,12 @@ static PyObject *Kernel_deriv(Kernel *self, PyObject *args)
 
 /* step(method, frame, t, y, h, k1[, rtol, atol]) -> (y_new, k_last | None, err | None)
  * With rtol and atol (FSAL methods), (y_new, k_last, norm, forces_at_y_new): norm is the
- * RMS error norm of stepper._error_norm, sqrt(mean((err / (atol + rtol max(|y|, |y_new|)))^2)). */
+ * RMS error norm of stepper._error_norm, sqrt(mean((err / (atol + rtol max(|y|, |y_new|)))^2)) over the
+ * 5 planar quantities, each cross-range component joined to its partner as a vector. */
 static PyObject *Kernel_step(Kernel *self, PyObject *args)
 {
     int method, frame, i, j, l;
-    double t, h, y[5], k[MAXS + 1][5], yi[5], yn[5], fr[7], err[5], rtol = -1.0, atol = -1.0;
+    double t, h, y[NS], k[MAXS + 1][NS], yi[NS], yn[NS], fr[8], err[NS], rtol = -1.0, atol = -1.0;
     PyObject *ys, *k1s, *a = NULL, *b = NULL, *c = NULL, *res;
     const Tableau *tb;
     if (!PyArg_ParseTuple(args, "iidOdO|dd", &method, &frame, &t, &ys, &h, &k1s, &rtol, &atol)) return NULL;
@@ -271,9 +336,9 @@ static PyObject *Kernel_step(Kernel *self, PyObject *args)
         return NULL;
     }
     tb = &TAB[method];
-    if (read5(ys, y) < 0 || read5(k1s, k[0]) < 0) return NULL;
+    if (readns(ys, y) < 0 || readns(k1s, k[0]) < 0) return NULL;
     for (i = 1; i < tb->s; i++) {
-        for (j = 0; j < 5; j++) {
+        for (j = 0; j < NS; j++) {
             double acc = 0.0;
             int any = 0;
             for (l = 0; l < i; l++) if (tb->a[i][l] != 0.0) { acc += tb->a[i][l] * k[l][j]; any = 1; }
@@ -281,36 +346,40 @@ static PyObject *Kernel_step(Kernel *self, PyObject *args)
         }
         deriv(self, frame, t + tb->c[i] * h, yi, k[i], fr);
     }
-    for (j = 0; j < 5; j++) {
+    for (j = 0; j < NS; j++) {
         double acc = 0.0;
         for (l = 0; l < tb->s; l++) if (tb->b[l] != 0.0) acc += tb->b[l] * k[l][j];
         yn[j] = y[j] + h * acc;
     }
-    a = tuple_n(yn, 5);
+    a = tuple_n(yn, NS);
     if (!a) return NULL;
     if (tb->fsal) {
         deriv(self, frame, t + h, yn, k[tb->s], fr);
-        b = tuple_n(k[tb->s], 5);
+        b = tuple_n(k[tb->s], NS);
     } else {
         b = Py_None; Py_INCREF(b);
     }
     if (tb->has_e) {
         int ns = tb->s + (tb->fsal ? 1 : 0);
-        for (j = 0; j < 5; j++) {
+        for (j = 0; j < NS; j++) {
             double acc = 0.0;
             for (l = 0; l < ns; l++) if (tb->e[l] != 0.0) acc += tb->e[l] * k[l][j];
             err[j] = h * acc;
         }
         if (rtol >= 0.0) {
-            double norm = 0.0;
+            double norm = 0.0, e5[5], a5[5], b5[5];
+            int jp = frame == 0 ? 0 : 1;
+            for (j = 0; j < 5; j++) { e5[j] = err[j]; a5[j] = y[j]; b5[j] = yn[j]; }
+            e5[jp] = hypot(err[jp], err[5]); a5[jp] = hypot(y[jp], y[5]); b5[jp] = hypot(yn[jp], yn[5]);
+            e5[2] = hypot(err[2], err[6]); a5[2] = hypot(y[2], y[6]); b5[2] = hypot(yn[2], yn[6]);
             for (j = 0; j < 5; j++) {
-                double ay = fabs(y[j]), ab = fabs(yn[j]);
+                double ay = fabs(a5[j]), ab = fabs(b5[j]);
                 double sc = atol + rtol * (ay > ab ? ay : ab);
-                norm += (err[j] / sc) * (err[j] / sc);
+                norm += (e5[j] / sc) * (e5[j] / sc);
             }
             c = PyFloat_FromDouble(sqrt(norm / 5.0));
         } else {
-            c = tuple_n(err, 5);
+            c = tuple_n(err, NS);
         }
     } else {
         c = Py_None; Py_INCREF(c);
@@ -318,7 +387,7 @@ static PyObject *Kernel_step(Kernel *self, PyObject *args)
     if (!b || !c) { Py_DECREF(a); Py_XDECREF(b); Py_XDECREF(c); return NULL; }
     if (tb->fsal && rtol >= 0.0) {
         /* the forces at the new state come free with the FSAL stage: hand them out too */
-        PyObject *d = tuple_n(fr, 7);
+        PyObject *d = tuple_n(fr, 8);
         if (!d) { Py_DECREF(a); Py_DECREF(b); Py_DECREF(c); return NULL; }
         res = PyTuple_Pack(4, a, b, c, d);
         Py_DECREF(d);

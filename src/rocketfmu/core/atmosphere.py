@@ -16,6 +16,7 @@ The thesis' SIAtm.m is an older layer table (288.16 K, R = 287, layers to
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 #: Standard sea-level gravity g0, m/s^2 (1976 standard, Table 2).
 G0_M_S2 = 9.80665
@@ -115,3 +116,49 @@ def standard_atmosphere(z_m: float) -> tuple[float, float, float, float]:
     """(temperature K, pressure Pa, density kg/m^3, speed of sound m/s) at z_m metres above MSL."""
     t, p = temperature_pressure(z_m)
     return t, p, p / (R_AIR_J_KG_K * t), math.sqrt(GAMMA_AIR * R_AIR_J_KG_K * t)
+
+
+class AtmosphereTable(NamedTuple):
+    """The day's air on a uniform altitude grid, as the equations of motion read it.
+
+    Built once per flight by ``rocketfmu.environment`` from a weather file, a sounding or
+    adjusted ground conditions; the core interpolates it linearly (no I/O, no numpy here).
+    Row i is at z0_m + i dz_m, geometric altitude above mean sea level (m).
+    density_kg_m3, sound_speed_m_s, temperature_k, pressure_pa: the air at each row.
+    wind_east_m_s, wind_north_m_s: the wind (towards east / north, m/s) at each row.
+    density_ratio_above: above the last row the air is the US 1976 atmosphere with its
+    density scaled by this ratio (the builder makes the last row standard in temperature
+    and windless, so the continuation is continuous).
+    description: where the table came from (file, site, time), for reports.
+    """
+
+    z0_m: float
+    dz_m: float
+    density_kg_m3: tuple
+    sound_speed_m_s: tuple
+    temperature_k: tuple
+    pressure_pa: tuple
+    wind_east_m_s: tuple
+    wind_north_m_s: tuple
+    density_ratio_above: float = 1.0
+    description: str = ""
+
+    @property
+    def top_m(self) -> float:
+        """Altitude of the last row, m above MSL."""
+        return self.z0_m + self.dz_m * (len(self.density_kg_m3) - 1)
+
+    def at(self, z_m: float) -> tuple[float, float, float, float, float, float]:
+        """(temperature K, pressure Pa, density kg/m^3, speed of sound m/s, wind east, wind north m/s)
+        at geometric altitude z_m (m above MSL), interpolated as the force model does."""
+        last = len(self.density_kg_m3) - 1
+        s = (z_m - self.z0_m) / self.dz_m
+        if s >= last:
+            t, p, rho, a = standard_atmosphere(z_m)
+            return t, p * self.density_ratio_above, rho * self.density_ratio_above, a, 0.0, 0.0
+        i, f = (int(s), s - int(s)) if s > 0.0 else (0, 0.0)
+
+        def lerp(col):
+            return col[i] + (col[i + 1] - col[i]) * f
+        return (lerp(self.temperature_k), lerp(self.pressure_pa), lerp(self.density_kg_m3),
+                lerp(self.sound_speed_m_s), lerp(self.wind_east_m_s), lerp(self.wind_north_m_s))

@@ -1,7 +1,7 @@
 """Explicit Runge-Kutta methods as data: Butcher tableaux as class attributes.
 
 One stepping mechanism serves every method: a tableau is turned once, at import,
-into an unrolled Python step function for the 5-component state of both frames
+into an unrolled Python step function for the 7-component state of both frames
 (like scipy's ``rk.py`` keeps A, B, C, E as class attributes, but without numpy,
 because this core travels inside the FMU to hosts that may not have numpy).
 
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from fractions import Fraction as _F
 
-N_STATE = 5
+N_STATE = 7  # see core.model: 5 planar components, then the cross-range pair
 
 
 def _compile(name: str, a, b, c, e, fsal: bool):

@@ -2,15 +2,27 @@
 
 Standard library only.  All quantities SI: m, s, kg, N, Pa, rad.
 
+The point mass moves in three dimensions, in the launch's own axes: x downrange along the
+launch azimuth (heading_rad, clockwise from north), c cross-range (to the right of the
+azimuth, i.e. towards heading + 90 deg) and the altitude above ground.  The thesis'
+planar model is the case with no cross-range wind: c, its velocity and the heading angle
+then stay exactly zero and every other number is the thesis' (the components are appended,
+indices 0-4 keep their meaning).
+
 Frames (thesis chapter 2.3):
-- ``xy``: state (u, v, x, y, m) = horizontal and vertical velocity (m/s), range and
-  altitude above ground (m), mass (kg); eqs. 2.18-2.31.
-- ``pp``: velocity-aligned, state (V, theta, x, z, m) = speed (m/s), flight angle above
-  the horizontal (rad), range and altitude (m), mass (kg); eqs. 2.5-2.17 and
-  ode_func_pa_per.m.
+- ``xy``: state (u, v, x, y, m, w, c) = horizontal and vertical velocity (m/s), range and
+  altitude above ground (m), mass (kg), cross-range velocity (m/s) and position (m);
+  eqs. 2.18-2.31 plus dw/dt = a_c, dc/dt = w.
+- ``pp``: velocity-aligned, state (V, theta, x, z, m, psi, c) = speed (m/s), flight angle
+  above the horizontal (rad), range and altitude (m), mass (kg), heading of the velocity
+  relative to the launch azimuth (rad, positive to the right) and cross-range (m);
+  eqs. 2.5-2.17 and ode_func_pa_per.m, with the heading equation
+  dpsi/dt = (a . e_psi) / (V cos theta), e_psi = (-sin psi, cos psi, 0).
 
 Both frames evaluate the same force model (:func:`forces`), so derived outputs (Mach,
-dynamic pressure, acceleration) come from one function.
+dynamic pressure, acceleration) come from one function.  The air is the US 1976 standard
+atmosphere written out in the hot path, or an :class:`~.atmosphere.AtmosphereTable` of the
+day's weather (built once per flight by ``rocketfmu.environment``) with its wind profile.
 """
 
 from __future__ import annotations
@@ -20,7 +32,7 @@ from bisect import bisect_right
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from .atmosphere import (G0_M_S2, GAMMA_AIR, P0_PA, R0_GEOPOTENTIAL_M, R_AIR_J_KG_K, T0_K,
+from .atmosphere import (G0_M_S2, GAMMA_AIR, P0_PA, R0_GEOPOTENTIAL_M, R_AIR_J_KG_K, T0_K, AtmosphereTable,
                          density_and_sound_speed as _atmosphere)
 from .atmosphere import _TROPO_EXP
 
@@ -36,6 +48,28 @@ from .tables import Table1D, ThrustCurve
 EARTH_RADIUS_M = 6371000.0
 
 FRAMES = ("xy", "pp")
+#: Components of the state vector in both frames (see the module docstring).
+N_STATE = 7
+
+
+def plane_from_east_north(heading_rad: float, east: float, north: float) -> tuple[float, float]:
+    """(along, cross) components of an east/north vector in the launch axes (heading clockwise
+    from north; cross is towards heading + 90 deg)."""
+    sa, ca = math.sin(heading_rad), math.cos(heading_rad)
+    return east * sa + north * ca, east * ca - north * sa
+
+
+def east_north_from_plane(heading_rad: float, along: float, cross: float) -> tuple[float, float]:
+    """(east, north) of a vector given in the launch axes (the inverse of plane_from_east_north)."""
+    sa, ca = math.sin(heading_rad), math.cos(heading_rad)
+    return along * sa + cross * ca, along * ca - cross * sa
+
+
+def wind_from_direction(speed_m_s: float, from_deg: float) -> tuple[float, float]:
+    """(east, north) wind, m/s, of a wind of this speed blowing FROM from_deg (meteorological:
+    clockwise from north; 270 = a westerly, blowing towards the east)."""
+    d = math.radians(from_deg)
+    return -speed_m_s * math.sin(d), -speed_m_s * math.cos(d)
 
 
 @dataclass(frozen=True)
@@ -92,6 +126,8 @@ class FlightModel:
     power-off table, and drag_power_on applies while a motor burns (switched at burnout).
     structure_length_m: the rocket's length for the critical-velocity rule (0: none).
     gravity: 'inverse-square' (g0 (RE/(RE+h))^2, thesis eq. 3.19) or 'constant' (g0).
+    heading_rad: the launch azimuth, rad clockwise from north (x points there).
+    atmosphere: the day's air as a table (None: US 1976 standard, no wind of its own).
     """
 
     stages: tuple[Stage, ...]
@@ -105,14 +141,30 @@ class FlightModel:
     drag_enabled: bool = True
     gravity: str = "inverse-square"
     drag_power_on: Table1D | None = None
+    heading_rad: float = 0.0
+    atmosphere: AtmosphereTable | None = None
     segments: tuple[Segment, ...] = field(init=False, repr=False, compare=False)
+    #: The atmosphere table as the force function reads it, winds turned into the launch axes.
+    plane_atmosphere: tuple | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         object.__setattr__(self, "segments", build_schedule(self.stages))
+        object.__setattr__(self, "plane_atmosphere", _plane_table(self.atmosphere, self.heading_rad))
 
     @property
     def liftoff_mass_kg(self) -> float:
         return sum(s.structure_mass_kg + s.propellant_mass_kg for s in self.stages)
+
+
+def _plane_table(atm: AtmosphereTable | None, heading_rad: float):
+    """(z0, 1/dz, last index, density, sound speed, wind along, wind cross, density ratio above)."""
+    if atm is None:
+        return None
+    sa, ca = math.sin(heading_rad), math.cos(heading_rad)
+    along = tuple(e * sa + n * ca for e, n in zip(atm.wind_east_m_s, atm.wind_north_m_s))
+    cross = tuple(e * ca - n * sa for e, n in zip(atm.wind_east_m_s, atm.wind_north_m_s))
+    return (atm.z0_m, 1.0 / atm.dz_m, float(len(atm.density_kg_m3) - 1), atm.density_kg_m3,
+            atm.sound_speed_m_s, along, cross, atm.density_ratio_above)
 
 
 def build_schedule(stages: tuple[Stage, ...]) -> tuple[Segment, ...]:
@@ -167,8 +219,11 @@ class Params(NamedTuple):
     A NamedTuple so that :func:`forces` unpacks it in one operation (it runs ~10^5 times a flight).
     motor_t/motor_f: thrust-curve knots (s since ignition, N), empty when no motor burns.
     drag_mach/drag_cd: Cd table knots; a single knot is a constant Cd.
-    wind_speed_m_s: horizontal wind along +x, m/s (drag acts on the air-relative velocity).
+    wind_speed_m_s: constant horizontal wind along +x, m/s (drag acts on the air-relative velocity);
+    wind_cross_m_s: its cross-range component, m/s.  Both add to the atmosphere table's wind.
     extra_cd_area_m2: drag area of a deployed recovery device, m^2.
+    atm: FlightModel.plane_atmosphere (None: the US 1976 atmosphere without wind of its own).
+    inputs: the host inputs these params were made from (the stepper's cache key; unused here).
     """
 
     on_rail: bool
@@ -188,18 +243,28 @@ class Params(NamedTuple):
     rail_sin: float
     constant_gravity: bool
     drag_enabled: bool
+    wind_cross_m_s: float = 0.0
+    atm: tuple | None = None
+    inputs: object = None
 
 
 def make_params(model: FlightModel, seg: Segment, on_rail: bool,
-                wind_speed_m_s: float = 0.0, extra_cd_area_m2: float = 0.0) -> Params:
+                wind_speed_m_s: float = 0.0, extra_cd_area_m2: float = 0.0,
+                wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0, inputs=None) -> Params:
+    """Params of one span; the constant wind is wind_speed_m_s along the azimuth plus an
+    east/north wind (m/s), turned into the launch axes here."""
     motor = seg.motor
     drag = model.drag_power_on if (seg.kind == "burn" and model.drag_power_on is not None) else model.drag
+    along, cross = wind_speed_m_s, 0.0
+    if wind_east_m_s or wind_north_m_s:
+        a, c = plane_from_east_north(model.heading_rad, wind_east_m_s, wind_north_m_s)
+        along, cross = along + a, c
     return Params(
         on_rail, motor.t if motor else (), motor.thrust if motor else (), seg.t_ignition_s,
         model.thrust_scale, seg.propellant_per_impulse_kg_ns, drag.x, drag.y,
-        model.cd_scale, seg.area_m2, extra_cd_area_m2, wind_speed_m_s, model.site_elevation_m,
+        model.cd_scale, seg.area_m2, extra_cd_area_m2, along, model.site_elevation_m,
         math.cos(model.launch_angle_rad), math.sin(model.launch_angle_rad),
-        model.gravity == "constant", model.drag_enabled,
+        model.gravity == "constant", model.drag_enabled, cross, model.plane_atmosphere, inputs,
     )
 
 
@@ -228,22 +293,23 @@ _sqrt = math.sqrt
 _bisect = bisect_right
 
 
-def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params):
+def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: float = 0.0):
     """Accelerations and aerodynamic quantities at one instant.
 
-    Inputs: time s, mass kg, ground velocity components m/s, altitude above ground m.
-    Returns (ax, ay, mdot, thrust N, cd, mach, dynamic pressure Pa), ax/ay in m/s^2,
-    mdot in kg/s (propellant burnt, >= 0).
+    Inputs: time s, mass kg, ground velocity downrange, up and cross-range (vc) m/s, altitude
+    above ground m.  Returns (ax, ay, mdot, thrust N, cd, mach, dynamic pressure Pa, ac):
+    ax/ay/ac in m/s^2 (downrange, up, cross-range), mdot in kg/s (propellant burnt, >= 0).
 
     Thrust acts along the air-relative velocity (the point mass weathercocks; with no
     wind this is the thesis' thrust along the flight path), on the rail along the rail.
     Drag D = q Cd A (thesis eq. 2.7) opposes the air-relative velocity; Cd is the
     table interpolated linearly in Mach, held constant past its ends.  Gravity is
     g0 (RE / (RE + z))^2 (thesis eq. 3.19).  On the rail the rocket moves along it
-    only and never slides back down (no sinking on the pad).
+    only and never slides back down (no sinking on the pad).  The wind is the constant
+    wind of the params plus the atmosphere table's wind at this altitude.
     """
     (on_rail, mt, mf, t_ig, thrust_scale, ppi, dm, dc, cd_scale, area, cda_extra, wind, site,
-     c0, s0, const_g, drag_on) = p
+     c0, s0, const_g, drag_on, windc, atm, _) = p
     if mt:
         tau = t - t_ig
         if tau < mt[0] or tau > mt[-1]:
@@ -262,18 +328,50 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params):
     else:
         r = EARTH_RADIUS_M / (EARTH_RADIUS_M + z)
         g = G0_M_S2 * r * r
-    vax = vx - wind
-    va = _sqrt(vax * vax + vy * vy)
+    if atm is None:
+        vax = vx - wind
+        vac = vc - windc
+    else:
+        # Uniform-grid table: linear interpolation; below it its first row, above it the
+        # standard atmosphere scaled to meet it (environment.table_of).
+        z0, inv_dz, last, rt, at, wxt, wct, ratio = atm
+        sidx = (z - z0) * inv_dz
+        if sidx >= last:
+            i = -1
+        elif sidx > 0.0:
+            i = int(sidx)
+            fi = sidx - i
+        else:
+            i = 0
+            fi = 0.0
+        if i >= 0:
+            w0 = wxt[i]
+            vax = vx - wind - (w0 + (wxt[i + 1] - w0) * fi)
+            w0 = wct[i]
+            vac = vc - windc - (w0 + (wct[i + 1] - w0) * fi)
+        else:
+            vax = vx - wind
+            vac = vc - windc
+    va = _sqrt(vax * vax + vy * vy + vac * vac)
     if drag_on:
-        # US 1976 atmosphere; its first layer written out here because this is the hot path
-        # (same formula as atmosphere.temperature_pressure, checked by the unit tests).
-        hg = _R0 * z / (_R0 + z)
-        if 0.0 <= hg < 11000.0:
-            temp = _T0 - 0.0065 * hg
-            rho = _P0_RHO * (temp * _INV_T0) ** _TROPO_EXP / temp
-            a = _sqrt(_A_K * temp)
+        if atm is None:
+            # US 1976 atmosphere; its first layer written out here because this is the hot path
+            # (same formula as atmosphere.temperature_pressure, checked by the unit tests).
+            hg = _R0 * z / (_R0 + z)
+            if 0.0 <= hg < 11000.0:
+                temp = _T0 - 0.0065 * hg
+                rho = _P0_RHO * (temp * _INV_T0) ** _TROPO_EXP / temp
+                a = _sqrt(_A_K * temp)
+            else:
+                rho, a = _atmosphere(z)
+        elif i >= 0:
+            r0 = rt[i]
+            rho = r0 + (rt[i + 1] - r0) * fi
+            a0 = at[i]
+            a = a0 + (at[i + 1] - a0) * fi
         else:
             rho, a = _atmosphere(z)
+            rho *= ratio
         mach = va / a
         if mach <= dm[0]:
             cd = dc[0]
@@ -289,16 +387,17 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params):
     else:
         mach = cd = q = k = 0.0
     if on_rail:
+        # The rail lies in the launch plane: no cross-range motion on it.
         a_along = thrust / m - k * (vax * c0 + vy * s0) - g * s0
         if a_along < 0.0 and vx * c0 + vy * s0 <= 0.0:
             a_along = 0.0
-        return a_along * c0, a_along * s0, mdot, thrust, cd, mach, q
+        return a_along * c0, a_along * s0, mdot, thrust, cd, mach, q, 0.0
     if thrust != 0.0:
         if va > 0.0:
             tm = thrust / (m * va)
-            return tm * vax - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q
-        return thrust / m * c0, thrust / m * s0 - g, mdot, thrust, cd, mach, q
-    return -k * vax, -k * vy - g, mdot, thrust, cd, mach, q
+            return tm * vax - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q, tm * vac - k * vac
+        return thrust / m * c0, thrust / m * s0 - g, mdot, thrust, cd, mach, q, 0.0
+    return -k * vax, -k * vy - g, mdot, thrust, cd, mach, q, -k * vac
 
 
 def gravity_m_s2(model: FlightModel, h: float) -> float:
@@ -309,84 +408,96 @@ def gravity_m_s2(model: FlightModel, h: float) -> float:
     return G0_M_S2 * r * r
 
 
-def derivatives_xy(t: float, y, p: Params):
-    """x-y frame: d/dt (u, v, x, y, m) = (ax, ay, u, v, -mdot) (thesis eqs. 2.27-2.31)."""
-    u, v, _, h, m = y
-    fr = forces(t, m, u, v, h, p)
-    return fr[0], fr[1], u, v, -fr[2]
-
-
 _cos = math.cos
 _sin = math.sin
 #: Below this speed (m/s) the pp flight angle is undefined (a vertical flight at apogee):
-#: it is held rather than turned at (tiny)/(tiny) rates that stall the integrator.
+#: it is held rather than turned at (tiny)/(tiny) rates that stall the integrator.  Likewise
+#: the heading angle below this horizontal speed (a vertical flight), see core.stepper.
 _V_HOLD = 1e-6
 
 
-def derivatives_pp(t: float, y, p: Params):
-    """Parallel-perpendicular frame: d/dt (V, theta, x, z, m) (thesis eqs. 2.14-2.17).
-
-    dV/dt = a . e_V and dtheta/dt = (a . e_n) / V with e_V = (cos theta, sin theta),
-    e_n = (-sin theta, cos theta); with no wind these reduce to the thesis'
-    dV/dt = T/m - D/m - g sin(theta), dtheta/dt = -g cos(theta) / V.  On the rail
-    theta is held (the launch-rail hold, thesis section 2.2.1), and also at speeds below
-    1 um/s, where the angle is undefined.
-    """
-    speed, theta, _, h, m = y
-    c = _cos(theta)
-    s = _sin(theta)
-    vx = speed * c
-    vy = speed * s
-    ax, ay, mdot, _, _, _, _ = forces(t, m, vx, vy, h, p)
-    if p.on_rail or -_V_HOLD < speed < _V_HOLD:
-        return ax * c + ay * s, 0.0, vx, vy, -mdot
-    return ax * c + ay * s, (ay * c - ax * s) / speed, vx, vy, -mdot
-
-
-def _pp_rates(speed, c, s, vx, vy, fr, on_rail):
-    ax = fr[0]
-    ay = fr[1]
-    dtheta = 0.0 if on_rail or -_V_HOLD < speed < _V_HOLD else (ay * c - ax * s) / speed
-    return ax * c + ay * s, dtheta, vx, vy, -fr[2]
-
-
 def derivatives_and_forces_xy(t: float, y, p: Params):
-    """(d/dt state, forces tuple) in the x-y frame: the stepper keeps both for the outputs."""
-    u, v, _, h, m = y
-    fr = forces(t, m, u, v, h, p)
-    return (fr[0], fr[1], u, v, -fr[2]), fr
+    """(d/dt state, forces tuple) in the x-y frame: d/dt (u, v, x, y, m, w, c) =
+    (ax, ay, u, v, -mdot, ac, w) (thesis eqs. 2.27-2.31 and the cross-range axis)."""
+    u, v, _, h, m, w, _ = y
+    fr = forces(t, m, u, v, h, p, w)
+    return (fr[0], fr[1], u, v, -fr[2], fr[7], w), fr
 
 
 def derivatives_and_forces_pp(t: float, y, p: Params):
-    """(d/dt state, forces tuple) in the parallel-perpendicular frame."""
-    speed, theta, _, h, m = y
+    """(d/dt state, forces tuple) in the parallel-perpendicular frame, d/dt (V, theta, x, z, m, psi, c).
+
+    With e_V = (cos theta cos psi, cos theta sin psi, sin theta) in (x, c, up):
+    dV/dt = a . e_V, dtheta/dt = (a_up cos theta - a_h sin theta) / V with a_h the horizontal
+    acceleration along the heading, dpsi/dt = (a_c cos psi - a_x sin psi) / (V cos theta).
+    With no cross-range motion (psi = 0) these are the thesis' eqs. 2.14-2.17,
+    dV/dt = T/m - D/m - g sin(theta), dtheta/dt = -g cos(theta) / V.  On the rail the angles are
+    held (the launch-rail hold, thesis section 2.2.1); theta also at speeds below 1 um/s, psi
+    at horizontal speeds below that (a vertical flight, where the heading is undefined).
+    """
+    speed, theta, _, h, m, psi, _ = y
     c = _cos(theta)
     s = _sin(theta)
-    vx = speed * c
+    cp = _cos(psi)
+    sp = _sin(psi)
+    vh = speed * c
+    vx = vh * cp
+    vc = vh * sp
     vy = speed * s
-    fr = forces(t, m, vx, vy, h, p)
-    return _pp_rates(speed, c, s, vx, vy, fr, p.on_rail), fr
+    fr = forces(t, m, vx, vy, h, p, vc)
+    ax = fr[0]
+    ay = fr[1]
+    ac = fr[7]
+    ah = ax * cp + ac * sp
+    if p.on_rail:
+        return (ah * c + ay * s, 0.0, vx, vy, -fr[2], 0.0, vc), fr
+    dtheta = 0.0 if -_V_HOLD < speed < _V_HOLD else (ay * c - ah * s) / speed
+    dpsi = 0.0 if -_V_HOLD < vh < _V_HOLD else (ac * cp - ax * sp) / vh
+    return (ah * c + ay * s, dtheta, vx, vy, -fr[2], dpsi, vc), fr
+
+
+def derivatives_xy(t: float, y, p: Params):
+    """x-y frame: d/dt (u, v, x, y, m, w, c) (see derivatives_and_forces_xy)."""
+    return derivatives_and_forces_xy(t, y, p)[0]
+
+
+def derivatives_pp(t: float, y, p: Params):
+    """Parallel-perpendicular frame: d/dt (V, theta, x, z, m, psi, c) (see derivatives_and_forces_pp)."""
+    return derivatives_and_forces_pp(t, y, p)[0]
 
 
 DERIVATIVES = {"xy": derivatives_xy, "pp": derivatives_pp}
 DERIVATIVES_AND_FORCES = {"xy": derivatives_and_forces_xy, "pp": derivatives_and_forces_pp}
 
 
+def kinematics(frame: str, y) -> tuple[float, float, float, float, float, float, float]:
+    """(vx, vy, vc, x, altitude, c, mass) of a state in either frame: velocity downrange, up and
+    cross-range (m/s), position downrange, altitude and cross-range (m), mass (kg)."""
+    if frame == "xy":
+        return y[0], y[1], y[5], y[2], y[3], y[6], y[4]
+    speed, theta, psi = y[0], y[1], y[5]
+    vh = speed * math.cos(theta)
+    return vh * math.cos(psi), speed * math.sin(theta), vh * math.sin(psi), y[2], y[3], y[6], y[4]
+
+
 def to_xy(frame: str, y) -> tuple[float, float, float, float, float]:
-    """(vx, vy, x, altitude, mass) of a state in either frame."""
-    if frame == "xy":
-        return y[0], y[1], y[2], y[3], y[4]
-    speed, theta = y[0], y[1]
-    return speed * math.cos(theta), speed * math.sin(theta), y[2], y[3], y[4]
+    """(vx, vy, x, altitude, mass) of a state in either frame (the launch-plane components)."""
+    vx, vy, _, x, h, _, m = kinematics(frame, y)
+    return vx, vy, x, h, m
 
 
-def from_xy(frame: str, vx: float, vy: float, x: float, h: float, m: float, theta_hint: float):
-    """State of a frame from x-y quantities; theta_hint is used when the speed is zero."""
+def from_xy(frame: str, vx: float, vy: float, x: float, h: float, m: float, theta_hint: float,
+            vc: float = 0.0, c: float = 0.0, psi_hint: float = 0.0):
+    """State of a frame from launch-axes quantities; the hints are used when the speed is zero."""
     if frame == "xy":
-        return (vx, vy, x, h, m)
-    speed = math.hypot(vx, vy)
-    theta = math.atan2(vy, vx) if speed > 0.0 else theta_hint
-    return (speed, theta, x, h, m)
+        return (vx, vy, x, h, m, vc, c)
+    vh = math.hypot(vx, vc)
+    speed = math.hypot(vh, vy)
+    if vc == 0.0:
+        # In the launch plane: theta may pass 90 deg (a wind from ahead leans the path back).
+        theta = math.atan2(vy, vx) if speed > 0.0 else theta_hint
+        return (speed, theta, x, h, m, psi_hint if speed == 0.0 else 0.0, c)
+    return (speed, math.atan2(vy, vh), x, h, m, math.atan2(vc, vx), c)
 
 
 def critical_velocity(thrust_n: float, mass_kg: float, structure_length_m: float) -> float:

@@ -23,8 +23,9 @@ from . import accel
 from .atmosphere import G0_M_S2
 from .errors import ConfigError
 from .integrators import METHODS
-from .model import (DERIVATIVES, FRAMES, FlightModel, Params, critical_velocity,
-                    DERIVATIVES_AND_FORCES, from_xy, make_params, motor_thrust, to_xy)
+from .model import (DERIVATIVES, FRAMES, FlightModel, Params, critical_velocity, east_north_from_plane,
+                    DERIVATIVES_AND_FORCES, from_xy, kinematics, make_params, motor_thrust, to_xy)
+from .model import _V_HOLD
 
 
 class EventKind(str, Enum):
@@ -56,7 +57,11 @@ class Phase(int, Enum):
 
 @dataclass(frozen=True)
 class FlightEvent:
-    """An event with the state at its time (SI: s, m, m/s, kg); stage is 1-based."""
+    """An event with the state at its time (SI: s, m, m/s, kg); stage is 1-based.
+
+    x_m / vx_m_s downrange along the launch azimuth, cross_m / vcross_m_s to its right,
+    east_m / north_m the position from the pad.
+    """
 
     kind: EventKind
     time_s: float
@@ -66,18 +71,26 @@ class FlightEvent:
     vx_m_s: float
     vy_m_s: float
     mass_kg: float
+    cross_m: float = 0.0
+    vcross_m_s: float = 0.0
+    east_m: float = 0.0
+    north_m: float = 0.0
 
     @property
     def speed_m_s(self) -> float:
-        return math.hypot(self.vx_m_s, self.vy_m_s)
+        return math.sqrt(self.vx_m_s ** 2 + self.vy_m_s ** 2 + self.vcross_m_s ** 2)
 
 
 @dataclass(frozen=True)
 class Inputs:
-    """Inputs a host may change between steps: wind along +x (m/s), recovery drag area (m^2)."""
+    """Inputs a host may change between steps: wind along +x (m/s), recovery drag area (m^2),
+    wind towards the east and north (m/s).  The winds add to each other and to the
+    atmosphere's own wind profile."""
 
     wind_speed_m_s: float = 0.0
     chute_cd_area_m2: float = 0.0
+    wind_east_m_s: float = 0.0
+    wind_north_m_s: float = 0.0
 
 
 class FlightState(NamedTuple):
@@ -123,6 +136,10 @@ class Outputs(NamedTuple):
     acceleration_m_s2: float
     stage: int
     phase: Phase
+    cross_m: float = 0.0
+    vcross_m_s: float = 0.0
+    east_m: float = 0.0
+    north_m: float = 0.0
 
 
 _NO_INPUTS = Inputs()
@@ -134,6 +151,11 @@ def _vy_xy(t, y, p) -> float:
 
 def _vy_pp(t, y, p) -> float:
     return y[0] * math.sin(y[1])
+
+
+def _stale(p, inputs) -> bool:
+    """True when cached params were made for other inputs (or there are none)."""
+    return p is None or (p.inputs is not inputs and p.inputs != inputs)
 
 
 def _altitude(t, y, p) -> float:
@@ -226,6 +248,7 @@ class FlightStepper:
         self._f = DERIVATIVES[frame]
         self._df = DERIVATIVES_AND_FORCES[frame]
         self._vy = _vy_xy if frame == "xy" else _vy_pp
+        self._pp = frame == "pp"
         self._step = self.method.step
         self._adaptive = self.method.adaptive
         # The compiled kernel (core/accel.py) computes the same functions; pure Python otherwise.
@@ -253,7 +276,8 @@ class FlightStepper:
 
     def _make_params(self, state: FlightState, inputs: Inputs) -> Params:
         return make_params(self.model, self.model.segments[state.segment], state.on_rail,
-                           inputs.wind_speed_m_s, inputs.chute_cd_area_m2)
+                           inputs.wind_speed_m_s, inputs.chute_cd_area_m2, inputs.wind_east_m_s,
+                           inputs.wind_north_m_s, inputs)
 
     def _ops(self, p: Params):
         """(df(t, y) -> (dy, forces), st(t, y, h, k1) -> (y_new, k_last, err)) bound to params p;
@@ -303,8 +327,7 @@ class FlightStepper:
     def _rates(self, state: FlightState, inputs: Inputs):
         """(k1, forces, params) at the state, from its cache when valid for these inputs."""
         p = state.params
-        if (p is None or p.wind_speed_m_s != inputs.wind_speed_m_s
-                or p.extra_cd_area_m2 != inputs.chute_cd_area_m2):
+        if _stale(p, inputs):
             p = self._make_params(state, inputs)
             k1, fr = self._ops(p)[0](state.t, state.y)
             return k1, fr, p
@@ -314,15 +337,17 @@ class FlightStepper:
     def outputs(self, state: FlightState, inputs: Inputs = _NO_INPUTS) -> Outputs:
         """Derived outputs from the same force function as the equations of motion."""
         _, fr, _ = self._rates(state, inputs)
-        ax, ay, _, thrust, cd, mach, q = fr
-        vx, vy, x, h, m = to_xy(self.frame, state.y)
-        speed = math.hypot(vx, vy)
+        ax, ay, _, thrust, cd, mach, q, ac = fr
+        vx, vy, vc, x, h, c, m = kinematics(self.frame, state.y)
+        speed = math.sqrt(vx * vx + vy * vy + vc * vc)
         if speed > 0.0:
-            angle = math.atan2(vy, vx)
+            angle = math.atan2(vy, math.hypot(vx, vc)) if vc else math.atan2(vy, vx)
         else:
             angle = self.model.launch_angle_rad
+        east, north = east_north_from_plane(self.model.heading_rad, x, c)
         return Outputs(state.t, x, h, vx, vy, speed, angle, m, thrust, cd, mach, q,
-                       math.hypot(ax, ay), self.model.segments[state.segment].stage, self.phase(state, thrust))
+                       math.sqrt(ax * ax + ay * ay + ac * ac), self.model.segments[state.segment].stage,
+                       self.phase(state, thrust), c, vc, east, north)
 
     def phase(self, state: FlightState, thrust_n: float) -> Phase:
         if state.landed:
@@ -335,8 +360,10 @@ class FlightStepper:
 
     # -- stepping --------------------------------------------------------------
     def _event(self, kind: EventKind, state: FlightState) -> FlightEvent:
-        vx, vy, x, h, m = to_xy(self.frame, state.y)
-        return FlightEvent(kind, state.t, self.model.segments[state.segment].stage, x, h, vx, vy, m)
+        vx, vy, vc, x, h, c, m = kinematics(self.frame, state.y)
+        east, north = east_north_from_plane(self.model.heading_rad, x, c)
+        return FlightEvent(kind, state.t, self.model.segments[state.segment].stage, x, h, vx, vy, m,
+                           c, vc, east, north)
 
     def _refresh(self, state: FlightState, inputs: Inputs) -> FlightState:
         """Recompute the state's cached derivative and forces after a jump or mode change."""
@@ -350,7 +377,7 @@ class FlightStepper:
         nxt = segs[state.segment + 1]
         # Mass is reset to the schedule's exact value: the dry mass at burnout, the upper
         # stack at separation (thesis eq. 3.3), so no quadrature error carries over.
-        y = state.y[:4] + (nxt.mass_start_kg,)
+        y = state.y[:4] + (nxt.mass_start_kg,) + state.y[5:]
         new = self._refresh(state._replace(y=y, segment=state.segment + 1), inputs)
         events = [self._event(EventKind(k), new) for k in (nxt.start_event or "").split("+") if k]
         if new.on_rail and not new.moved and segs[state.segment].kind == "burn":
@@ -390,8 +417,7 @@ class FlightStepper:
         if t >= seg.t_end_s:
             return self._transition(state, inputs)
         p = state.params
-        if (p is None or p.wind_speed_m_s != inputs.wind_speed_m_s
-                or p.extra_cd_area_m2 != inputs.chute_cd_area_m2):
+        if _stale(p, inputs):
             p = self._make_params(state, inputs)
             df, st = self._ops(p)
             k1 = df(t, state.y)[0]
@@ -399,6 +425,10 @@ class FlightStepper:
             k1 = state.k1
             df, st = self._ops(p)
         y = state.y
+        if self._pp and not state.on_rail:
+            vh = y[0] * math.cos(y[1])
+            if -_V_HOLD < vh < _V_HOLD and (y[0] > _V_HOLD or y[0] < -_V_HOLD):
+                y, k1 = self._align_heading(t, y, df)
         t_cap = seg.t_end_s if seg.t_end_s < t_limit else t_limit
         knots = seg.knots
         if knots:
@@ -430,7 +460,7 @@ class FlightStepper:
         if state.on_rail and not moved:
             if k_new[2] * p.rail_cos + k_new[3] * p.rail_sin <= 0.0:
                 # Still held on the pad (thrust below weight): only propellant changes.
-                yn = y[:4] + (yn[4],)
+                yn = y[:4] + (yn[4],) + y[5:]
                 k_new, fr_new = df(t_new, yn)
             else:
                 moved = True
@@ -440,7 +470,7 @@ class FlightStepper:
                     # then the rocket rests, so the state there is at rest with its mass.
                     hc, yc = self._locate(st, self._g_liftoff, t, y, h, p, k1, g0,
                                               self._g_liftoff(t_new, yn, p), yn, k_new)
-                    fired = (EventKind.LIFTOFF, hc, y[:4] + (yc[4],))
+                    fired = (EventKind.LIFTOFF, hc, y[:4] + (yc[4],) + y[5:])
                 else:
                     # Euler: at rest at the step start, moving at its end; thrust beat weight at t.
                     vx, vy, x, hh, m = to_xy(self.frame, y)
@@ -486,18 +516,41 @@ class FlightStepper:
         elif kind is EventKind.APOGEE:
             new = new._replace(past_apogee=True)
         else:
-            y_land = yn[:3] + (0.0, yn[4])  # located to ~1e-13 s; remove the residual
+            y_land = yn[:3] + (0.0,) + yn[4:]  # located to ~1e-13 s; remove the residual
             new = self._refresh(new._replace(y=y_land, landed=True, past_apogee=True), inputs)
         return new, [self._event(kind, new)]
 
     def _error_norm(self, y, yn, err) -> float:
-        """RMS of err / (atol + rtol max(|y|, |y_new|)) over the 5 components (as scipy's RK45)."""
+        """RMS of err / (atol + rtol max(|y|, |y_new|)) over the 5 planar quantities (as scipy's RK45).
+
+        Each cross-range component joins its planar partner as a vector (xy: (u, w) and (x, c);
+        pp: (theta, psi) and (x, c)), so the step control does not depend on the launch azimuth,
+        and without cross-range motion the norm is the planar model's exactly.
+        """
         rtol, atol = self.rtol, self.atol
+        e = list(err[:5])
+        a = list(y[:5])
+        b = list(yn[:5])
+        j = 0 if self.frame == "xy" else 1
+        e[j], a[j], b[j] = math.hypot(e[j], err[5]), math.hypot(a[j], y[5]), math.hypot(b[j], yn[5])
+        e[2], a[2], b[2] = math.hypot(e[2], err[6]), math.hypot(a[2], y[6]), math.hypot(b[2], yn[6])
         acc = 0.0
-        for e, a, b in zip(err, y, yn):
-            sc = atol + rtol * (abs(a) if abs(a) > abs(b) else abs(b))
-            acc += (e / sc) ** 2
+        for ei, ai, bi in zip(e, a, b):
+            sc = atol + rtol * (abs(ai) if abs(ai) > abs(bi) else abs(bi))
+            acc += (ei / sc) ** 2
         return math.sqrt(acc / 5.0)
+
+    def _align_heading(self, t, y, df):
+        """pp frame, flying vertically: the heading angle is undefined there, so point it along the
+        horizontal acceleration (a crosswind acting on a vertical launch).  The state is the same
+        motion in other coordinates; without a cross-range force nothing changes."""
+        k1, fr = df(t, y)
+        ax, ac = fr[0], fr[7]
+        cp, sp = math.cos(y[5]), math.sin(y[5])
+        if ac * cp - ax * sp == 0.0:
+            return y, k1
+        y = y[:5] + (math.atan2(ac, ax), y[6])
+        return y, df(t, y)[0]
 
     def _adaptive_step(self, st, t, y, k1, t_cap, h):
         """Dormand-Prince step with error control (RMS norm, as scipy).
