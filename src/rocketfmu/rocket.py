@@ -7,6 +7,7 @@ The format is documented field by field in docs/rocket-format.md.
 
 from __future__ import annotations
 
+import functools
 import math
 import tomllib
 from dataclasses import dataclass, field, replace
@@ -96,6 +97,21 @@ class RocketConfig:
     #: From a calibrated file's [calibration] table: recorded minus predicted time, s, which
     #: compare and validate apply to this rocket's prediction.
     time_offset_s: float | None = None
+    #: The launch site and day ([launch]): latitude (deg N), longitude (deg E), the launch
+    #: azimuth (deg clockwise from north), the UTC launch time (ISO 8601 text).
+    latitude_deg: float | None = None
+    longitude_deg: float | None = None
+    heading_deg: float = 0.0
+    launch_time: str | None = None
+    #: The day's air: an atmosphere file (ERA5 netCDF, Wyoming sounding or CSV profile), or
+    #: US 1976 adjusted to a measured ground temperature (K) and pressure (Pa).
+    atmosphere_file: Path | None = None
+    ground_temperature_k: float | None = None
+    ground_pressure_pa: float | None = None
+    #: A constant wind (m/s) blowing from wind_direction_deg (meteorological, clockwise from
+    #: north); without a direction, a tailwind along the launch azimuth (the thesis' wind).
+    wind_speed_m_s: float = 0.0
+    wind_direction_deg: float | None = None
 
     def with_overrides(self, **changes) -> "RocketConfig":
         """A copy with the given fields changed (None values are ignored), validated again."""
@@ -111,7 +127,9 @@ class RocketConfig:
 
 _TOP = {"name", "description", "source", "structure_length_m", "length_m", "launch", "drag", "simulation", "stage",
         "recovery", "scales", "calibration"}
-_LAUNCH = {"angle_deg", "rail_length_m", "site_elevation_m", "rod_radius_m", "rod_modulus_pa", "deflection"}
+_LAUNCH = {"angle_deg", "rail_length_m", "site_elevation_m", "rod_radius_m", "rod_modulus_pa", "deflection",
+           "latitude_deg", "longitude_deg", "heading_deg", "time", "atmosphere", "ground_temperature_k",
+           "ground_pressure_pa", "wind_speed_m_s", "wind_direction_deg"}
 _SIM = {"frame", "method", "dt_s", "rtol"}
 _STAGE = {"diameter_m", "structure_mass_kg", "propellant_mass_kg", "average_thrust_n", "burn_time_s",
           "motor_file", "separation_delay_s", "ignition_delay_s", "motor_dry_mass_kg"}
@@ -270,6 +288,19 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
                                      for k in sorted(_RECOVERY)})
     calib = _table(problems, "", data.get("calibration"), "[calibration]")
     time_offset = _num(problems, "[calibration] ", "time_offset_s", calib.get("time_offset_s"), allow_none=True)
+    atm_file = launch.get("atmosphere")
+    if atm_file is not None:
+        if not isinstance(atm_file, str):
+            problems.append("[launch] atmosphere must be a path string (an ERA5 netCDF file, a sounding or a CSV "
+                            "profile)")
+            atm_file = None
+        else:
+            atm_file = _resolve(base_dir, atm_file)
+            if not atm_file.is_file():
+                problems.append(f"[launch] atmosphere file {str(atm_file)!r} not found")
+    launch_time = launch.get("time")
+    if launch_time is not None:
+        launch_time = _launch_time(problems, launch_time)
     deflection = launch.get("deflection", False)
     if not isinstance(deflection, bool):
         problems.append(f"[launch] deflection = {deflection!r} must be true or false")
@@ -293,11 +324,38 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
         dry_mass_scale=_num(problems, "[scales] ", "dry_mass_scale", scales.get("dry_mass_scale", 1.0)) or 0.0,
         description=str(data.get("description", "")), source=str(data.get("source", "")),
         recovery=recovery, path=None, time_offset_s=time_offset,
+        latitude_deg=_num(problems, "[launch] ", "latitude_deg", launch.get("latitude_deg"), allow_none=True),
+        longitude_deg=_num(problems, "[launch] ", "longitude_deg", launch.get("longitude_deg"), allow_none=True),
+        heading_deg=_num(problems, "[launch] ", "heading_deg", launch.get("heading_deg", 0.0)) or 0.0,
+        launch_time=launch_time, atmosphere_file=atm_file,
+        ground_temperature_k=_num(problems, "[launch] ", "ground_temperature_k", launch.get("ground_temperature_k"),
+                                  allow_none=True),
+        ground_pressure_pa=_num(problems, "[launch] ", "ground_pressure_pa", launch.get("ground_pressure_pa"),
+                                allow_none=True),
+        wind_speed_m_s=_num(problems, "[launch] ", "wind_speed_m_s", launch.get("wind_speed_m_s", 0.0)) or 0.0,
+        wind_direction_deg=_num(problems, "[launch] ", "wind_direction_deg", launch.get("wind_direction_deg"),
+                                allow_none=True),
     )
     problems.extend(_check_config(cfg))
     if problems:
         raise ConfigError(problems, origin)
     return cfg
+
+
+def _launch_time(problems, value) -> str | None:
+    """The [launch] time as normalised ISO text ('2020-02-23T16:00:00Z'); TOML datetimes too."""
+    from datetime import date, datetime
+
+    from .environment import format_time, parse_time
+
+    if isinstance(value, date) and not isinstance(value, datetime):
+        problems.append(f"[launch] time = {value} is a date without a time of day; give e.g. {value}T16:00Z")
+        return None
+    try:
+        return format_time(parse_time(value, "[launch] time"))
+    except ConfigError as exc:
+        problems.extend(exc.problems)
+        return None
 
 
 def _length(problems, data) -> float | None:
@@ -465,6 +523,22 @@ def _check_config(cfg: RocketConfig) -> list[str]:
         problems.append(f"drag scale = {cfg.drag.scale:g} must be > 0")
     if cfg.deflection and cfg.rod_radius_m is None:
         problems.append("deflection is on but [launch] rod_radius_m is not given (the rod radius, m)")
+    if cfg.latitude_deg is not None and not -90.0 <= cfg.latitude_deg <= 90.0:
+        problems.append(f"latitude_deg = {cfg.latitude_deg:g} must be between -90 and 90 (degrees north)")
+    if cfg.longitude_deg is not None and not -180.0 <= cfg.longitude_deg <= 360.0:
+        problems.append(f"longitude_deg = {cfg.longitude_deg:g} must be between -180 and 360 (degrees east)")
+    if (cfg.latitude_deg is None) != (cfg.longitude_deg is None):
+        problems.append("give both latitude_deg and longitude_deg of the launch site, or neither")
+    if not -360.0 <= cfg.heading_deg <= 360.0:
+        problems.append(f"heading_deg = {cfg.heading_deg:g} must be between 0 and 360 (degrees clockwise from north)")
+    if not cfg.wind_speed_m_s >= 0.0 or cfg.wind_speed_m_s > 100.0:
+        problems.append(f"wind speed {cfg.wind_speed_m_s:g} m/s must be between 0 and 100 m/s")
+    if cfg.wind_direction_deg is not None and not -360.0 <= cfg.wind_direction_deg <= 360.0:
+        problems.append(f"wind_direction_deg = {cfg.wind_direction_deg:g} must be between 0 and 360 (where the "
+                        f"wind blows from, clockwise from north)")
+    if cfg.atmosphere_file is not None and (cfg.ground_temperature_k is not None or cfg.ground_pressure_pa is not None):
+        problems.append("an atmosphere file and ground temperature/pressure both given: the file already has them; "
+                        "give one")
     return problems
 
 
@@ -528,7 +602,16 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
         except ValueError as exc:
             raise ConfigError(str(exc), cfg.name) from None
     d = cfg.drag
+    wind_along = wind_east = wind_north = 0.0
+    if cfg.wind_direction_deg is None:
+        wind_along = cfg.wind_speed_m_s
+    else:
+        from .core.model import wind_from_direction
+
+        wind_east, wind_north = wind_from_direction(cfg.wind_speed_m_s, cfg.wind_direction_deg)
     return FlightModel(
+        heading_rad=math.radians(cfg.heading_deg % 360.0), atmosphere=atmosphere_table(cfg),
+        wind_along_m_s=wind_along, wind_east_m_s=wind_east, wind_north_m_s=wind_north,
         stages=tuple(stages), drag=drag_table(d), launch_angle_rad=math.radians(angle),
         drag_power_on=drag_table(cfg.drag_power_on) if cfg.drag_power_on is not None else None,
         rail_length_m=cfg.rail_length_m,
@@ -538,6 +621,32 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
         site_elevation_m=cfg.site_elevation_m, cd_scale=d.scale, thrust_scale=cfg.thrust_scale,
         drag_enabled=drag_enabled, gravity=gravity,
     )
+
+
+def atmosphere_table(cfg: RocketConfig):
+    """The core's AtmosphereTable of the configuration's weather, or None for US 1976.
+
+    Tables are cached per (file, its modification time, site, time): a study reads its file once.
+    """
+    if cfg.atmosphere_file is None and cfg.ground_temperature_k is None and cfg.ground_pressure_pa is None:
+        return None
+    f = cfg.atmosphere_file
+    key = (str(f) if f else None, f.stat().st_mtime_ns if f and f.is_file() else None, cfg.latitude_deg,
+           cfg.longitude_deg, cfg.launch_time, cfg.site_elevation_m, cfg.ground_temperature_k, cfg.ground_pressure_pa)
+    return _atmosphere_table(key)
+
+
+@functools.lru_cache(maxsize=16)
+def _atmosphere_table(key):
+    from .environment import adjusted_standard, load_profile, parse_time, table_of
+
+    path, _, lat, lon, time, site, t_ground, p_ground = key
+    if path is None:
+        profile = adjusted_standard(site, t_ground, p_ground)
+    else:
+        profile = load_profile(path, latitude_deg=lat, longitude_deg=lon,
+                               time=parse_time(time) if time else None)
+    return table_of(profile, site - 100.0)
 
 
 def drag_table(d: DragConfig) -> Table1D:

@@ -29,8 +29,66 @@ def add_flight_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--deflection", action=argparse.BooleanOptionalAction, default=None,
                    help="account for launch-rod deflection (needs the rocket's rod_radius_m)")
     p.add_argument("--site-elevation", type=float, metavar="M", help="launch-site elevation above sea level, m")
-    p.add_argument("--wind-speed", type=float, default=0.0, metavar="M_S",
-                   help="horizontal wind along the flight direction (+x), m/s (drag acts on the air-relative velocity)")
+    add_environment_options(p)
+
+
+def add_environment_options(p: argparse.ArgumentParser) -> None:
+    """The launch site and the day's weather: one set of options for every command that flies."""
+    g = p.add_argument_group("launch site and weather")
+    g.add_argument("--atmosphere", type=Path, metavar="FILE",
+                   help="the day's air: ERA5 reanalysis netCDF, a University of Wyoming TEXT:LIST sounding or a CSV "
+                        "profile (found by content; default: the rocket's [launch] atmosphere, else US 1976)")
+    g.add_argument("--launch-time", metavar="UTC", help="launch time, ISO 8601, e.g. 2020-02-23T16:00Z (picks the "
+                                                        "reanalysis time; default: the rocket's [launch] time)")
+    g.add_argument("--ground-temperature", type=float, metavar="K",
+                   help="measured air temperature at the pad, K: US 1976 adjusted to it")
+    g.add_argument("--ground-pressure", type=float, metavar="PA",
+                   help="measured air pressure at the pad, Pa (station pressure, not sea-level QNH)")
+    g.add_argument("--wind-speed", type=float, metavar="M_S",
+                   help="a constant wind, m/s, added to the atmosphere's (default: the rocket's, else 0)")
+    g.add_argument("--wind-direction", type=float, metavar="DEG",
+                   help="where that wind blows from, deg clockwise from north (270: a westerly); default: a "
+                        "tailwind along the launch heading")
+    g.add_argument("--heading", type=float, metavar="DEG", help="launch azimuth, deg clockwise from north")
+    g.add_argument("--latitude", type=float, metavar="DEG", help="launch-site latitude, deg north")
+    g.add_argument("--longitude", type=float, metavar="DEG", help="launch-site longitude, deg east")
+
+
+def environment_overrides(args) -> dict:
+    """RocketConfig changes of the environment options (None where an option is not given)."""
+    import math
+
+    from ..environment import format_time, parse_time
+
+    for opt in ("wind_speed", "wind_direction", "heading", "latitude", "longitude", "ground_temperature",
+                "ground_pressure"):
+        v = getattr(args, opt, None)
+        if v is not None and not math.isfinite(v):
+            raise ConfigError(f"--{opt.replace('_', '-')} {v!r}: must be a finite number")
+    atm = getattr(args, "atmosphere", None)
+    if atm is not None and not Path(atm).is_file():
+        raise ConfigError(f"--atmosphere {str(atm)!r}: file not found")
+    t = getattr(args, "launch_time", None)
+    out = dict(atmosphere_file=atm, launch_time=format_time(parse_time(t, "--launch-time")) if t else None,
+               ground_temperature_k=getattr(args, "ground_temperature", None),
+               ground_pressure_pa=getattr(args, "ground_pressure", None),
+               wind_speed_m_s=getattr(args, "wind_speed", None), wind_direction_deg=getattr(args, "wind_direction", None),
+               heading_deg=getattr(args, "heading", None), latitude_deg=getattr(args, "latitude", None),
+               longitude_deg=getattr(args, "longitude", None))
+    return out
+
+
+def apply_environment(cfg: RocketConfig, args) -> RocketConfig:
+    """The configuration with the environment options applied (an --atmosphere replaces the rocket's
+    ground conditions, and ground conditions given here replace its atmosphere file)."""
+    from dataclasses import replace
+
+    ch = environment_overrides(args)
+    if ch["atmosphere_file"] is not None:
+        cfg = replace(cfg, ground_temperature_k=None, ground_pressure_pa=None)
+    elif ch["ground_temperature_k"] is not None or ch["ground_pressure_pa"] is not None:
+        cfg = replace(cfg, atmosphere_file=None)
+    return cfg.with_overrides(**ch)
 
 
 def add_method_options(p: argparse.ArgumentParser) -> None:
@@ -108,6 +166,6 @@ def resolve_flight(args):
     if args.drag is not None:
         from dataclasses import replace
         cfg = replace(cfg, drag_power_on=None)  # --drag is one table for the whole flight
-    cfg = cfg.with_overrides(**changes)
+    cfg = apply_environment(cfg.with_overrides(**changes), args)
     model = build_model(cfg, thrust=thrust_mode)
     return cfg, model, settings_for(cfg)

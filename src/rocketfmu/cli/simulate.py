@@ -23,15 +23,45 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
+def launch_site(cfg):
+    """The configuration's launch site (environment.geodesy.Site), or None without latitude/longitude."""
+    if cfg.latitude_deg is None or cfg.longitude_deg is None:
+        return None
+    from ..environment.geodesy import Site
+
+    return Site(cfg.latitude_deg, cfg.longitude_deg, cfg.site_elevation_m)
+
+
+def landing_geodetic(cfg, s) -> dict:
+    """Landing and apogee latitude/longitude (deg) where the launch site is known, else {}."""
+    site = launch_site(cfg)
+    if site is None or s.landing_east_m is None:
+        return {}
+    from ..environment.geodesy import to_geodetic
+
+    lat, lon, _ = to_geodetic(site, s.landing_east_m, s.landing_north_m)
+    out = {"landing_latitude_deg": float(lat), "landing_longitude_deg": float(lon)}
+    if s.apogee_east_m is not None:
+        lat, lon, _ = to_geodetic(site, s.apogee_east_m, s.apogee_north_m)
+        out.update(apogee_latitude_deg=float(lat), apogee_longitude_deg=float(lon))
+    return out
+
+
 def summary_dict(cfg, result) -> dict:
     s = result.summary
-    d = {"rocket": cfg.name, **s.as_dict(), "frame": result.settings.frame, "method": result.settings.method,
+    atm = result.model.atmosphere
+    d = {"rocket": cfg.name, **s.as_dict(), **landing_geodetic(cfg, s),
+         "site": {"latitude_deg": cfg.latitude_deg, "longitude_deg": cfg.longitude_deg,
+                  "elevation_m": cfg.site_elevation_m, "heading_deg": cfg.heading_deg, "launch_time": cfg.launch_time},
+         "atmosphere": atm.description if atm is not None else "US 1976 standard",
+         "frame": result.settings.frame, "method": result.settings.method,
          "dt_s": result.settings.dt_s, "rtol": result.settings.rtol, "samples": int(len(result.t)),
          "stages": [{"stage": i, "total_impulse_ns": st.thrust.total_impulse_ns, "burn_time_s": st.thrust.burn_time_s,
                      "liftoff_mass_kg": st.structure_mass_kg + st.propellant_mass_kg}
                     for i, st in enumerate(result.model.stages, start=1)],
          "events": [{"kind": e.kind.value, "time_s": e.time_s, "stage": e.stage, "altitude_m": e.altitude_m,
-                     "x_m": e.x_m, "speed_m_s": e.speed_m_s} for e in result.events]}
+                     "x_m": e.x_m, "east_m": e.east_m, "north_m": e.north_m, "speed_m_s": e.speed_m_s}
+                    for e in result.events]}
     return d
 
 
@@ -68,14 +98,12 @@ def run(args) -> int:
     if args.plot:
         image_format(args.plot)
     cfg, model, settings = resolve_flight(args)
-    inputs = [("rocket", cfg.path)] + [("motor", st.motor_file) for st in cfg.stages] + [("drag", cfg.drag.file)]
+    inputs = ([("rocket", cfg.path)] + [("motor", st.motor_file) for st in cfg.stages] + [("drag", cfg.drag.file)]
+              + [("atmosphere", cfg.atmosphere_file)])
     refuse_overwriting_inputs(inputs, [("--csv", args.csv), ("--plot", args.plot), ("--out", args.out)])
-    import math
-    if not math.isfinite(args.wind_speed):
-        from ..core.errors import ConfigError
-        raise ConfigError(f"--wind-speed {args.wind_speed!r}: must be a finite number of m/s")
     recovery = recovery_from_args(cfg, args)
-    result = simulate(model, settings, name=cfg.name, wind_speed_m_s=args.wind_speed, recovery=recovery)
+    result = simulate(model, settings, name=cfg.name, recovery=recovery)
+    site = launch_site(cfg)
     outputs = []
     if args.csv:
         from ..export import write_csv
@@ -86,7 +114,7 @@ def run(args) -> int:
     if args.out:
         from ..telemetry import write_simulation
         outputs.append(("mcap", write_simulation(result, args.out, config=run_config(cfg),
-                                                 attachments=run_attachments(cfg))))
+                                                 attachments=run_attachments(cfg), site=site)))
     s = result.summary
     if not s.lifted_off:
         print(f"rocketfmu: warning: {cfg.name} stays on the pad: its thrust never exceeds its weight along the rail",
@@ -94,7 +122,9 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(summary_dict(cfg, result)))
         return 0
-    print(f"{cfg.name}: {settings.frame}/{settings.method}, launch angle {s.launch_angle_deg:.2f} deg")
+    print(f"{cfg.name}: {settings.frame}/{settings.method}, launch angle {s.launch_angle_deg:.2f} deg, "
+          f"heading {cfg.heading_deg:g} deg")
+    print(f"  atmosphere      {model.atmosphere.description if model.atmosphere is not None else 'US 1976 standard'}")
     for i, st in enumerate(model.stages, start=1):
         print(f"  stage {i} motor   {st.thrust.total_impulse_ns:10.1f} N s over {st.thrust.burn_time_s:.3f} s")
     if s.apogee_time_s is not None:
@@ -105,8 +135,13 @@ def run(args) -> int:
         print(f"  main            {s.main_time_s:10.3f} s, descent {s.descent_rate_main_m_s:.2f} m/s")
     if s.landing_time_s is not None:
         chutes = "" if recovery is not None else " (ballistic: no parachutes)"
-        print(f"  landing         {s.landing_distance_m:10.2f} m downrange at {s.landing_time_s:.3f} s, "
+        print(f"  landing         {s.landing_radius_m:10.2f} m from the pad at {s.landing_time_s:.3f} s, "
               f"{s.landing_speed_m_s:.2f} m/s{chutes}")
+        bearing = f" (bearing {s.landing_bearing_deg:.1f} deg)" if s.landing_radius_m >= 0.5 else ""
+        print(f"                  {s.landing_east_m:.1f} m east, {s.landing_north_m:.1f} m north{bearing}")
+        d = landing_geodetic(cfg, s)
+        if d:
+            print(f"                  {d['landing_latitude_deg']:.6f} N, {d['landing_longitude_deg']:.6f} E")
     print(f"  max speed       {s.max_speed_m_s:10.2f} m/s (Mach {s.max_mach:.3f})")
     print(f"  max accel.      {s.max_acceleration_m_s2:10.2f} m/s2")
     print(f"  max q           {s.max_dynamic_pressure_pa:10.1f} Pa")

@@ -153,9 +153,10 @@ static void forces(const Kernel *k, double t, double m, double vx, double vy, do
         return;
     }
     if (thrust != 0.0) {
-        if (va > 0.0) {
-            double tm = thrust / (m * va);
-            out[0] = tm * vax - kk * vax; out[1] = tm * vy - kk * vy - g; out[7] = tm * vac - kk * vac;
+        double vg = sqrt(vx * vx + vy * vy + vc * vc);
+        if (vg > 0.0) {
+            double tm = thrust / (m * vg);
+            out[0] = tm * vx - kk * vax; out[1] = tm * vy - kk * vy - g; out[7] = tm * vc - kk * vac;
         } else {
             out[0] = thrust / m * k->c0; out[1] = thrust / m * k->s0 - g; out[7] = 0.0;
         }

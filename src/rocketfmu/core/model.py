@@ -128,6 +128,9 @@ class FlightModel:
     gravity: 'inverse-square' (g0 (RE/(RE+h))^2, thesis eq. 3.19) or 'constant' (g0).
     heading_rad: the launch azimuth, rad clockwise from north (x points there).
     atmosphere: the day's air as a table (None: US 1976 standard, no wind of its own).
+    wind_along_m_s: a constant wind along the azimuth, m/s (the thesis' planar wind);
+    wind_east_m_s / wind_north_m_s: a constant wind towards east / north, m/s.  Both add to
+    the atmosphere's wind and to a host's wind inputs.
     """
 
     stages: tuple[Stage, ...]
@@ -143,6 +146,9 @@ class FlightModel:
     drag_power_on: Table1D | None = None
     heading_rad: float = 0.0
     atmosphere: AtmosphereTable | None = None
+    wind_along_m_s: float = 0.0
+    wind_east_m_s: float = 0.0
+    wind_north_m_s: float = 0.0
     segments: tuple[Segment, ...] = field(init=False, repr=False, compare=False)
     #: The atmosphere table as the force function reads it, winds turned into the launch axes.
     plane_atmosphere: tuple | None = field(init=False, repr=False, compare=False)
@@ -255,9 +261,10 @@ def make_params(model: FlightModel, seg: Segment, on_rail: bool,
     east/north wind (m/s), turned into the launch axes here."""
     motor = seg.motor
     drag = model.drag_power_on if (seg.kind == "burn" and model.drag_power_on is not None) else model.drag
-    along, cross = wind_speed_m_s, 0.0
-    if wind_east_m_s or wind_north_m_s:
-        a, c = plane_from_east_north(model.heading_rad, wind_east_m_s, wind_north_m_s)
+    along, cross = wind_speed_m_s + model.wind_along_m_s, 0.0
+    east, north = wind_east_m_s + model.wind_east_m_s, wind_north_m_s + model.wind_north_m_s
+    if east or north:
+        a, c = plane_from_east_north(model.heading_rad, east, north)
         along, cross = along + a, c
     return Params(
         on_rail, motor.t if motor else (), motor.thrust if motor else (), seg.t_ignition_s,
@@ -300,9 +307,12 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: fl
     above ground m.  Returns (ax, ay, mdot, thrust N, cd, mach, dynamic pressure Pa, ac):
     ax/ay/ac in m/s^2 (downrange, up, cross-range), mdot in kg/s (propellant burnt, >= 0).
 
-    Thrust acts along the air-relative velocity (the point mass weathercocks; with no
-    wind this is the thesis' thrust along the flight path), on the rail along the rail.
-    Drag D = q Cd A (thesis eq. 2.7) opposes the air-relative velocity; Cd is the
+    Thrust acts along the flight path, the ground-relative velocity (thesis eqs. 2.5-2.6), on
+    the rail along the rail.  Drag D = q Cd A (thesis eq. 2.7) opposes the air-relative
+    velocity, so a wind pushes the rocket downwind and turns its path slowly.  (Thrust along
+    the air-relative velocity, an instantly weathercocking body, turned NDRT 2020's vertical
+    launch 15 deg into its launch-day wind at rail exit and lost 13 % of apogee; the real
+    flight reached 1316.7 m, this model 1319 m: see docs/weather.md.)  Cd is the
     table interpolated linearly in Mach, held constant past its ends.  Gravity is
     g0 (RE / (RE + z))^2 (thesis eq. 3.19).  On the rail the rocket moves along it
     only and never slides back down (no sinking on the pad).  The wind is the constant
@@ -393,9 +403,10 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: fl
             a_along = 0.0
         return a_along * c0, a_along * s0, mdot, thrust, cd, mach, q, 0.0
     if thrust != 0.0:
-        if va > 0.0:
-            tm = thrust / (m * va)
-            return tm * vax - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q, tm * vac - k * vac
+        vg = _sqrt(vx * vx + vy * vy + vc * vc)
+        if vg > 0.0:
+            tm = thrust / (m * vg)
+            return tm * vx - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q, tm * vc - k * vac
         return thrust / m * c0, thrust / m * s0 - g, mdot, thrust, cd, mach, q, 0.0
     return -k * vax, -k * vy - g, mdot, thrust, cd, mach, q, -k * vac
 

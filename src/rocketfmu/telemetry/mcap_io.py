@@ -57,9 +57,12 @@ SCHEMAS = {
                  ("vy_m_s", _D, False), ("speed_m_s", _D, False), ("flight_angle_rad", _D, False),
                  ("mass_kg", _D, False), ("thrust_n", _D, False), ("cd", _D, False), ("mach", _D, False),
                  ("dynamic_pressure_pa", _D, False), ("acceleration_m_s2", _D, False), ("stage", _I32, False),
-                 ("phase", _I32, False), ("specific_force_m_s2", _D, False)],
+                 ("phase", _I32, False), ("specific_force_m_s2", _D, False),
+                 # appended with the 3-D model (files written before read them as 0)
+                 ("cross_m", _D, False), ("vcross_m_s", _D, False), ("east_m", _D, False), ("north_m", _D, False)],
     "Event": [("t_s", _D, False), ("name", _S, False), ("source", _S, False), ("stage", _I32, False),
-              ("altitude_m", _D, False), ("x_m", _D, False), ("speed_m_s", _D, False)],
+              ("altitude_m", _D, False), ("x_m", _D, False), ("speed_m_s", _D, False),
+              ("east_m", _D, False), ("north_m", _D, False)],
 }
 
 
@@ -320,7 +323,8 @@ class McapWriter:
         for i, e in enumerate(events):
             msg = Ev(t_s=e["t_s"], name=e["name"], source=e.get("source", ""), stage=int(e.get("stage", 0)),
                      altitude_m=e.get("altitude_m", math.nan), x_m=e.get("x_m", math.nan),
-                     speed_m_s=e.get("speed_m_s", math.nan))
+                     speed_m_s=e.get("speed_m_s", math.nan), east_m=e.get("east_m", math.nan),
+                     north_m=e.get("north_m", math.nan))
             self.write(ch, e["t_s"], msg.SerializeToString(), i)
             if log_ch is not None:
                 lt = self.log_time(e["t_s"])
@@ -427,9 +431,11 @@ def _write_raw_group(w: McapWriter, g: RawGroup) -> None:
         seq += len(cols[0])
 
 
-def write_simulation(result, path: str | Path, config: dict | None = None, attachments: dict | None = None) -> Path:
+def write_simulation(result, path: str | Path, config: dict | None = None, attachments: dict | None = None,
+                     site=None) -> Path:
     """A simulated run to MCAP: /sim/state every sample, /sim/events, the run's configuration.
-    Log time puts its liftoff at the fixed instant, like a log without UTC."""
+    Log time puts its liftoff at the fixed instant, like a log without UTC.  With a launch site
+    (environment.geodesy.Site), the predicted path also goes to /sim/gps as foxglove.LocationFix."""
     lift = result.event("liftoff")
     t_lift = lift.time_s if lift is not None else 0.0
     with McapWriter(path, FIXED_LIFTOFF_UTC_NS - int(round(t_lift * NS))) as w:
@@ -439,12 +445,12 @@ def write_simulation(result, path: str | Path, config: dict | None = None, attac
               **(config or {})}
         w.metadata("rocketfmu", md)
         ch = w.channel("/sim/state", "SimState", {"units": "s, m, m, m/s, m/s, m/s, rad, kg, N, 1, 1, Pa, m/s2, 1, 1, "
-                                                           "m/s2"})
+                                                           "m/s2, m, m/s, m, m"})
         enc = BatchEncoder(SCHEMAS["SimState"])
         cols = [np.asarray(c, dtype=float) for c in (
             result.t, result.x, result.altitude, result.vx, result.vy, result.speed, result.flight_angle, result.mass,
             result.thrust, result.cd, result.mach, result.dynamic_pressure, result.acceleration, result.stage,
-            result.phase, result.specific_force)]
+            result.phase, result.specific_force, result.cross, result.vcross, result.east, result.north)]
         for i0 in range(0, len(result.t), BATCH):
             part = [c[i0:i0 + BATCH] for c in cols]
             datas = enc.encode(part)
@@ -456,10 +462,29 @@ def write_simulation(result, path: str | Path, config: dict | None = None, attac
             w.write_many(ch, part[0], datas, i0)
         w.events("/sim/events", [{"t_s": e.time_s, "name": e.kind.value, "source": "simulation", "stage": e.stage,
                                   "altitude_m": e.altitude_m, "x_m": e.x_m, "speed_m_s": e.speed_m_s,
+                                  "east_m": e.east_m, "north_m": e.north_m,
                                   "label": result.name} for e in result.events], log_topic="/sim/log")
+        if site is not None:
+            _write_predicted_fixes(w, result, site)
         for name, data in (attachments or {}).items():
             w.attach(name, data)
     return Path(path)
+
+
+def _write_predicted_fixes(w, result, site) -> None:
+    """The predicted path as foxglove.LocationFix on /sim/gps (every sample; WGS84 via pymap3d)."""
+    from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
+
+    from ..environment.geodesy import to_geodetic
+
+    lat, lon, alt = to_geodetic(site, np.asarray(result.east), np.asarray(result.north), np.asarray(result.altitude))
+    ch = w.proto_channel("/sim/gps", LocationFix)
+    for i, (t, a, b, c) in enumerate(zip(result.t.tolist(), np.atleast_1d(lat).tolist(), np.atleast_1d(lon).tolist(),
+                                         np.atleast_1d(alt).tolist())):
+        msg = LocationFix(frame_id="prediction", latitude=a, longitude=b, altitude=c,
+                          position_covariance_type=LocationFix.UNKNOWN)
+        msg.timestamp.seconds, msg.timestamp.nanos = divmod(w.log_time(t), NS)
+        w.write(ch, t, msg.SerializeToString(), i)
 
 
 def write_coupled(result, path: str | Path, config: dict | None = None) -> Path:
