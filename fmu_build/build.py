@@ -108,6 +108,9 @@ def pack_rocket(toml: Path, dest: Path) -> Path:
         if table is not None and dc is not None and "file" in table and dc.file is not None:
             shutil.copy(dc.file, folder / Path(dc.file).name)
             table["file"] = Path(dc.file).name
+    if cfg.atmosphere_file is not None:  # the day's weather travels with the rocket
+        shutil.copy(cfg.atmosphere_file, folder / Path(cfg.atmosphere_file).name)
+        doc["launch"]["atmosphere"] = Path(cfg.atmosphere_file).name
     target = folder / Path(toml).name
     target.write_text(tomlkit.dumps(doc), encoding="utf-8")
     return target
@@ -141,8 +144,8 @@ def build_rocket_fmu(toml: Path, name: str | None, out: Path) -> Path:
         text = text.replace("class RocketFMU(Fmi2Slave):", f"class {ident}(Fmi2Slave):")
         text = re.sub(r'PACKED_ROCKET = ""', f'PACKED_ROCKET = "rocket/{packed.name}"', text, count=1)
         text = re.sub(r"STOP_TIME = 120\.0", f"STOP_TIME = {stop!r}", text, count=1)
-        text = text.replace('description = "2-DOF multistage rocket flight', f'description = "{cfg.name}: 2-DOF '
-                            'multistage rocket flight')
+        text = text.replace('description = ("Multistage point-mass', f'description = ("{cfg.name}: multistage point-mass'
+                            )
         script = entry_script(ENTRY_SCRIPTS["RocketFMU"], tmp, f"rocketfmu_{ident.lower()}", text)
         loader = compile_loader(tmp)
         staging = Path(tempfile.mkdtemp(prefix=".fmu-build-", dir=out))

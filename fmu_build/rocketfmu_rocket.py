@@ -31,10 +31,19 @@ PARAMETERS = [
     # Named cd_constant, not cd: FMI names must be unique and the output is cd.
     ("cd_constant", Real, None, "Constant Cd replacing the drag model when > 0"),
     ("dry_mass_scale", Real, None, "Multiplies every structure mass (> 0)"),
+    ("heading", Real, "deg", "Launch azimuth, clockwise from north, 0-360; -1 = the rocket file's"),
+    ("latitude", Real, "deg", "Launch-site latitude (north); -1000 = the rocket file's"),
+    ("longitude", Real, "deg", "Launch-site longitude (east); -1000 = the rocket file's"),
+    ("launch_time", String, None, "UTC launch time, ISO 8601 (e.g. 2020-02-23T16:00Z); empty = the rocket file's"),
+    ("atmosphere_file", String, None, "The day's air: ERA5 netCDF (needs netCDF4 in the host's Python), a Wyoming "
+                                      "sounding or a CSV profile; absolute or relative to the FMU's resources; "
+                                      "empty = the rocket file's, else US 1976"),
 ]
 INPUTS = [
-    ("wind_speed", "m/s", "Horizontal wind along +x; drag acts on the air-relative velocity"),
+    ("wind_speed", "m/s", "Horizontal wind along the launch heading (+x); drag acts on the air-relative velocity"),
     ("chute_cd_area", "m2", "Drag area Cd*A added by a recovery device"),
+    ("wind_east", "m/s", "Wind towards the east, added to wind_speed and the atmosphere's wind"),
+    ("wind_north", "m/s", "Wind towards the north, added likewise"),
 ]
 OUTPUTS = [
     ("x", Real, "m", "Downrange distance from the pad"),
@@ -55,6 +64,8 @@ OUTPUTS = [
     ("apogee", Real, "m", "Highest altitude so far"),
     ("apogee_time", Real, "s", "Time of apogee (-1 before it)"),
     ("landing_time", Real, "s", "Time of ground impact (-1 before it)"),
+    ("east", Real, "m", "Position east of the pad"),
+    ("north", Real, "m", "Position north of the pad"),
 ]
 
 
@@ -64,7 +75,8 @@ class RocketFMU(Fmi2Slave):
     PACKED_ROCKET = ""
     STOP_TIME = 120.0
     author = "rocketfmu"
-    description = "2-DOF multistage rocket flight (thesis model): thrust, drag, mass, position, velocity"
+    description = ("Multistage point-mass rocket flight (thesis model, in 3-D with the day's wind): thrust, drag, "
+                   "mass, position, velocity")
     license = "MIT"
     version = "0.1.0"
 
@@ -76,6 +88,8 @@ class RocketFMU(Fmi2Slave):
         self._model = None
         self.wind_speed = 0.0
         self.chute_cd_area = 0.0
+        self.wind_east = 0.0
+        self.wind_north = 0.0
         for name, kind, _, desc in PARAMETERS:
             self.register_variable(kind(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                                         description=desc, getter=self._param_getter(name),
@@ -163,10 +177,12 @@ class RocketFMU(Fmi2Slave):
         import os
 
         params = self._params
-        if params.rocket_file and not os.path.isabs(params.rocket_file) and self.resources:
-            packed = os.path.join(self.resources, params.rocket_file)
-            if os.path.isfile(packed):  # a file inside the FMU: wherever it was unpacked
-                params = dataclasses.replace(params, rocket_file=packed)
+        for field in ("rocket_file", "atmosphere_file"):
+            value = getattr(params, field)
+            if value and not os.path.isabs(value) and self.resources:
+                packed = os.path.join(self.resources, value)
+                if os.path.isfile(packed):  # a file inside the FMU: wherever it was unpacked
+                    params = dataclasses.replace(params, **{field: packed})
         try:
             self._model = RocketModel(params, self._presets_dir(), self._start_time)
         except RocketfmuError as exc:
@@ -183,7 +199,8 @@ class RocketFMU(Fmi2Slave):
                      category="logStatusError")
             return False
         try:
-            self._model.do_step(current_time + step_size - self._start_time, self.wind_speed, self.chute_cd_area)
+            self._model.do_step(current_time + step_size - self._start_time, self.wind_speed, self.chute_cd_area,
+                                self.wind_east, self.wind_north)
         except RocketfmuError as exc:
             self.log(f"RocketFMU: {exc}", Fmi2Status.error, category="logStatusError")
             return False
@@ -194,7 +211,8 @@ class RocketFMU(Fmi2Slave):
         import dataclasses
         return {"model": self._model.get_state() if self._model else None,
                 "out": self._outputs() if self._model else None,
-                "inputs": (self.wind_speed, self.chute_cd_area), "params": dataclasses.asdict(self._params),
+                "inputs": (self.wind_speed, self.chute_cd_area, self.wind_east, self.wind_north),
+                "params": dataclasses.asdict(self._params),
                 "start_time": self._start_time}
 
     def _set_fmu_state(self, state):
@@ -209,7 +227,7 @@ class RocketFMU(Fmi2Slave):
         if self._model is not None and state["model"] is not None:
             self._model.set_state(state["model"])
         self._out = state["out"]
-        self.wind_speed, self.chute_cd_area = state["inputs"]
+        self.wind_speed, self.chute_cd_area, self.wind_east, self.wind_north = state["inputs"]
 
     @staticmethod
     def _fmu_state_to_bytes(state):

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from .fileio import atomic_path, format_by_extension
 from .simulate import SimulationResult
 
@@ -16,21 +18,23 @@ def image_format(path: str | Path, option: str = "--plot") -> str:
     return format_by_extension(path, IMAGE_FORMATS, option, "image")
 
 _EVENT_STYLE = {"rail_exit": "tab:green", "burnout": "tab:red", "separation": "tab:purple",
-                "ignition": "tab:orange", "apogee": "tab:blue", "landing": "k"}
+                "ignition": "tab:orange", "apogee": "tab:blue", "drogue": "tab:cyan", "main": "tab:olive",
+                "landing": "k"}
 
 
 def plot_flight(result: SimulationResult, path: str | Path) -> Path:
-    """PNG: trajectory (range against altitude), and altitude, speed and acceleration against time,
+    """Figure: trajectory (downrange against altitude), ground track (east against north, to
+    scale, pad and landing marked), and altitude, speed, acceleration and Mach against time,
     with the events marked."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5), constrained_layout=True)
-    (ax_tr, ax_alt), (ax_v, ax_a) = axes
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8), constrained_layout=True)
+    (ax_tr, ax_gt, ax_alt), (ax_v, ax_a, ax_m) = axes
     ax_tr.plot(result.x, result.altitude, lw=1.4)
-    ax_tr.set(xlabel="range x (m)", ylabel="altitude AGL (m)", title="trajectory")
+    ax_tr.set(xlabel="downrange x along the heading (m)", ylabel="altitude AGL (m)", title="trajectory")
     # The panel spans the data (5 % margins), each axis on its own scale: true to scale, a
     # vertical flight would sit in a wide empty frame and a flat one in a thin strip.
     span_x = float(result.x.max() - result.x.min())
@@ -38,12 +42,22 @@ def plot_flight(result: SimulationResult, path: str | Path) -> Path:
     pad_x, pad_h = max(1.0, 0.05 * span_x), max(1.0, 0.05 * span_h)
     ax_tr.set_xlim(float(result.x.min()) - pad_x, float(result.x.max()) + pad_x)
     ax_tr.set_ylim(float(result.altitude.min()) - pad_h, float(result.altitude.max()) + pad_h)
+    # Ground track: true to scale (a recovery crew reads distances off it).
+    ax_gt.plot(result.east, result.north, lw=1.4)
+    ax_gt.plot(0.0, 0.0, "^", color="k", ms=7, label="pad")
+    ax_gt.set(xlabel="east (m)", ylabel="north (m)", title="ground track")
+    ax_gt.set_aspect("equal", adjustable="box")
+    span = max(float(np.ptp(result.east)), float(np.ptp(result.north)), 10.0)
+    ax_gt.set_xlim(min(0.0, float(result.east.min())) - 0.08 * span, max(0.0, float(result.east.max())) + 0.08 * span)
+    ax_gt.set_ylim(min(0.0, float(result.north.min())) - 0.08 * span,
+                   max(0.0, float(result.north.max())) + 0.08 * span)
     for ax, y, label in ((ax_alt, result.altitude, "altitude AGL (m)"), (ax_v, result.speed, "speed (m/s)"),
-                         (ax_a, result.acceleration, "acceleration (m/s²)")):
+                         (ax_a, result.acceleration, "acceleration (m/s²)"), (ax_m, result.mach, "Mach number")):
         ax.plot(result.t, y, lw=1.2)
         ax.set(xlabel="time since ignition (s)", ylabel=label)
         ax.grid(alpha=0.3)
     ax_tr.grid(alpha=0.3)
+    ax_gt.grid(alpha=0.3)
     seen = set()
     for e in result.events:
         color = _EVENT_STYLE.get(e.kind.value)
@@ -52,12 +66,19 @@ def plot_flight(result: SimulationResult, path: str | Path) -> Path:
         label = e.kind.value if e.kind.value not in seen else None
         seen.add(e.kind.value)
         ax_tr.plot(e.x_m, e.altitude_m, "o", color=color, ms=5, label=label)
-        for ax in (ax_alt, ax_v, ax_a):
+        ax_gt.plot(e.east_m, e.north_m, "o", color=color, ms=5)
+        for ax in (ax_alt, ax_v, ax_a, ax_m):
             ax.axvline(e.time_s, color=color, lw=0.8, ls="--")
     ax_tr.legend(loc="best", fontsize=8)
     s = result.summary
+    if s.landing_east_m is not None:
+        ax_gt.annotate(f"landing {s.landing_radius_m:.0f} m at {s.landing_bearing_deg:.0f} deg",
+                       (s.landing_east_m, s.landing_north_m), textcoords="offset points", xytext=(6, -12), fontsize=8)
+    ax_gt.legend(loc="best", fontsize=8)
+    atm = result.model.atmosphere
     fig.suptitle(f"{result.name or 'flight'} — {result.settings.frame}/{result.settings.method}: apogee "
-                 f"{s.apogee_m:.1f} m at {s.apogee_time_s or 0:.2f} s, max speed {s.max_speed_m_s:.1f} m/s")
+                 f"{s.apogee_m:.1f} m at {s.apogee_time_s or 0:.2f} s, max speed {s.max_speed_m_s:.1f} m/s"
+                 + (f"\n{atm.description}" if atm is not None else ""))
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format=image_format(path))
     plt.close(fig)

@@ -7,9 +7,11 @@ that fails reports its error in its row and the study goes on.  Rows are written
 they arrive (row groups), so an interrupted study keeps what it finished.
 
 Parameters: ``angle`` (deg), ``rail_length`` (m), ``site_elevation`` (m), ``cd_scale``,
-``thrust_scale``, ``dry_mass_scale``, ``wind_speed`` (m/s along the flight plane) and
-``heading`` (deg from north: the azimuth of the flight plane; the model is planar, so heading
-only places the landing point on the map: east = x sin(heading), north = x cos(heading)).
+``thrust_scale``, ``dry_mass_scale``, ``heading`` (the launch azimuth, deg clockwise from
+north), ``wind_speed`` (m/s) and ``wind_direction`` (deg, where the wind blows from; without
+it, a tailwind along the heading).  The flight is 3-D, so the landing points come out of the
+physics: a dispersed wind makes the elongated landing ellipse a real wind would.  With an
+atmosphere file, ``StudySpec.draw_weather`` draws one of the reanalysis file's times per case.
 """
 
 from __future__ import annotations
@@ -30,10 +32,12 @@ from .plots import image_format
 PARAMS = {
     "angle": "launch angle, deg", "rail_length": "rail length, m", "site_elevation": "site elevation, m",
     "cd_scale": "drag scale", "thrust_scale": "thrust scale", "dry_mass_scale": "dry-mass scale",
-    "wind_speed": "wind along the flight plane, m/s", "heading": "azimuth of the flight plane, deg from north",
+    "wind_speed": "constant wind, m/s (added to the atmosphere's)",
+    "wind_direction": "where that wind blows from, deg clockwise from north",
+    "heading": "launch azimuth, deg clockwise from north",
 }
 OUTPUTS = ("apogee_m", "apogee_time_s", "landing_distance_m", "landing_time_s", "max_speed_m_s", "max_mach",
-           "max_acceleration_m_s2")
+           "max_acceleration_m_s2", "landing_east_m", "landing_north_m", "apogee_east_m", "apogee_north_m")
 
 
 # ------------------------------------------------------------------ parsing the CLI's specs
@@ -117,18 +121,39 @@ class StudySpec:
     fmu_dir: str = "out/fmu"
     dt_s: float | None = None
     rtol: float | None = None
+    #: RocketConfig changes of the environment options (a tuple of (field, value) pairs).
+    environment: tuple = ()
+    #: Draw one time of the atmosphere file per case (Monte Carlo over the day's weather).
+    draw_weather: bool = False
 
 
 _CACHE: dict = {}
 
 
 def base_config(spec: StudySpec):
-    key = ("cfg", spec.rocket)
+    key = ("cfg", spec.rocket, spec.environment)
     if key not in _CACHE:
         from .rocket import load_preset, load_rocket
         p = Path(spec.rocket)
-        _CACHE[key] = load_rocket(p) if p.suffix == ".toml" else load_preset(spec.rocket)
+        cfg = load_rocket(p) if p.suffix == ".toml" else load_preset(spec.rocket)
+        env = dict(spec.environment)
+        if env.get("atmosphere_file") is not None:
+            cfg = replace(cfg, ground_temperature_k=None, ground_pressure_pa=None)
+        _CACHE[key] = cfg.with_overrides(**env) if env else cfg
     return _CACHE[key]
+
+
+def weather_times(spec: StudySpec) -> list[str]:
+    """The UTC times (ISO text) of the study's reanalysis file, to draw from (draw_weather)."""
+    from .environment import atmosphere_kind, format_time
+
+    cfg = base_config(spec)
+    if cfg.atmosphere_file is None or atmosphere_kind(cfg.atmosphere_file) != "era5":
+        raise ConfigError("--draw-weather needs a reanalysis atmosphere (--atmosphere FILE.nc, or the rocket's "
+                          "[launch] atmosphere)")
+    from .environment.era5 import times_of
+
+    return [format_time(t) for t in times_of(cfg.atmosphere_file)]
 
 
 def effective_case(case: dict) -> dict:
@@ -147,14 +172,9 @@ def run_case(spec: StudySpec, case: dict) -> dict:
     try:
         out = _run_fmu(spec, case) if spec.fmu else _run_library(spec, case)
         row.update(out)
-        heading = math.radians(case.get("heading", 0.0))
-        x = out.get("landing_distance_m")
-        row["landing_east_m"] = x * math.sin(heading) if x is not None else math.nan
-        row["landing_north_m"] = x * math.cos(heading) if x is not None else math.nan
         row["error"] = None
     except Exception as exc:  # a failing case is reported in its row; the study goes on
         row.update({k: math.nan for k in OUTPUTS})
-        row["landing_east_m"] = row["landing_north_m"] = math.nan
         row["error"] = f"{type(exc).__name__}: {exc}"
     for k in OUTPUTS:
         if row.get(k) is None:
@@ -177,6 +197,16 @@ def _configured(spec: StudySpec, case: dict):
         ch["thrust_scale"] = cfg.thrust_scale * case["thrust_scale"]
     if "dry_mass_scale" in case:
         ch["dry_mass_scale"] = cfg.dry_mass_scale * case["dry_mass_scale"]
+    if "heading" in case:
+        ch["heading_deg"] = case["heading"] % 360.0
+    if "wind_speed" in case:
+        ch["wind_speed_m_s"] = abs(case["wind_speed"])
+        if case["wind_speed"] < 0 and "wind_direction" not in case:  # a drawn negative speed: a headwind
+            ch["wind_direction_deg"] = (ch.get("heading_deg", cfg.heading_deg)) % 360.0
+    if "wind_direction" in case:
+        ch["wind_direction_deg"] = case["wind_direction"] % 360.0
+    if "weather_time" in case:
+        ch["launch_time"] = case["weather_time"]
     if spec.frame:
         ch["frame"] = spec.frame
     if spec.method:
@@ -196,7 +226,7 @@ def _run_library(spec: StudySpec, case: dict) -> dict:
     cfg = _configured(spec, case)
     rec = RecoverySettings(**cfg.recovery.__dict__) if spec.recovery is not False and cfg.recovery is not None \
         else None
-    s = simulate(build_model(cfg), settings_for(cfg), name=cfg.name, recovery=rec, wind_speed_m_s=case.get("wind_speed", 0.0)).summary
+    s = simulate(build_model(cfg), settings_for(cfg), name=cfg.name, recovery=rec).summary
     return {k: getattr(s, k) for k in OUTPUTS}
 
 
@@ -223,7 +253,32 @@ def _run_fmu(spec: StudySpec, case: dict) -> dict:
               "method": {"euler": 1, "rk4": 2, "rk45": 3}[cfg.method], "dt": settings_for(cfg).dt_s,
               "rtol": cfg.rtol, "launch_angle": cfg.angle_deg, "rail_length": cfg.rail_length_m,
               "site_elevation": cfg.site_elevation_m, "cd_scale": case.get("cd_scale", 1.0),
-              "thrust_scale": case.get("thrust_scale", 1.0), "dry_mass_scale": case.get("dry_mass_scale", 1.0)}
+              "thrust_scale": case.get("thrust_scale", 1.0), "dry_mass_scale": case.get("dry_mass_scale", 1.0),
+              "heading": cfg.heading_deg}
+    if cfg.latitude_deg is not None:
+        params.update(latitude=cfg.latitude_deg, longitude=cfg.longitude_deg)
+    if cfg.launch_time:
+        params["launch_time"] = cfg.launch_time
+    if cfg.atmosphere_file is not None:
+        params["atmosphere_file"] = str(Path(cfg.atmosphere_file).resolve())
+    if cfg.ground_temperature_k is not None or cfg.ground_pressure_pa is not None:
+        raise ConfigError("ground temperature/pressure are not RocketFMU parameters: fly --fmu with an atmosphere "
+                          "file (e.g. 'rocketfmu weather' writes a CSV profile)")
+    # The rocket file's constant wind is already in the FMU's model (it reads the same file);
+    # the case's wind replaces it through the inputs.
+    along = east = north = 0.0
+    if "wind_speed" in case or "wind_direction" in case:
+        from .core.model import wind_from_direction
+        if cfg.wind_direction_deg is None:
+            along = cfg.wind_speed_m_s
+        else:
+            east, north = wind_from_direction(cfg.wind_speed_m_s, cfg.wind_direction_deg)
+        base = base_config(spec)
+        if base.wind_direction_deg is None:
+            along -= base.wind_speed_m_s
+        else:
+            e0, n0 = wind_from_direction(base.wind_speed_m_s, base.wind_direction_deg)
+            east, north = east - e0, north - n0
     use_rec = spec.recovery is not False and cfg.recovery is not None
     rec = RecoverySettings(**cfg.recovery.__dict__) if use_rec else RecoverySettings()
     for f in (rocket, chute):
@@ -232,9 +287,10 @@ def _run_fmu(spec: StudySpec, case: dict) -> dict:
     chute.initialize(0.0, {"drogue_cd_area": rec.drogue_cd_area_m2, "drogue_delay": rec.drogue_delay_s,
                            "main_cd_area": rec.main_cd_area_m2, "main_altitude": rec.main_altitude_m,
                            "main_delay": rec.main_delay_s})
-    names = ("apogee", "apogee_time", "landing_time", "x", "speed", "mach", "acceleration", "altitude", "vy")
+    names = ("apogee", "apogee_time", "landing_time", "x", "speed", "mach", "acceleration", "altitude", "vy", "east",
+             "north")
     vr = [rocket.vr(n) for n in names]
-    rocket.fmu.setReal([rocket.vr("wind_speed")], [case.get("wind_speed", 0.0)])
+    rocket.fmu.setReal([rocket.vr(n) for n in ("wind_speed", "wind_east", "wind_north")], [along, east, north])
     step, t, n = 0.05, 0.0, 0
     vmax = mmax = amax = 0.0
     rin = [chute.vr("altitude"), chute.vr("vertical_velocity")]
@@ -256,7 +312,8 @@ def _run_fmu(spec: StudySpec, case: dict) -> dict:
         raise FmuError("RocketFMU did not land within 3600 s")
     # The peaks are sampled at the communication points (the library's at every internal step).
     return {"apogee_m": vals[0], "apogee_time_s": vals[1], "landing_distance_m": vals[3], "landing_time_s": vals[2],
-            "max_speed_m_s": vmax, "max_mach": mmax, "max_acceleration_m_s2": amax}
+            "max_speed_m_s": vmax, "max_mach": mmax, "max_acceleration_m_s2": amax, "landing_east_m": vals[9],
+            "landing_north_m": vals[10], "apogee_east_m": math.nan, "apogee_north_m": math.nan}
 
 
 def _run_chunk(args):
@@ -463,7 +520,9 @@ def sigma_ellipse(points: np.ndarray, k: float):
 def summarize(rows: list[dict]) -> dict:
     ok = [r for r in rows if r["error"] is None]
     out = {"flights": len(rows), "failed": len(rows) - len(ok)}
-    for k in ("apogee_m", "landing_distance_m", "landing_time_s"):
+    for r in ok:  # distance of the landing point from the pad, m
+        r.setdefault("landing_radius_m", math.hypot(r.get("landing_east_m", math.nan), r.get("landing_north_m", math.nan)))
+    for k in ("apogee_m", "landing_radius_m", "landing_time_s"):
         v = np.array([r[k] for r in ok], dtype=float)
         v = v[np.isfinite(v)]
         if len(v):

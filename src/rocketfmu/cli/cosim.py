@@ -7,7 +7,8 @@ from pathlib import Path
 
 from ..fmu.master import DEFAULT_FMU_DIR, ensure_fmus, recovery_from_config, run_coupled
 from ..rocket import preset_path
-from .options import add_rocket_options, load_config
+from ..core.errors import ConfigError
+from .options import add_environment_options, add_rocket_options, environment_overrides, load_config
 
 
 def add_parser(sub) -> None:
@@ -21,7 +22,6 @@ def add_parser(sub) -> None:
     p.add_argument("--main-cd-area", type=float, metavar="M2", help="main drag area Cd*A, m2")
     p.add_argument("--main-altitude", type=float, metavar="M", help="main deployment altitude AGL, m")
     p.add_argument("--main-delay", type=float, metavar="S", help="main delay after main altitude, s")
-    p.add_argument("--wind-speed", type=float, default=0.0, metavar="M_S", help="horizontal wind along +x, m/s")
     p.add_argument("--frame", choices=("xy", "pp"), default="pp", help="RocketFMU frame (default pp)")
     p.add_argument("--method", choices=("euler", "rk4", "rk45"), default="rk4", help="RocketFMU method (default rk4)")
     p.add_argument("--dt", type=float, default=0.01, metavar="S", help="RocketFMU internal step (default 0.01 s)")
@@ -30,6 +30,7 @@ def add_parser(sub) -> None:
     p.add_argument("--scheme", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
                    help="coupling: gauss-seidel (default: a deployment acts in the step it is decided) or jacobi "
                         "(both FMUs on each other's last outputs, as parallel masters)")
+    add_environment_options(p)
     p.add_argument("--json", action="store_true", help="print exactly one JSON object")
     p.add_argument("--out", type=Path, metavar="FILE.mcap", help="write the coupled run as MCAP")
     p.set_defaults(func=run)
@@ -50,15 +51,32 @@ def run(args) -> int:
     source = str(Path(args.rocket).resolve()) if args.rocket else str(preset_path(args.preset or args.default_preset))
     params = {"rocket_file": source, "frame": {"xy": 1, "pp": 2}[args.frame],
               "method": {"euler": 1, "rk4": 2, "rk45": 3}[args.method], "dt": args.dt}
-    result = run_coupled(rocket_fmu, recovery_fmu, params, recovery, step_s=args.step,
-                         wind_speed_m_s=args.wind_speed, scheme=args.scheme)
+    env = environment_overrides(args)
+    if env["ground_temperature_k"] is not None or env["ground_pressure_pa"] is not None:
+        raise ConfigError("--ground-temperature/--ground-pressure: RocketFMU has no such parameters; give them in "
+                          "the rocket file's [launch] (ground_temperature_k, ground_pressure_pa)")
+    for key, param in (("heading_deg", "heading"), ("latitude_deg", "latitude"), ("longitude_deg", "longitude"),
+                       ("launch_time", "launch_time")):
+        if env[key] is not None:
+            params[param] = env[key]
+    if env["atmosphere_file"] is not None:
+        params["atmosphere_file"] = str(Path(env["atmosphere_file"]).resolve())
+    wind = {}
+    speed = args.wind_speed or 0.0
+    if args.wind_direction is None:
+        wind["wind_speed_m_s"] = speed
+    else:
+        from ..core.model import wind_from_direction
+
+        wind["wind_east_m_s"], wind["wind_north_m_s"] = wind_from_direction(speed, args.wind_direction)
+    result = run_coupled(rocket_fmu, recovery_fmu, params, recovery, step_s=args.step, scheme=args.scheme, **wind)
     s = result.summary
     if args.out:
         from ..telemetry import write_coupled
         write_coupled(result, args.out, config={"rocket": cfg.name, "recovery": recovery.__dict__,
-                                                "wind_speed_m_s": args.wind_speed})
+                                                **wind})
     if args.json:
-        print(json.dumps({"rocket": cfg.name, **s.as_dict(), "step_s": args.step, "wind_speed_m_s": args.wind_speed,
+        print(json.dumps({"rocket": cfg.name, **s.as_dict(), "step_s": args.step, **wind,
                           "ballistic": ballistic,
                           **{f"recovery_{k}": v for k, v in recovery.__dict__.items()}}))
         return 0

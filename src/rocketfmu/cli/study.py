@@ -6,12 +6,14 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from ..core.errors import ConfigError
 from ..fileio import refuse_overwriting_inputs
 from ..plots import image_format
 from ..studies import table_format
-from .options import add_method_options, add_recovery_option
-from ..studies import (PARAMS, StudySpec, grid_cases, monte_carlo_cases, parse_distribution, parse_range,
+from .options import add_environment_options, add_method_options, add_recovery_option, environment_overrides
+from ..studies import (PARAMS, StudySpec, weather_times, grid_cases, monte_carlo_cases, parse_distribution, parse_range,
                        plot_dispersion, run_study, summarize)
 
 
@@ -31,6 +33,7 @@ def _common(p) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--allow-failures", action="store_true",
                    help="exit 0 even when some flights failed (default: exit status 1)")
+    add_environment_options(p)
 
 
 def add_parser(sub) -> None:
@@ -50,6 +53,8 @@ def add_parser(sub) -> None:
     m.add_argument("--disperse", action="append", default=[], metavar="NAME=normal:MEAN,SIGMA|uniform:LOW,HIGH")
     add_recovery_option(m)
     m.add_argument("--plot", type=Path, help="PNG: apogee histogram and landing ellipses (default next to -o)")
+    m.add_argument("--draw-weather", action="store_true",
+                   help="draw one time of the reanalysis atmosphere file per flight (the day's weather dispersed)")
     m.set_defaults(func=run_montecarlo)
 
 
@@ -66,8 +71,10 @@ def _spec(args) -> StudySpec:
     refuse_overwriting_inputs([("rocket", args.rocket)], [("-o", args.out), ("--plot", getattr(args, "plot", None))])
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers {args.workers}: must be >= 1")
+    env = tuple((k, v) for k, v in environment_overrides(args).items() if v is not None)
     spec = StudySpec(rocket, args.frame, args.method, recovery=args.recovery, fmu=args.fmu,
-                     fmu_dir=str(args.fmu_dir), dt_s=args.dt, rtol=args.rtol)
+                     fmu_dir=str(args.fmu_dir), dt_s=args.dt, rtol=args.rtol, environment=env,
+                     draw_weather=bool(getattr(args, "draw_weather", False)))
     if args.recovery:
         from ..studies import base_config
         if base_config(spec).recovery is None:
@@ -97,7 +104,7 @@ def _report(args, rows, extra: dict) -> int:
         print(json.dumps(summary))
         return code
     print(f"{summary['flights']} flights ({summary['failed']} failed) -> {args.out}")
-    for k in ("apogee_m", "landing_distance_m"):
+    for k in ("apogee_m", "landing_radius_m"):
         if k in summary:
             s = summary[k]
             print(f"  {k:20s} mean {s['mean']:10.2f}  std {s['std']:8.2f}  p5 {s['p5']:10.2f}  p95 {s['p95']:10.2f}")
@@ -122,6 +129,11 @@ def run_montecarlo(args) -> int:
     spec = _spec(args)
     dists = dict(parse_distribution(d) for d in args.disperse)
     cases = monte_carlo_cases(dists, args.n, args.seed)
+    if spec.draw_weather:
+        times = weather_times(spec)
+        rng = np.random.default_rng(None if args.seed is None else args.seed + 1)
+        for c, i in zip(cases, rng.integers(0, len(times), len(cases))):
+            c["weather_time"] = times[int(i)]
     rows = run_study(spec, cases, args.out, args.workers, args.engine, args.address)
     png = plot_dispersion(rows, args.plot or args.out.with_suffix(".png"))
     return _report(args, rows, {"plot": str(png)})

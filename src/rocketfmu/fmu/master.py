@@ -25,7 +25,7 @@ from ..rocket import RocketConfig
 
 #: Rocket outputs the master reads every communication step (one getReal call); landing_time
 #: (>= 0 once landed) spares a getBoolean call per step.
-ROCKET_OUTPUTS = ("x", "altitude", "vx", "vy", "speed", "mass", "thrust", "cd", "landing_time")
+ROCKET_OUTPUTS = ("x", "altitude", "vx", "vy", "speed", "mass", "thrust", "cd", "east", "north", "landing_time")
 DEFAULT_FMU_DIR = Path("out/fmu")
 
 
@@ -173,6 +173,8 @@ class CoupledSummary:
     landing_time_s: float | None
     landing_distance_m: float | None
     landing_speed_m_s: float | None
+    landing_east_m: float | None = None
+    landing_north_m: float | None = None
 
     def as_dict(self) -> dict:
         return dict(self.__dict__)
@@ -216,7 +218,8 @@ def _checked(inst: "FmuInstance", name: str):
 
 def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params: dict,
                 recovery: RecoverySettings, step_s: float = 0.01, wind_speed_m_s: float = 0.0,
-                t_max_s: float = 3600.0, scheme: str = "gauss-seidel") -> CoupledResult:
+                t_max_s: float = 3600.0, scheme: str = "gauss-seidel", wind_east_m_s: float = 0.0,
+                wind_north_m_s: float = 0.0) -> CoupledResult:
     """Step both FMUs with fmpy until the rocket reports ``landed``.
 
     scheme: 'gauss-seidel' (Recovery steps first on the rocket's outputs at t, the rocket then
@@ -251,7 +254,8 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         chute_in_vr = vrs(rocket, ("chute_cd_area",))
         i_alt, i_vy = ROCKET_OUTPUTS.index("altitude"), ROCKET_OUTPUTS.index("vy")
         i_land = ROCKET_OUTPUTS.index("landing_time")
-        rocket.fmu.setReal([rocket.vr("wind_speed")], [wind_speed_m_s])
+        rocket.fmu.setReal([rocket.vr(n) for n in ("wind_speed", "wind_east", "wind_north")],
+                           [wind_speed_m_s, wind_east_m_s, wind_north_m_s])
         r_get, r_set, r_step = (_checked(rocket, n) for n in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
         c_get, c_set, c_step = (_checked(chute, n) for n in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
         r_c, c_c = rocket.fmu.component, chute.fmu.component
@@ -300,5 +304,7 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         drogue_time_s=drogue_time if drogue_time >= 0 else None, main_time_s=main_time if main_time >= 0 else None,
         landing_time_s=landing_time if landed else None,
         landing_distance_m=float(series["x"][-1]) if landed else None,
-        landing_speed_m_s=float(series["speed"][-1]) if landed else None)
+        landing_speed_m_s=float(series["speed"][-1]) if landed else None,
+        landing_east_m=float(series["east"][-1]) if landed else None,
+        landing_north_m=float(series["north"][-1]) if landed else None)
     return CoupledResult(np.array(times), series, np.array(areas), summary, step_s, dict(rocket_params))

@@ -44,6 +44,13 @@ class RocketParameters:
     cd_scale: float = 1.0
     cd_constant: float = 0.0  # FMI name cd_constant: 'cd' is the output
     dry_mass_scale: float = 1.0
+    #: The launch site and day; sentinels take the rocket file's: heading < 0, latitude or
+    #: longitude <= -1000, launch_time and atmosphere_file empty.
+    heading: float = USE_ROCKET
+    latitude: float = SITE_USE_ROCKET
+    longitude: float = SITE_USE_ROCKET
+    launch_time: str = ""
+    atmosphere_file: str = ""
 
 
 def _finite(v) -> bool:
@@ -80,6 +87,14 @@ def build_rocket(params: RocketParameters, presets_dir: str | Path | None = None
         problems.append(f"launch_angle = {params.launch_angle!r} deg must be between 0 and 90 (or -1: the rocket's)")
     if not (_finite(params.rail_length) and (params.rail_length == USE_ROCKET or params.rail_length >= 0)):
         problems.append(f"rail_length = {params.rail_length!r} m must be >= 0 (or -1: the rocket's)")
+    if not (_finite(params.heading) and (params.heading == USE_ROCKET or 0 <= params.heading <= 360)):
+        problems.append(f"heading = {params.heading!r} deg must be between 0 and 360 (or -1: the rocket's)")
+    for name, lim in (("latitude", 90.0), ("longitude", 360.0)):
+        v = getattr(params, name)
+        if not (_finite(v) and (v <= SITE_USE_ROCKET or -180.0 <= v <= lim and (name != "latitude" or v >= -90))):
+            problems.append(f"{name} = {v!r} deg is out of range (or -1000: the rocket's)")
+    if params.atmosphere_file and not Path(params.atmosphere_file).is_file():
+        problems.append(f"atmosphere_file = {params.atmosphere_file!r}: no such file")
     cfg = None
     try:
         if params.rocket_file:
@@ -109,7 +124,20 @@ def build_rocket(params: RocketParameters, presets_dir: str | Path | None = None
         changes["rail_length_m"] = float(params.rail_length)
     if params.site_elevation > SITE_USE_ROCKET:
         changes["site_elevation_m"] = float(params.site_elevation)
+    if params.heading != USE_ROCKET:
+        changes["heading_deg"] = float(params.heading)
+    if params.latitude > SITE_USE_ROCKET:
+        changes["latitude_deg"] = float(params.latitude)
+    if params.longitude > SITE_USE_ROCKET:
+        changes["longitude_deg"] = float(params.longitude)
     try:
+        if params.launch_time:
+            from ..environment import format_time, parse_time
+
+            changes["launch_time"] = format_time(parse_time(params.launch_time, "launch_time"))
+        if params.atmosphere_file:
+            cfg = replace(cfg, atmosphere_file=Path(params.atmosphere_file), ground_temperature_k=None,
+                          ground_pressure_pa=None)
         cfg = cfg.with_overrides(**changes)
         model = build_model(cfg)
     except RocketfmuError as exc:
@@ -141,6 +169,8 @@ class RocketOutputs(NamedTuple):
     apogee: float = 0.0
     apogee_time: float = -1.0
     landing_time: float = -1.0
+    east: float = 0.0
+    north: float = 0.0
 
 
 class RocketModel:
@@ -163,13 +193,19 @@ class RocketModel:
         self.landing_time = -1.0
         self.inputs = Inputs()
 
-    def do_step(self, t_end: float, wind_speed: float, chute_cd_area: float) -> None:
-        """Advance to t_end (s) with internal steps of at most dt; frozen once landed."""
-        if wind_speed != self.inputs.wind_speed_m_s or chute_cd_area != self.inputs.chute_cd_area_m2:
-            if not (math.isfinite(wind_speed) and math.isfinite(chute_cd_area) and chute_cd_area >= 0):
-                raise ConfigError(f"inputs wind_speed = {wind_speed!r} m/s, chute_cd_area = {chute_cd_area!r} m2: "
+    def do_step(self, t_end: float, wind_speed: float, chute_cd_area: float, wind_east: float = 0.0,
+                wind_north: float = 0.0) -> None:
+        """Advance to t_end (s) with internal steps of at most dt; frozen once landed.  Winds in m/s
+        (wind_speed along the launch heading, wind_east/wind_north towards east/north), chute_cd_area m2."""
+        i = self.inputs
+        if (wind_speed != i.wind_speed_m_s or chute_cd_area != i.chute_cd_area_m2 or wind_east != i.wind_east_m_s
+                or wind_north != i.wind_north_m_s):
+            if not (math.isfinite(wind_speed) and math.isfinite(chute_cd_area) and chute_cd_area >= 0
+                    and math.isfinite(wind_east) and math.isfinite(wind_north)):
+                raise ConfigError(f"inputs wind_speed = {wind_speed!r} m/s, wind_east = {wind_east!r} m/s, "
+                                  f"wind_north = {wind_north!r} m/s, chute_cd_area = {chute_cd_area!r} m2: "
                                   "need finite numbers, chute_cd_area >= 0")
-            self.inputs = Inputs(wind_speed, chute_cd_area)
+            self.inputs = Inputs(wind_speed, chute_cd_area, wind_east, wind_north)
         if self.state.landed:
             return
         self.state, events = self.stepper.advance(self.state, t_end, self.inputs)
@@ -184,7 +220,8 @@ class RocketModel:
         # tuple.__new__: made once per communication step, the NamedTuple constructor is slower
         return tuple.__new__(RocketOutputs, (o[1], o[2], o[3], o[4], o[5], o[6] * _DEG, o[12], o[7], o[8], o[9],
                                              o[10], o[11], o[13], int(o[14]), self.state.landed,
-                                             self.state.max_altitude_m, self.apogee_time, self.landing_time))
+                                             self.state.max_altitude_m, self.apogee_time, self.landing_time,
+                                             o[17], o[18]))
 
     def get_state(self):
         return (self.state, self.inputs, self.apogee_time, self.landing_time)
