@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml src/rocketfmu/core/_kernel.c
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	@sh scripts/system-deps.sh
-	$(PY) -m pip install -q -e ".[fmu,importers,viz,ray,test]"
+	$(PY) -m pip install -q -e ".[fmu,importers,viz,ray,weather,test]"
 	@touch $(STAMP)
 
 venv: $(STAMP)
@@ -27,7 +27,7 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 $(VENV)/.installed-bench: $(STAMP)
-	$(PY) -m pip install -q -e ".[fmu,importers,viz,ray,test,bench]"
+	$(PY) -m pip install -q -e ".[fmu,importers,viz,ray,weather,test,bench]"
 	@touch $@
 
 bench: $(VENV)/.installed-bench

@@ -9,7 +9,8 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RecoveryModel
-from rocketfmu.fmu.description import (finish, guarded_set, read_values, report_error, state_from_bytes,
+from rocketfmu.fmu.description import (finish, guarded_set, read_values, rehome_bundle, report_error,
+                               state_from_bytes,
                                state_to_bytes)
 from rocketfmu.recovery import RecoverySettings
 
@@ -31,6 +32,7 @@ class Recovery(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        rehome_bundle(self.resources)  # a second instance after the first's folder was deleted
         self.drogue_cd_area = 0.438
         self.drogue_delay = 1.0
         self.main_cd_area = 16.05

@@ -9,7 +9,8 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RocketModel, RocketOutputs, RocketParameters
-from rocketfmu.fmu.description import (finish, guarded_set, read_values, report_error, state_from_bytes,
+from rocketfmu.fmu.description import (finish, guarded_set, read_values, rehome_bundle, report_error,
+                               state_from_bytes,
                                state_to_bytes)
 
 PARAMETERS = [
@@ -82,6 +83,7 @@ class RocketFMU(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        rehome_bundle(self.resources)  # a second instance after the first's folder was deleted
         self._start_time = 0.0
         self._params = RocketParameters(rocket_file=self.PACKED_ROCKET)
         self._out = RocketOutputs()

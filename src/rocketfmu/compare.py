@@ -94,20 +94,21 @@ def track_from_sim_series(series: dict, events: list, label: str) -> Track:
 
 
 def load_side(spec: str, role: str, settings=None, time_offset_s: float | None = None, fmt: str | None = None,
-              mapping: str | None = None) -> Track:
+              mapping: str | None = None, environment: dict | None = None) -> Track:
     """A Track from an MCAP file, a rocket TOML or preset name (predicted side), or a raw log.
 
+    environment: RocketConfig changes (the launch site and weather) for a simulated side.
     time_offset_s: shift a predicted side by this many seconds (recorded minus predicted time,
     as calibrate fits it); None = a calibrated rocket file's own [calibration] time_offset_s, else 0.
     fmt, mapping: how to read a log side (see rocketfmu.telemetry.read_log).
     """
-    track, own_offset = _load_side(spec, role, settings, fmt, mapping)
+    track, own_offset = _load_side(spec, role, settings, fmt, mapping, environment)
     if role != "predicted":
         return track
     return track.shifted(time_offset_s if time_offset_s is not None else own_offset)
 
 
-def _load_side(spec: str, role: str, settings, fmt=None, mapping=None) -> tuple[Track, float]:
+def _load_side(spec: str, role: str, settings, fmt=None, mapping=None, environment=None) -> tuple[Track, float]:
     """(track, the time offset its rocket file carries, s)."""
     from .rocket import load_preset, load_rocket, preset_names
 
@@ -123,6 +124,12 @@ def _load_side(spec: str, role: str, settings, fmt=None, mapping=None) -> tuple[
         raise DataFileError(path, "holds neither /flight/state nor /sim/state")
     if role == "predicted" and (path.suffix == ".toml" or (not path.exists() and _is_preset(spec))):
         cfg = load_rocket(path) if path.suffix == ".toml" else load_preset(spec)
+        if environment:
+            from dataclasses import replace
+
+            if environment.get("atmosphere_file") is not None:
+                cfg = replace(cfg, ground_temperature_k=None, ground_pressure_pa=None)
+            cfg = cfg.with_overrides(**environment)
         return track_from_simulation(simulate_config(cfg, settings), label=cfg.name), cfg.time_offset_s or 0.0
     if path.is_file():
         from .telemetry import read_log

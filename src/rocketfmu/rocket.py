@@ -112,6 +112,9 @@ class RocketConfig:
     #: north); without a direction, a tailwind along the launch azimuth (the thesis' wind).
     wind_speed_m_s: float = 0.0
     wind_direction_deg: float | None = None
+    #: [simulation] thrust_direction: 'path' (along the flight path, the default) or 'air' (along
+    #: the air-relative velocity: a body that weathercocks at once, the previous release's model).
+    thrust_direction: str = "path"
 
     def with_overrides(self, **changes) -> "RocketConfig":
         """A copy with the given fields changed (None values are ignored), validated again."""
@@ -130,7 +133,7 @@ _TOP = {"name", "description", "source", "structure_length_m", "length_m", "laun
 _LAUNCH = {"angle_deg", "rail_length_m", "site_elevation_m", "rod_radius_m", "rod_modulus_pa", "deflection",
            "latitude_deg", "longitude_deg", "heading_deg", "time", "atmosphere", "ground_temperature_k",
            "ground_pressure_pa", "wind_speed_m_s", "wind_direction_deg"}
-_SIM = {"frame", "method", "dt_s", "rtol"}
+_SIM = {"frame", "method", "dt_s", "rtol", "thrust_direction"}
 _STAGE = {"diameter_m", "structure_mass_kg", "propellant_mass_kg", "average_thrust_n", "burn_time_s",
           "motor_file", "separation_delay_s", "ignition_delay_s", "motor_dry_mass_kg"}
 _DRAG = {"profile", "cd", "mach", "file", "scale", "power_on", "power_off"}
@@ -335,6 +338,7 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
         wind_speed_m_s=_num(problems, "[launch] ", "wind_speed_m_s", launch.get("wind_speed_m_s", 0.0)) or 0.0,
         wind_direction_deg=_num(problems, "[launch] ", "wind_direction_deg", launch.get("wind_direction_deg"),
                                 allow_none=True),
+        thrust_direction=sim.get("thrust_direction", "path"),
     )
     problems.extend(_check_config(cfg))
     if problems:
@@ -507,6 +511,9 @@ def _check_config(cfg: RocketConfig) -> list[str]:
         problems.append(f"rail_length_m = {cfg.rail_length_m:g} must be >= 0")
     if not -500.0 <= cfg.site_elevation_m <= 8000.0:
         problems.append(f"site_elevation_m = {cfg.site_elevation_m:g} must be between -500 and 8000 m")
+    if cfg.thrust_direction not in ("path", "air"):
+        problems.append(f"thrust_direction = {cfg.thrust_direction!r} is not 'path' (along the flight path) or 'air' "
+                        f"(along the air-relative velocity)")
     if cfg.frame not in FRAMES:
         problems.append(f"frame = {cfg.frame!r} is not one of {', '.join(FRAMES)}")
     if cfg.method not in METHODS:
@@ -612,6 +619,7 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
     return FlightModel(
         heading_rad=math.radians(cfg.heading_deg % 360.0), atmosphere=atmosphere_table(cfg),
         wind_along_m_s=wind_along, wind_east_m_s=wind_east, wind_north_m_s=wind_north,
+        thrust_along_air=cfg.thrust_direction == "air",
         stages=tuple(stages), drag=drag_table(d), launch_angle_rad=math.radians(angle),
         drag_power_on=drag_table(cfg.drag_power_on) if cfg.drag_power_on is not None else None,
         rail_length_m=cfg.rail_length_m,

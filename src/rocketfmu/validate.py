@@ -62,6 +62,19 @@ def validate_flight(folder: Path, time_offset_s: float | None = None) -> FlightR
             r = simulate(model, st, name=cfg.name, recovery=RecoverySettings(**cfg.recovery.__dict__))
             tr = track_from_simulation(r, label=f"{st.frame}/{st.method} + parachutes").shifted(offset)
             rows.append((tr.label, tr, compare_tracks(tr, rec)))
+        if "atmosphere" in m:
+            # The launch day's weather (the manifest's atmosphere file), with the site and time of
+            # the rocket file: the prediction a team would have made with that day's forecast.
+            from dataclasses import replace
+
+            wcfg = replace(cfg, atmosphere_file=folder / m["atmosphere"], ground_temperature_k=None,
+                           ground_pressure_pa=None)
+            st = settings_for(wcfg)
+            rs = RecoverySettings(**wcfg.recovery.__dict__) if wcfg.recovery is not None else None
+            r = simulate(build_model(wcfg), st, name=cfg.name, recovery=rs)
+            label = f"{st.frame}/{st.method}{' + parachutes' if rs else ''}, launch-day weather"
+            tr = track_from_simulation(r, label=label).shifted(offset)
+            rows.append((tr.label, tr, compare_tracks(tr, rec)))
     for p in m.get("predictions", []):
         tr = load_side(str(folder / p), "predicted")
         rows.append((tr.label, tr, compare_tracks(tr, rec)))

@@ -34,7 +34,8 @@ def random_cases(n=300, seed=7):
     rnd = random.Random(seed)
     models = [build_model(load_preset(name)) for name in ("enterprise", "ndrt-2020", "bella-lui-2020", "jot-at")]
     table = _windy_table(rnd)
-    models += [replace(models[1], atmosphere=table, heading_rad=3.16), replace(models[0], atmosphere=table)]
+    models += [replace(models[1], atmosphere=table, heading_rad=3.16), replace(models[0], atmosphere=table),
+               replace(models[2], atmosphere=table, thrust_along_air=True), replace(models[3], thrust_along_air=True)]
     for _ in range(n):
         m = rnd.choice(models)
         seg = rnd.choice(m.segments)

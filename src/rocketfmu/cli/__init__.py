@@ -28,6 +28,7 @@ SUBCOMMANDS = {
     "calibrate": "calibrate",
     "sweep": "study",
     "montecarlo": "study",
+    "weather": "weather",
 }
 
 EXIT_USAGE = 2
@@ -44,7 +45,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="rocketfmu", description="2-DOF rocket flight model, FMU and flight-log tools")
+    parser = _Parser(prog="rocketfmu", description="Rocket flight model with launch-day weather, FMU and flight-log tools")
     from .. import __version__
     parser.add_argument("--version", action="version", version=f"rocketfmu {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)

@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from ..compare import compare_tracks, like_recorded, load_side
-from .options import add_log_format_options
+from .options import add_environment_options, add_log_format_options, environment_overrides
 
 
 def add_viewer_options(p) -> None:
@@ -38,6 +38,7 @@ def add_parser(sub) -> None:
     add_time_offset_option(p)
     add_log_format_options(p)
     add_viewer_options(p)
+    add_environment_options(p)
     p.set_defaults(func=run)
     v = sub.add_parser("view", help="replay MCAP files in Rerun", description="Play back MCAP files of ours "
                                                                               "(recorded or simulated) in Rerun.")
@@ -74,7 +75,8 @@ def run(args) -> int:
     refuse_overwriting_inputs([("predicted", args.predicted), ("recorded", args.recorded)],
                               [("--plot", args.plot), ("--rrd", args.rrd)])
     rec = load_side(args.recorded, "recorded", fmt=args.format, mapping=args.map)
-    pred = like_recorded(load_side(args.predicted, "predicted", time_offset_s=args.time_offset), rec)
+    env = {k: v for k, v in environment_overrides(args).items() if v is not None}
+    pred = like_recorded(load_side(args.predicted, "predicted", time_offset_s=args.time_offset, environment=env), rec)
     m = compare_tracks(pred, rec)
     extra = show([pred, rec], [(pred.label, m)], args)
     if args.plot:

@@ -31,7 +31,7 @@ static Tableau TAB[4];
 
 typedef struct {
     PyObject_HEAD
-    int on_rail, nm, nd, const_g, drag_on, na;
+    int on_rail, nm, nd, const_g, drag_on, na, thrust_air;
     double *mt, *mf, *dm, *dc;
     double t_ig, thrust_scale, ppi, cd_scale, area, cda, wind, site, c0, s0, windc;
     /* atmosphere table (FlightModel.plane_atmosphere), na = 0 without one */
@@ -153,10 +153,14 @@ static void forces(const Kernel *k, double t, double m, double vx, double vy, do
         return;
     }
     if (thrust != 0.0) {
-        double vg = sqrt(vx * vx + vy * vy + vc * vc);
+        double vg = k->thrust_air ? va : sqrt(vx * vx + vy * vy + vc * vc);
         if (vg > 0.0) {
             double tm = thrust / (m * vg);
-            out[0] = tm * vx - kk * vax; out[1] = tm * vy - kk * vy - g; out[7] = tm * vc - kk * vac;
+            if (k->thrust_air) {
+                out[0] = tm * vax - kk * vax; out[1] = tm * vy - kk * vy - g; out[7] = tm * vac - kk * vac;
+            } else {
+                out[0] = tm * vx - kk * vax; out[1] = tm * vy - kk * vy - g; out[7] = tm * vc - kk * vac;
+            }
         } else {
             out[0] = thrust / m * k->c0; out[1] = thrust / m * k->s0 - g; out[7] = 0.0;
         }
@@ -243,7 +247,7 @@ static void Kernel_dealloc(Kernel *self)
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
-/* Kernel(params): params is core.model.Params (20 fields, in its order; the last, inputs, unused) */
+/* Kernel(params): params is core.model.Params (21 fields, in its order; the last, inputs, unused) */
 static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
 {
     PyObject *p, *fast;
@@ -251,9 +255,9 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
     if (!PyArg_ParseTuple(args, "O", &p)) return -1;
     fast = PySequence_Fast(p, "params must be a sequence");
     if (!fast) return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != 20) {
+    if (PySequence_Fast_GET_SIZE(fast) != 21) {
         Py_DECREF(fast);
-        PyErr_SetString(PyExc_ValueError, "params must have 20 fields");
+        PyErr_SetString(PyExc_ValueError, "params must have 21 fields");
         return -1;
     }
 #define ITEM(i) PySequence_Fast_GET_ITEM(fast, i)
@@ -271,6 +275,7 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
     self->const_g = PyObject_IsTrue(ITEM(15));
     self->drag_on = PyObject_IsTrue(ITEM(16));
     DBL(17, self->windc);
+    self->thrust_air = PyObject_IsTrue(ITEM(19));
     self->na = 0;
     if (ITEM(18) != Py_None) {
         /* (z0, 1/dz, last index, density, sound speed, wind along, wind cross, ratio above) */

@@ -131,6 +131,8 @@ class FlightModel:
     wind_along_m_s: a constant wind along the azimuth, m/s (the thesis' planar wind);
     wind_east_m_s / wind_north_m_s: a constant wind towards east / north, m/s.  Both add to
     the atmosphere's wind and to a host's wind inputs.
+    thrust_along_air: thrust along the air-relative velocity (a body that weathercocks at once)
+    instead of along the flight path (see :func:`forces`).
     """
 
     stages: tuple[Stage, ...]
@@ -149,6 +151,7 @@ class FlightModel:
     wind_along_m_s: float = 0.0
     wind_east_m_s: float = 0.0
     wind_north_m_s: float = 0.0
+    thrust_along_air: bool = False
     segments: tuple[Segment, ...] = field(init=False, repr=False, compare=False)
     #: The atmosphere table as the force function reads it, winds turned into the launch axes.
     plane_atmosphere: tuple | None = field(init=False, repr=False, compare=False)
@@ -251,6 +254,7 @@ class Params(NamedTuple):
     drag_enabled: bool
     wind_cross_m_s: float = 0.0
     atm: tuple | None = None
+    thrust_along_air: bool = False
     inputs: object = None
 
 
@@ -271,7 +275,7 @@ def make_params(model: FlightModel, seg: Segment, on_rail: bool,
         model.thrust_scale, seg.propellant_per_impulse_kg_ns, drag.x, drag.y,
         model.cd_scale, seg.area_m2, extra_cd_area_m2, along, model.site_elevation_m,
         math.cos(model.launch_angle_rad), math.sin(model.launch_angle_rad),
-        model.gravity == "constant", model.drag_enabled, cross, model.plane_atmosphere, inputs,
+        model.gravity == "constant", model.drag_enabled, cross, model.plane_atmosphere, model.thrust_along_air, inputs,
     )
 
 
@@ -312,14 +316,15 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: fl
     velocity, so a wind pushes the rocket downwind and turns its path slowly.  (Thrust along
     the air-relative velocity, an instantly weathercocking body, turned NDRT 2020's vertical
     launch 15 deg into its launch-day wind at rail exit and lost 13 % of apogee; the real
-    flight reached 1316.7 m, this model 1319 m: see docs/weather.md.)  Cd is the
+    flight reached 1316.7 m, this model 1319 m: see docs/weather.md.  Params.thrust_along_air
+    chooses that limit, the model of the previous release.)  Cd is the
     table interpolated linearly in Mach, held constant past its ends.  Gravity is
     g0 (RE / (RE + z))^2 (thesis eq. 3.19).  On the rail the rocket moves along it
     only and never slides back down (no sinking on the pad).  The wind is the constant
     wind of the params plus the atmosphere table's wind at this altitude.
     """
     (on_rail, mt, mf, t_ig, thrust_scale, ppi, dm, dc, cd_scale, area, cda_extra, wind, site,
-     c0, s0, const_g, drag_on, windc, atm, _) = p
+     c0, s0, const_g, drag_on, windc, atm, thrust_air, _) = p
     if mt:
         tau = t - t_ig
         if tau < mt[0] or tau > mt[-1]:
@@ -403,10 +408,15 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: fl
             a_along = 0.0
         return a_along * c0, a_along * s0, mdot, thrust, cd, mach, q, 0.0
     if thrust != 0.0:
-        vg = _sqrt(vx * vx + vy * vy + vc * vc)
-        if vg > 0.0:
-            tm = thrust / (m * vg)
-            return tm * vx - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q, tm * vc - k * vac
+        if thrust_air:
+            if va > 0.0:
+                tm = thrust / (m * va)
+                return tm * vax - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q, tm * vac - k * vac
+        else:
+            vg = _sqrt(vx * vx + vy * vy + vc * vc)
+            if vg > 0.0:
+                tm = thrust / (m * vg)
+                return tm * vx - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q, tm * vc - k * vac
         return thrust / m * c0, thrust / m * s0 - g, mdot, thrust, cd, mach, q, 0.0
     return -k * vax, -k * vy - g, mdot, thrust, cd, mach, q, -k * vac
 

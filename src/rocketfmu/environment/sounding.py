@@ -185,10 +185,14 @@ def read_profile_csv(path: str | Path, latitude_deg: float | None = None) -> Pro
     """
     path = Path(path)
     text = _text(path)
-    lines = [ln for ln in text.splitlines()]
-    body = [ln for ln in lines if ln.strip() and not ln.lstrip().startswith("#")]
-    header_line = next((ln for ln in lines if ln.strip() and not re.match(r"^\s*#\s*$", ln)
+    lines = text.splitlines()
+    # The header: the first line that is neither a comment nor data (or, failing that, a
+    # commented one naming known columns, as some loggers write "# alt (m), ...").
+    header_line = next((ln for ln in lines if ln.strip() and not ln.lstrip().startswith("#")
                         and not _data_like(ln)), None)
+    if header_line is None:
+        header_line = next((ln for ln in lines if ln.lstrip().startswith("#")
+                            and sum(_parse_header(c)[0] is not None for c in re.split(r"[,;\t]", ln)) >= 3), None)
     if header_line is None:
         raise DataFileError(path, "no header line: a CSV profile names its columns with their units, e.g. "
                                   "altitude_m,pressure_hpa,temperature_c,wind_speed_kt,wind_direction_deg")
@@ -231,9 +235,10 @@ def read_profile_csv(path: str | Path, latitude_deg: float | None = None) -> Pro
     if problems:
         raise DataFileError(path, "; ".join(problems))
     rows, skipped = [], []
-    start = body.index(header_line) + 1 if header_line in body else 0
-    for ln in body[start:]:
-        n = lines.index(ln) + 1
+    first = lines.index(header_line) + 1
+    for n, ln in enumerate(lines[first:], start=first + 1):
+        if not ln.strip() or ln.lstrip().startswith("#"):
+            continue
         cells = next(csv.reader([ln], delimiter=delim))
 
         def val(q):

@@ -169,3 +169,33 @@ def guarded_set(slave, kind, vrs, values, prefix: str) -> None:
             var.setter(value)
         except Exception as exc:  # noqa: BLE001 - reported to the host
             report_error(slave, f"{prefix}: {var.name} = {value!r}: {exc}")
+
+
+def rehome_bundle(resources: str | None) -> None:
+    """Point the bundled package's already-imported modules at this instance's unpacked copy.
+
+    A host that frees an instance may delete its unpacked folder; a second instance of the same
+    FMU in that process finds the bundled package already imported (Python keeps modules), with
+    its ``__path__`` in the deleted folder, and every module not imported yet (a weather reader,
+    say) would fail to import.  Each package whose folders are gone is pointed at this
+    instance's resources instead.
+    """
+    import importlib
+    import os
+    import sys
+
+    top = __name__.split(".")[0]
+    root = os.path.join(resources, top) if resources else None
+    if root is None or not os.path.isdir(root):
+        return
+    moved = False
+    for name, mod in list(sys.modules.items()):
+        if name != top and not name.startswith(top + "."):
+            continue
+        paths = getattr(mod, "__path__", None)
+        if paths is None or all(os.path.isdir(p) for p in paths):
+            continue
+        mod.__path__ = [os.path.join(root, *name.split(".")[1:])]
+        moved = True
+    if moved:
+        importlib.invalidate_caches()
