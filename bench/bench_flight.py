@@ -13,7 +13,6 @@ import math
 from timing import interleaved, median_time
 
 from rocketfmu import build_model, load_preset
-from rocketfmu.rocket import preset_path
 from rocketfmu.simulate import Settings, simulate
 
 
@@ -36,27 +35,11 @@ def run(quick: bool = False):
     return rows
 
 
-def rocketpy_ndrt_flight():
-    """NDRT 2020 in rocketpy's 3-DOF mode with the same inputs as our preset (standard atmosphere)."""
-    from rocketpy import Environment, Flight, PointMassMotor, PointMassRocket
-
-    eng = preset_path("ndrt-2020").parent / "motors" / "Cesaroni_4895L1395-P.eng"
-    env = Environment(latitude=41.775447, longitude=-86.572467, elevation=206)
-    env.set_atmospheric_model(type="standard_atmosphere")
-    motor = PointMassMotor(thrust_source=str(eng), dry_mass=1.848, propellant_initial_mass=2.475)
-    rocket = PointMassRocket(radius=0.1015, mass=18.998, center_of_mass_without_motor=0.0,
-                             power_off_drag=0.44, power_on_drag=0.44)
-    rocket.add_motor(motor, position=0.0)
-
-    def fly():
-        return Flight(rocket=rocket, environment=env, rail_length=3.353, inclination=90, heading=181,
-                      simulation_mode="3 DOF", terminate_on_apogee=False)
-    return fly
-
-
 def _rocketpy_rows(quick: bool):
     try:
-        fly = rocketpy_ndrt_flight()
+        from rocketpy_ndrt import build
+
+        fly = build(parachutes=False, weather=False)  # NDRT in the standard atmosphere, to impact
     except ImportError:
         return [dict(name="ndrt-2020 vs rocketpy 3-DOF", value=math.nan, unit="x", target=">= 20x",
                      note="rocketpy not installed (pip install -e .[bench])", **{"pass": False})]

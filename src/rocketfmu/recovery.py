@@ -107,6 +107,7 @@ class RecoveryController:
         self.wind_east_m_s = wind_east_m_s
         self.wind_north_m_s = wind_north_m_s
         self.deployed: list[EventKind] = []
+        self._inputs = Inputs(wind_speed_m_s, 0.0, wind_east_m_s, wind_north_m_s)
 
     def next_time(self) -> float | None:
         """The next time (s) a step should end on: a pending deployment."""
@@ -125,6 +126,11 @@ class RecoveryController:
         return None
 
     def __call__(self, outputs, events) -> Inputs:
+        return self.sample(outputs.t, outputs.altitude_m, outputs.vy_m_s, events)
+
+    def sample(self, t: float, altitude_m: float, vertical_velocity_m_s: float, events) -> Inputs:
+        """The logic on one state (time s, altitude m AGL, vertical velocity m/s) and the step's
+        events; returns the inputs from then on (the same object while nothing opens)."""
         st = self.state
         for e in events:
             if e.kind is EventKind.APOGEE and st.apogee_time_s is None:
@@ -133,12 +139,14 @@ class RecoveryController:
                     st = st._replace(main_trigger_time_s=e.time_s)  # apogee below the main altitude
             elif e.kind is EventKind.ALTITUDE_TRIGGER and st.main_trigger_time_s is None:
                 st = st._replace(main_trigger_time_s=e.time_s)
-        new = update(self.settings, st, outputs.t, outputs.altitude_m, outputs.vy_m_s)
+        new = update(self.settings, st, t, altitude_m, vertical_velocity_m_s)
         self.deployed = []
         if new.drogue_time_s is not None and self.state.drogue_time_s is None:
             self.deployed.append(EventKind.DROGUE)
         if new.main_time_s is not None and self.state.main_time_s is None:
             self.deployed.append(EventKind.MAIN)
         self.state = new
-        return Inputs(self.wind_speed_m_s, deployed_cd_area(self.settings, new), self.wind_east_m_s,
-                      self.wind_north_m_s)
+        area = deployed_cd_area(self.settings, new)
+        if area != self._inputs.chute_cd_area_m2:
+            self._inputs = Inputs(self.wind_speed_m_s, area, self.wind_east_m_s, self.wind_north_m_s)
+        return self._inputs

@@ -202,6 +202,9 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
     inputs_log: list[Inputs] = [inputs]
     next_time = getattr(controller, "next_time", lambda: None)
     watch = getattr(controller, "watch_altitude_m", lambda: None)
+    # A controller with sample(t, altitude, vertical velocity, events) needs no Outputs: the
+    # state's cached derivative holds the vertical velocity (dz/dt, index 3 in both frames).
+    sample = getattr(controller, "sample", None)
     while not state.landed and state.t < t_max:
         t_due = next_time()
         limit = t_max if t_due is None or t_due <= state.t else min(t_max, t_due)
@@ -211,10 +214,15 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
         if ev:
             # The altitude trigger is the controller's business; its deployments are recorded.
             events.extend(e for e in ev if e.kind is not EventKind.ALTITUDE_TRIGGER)
-        new_inputs = controller(stepper.outputs(state, inputs), ev)
-        for kind in getattr(controller, "deployed", ()):
-            events.append(stepper.event_at(kind, state))
-        if new_inputs is not None and new_inputs != inputs:
+        if sample is not None and state.k1 is not None:
+            new_inputs = sample(state.t, state.y[3], state.k1[3], ev)
+        else:
+            new_inputs = controller(stepper.outputs(state, inputs), ev)
+        deployed = getattr(controller, "deployed", ())
+        if deployed:
+            for kind in deployed:
+                events.append(stepper.event_at(kind, state))
+        if new_inputs is not None and new_inputs is not inputs and new_inputs != inputs:
             inputs = new_inputs
     return _pack(stepper, states, inputs_log, events, settings, name)
 

@@ -483,6 +483,10 @@ class CsvSink:
             os.unlink(self.part)
 
 
+#: Study table columns holding text (the rest are numbers).
+TEXT_COLUMNS = ("error", "weather_time")
+
+
 def read_rows(path: str | Path) -> list[dict]:
     """The rows of a study file (Parquet or CSV), in case order (the file holds them in the order
     they finished)."""
@@ -492,7 +496,7 @@ def read_rows(path: str | Path) -> list[dict]:
         rows = []
         with open(path, newline="", encoding="utf-8") as fh:
             for r in csv.DictReader(fh):
-                rows.append({k: (int(v) if k == "case" else (v or None) if k == "error" else
+                rows.append({k: (int(v) if k == "case" else (v or None) if k in TEXT_COLUMNS else
                                  (float(v) if v != "" else math.nan)) for k, v in r.items()})
         return sorted(rows, key=lambda r: r["case"])
     import pyarrow.parquet as pq

@@ -3,6 +3,7 @@ ellipses, failures and interruptions, the CLI."""
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from rocketfmu.cli import main
 from rocketfmu.simulate import Settings, simulate
 from rocketfmu import studies
 from rocketfmu.studies import (Distribution, StudySpec, grid_cases, monte_carlo_cases, parse_distribution,
-                               parse_range, read_rows, run_study, sigma_ellipse)
+                               parse_range, read_rows, run_case, run_study, sigma_ellipse)
 from rocketfmu.core.errors import ConfigError
 
 DISPERSE = {"cd_scale": Distribution("normal", 1.0, 0.05), "angle": Distribution("normal", 85.0, 1.0),
@@ -128,7 +129,8 @@ def test_interrupted_run_keeps_finished_rows(tmp_path, monkeypatch):
 
 
 def test_fmu_mode_matches_library(tmp_path):
-    cases = [{"angle": 85.0}, {"angle": 60.0, "cd_scale": 1.2}]
+    cases = [{"angle": 85.0}, {"angle": 60.0, "cd_scale": 1.2},
+             {"heading": 30.0, "wind_speed": 5.0, "wind_direction": 250.0}]
     spec = dict(method="rk4")
     lib = run_study(StudySpec("enterprise", **spec), cases, workers=1, progress=False)
     fmu = run_study(StudySpec("enterprise", fmu=True, fmu_dir=str(tmp_path / "fmu"), **spec), cases, workers=1,
@@ -137,6 +139,8 @@ def test_fmu_mode_matches_library(tmp_path):
         assert b["error"] is None
         assert b["apogee_m"] == pytest.approx(a["apogee_m"], rel=1e-9)
         assert b["landing_time_s"] == pytest.approx(a["landing_time_s"], rel=1e-9)
+        assert b["landing_east_m"] == pytest.approx(a["landing_east_m"], rel=1e-9, abs=1e-9)
+        assert b["landing_north_m"] == pytest.approx(a["landing_north_m"], rel=1e-9, abs=1e-9)
 
 
 def test_cli_sweep_and_montecarlo(tmp_path, capsys):
@@ -195,3 +199,48 @@ def test_progress_bar_after_one_second(monkeypatch):
     assert tty.text.endswith("\n")
     quiet = studies.Progress(10, stream=type("P", (), {"isatty": lambda self: False})())
     assert not quiet.enabled
+
+
+def test_dispersed_wind_gives_an_elongated_ellipse_downwind():
+    """Wind speed and direction dispersed about a 6 m/s westerly (sigma 0.5 m/s and 15 deg): the
+    landing cloud lies east of the pad, its 1-sigma ellipse elongated across the wind (15 deg
+    at ~480 m is ~125 m; 0.5/6 of it along the wind ~40 m), not a ring around the pad as a
+    random heading drew."""
+    spec = StudySpec("ndrt-2020")
+    cases = monte_carlo_cases({"wind_speed": Distribution("normal", 6.0, 0.5),
+                               "wind_direction": Distribution("normal", 270.0, 15.0)}, 60, seed=3)
+    rows = run_study(spec, cases, workers=1, progress=False)
+    pts = np.array([[r["landing_east_m"], r["landing_north_m"]] for r in rows])
+    assert all(r["error"] is None for r in rows)
+    assert (pts[:, 0] > 0).all()  # all downwind
+    center, (a, b), angle = sigma_ellipse(pts, 1.0)
+    assert center[0] > 200 and a > 2.0 * b
+    assert abs(abs(math.degrees(angle)) % 180.0 - 90.0) < 15.0  # the long axis runs north-south
+    # The mean drift matches one flight in the mean wind within the spread.
+    one = run_case(spec, {"wind_speed": 6.0, "wind_direction": 270.0})
+    assert abs(center[0] - one["landing_east_m"]) < a
+
+
+def test_heading_is_the_launch_azimuth():
+    spec = StudySpec("enterprise")
+    r0 = run_case(spec, {"heading": 0.0})
+    r90 = run_case(spec, {"heading": 90.0})
+    assert r90["landing_east_m"] == pytest.approx(r0["landing_north_m"], rel=1e-9)
+    assert abs(r90["landing_north_m"]) < 1e-6
+
+
+def test_draw_weather_uses_the_files_times(tmp_path, capsys):
+    pytest.importorskip("netCDF4")
+    from rocketfmu.cli import main
+
+    nc = Path(__file__).parents[2] / "flightlogs" / "ndrt_2020" / "ndrt_2020_weather_data_ERA5.nc"
+    out = tmp_path / "mc.csv"
+    assert main(["montecarlo", "--preset", "ndrt-2020", "-n", "12", "--seed", "2", "--atmosphere", str(nc),
+                 "--draw-weather", "-o", str(out), "--workers", "1", "--json"]) == 0
+    rows = read_rows(out)
+    times = {r["weather_time"] for r in rows}
+    assert len(times) >= 3 and times <= {"2020-02-23T00:00:00Z", "2020-02-23T06:00:00Z", "2020-02-23T12:00:00Z",
+                                         "2020-02-23T16:00:00Z", "2020-02-23T18:00:00Z"}
+    assert len({round(r["apogee_m"], 6) for r in rows}) == len(times)  # each time its own air
+    assert main(["montecarlo", "--preset", "ndrt-2020", "-n", "2", "--draw-weather", "-o", str(out)]) == 2
+    assert "--draw-weather needs a reanalysis" in capsys.readouterr().err
