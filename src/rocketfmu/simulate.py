@@ -228,14 +228,12 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
 
 
 def _pack(stepper: FlightStepper, states, inputs_log, events, settings: Settings, name: str) -> SimulationResult:
-    n = len(states)
     ys = np.array([s.y for s in states], dtype=float)
-    frs = np.empty((n, 8))
-    for i, s in enumerate(states):
-        fr = s.fr
-        if fr is None:
-            fr = stepper._rates(s, inputs_log[i] if inputs_log is not None else Inputs())[1]
-        frs[i] = fr
+    frs = np.array([s.fr if s.fr is not None else
+                    stepper._rates(s, inputs_log[i] if inputs_log is not None else Inputs())[1]
+                    for i, s in enumerate(states)], dtype=float)
+    # (t, segment, on_rail, moved, past_apogee, landed, lifted_off) of every state, in one pass
+    flags = np.array([s[:1] + s[2:8] for s in states], dtype=float)
     if stepper.frame == "xy":
         vx, vy, vc = ys[:, 0], ys[:, 1], ys[:, 5]
     else:
@@ -251,12 +249,19 @@ def _pack(stepper: FlightStepper, states, inputs_log, events, settings: Settings
     east = ys[:, 2] * sa + cross * ca
     north = ys[:, 2] * ca - cross * sa
     segs = stepper.model.segments
-    stage = np.array([segs[s.segment].stage for s in states], dtype=np.int64)
+    stage = np.array([sg.stage for sg in segs], dtype=np.int64)[flags[:, 1].astype(np.int64)]
     thrust = frs[:, 3]
-    phase = np.array([stepper.phase(s, th) for s, th in zip(states, thrust)], dtype=np.int64)
+    on_rail, moved, past, landed, lifted = (flags[:, k] != 0 for k in range(2, 7))
+    # FlightStepper.phase, vectorized
+    P = {k: int(v) for k, v in Phase.__members__.items()}
+    phase = np.where(landed, np.where(lifted, P["LANDED"], P["PAD"]),
+                     np.where(on_rail, np.where(moved, P["RAIL"], P["PAD"]),
+                              np.where(past, P["DESCENT"], np.where(thrust > 0.0, P["POWERED"], P["COAST"]))))
+    phase = phase.astype(np.int64)
     acc = np.sqrt(frs[:, 0] ** 2 + frs[:, 1] ** 2 + frs[:, 7] ** 2)
-    specific = _axial_specific_force(stepper.model, ys[:, 3], frs[:, 0], frs[:, 1], frs[:, 7], vx, vy, vc, states)
-    arrays = dict(t=np.array([s.t for s in states]), x=ys[:, 2].copy(), altitude=ys[:, 3].copy(), vx=vx, vy=vy,
+    specific = _axial_specific_force(stepper.model, ys[:, 3], frs[:, 0], frs[:, 1], frs[:, 7], vx, vy, vc, on_rail,
+                                     past)
+    arrays = dict(t=flags[:, 0].copy(), x=ys[:, 2].copy(), altitude=ys[:, 3].copy(), vx=vx, vy=vy,
                   speed=speed, flight_angle=angle, mass=ys[:, 4].copy(), thrust=thrust.copy(), cd=frs[:, 4].copy(),
                   mach=frs[:, 5].copy(), dynamic_pressure=frs[:, 6].copy(), acceleration=acc, stage=stage,
                   phase=phase, specific_force=specific, cross=cross, vcross=vc, east=east, north=north)
@@ -268,11 +273,15 @@ def _pack(stepper: FlightStepper, states, inputs_log, events, settings: Settings
                             **arrays)
 
 
-def _axial_specific_force(model, altitude, ax, ay, ac, vx, vy, vc, states) -> np.ndarray:
+def _axial_specific_force(model, altitude, ax, ay, ac, vx, vy, vc, on_rail, past) -> np.ndarray:
     """Specific force (a - g) along the rocket's axis, m/s^2 (see SimulationResult.specific_force)."""
-    from .core.model import gravity_m_s2
+    from .core.atmosphere import G0_M_S2
+    from .core.model import EARTH_RADIUS_M
 
-    g = np.array([gravity_m_s2(model, float(h)) for h in altitude])
+    if model.gravity == "constant":  # the law of core.model.gravity_m_s2, vectorized
+        g = np.full_like(altitude, G0_M_S2)
+    else:
+        g = G0_M_S2 * (EARTH_RADIUS_M / (EARTH_RADIUS_M + model.site_elevation_m + altitude)) ** 2
     fx, fy = ax, ay + g  # a - g_vector, with g_vector = (0, -g)
     speed = np.sqrt(vx * vx + vy * vy + vc * vc)
     c0, s0 = math.cos(model.launch_angle_rad), math.sin(model.launch_angle_rad)
@@ -280,8 +289,6 @@ def _axial_specific_force(model, altitude, ax, ay, ac, vx, vy, vc, states) -> np
     ux = np.where(speed > 0, vx / safe, c0)
     uy = np.where(speed > 0, vy / safe, s0)
     uc = np.where(speed > 0, vc / safe, 0.0)
-    on_rail = np.array([s.on_rail for s in states])
-    past = np.array([s.past_apogee for s in states])
     sign = np.where(past, -1.0, 1.0)
     ux = np.where(on_rail, c0, sign * ux)
     uy = np.where(on_rail, s0, sign * uy)

@@ -420,15 +420,15 @@ class FlightStepper:
         if _stale(p, inputs):
             p = self._make_params(state, inputs)
             df, st = self._ops(p)
-            k1 = df(t, state.y)[0]
+            k1, fr = df(t, state.y)
         else:
-            k1 = state.k1
+            k1, fr = state.k1, state.fr
             df, st = self._ops(p)
         y = state.y
-        if self._pp and not state.on_rail:
+        if self._pp and not state.on_rail and fr[7] != 0.0:
             vh = y[0] * math.cos(y[1])
             if -_V_HOLD < vh < _V_HOLD and (y[0] > _V_HOLD or y[0] < -_V_HOLD):
-                y, k1 = self._align_heading(t, y, df)
+                y, k1 = self._align_heading(t, y, fr, df)
         t_cap = seg.t_end_s if seg.t_end_s < t_limit else t_limit
         knots = seg.knots
         if knots:
@@ -540,15 +540,15 @@ class FlightStepper:
             acc += (ei / sc) ** 2
         return math.sqrt(acc / 5.0)
 
-    def _align_heading(self, t, y, df):
+    def _align_heading(self, t, y, fr, df):
         """pp frame, flying vertically: the heading angle is undefined there, so point it along the
         horizontal acceleration (a crosswind acting on a vertical launch).  The state is the same
-        motion in other coordinates; without a cross-range force nothing changes."""
-        k1, fr = df(t, y)
+        motion in other coordinates; without a cross-range force nothing changes.  fr: the forces
+        at (t, y)."""
         ax, ac = fr[0], fr[7]
         cp, sp = math.cos(y[5]), math.sin(y[5])
         if ac * cp - ax * sp == 0.0:
-            return y, k1
+            return y, df(t, y)[0]
         y = y[:5] + (math.atan2(ac, ax), y[6])
         return y, df(t, y)[0]
 
@@ -604,11 +604,15 @@ class FlightStepper:
         else:
             after = lambda v: v < 0.0  # noqa: E731
 
+        # The interpolant only guesses the root (the true steps then find it): its planar
+        # components suffice, the cross-range pair is taken from the step's start.
+        y5, k5, yn5, kn5, tail = y[:5], k1[:5], yn[:5], kn[:5], y[5:]
+
         def hermite(c):
             s_ = c / h
             s2, s3 = s_ * s_, s_ * s_ * s_
             h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s_) * h, -2 * s3 + 3 * s2, (s3 - s2) * h
-            return tuple(h00 * a + h10 * fa + h01 * b + h11 * fb for a, fa, b, fb in zip(y, k1, yn, kn))
+            return tuple([h00 * a + h10 * fa + h01 * b + h11 * fb for a, fa, b, fb in zip(y5, k5, yn5, kn5)]) + tail
 
         def g_herm(c):
             return g(t + c, hermite(c), p)
