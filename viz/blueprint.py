@@ -3,7 +3,7 @@
     python viz/blueprint.py OUT.rbl [--several]
 
 The blueprint lays out altitude, vertical velocity and acceleration against time for the
-predicted (/sim) and recorded (/flight) sides, the trajectory with moving markers, the events
+predicted (/sim) and recorded (/flight) sides, the 3-D paths and the map with moving markers, the events
 and the metrics document; open it in the viewer over any recording that uses those entities.
 """
 

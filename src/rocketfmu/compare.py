@@ -36,6 +36,19 @@ class Track:
     #: What ``acceleration`` is: 'specific_force' (an accelerometer, +1 g at rest),
     #: 'gravity_removed' (1 g subtracted, 0 at rest, as AltosUI) or 'kinematic' (|d2r/dt2|).
     acceleration_kind: str | None = None
+    #: Where it flew, per sample (None where unknown): east and north of the pad (m), and
+    #: latitude/longitude (deg, WGS84); a log's from its GPS (NaN between and outside fixes),
+    #: a prediction's from its 3-D state and its launch site.
+    east: np.ndarray | None = None
+    north: np.ndarray | None = None
+    latitude: np.ndarray | None = None
+    longitude: np.ndarray | None = None
+    #: The pad: (latitude deg, longitude deg, elevation m MSL), or None when unknown.
+    site: tuple | None = None
+    #: Liftoff as UTC nanoseconds since 1970 (None where unknown), and the flight's id from the
+    #: device (a flight number; None if it gives none): two altimeters of one flight share them.
+    utc_liftoff_ns: int | None = None
+    flight_id: str | None = None
 
     def shifted(self, dt_s: float) -> "Track":
         """The same track dt_s seconds later: a time offset (s) fitted by calibrate, applied."""
@@ -61,26 +74,131 @@ class Track:
 
 def track_from_log(log, label: str | None = None, kind: str | None = None) -> Track:
     land = log.event("landing")
+    t = np.asarray(log.t, float)
+    geo = gps_geometry(t, log.latitude, log.longitude, log.gps_altitude, log.metadata)
+    flight = str(log.metadata.get("flight", "") or "").strip() or None
+    serial = str(log.metadata.get("serial", "") or "").strip()
     return Track(label or log.source_name or "recorded", kind or ("predicted" if log.is_prediction else "recorded"),
-                 np.asarray(log.t, float), np.asarray(log.altitude, float), np.asarray(log.vertical_velocity, float),
+                 t, np.asarray(log.altitude, float), np.asarray(log.vertical_velocity, float),
                  None if log.acceleration is None else np.asarray(log.acceleration, float), None,
                  tuple((e.time_s, e.name) for e in log.events), land.time_s if land else None, None,
-                 acceleration_kind=log.acceleration_kind)
+                 acceleration_kind=log.acceleration_kind, utc_liftoff_ns=log.utc_liftoff_ns,
+                 flight_id=f"{serial}/{flight}" if flight and serial else flight, **geo)
 
 
-def track_from_simulation(result, label: str | None = None) -> Track:
-    """A SimulationResult: time from ignition; shifted so that t = 0 is liftoff, like logs."""
+#: A GPS fix is used when it is finite, not (0, 0) (a receiver without a fix) and on the globe.
+def _good_fix(lat, lon):
+    return np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90) & (np.abs(lon) <= 360) & ((lat != 0) | (lon != 0))
+
+
+def gps_geometry(t, latitude, longitude, gps_altitude=None, metadata=None) -> dict:
+    """east/north (m from the pad), latitude/longitude (deg) per sample and the site of a GPS log.
+
+    The pad is the site in the metadata (site_latitude/site_longitude) or else the first good
+    fix before liftoff (t < 0), else the first good fix.  Between fixes positions are
+    interpolated in time; before the first and after the last they are NaN.  The conversion to
+    local east/north is pymap3d's (WGS84).  Empty when the log has fewer than two good fixes.
+    """
+    if latitude is None or longitude is None:
+        return {}
+    lat, lon = np.asarray(latitude, float), np.asarray(longitude, float)
+    ok = _good_fix(lat, lon)
+    # A log repeats its last fix on every row until the next one: one fix is its first row (the
+    # repeats would turn the path into a staircase).
+    idx = np.flatnonzero(ok)
+    if len(idx) > 1:
+        same = (lat[idx[1:]] == lat[idx[:-1]]) & (lon[idx[1:]] == lon[idx[:-1]])
+        ok[idx[1:][same]] = False
+    if ok.sum() < 2:
+        return {}
+    md = metadata or {}
+    alt = np.asarray(gps_altitude, float) if gps_altitude is not None else np.zeros_like(lat)
+    try:
+        site = (float(md["site_latitude"]), float(md["site_longitude"]), float(md.get("site_elevation_m", 0.0)))
+    except (KeyError, TypeError, ValueError):
+        before = np.flatnonzero(ok & (t < 0))
+        i0 = int(before[0]) if len(before) else int(np.flatnonzero(ok)[0])
+        elev = float(alt[i0]) if np.isfinite(alt[i0]) else 0.0
+        site = (float(lat[i0]), float(lon[i0]), elev)
+    from .environment.geodesy import Site, to_enu
+
+    pad = Site(*site)
+    e, n, _ = to_enu(pad, lat[ok], lon[ok], np.where(np.isfinite(alt[ok]), alt[ok], pad.elevation_m))
+    tf = t[ok]
+    inside = (t >= tf[0]) & (t <= tf[-1])
+
+    def on_t(v):
+        out = np.full_like(t, np.nan)
+        out[inside] = np.interp(t[inside], tf, v)
+        return out
+    return {"east": on_t(np.asarray(e, float)), "north": on_t(np.asarray(n, float)), "latitude": on_t(lat[ok]),
+            "longitude": on_t(lon[ok]), "site": site}
+
+
+def _predicted_geometry(east, north, site) -> dict:
+    """latitude/longitude of a prediction's east/north about its site (None without a site)."""
+    if site is None:
+        return {"east": east, "north": north}
+    from .environment.geodesy import Site, to_geodetic
+
+    lat, lon, _ = to_geodetic(Site(*site), np.asarray(east, float), np.asarray(north, float))
+    return {"east": east, "north": north, "latitude": np.asarray(lat, float), "longitude": np.asarray(lon, float),
+            "site": tuple(site)}
+
+
+def track_from_simulation(result, label: str | None = None, site: tuple | None = None,
+                          launch_time_utc_ns: int | None = None) -> Track:
+    """A SimulationResult: time from ignition; shifted so that t = 0 is liftoff, like logs.
+
+    site: the pad (latitude deg, longitude deg, elevation m), for latitude/longitude;
+    launch_time_utc_ns: ignition as UTC ns since 1970, for a wall-clock timeline."""
     lift = result.event("liftoff")
     t0 = lift.time_s if lift is not None else 0.0
     land = result.event("landing")
+    utc = None if launch_time_utc_ns is None else launch_time_utc_ns + int(round(t0 * 1e9))
     return Track(label or result.name or "simulation", "predicted", result.t - t0, result.altitude, result.vy,
                  result.acceleration, result.x, tuple((e.time_s - t0, e.kind.value) for e in result.events),
                  land.time_s - t0 if land else None, land.x_m if land else None,
-                 specific_force=result.specific_force, acceleration_kind="kinematic")
+                 specific_force=result.specific_force, acceleration_kind="kinematic", utc_liftoff_ns=utc,
+                 **_predicted_geometry(result.east, result.north, site))
 
 
-def track_from_sim_series(series: dict, events: list, label: str) -> Track:
+def site_of(cfg) -> tuple | None:
+    """(latitude, longitude, elevation) of a rocket configuration's launch site, or None."""
+    if cfg.latitude_deg is None or cfg.longitude_deg is None:
+        return None
+    return (cfg.latitude_deg, cfg.longitude_deg, cfg.site_elevation_m)
+
+
+def launch_utc_ns(cfg) -> int | None:
+    """A configuration's [launch] time as UTC ns since 1970, or None."""
+    if not cfg.launch_time:
+        return None
+    from .environment import parse_time
+
+    return int(round(parse_time(cfg.launch_time).timestamp() * 1e9))
+
+
+def track_of_config(cfg, settings=None, label: str | None = None) -> Track:
+    """The predicted Track of a rocket configuration, with its site and launch time."""
+    return track_from_simulation(simulate_config(cfg, settings), label=label or cfg.name, site=site_of(cfg),
+                                 launch_time_utc_ns=launch_utc_ns(cfg))
+
+
+def track_from_sim_series(series: dict, events: list, label: str, metadata: dict | None = None) -> Track:
+    """A simulated run read from MCAP; the site and launch time from its metadata (the rocket's)."""
     lift = next((e["t_s"] for e in events if e["name"] == "liftoff"), 0.0)
+    rocket = (metadata or {}).get("rocket") if isinstance((metadata or {}).get("rocket"), dict) else {}
+    site = None
+    if rocket.get("latitude_deg") is not None and rocket.get("longitude_deg") is not None:
+        site = (float(rocket["latitude_deg"]), float(rocket["longitude_deg"]), float(rocket.get("site_elevation_m") or 0))
+    utc = None
+    if rocket.get("launch_time"):
+        from .environment import parse_time
+
+        utc = int(round(parse_time(rocket["launch_time"]).timestamp() * 1e9 + lift * 1e9))
+    east, north = series.get("east_m"), series.get("north_m")
+    geo = _predicted_geometry(east, north, site) if east is not None else {}
     land = next((e for e in events if e["name"] == "landing"), None)
     acc = series.get("acceleration_m_s2")
     sf = series.get("specific_force_m_s2")
@@ -90,7 +208,7 @@ def track_from_sim_series(series: dict, events: list, label: str) -> Track:
                  None if acc is None or np.all(np.isnan(acc)) else acc, series["x_m"],
                  tuple((e["t_s"] - lift, e["name"]) for e in events),
                  land["t_s"] - lift if land else None, land["x_m"] if land and not math.isnan(land["x_m"]) else None,
-                 specific_force=sf, acceleration_kind="kinematic")
+                 specific_force=sf, acceleration_kind="kinematic", utc_liftoff_ns=utc, **geo)
 
 
 def load_side(spec: str, role: str, settings=None, time_offset_s: float | None = None, fmt: str | None = None,
@@ -120,7 +238,7 @@ def _load_side(spec: str, role: str, settings, fmt=None, mapping=None, environme
         if c.flight is not None:
             return track_from_log(c.flight, label=path.stem), 0.0
         if c.sim is not None:
-            return track_from_sim_series(c.sim["series"], c.sim["events"], label=path.stem), 0.0
+            return track_from_sim_series(c.sim["series"], c.sim["events"], label=path.stem, metadata=c.metadata), 0.0
         raise DataFileError(path, "holds neither /flight/state nor /sim/state")
     if role == "predicted" and (path.suffix == ".toml" or (not path.exists() and _is_preset(spec))):
         cfg = load_rocket(path) if path.suffix == ".toml" else load_preset(spec)
@@ -130,7 +248,7 @@ def _load_side(spec: str, role: str, settings, fmt=None, mapping=None, environme
             if environment.get("atmosphere_file") is not None:
                 cfg = replace(cfg, ground_temperature_k=None, ground_pressure_pa=None)
             cfg = cfg.with_overrides(**environment)
-        return track_from_simulation(simulate_config(cfg, settings), label=cfg.name), cfg.time_offset_s or 0.0
+        return track_of_config(cfg, settings), cfg.time_offset_s or 0.0
     if path.is_file():
         from .telemetry import read_log
 

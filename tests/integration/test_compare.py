@@ -81,11 +81,11 @@ def test_rrd_holds_both_series_and_the_blueprint(flightlogs, tmp_path):
     views = list(walk(blueprint([pred, rec]).root_container))
     kinds = [type(v).__name__ for v in views]
     assert kinds.count("TimeSeriesView") == 3
-    assert {"Spatial2DView", "TextLogView", "TextDocumentView"} <= set(kinds)
+    assert {"Spatial3DView", "MapView", "TextLogView", "TextDocumentView"} <= set(kinds)
     contents = {e for v in views for e in v.contents}
     for entity in ("/sim/altitude", "/flight/altitude", "/sim/vertical_velocity", "/flight/acceleration",
-                   "/sim/trajectory", "/flight/marker", "/sim/event_markers", "/sim/events", "/flight/events",
-                   "/metrics"):
+                   "/sim/path", "/flight/marker", "/sim/event_points", "/sim/events", "/flight/events",
+                   "/metrics", "/sim/geo/**"):
         assert entity in contents, entity
 
 

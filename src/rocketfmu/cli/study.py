@@ -53,6 +53,9 @@ def add_parser(sub) -> None:
     m.add_argument("--disperse", action="append", default=[], metavar="NAME=normal:MEAN,SIGMA|uniform:LOW,HIGH")
     add_recovery_option(m)
     m.add_argument("--plot", type=Path, help="PNG: apogee histogram and landing ellipses (default next to -o)")
+    m.add_argument("--rrd", type=Path, metavar="OUT.rrd",
+                   help="save a Rerun recording: the landing points and their 1/2/3-sigma ellipses on the map "
+                        "(with the rocket's launch site) and in metres about the pad")
     m.add_argument("--draw-weather", action="store_true",
                    help="draw one time of the reanalysis atmosphere file per flight (the day's weather dispersed)")
     m.set_defaults(func=run_montecarlo)
@@ -68,7 +71,8 @@ def _spec(args) -> StudySpec:
     table_format(args.out)
     if getattr(args, "plot", None) is not None:
         image_format(args.plot)
-    refuse_overwriting_inputs([("rocket", args.rocket)], [("-o", args.out), ("--plot", getattr(args, "plot", None))])
+    refuse_overwriting_inputs([("rocket", args.rocket)], [("-o", args.out), ("--plot", getattr(args, "plot", None)),
+                                                          ("--rrd", getattr(args, "rrd", None))])
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers {args.workers}: must be >= 1")
     env = tuple((k, v) for k, v in environment_overrides(args).items() if v is not None)
@@ -136,4 +140,15 @@ def run_montecarlo(args) -> int:
             c["weather_time"] = times[int(i)]
     rows = run_study(spec, cases, args.out, args.workers, args.engine, args.address)
     png = plot_dispersion(rows, args.plot or args.out.with_suffix(".png"))
-    return _report(args, rows, {"plot": str(png)})
+    extra = {"plot": str(png)}
+    if args.rrd is not None:
+        from ..compare import site_of
+        from ..rerun_view import write_dispersion_rrd
+        from ..studies import base_config
+
+        cfg = base_config(spec)
+        extra["rrd"] = str(write_dispersion_rrd(rows, args.rrd, site_of(cfg), title=f"{cfg.name}: {len(rows)} flights"))
+        if site_of(cfg) is None:
+            print(f"rocketfmu: warning: rocket {cfg.name!r} has no launch site ([launch] latitude_deg/longitude_deg): "
+                  "the recording shows the landing points in metres only, not on the map", file=sys.stderr)
+    return _report(args, rows, extra)
