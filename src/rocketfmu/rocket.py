@@ -115,6 +115,9 @@ class RocketConfig:
     #: [simulation] thrust_direction: 'path' (along the flight path, the default) or 'air' (along
     #: the air-relative velocity: a body that weathercocks at once, the previous release's model).
     thrust_direction: str = "path"
+    #: The outer shape and mass layout ([geometry], docs/rocket-format.md): Cd from geometry when
+    #: the file gives no [drag], and the static margin.
+    geometry: object = None
 
     def with_overrides(self, **changes) -> "RocketConfig":
         """A copy with the given fields changed (None values are ignored), validated again."""
@@ -129,7 +132,7 @@ class RocketConfig:
 # -- reading --------------------------------------------------------------------
 
 _TOP = {"name", "description", "source", "structure_length_m", "length_m", "launch", "drag", "simulation", "stage",
-        "recovery", "scales", "calibration"}
+        "recovery", "scales", "calibration", "geometry"}
 _LAUNCH = {"angle_deg", "rail_length_m", "site_elevation_m", "rod_radius_m", "rod_modulus_pa", "deflection",
            "latitude_deg", "longitude_deg", "heading_deg", "time", "atmosphere", "ground_temperature_k",
            "ground_pressure_pa", "wind_speed_m_s", "wind_direction_deg"}
@@ -149,8 +152,10 @@ def load_rocket(path: str | Path) -> RocketConfig:
     raw = path.read_bytes()
     if raw[:2] == b"PK" or path.suffix.lower() in (".ork", ".rkt"):
         kind = "an OpenRocket design (.ork)" if path.suffix.lower() != ".rkt" else "a RockSim design (.rkt)"
-        raise DataFileError(path, f"this is {kind}, not a rocket TOML file; write a rocket TOML "
-                                  f"(docs/rocket-format.md) with its masses, diameter, drag table and motor file")
+        fix = ("import it: rocketfmu import ork " + path.name + " -o rocket.toml [--motor FILE.eng]"
+               if path.suffix.lower() != ".rkt" else
+               "write a rocket TOML (docs/rocket-format.md) with its masses, diameter, drag table and motor file")
+        raise DataFileError(path, f"this is {kind}, not a rocket TOML file; {fix}")
     try:
         data = tomllib.loads(raw.decode("utf-8-sig"))
     except UnicodeDecodeError as exc:
@@ -282,7 +287,15 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
                                    allow_none=True),
         ))
 
-    drag, drag_on = _parse_drag_tables(problems, drag_t, base_dir)
+    geometry = None
+    if "geometry" in data:
+        from .aero.config import parse_geometry
+
+        geometry = parse_geometry(problems, _table(problems, "", data.get("geometry"), "[geometry]"))
+    if "drag" not in data and geometry is not None:
+        drag, drag_on = DragConfig("geometry"), None
+    else:
+        drag, drag_on = _parse_drag_tables(problems, drag_t, base_dir)
     recovery = None
     if "recovery" in data:
         rt = _table(problems, "", data.get("recovery"), "[recovery]")
@@ -338,7 +351,7 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
         wind_speed_m_s=_num(problems, "[launch] ", "wind_speed_m_s", launch.get("wind_speed_m_s", 0.0)) or 0.0,
         wind_direction_deg=_num(problems, "[launch] ", "wind_direction_deg", launch.get("wind_direction_deg"),
                                 allow_none=True),
-        thrust_direction=sim.get("thrust_direction", "path"),
+        thrust_direction=sim.get("thrust_direction", "path"), geometry=geometry,
     )
     problems.extend(_check_config(cfg))
     if problems:
@@ -620,8 +633,8 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
         heading_rad=math.radians(cfg.heading_deg % 360.0), atmosphere=atmosphere_table(cfg),
         wind_along_m_s=wind_along, wind_east_m_s=wind_east, wind_north_m_s=wind_north,
         thrust_along_air=cfg.thrust_direction == "air",
-        stages=tuple(stages), drag=drag_table(d), launch_angle_rad=math.radians(angle),
-        drag_power_on=drag_table(cfg.drag_power_on) if cfg.drag_power_on is not None else None,
+        stages=tuple(stages), drag=drag_table(d, cfg), launch_angle_rad=math.radians(angle),
+        drag_power_on=drag_table(cfg.drag_power_on, cfg) if cfg.drag_power_on is not None else None,
         rail_length_m=cfg.rail_length_m,
         # Without the rocket's length the critical-velocity rule (thesis eq. 2.4) has no length to
         # use: the rocket leaves the rail at its end (Vcr = 0), never at a rule on the rail's length.
@@ -629,6 +642,22 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
         site_elevation_m=cfg.site_elevation_m, cd_scale=d.scale, thrust_scale=cfg.thrust_scale,
         drag_enabled=drag_enabled, gravity=gravity,
     )
+
+
+def geometry_drag_table(cfg: RocketConfig) -> Table1D:
+    """Cd(Mach) of the rocket's [geometry] (Niskanen's build-up, rocketfmu.aero), at the site's
+    Reynolds numbers; cached per geometry."""
+    if cfg is None or cfg.geometry is None:
+        raise ConfigError("[drag] profile 'geometry' needs a [geometry] table")
+    return _geometry_table(cfg.geometry, cfg.site_elevation_m)
+
+
+@functools.lru_cache(maxsize=32)
+def _geometry_table(geometry, site_elevation_m: float) -> Table1D:
+    from .aero import cd_table
+
+    mach, cd = cd_table(geometry, site_elevation_m)
+    return Table1D(mach, cd)
 
 
 def atmosphere_table(cfg: RocketConfig):
@@ -657,8 +686,10 @@ def _atmosphere_table(key):
     return table_of(profile, site - 100.0)
 
 
-def drag_table(d: DragConfig) -> Table1D:
+def drag_table(d: DragConfig, cfg: RocketConfig | None = None) -> Table1D:
     """The core Cd(Mach) table of a drag configuration (the scale is applied by the model)."""
+    if d.profile == "geometry":
+        return geometry_drag_table(cfg)
     if d.profile == "constant":
         return Table1D((0.0,), (d.cd,))
     if d.profile == "table":

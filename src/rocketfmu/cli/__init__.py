@@ -29,6 +29,8 @@ SUBCOMMANDS = {
     "sweep": "study",
     "montecarlo": "study",
     "weather": "weather",
+    "aero": "aero",
+    "import": "importer",
 }
 
 EXIT_USAGE = 2

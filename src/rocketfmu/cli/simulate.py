@@ -50,7 +50,9 @@ def landing_geodetic(cfg, s) -> dict:
 def summary_dict(cfg, result) -> dict:
     s = result.summary
     atm = result.model.atmosphere
-    d = {"rocket": cfg.name, **s.as_dict(), **landing_geodetic(cfg, s),
+    from ..aero import flight_margins
+
+    d = {"rocket": cfg.name, **s.as_dict(), **landing_geodetic(cfg, s), **flight_margins(cfg, result),
          "site": {"latitude_deg": cfg.latitude_deg, "longitude_deg": cfg.longitude_deg,
                   "elevation_m": cfg.site_elevation_m, "heading_deg": cfg.heading_deg, "launch_time": cfg.launch_time},
          "atmosphere": atm.description if atm is not None else "US 1976 standard",
@@ -116,6 +118,18 @@ def run(args) -> int:
         outputs.append(("mcap", write_simulation(result, args.out, config=run_config(cfg),
                                                  attachments=run_attachments(cfg), site=site)))
     s = result.summary
+    from ..aero import MARGIN_HIGH_CAL, MARGIN_LOW_CAL, flight_margins
+
+    margins = flight_margins(cfg, result)
+    for key, value in margins.items():
+        where = "rail exit" if "rail_exit" in key else "burnout"
+        if value is not None and value < MARGIN_LOW_CAL:
+            print(f"rocketfmu: warning: {cfg.name}: static margin {value:.2f} calibers at {where} is below "
+                  f"{MARGIN_LOW_CAL:g}: the rocket may be unstable (move the CG forward or enlarge the fins)",
+                  file=sys.stderr)
+        elif value is not None and value > MARGIN_HIGH_CAL:
+            print(f"rocketfmu: warning: {cfg.name}: static margin {value:.2f} calibers at {where} is above "
+                  f"{MARGIN_HIGH_CAL:g}: overstable, it will weathercock strongly into the wind", file=sys.stderr)
     if not s.lifted_off:
         print(f"rocketfmu: warning: {cfg.name} stays on the pad: its thrust never exceeds its weight along the rail",
               file=sys.stderr)
@@ -147,6 +161,10 @@ def run(args) -> int:
     print(f"  max q           {s.max_dynamic_pressure_pa:10.1f} Pa")
     if s.rail_exit_speed_m_s is not None:
         print(f"  rail exit       {s.rail_exit_speed_m_s:10.2f} m/s at {s.rail_exit_time_s:.3f} s")
+    if margins:
+        parts = [f"{v:.2f} cal at {'rail exit' if 'rail_exit' in k else 'burnout'}" for k, v in margins.items()
+                 if v is not None]
+        print(f"  static margin   {', '.join(parts)}")
     for what, path in outputs:
         print(f"  {what}: {path}")
     return 0

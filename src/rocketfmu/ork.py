@@ -1,0 +1,540 @@
+"""OpenRocket designs (.ork) imported as rocket TOML files.
+
+An .ork is a zip holding ``rocket.ork``, XML of OpenRocket 1.x to 23.x (file versions 1.0-1.9;
+a plain, uncompressed XML file is read too).  The package index's ``openrocket-python-parser``
+(0.5.1) reads only a few fields of a few components and searches nested elements, so this
+reader walks the XML itself with the standard library's ElementTree.
+
+What becomes what:
+
+- geometry: nose cone, body tubes and transitions (radii "auto" resolved), trapezoidal fin sets,
+  free-form fin sets (as the trapezoid of the same root chord, span and area), elliptical fin sets
+  (likewise), launch lugs and rail buttons, each with its finish's roughness; internal
+  components (couplers, rings, bulkheads, mass components...) weigh but do not fly;
+- masses: each component's mass from its material and size (tubes, shells, fins, plates) or its
+  mass override, and its CG, summed per stage; a stage's override (mass and CG, with or without
+  subcomponents) replaces its sum, as OpenRocket does;
+- the motor of the chosen configuration (default: the design's default) by designation and
+  delay; its thrust curve from ``--motor`` or a .eng/.rse file of that designation next to the
+  design; the motor's position and length for the CG;
+- recovery: parachutes' CdA = Cd pi D^2 / 4 (Cd "auto" is OpenRocket's 0.8), the first at apogee
+  (+ delay) as the drogue, one deployed at an altitude as the main;
+- launch conditions of the first simulation using that configuration: rod length and angle
+  (OpenRocket's is from the vertical), site altitude, latitude/longitude.
+
+Whatever is not modelled is named in a warning, never dropped silently.
+"""
+
+from __future__ import annotations
+
+import math
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from .aero.geometry import FINISH_ROUGHNESS_M, NOSE_SHAPES, FinSet, Geometry, Nose, Protuberance, Section
+from .core.errors import ConfigError, DataFileError, warn
+
+#: OpenRocket's default parachute drag coefficient (its "auto").
+OR_PARACHUTE_CD = 0.8
+_INTERNAL = {"tubecoupler", "innertube", "centeringring", "bulkhead", "engineblock", "masscomponent", "shockcord",
+             "parachute", "streamer", "stage", "subcomponents"}
+_MODELLED = {"nosecone", "bodytube", "transition", "trapezoidfinset", "freeformfinset", "ellipticalfinset",
+             "launchlug", "railbutton"}
+
+
+def read_ork_xml(path: Path) -> ET.Element:
+    raw = path.read_bytes()
+    if raw[:2] == b"PK":
+        try:
+            with zipfile.ZipFile(path) as z:
+                name = next((n for n in z.namelist() if n.endswith(".ork") or n.endswith(".xml")), None)
+                if name is None:
+                    raise DataFileError(path, "an .ork zip without its rocket.ork XML")
+                raw = z.read(name)
+        except zipfile.BadZipFile as exc:
+            raise DataFileError(path, f"a damaged .ork zip ({exc})") from None
+    elif raw[:2] == b"\x1f\x8b":
+        import gzip
+
+        raw = gzip.decompress(raw)
+    try:
+        root = ET.fromstring(raw)
+    except ET.ParseError as exc:
+        raise DataFileError(path, f"not OpenRocket XML ({exc})") from None
+    if root.tag != "openrocket" or root.find("rocket") is None:
+        raise DataFileError(path, "not an OpenRocket design: no <openrocket><rocket>")
+    return root
+
+
+def _f(el, tag, default=None):
+    x = el.find(tag)
+    if x is None or x.text is None:
+        return default
+    t = x.text.strip()
+    if t.lower().startswith("auto"):
+        return "auto"
+    try:
+        return float(t)
+    except ValueError:
+        return default
+
+
+def _t(el, tag, default=""):
+    x = el.find(tag)
+    return x.text.strip() if x is not None and x.text else default
+
+
+@dataclass
+class _Mass:
+    mass: float = 0.0
+    moment: float = 0.0  # kg m (about the nose tip)
+
+    def add(self, m, x):
+        self.mass += m
+        self.moment += m * x
+
+    @property
+    def cg(self):
+        return self.moment / self.mass if self.mass > 0 else 0.0
+
+
+@dataclass
+class Imported:
+    """What the importer found, for the TOML writer."""
+
+    name: str
+    geometry: Geometry
+    structure_mass_kg: float
+    cg_m: float
+    motor_designation: str | None
+    motor_delay: str | None
+    motor_position_m: float | None
+    motor_length_m: float | None
+    recovery: dict
+    launch: dict
+    skipped: list = field(default_factory=list)
+
+
+def _material_density(el) -> tuple[str, float]:
+    m = el.find("material")
+    if m is None:
+        return "bulk", 0.0
+    try:
+        return m.get("type", "bulk"), float(m.get("density", "0"))
+    except ValueError:
+        return "bulk", 0.0
+
+
+def _position(el, parent_x, parent_len, own_len, prev_end):
+    """Absolute fore position (m from the nose tip) of a component placed in its parent."""
+    p = el.find("position")
+    if p is None:
+        p = el.find("axialoffset")
+    kind = p.get("type", "top") if p is not None else "top"
+    off = float(p.text) if p is not None and p.text else 0.0
+    if kind == "top":
+        return parent_x + off
+    if kind == "bottom":
+        return parent_x + parent_len - own_len + off
+    if kind == "middle":
+        return parent_x + (parent_len - own_len) / 2 + off
+    if kind == "after":
+        return prev_end + off
+    if kind == "absolute":
+        return off
+    return parent_x + off
+
+
+def import_ork(path: str | Path, config: str | None = None) -> Imported:
+    path = Path(path)
+    root = read_ork_xml(path)
+    rocket = root.find("rocket")
+    name = _t(rocket, "name", path.stem) or path.stem
+    configs = [(c.get("configid"), c.get("name") or "", c.get("default") == "true")
+               for c in rocket.findall("motorconfiguration")]
+    config_id = None
+    if config is not None:
+        match = [c for c in configs if config in (c[0], c[1])]
+        if not match:
+            raise ConfigError(f"--config {config!r}: {path.name} has motor configurations "
+                              f"{', '.join(c[1] or c[0] for c in configs) or '(none)'}")
+        config_id = match[0][0]
+    elif configs:
+        config_id = next((c[0] for c in configs if c[2]), configs[0][0])
+    stages = rocket.find("subcomponents").findall("stage") if rocket.find("subcomponents") is not None else []
+    if not stages:
+        raise DataFileError(path, "the design has no stage")
+    if len(stages) > 1:
+        warn(f"{path}: {len(stages)} stages; the import writes the sustainer and booster geometry as one body "
+             f"and the masses per stage are summed (multistage .ork import flies the whole stack as stage 1)")
+
+    nose = None
+    sections: list[Section] = []
+    fins: list[FinSet] = []
+    prot: list[Protuberance] = []
+    skipped: list[str] = []
+    recovery_devices = []
+    motor = {}
+    total = _Mass()
+    x_cursor = 0.0
+    last_radius = None
+    roughness = FINISH_ROUGHNESS_M["normal"]
+
+    def finish_of(el):
+        return FINISH_ROUGHNESS_M.get(_t(el, "finish", "normal").lower(), FINISH_ROUGHNESS_M["normal"])
+
+    for stage in stages:
+        stage_mass = _Mass()
+        subs = stage.find("subcomponents")
+        children = list(subs) if subs is not None else []
+        for comp in children:
+            tag = comp.tag
+            length = _f(comp, "length", 0.0)
+            length = 0.0 if length == "auto" else length
+            x0 = x_cursor
+            typ, dens = _material_density(comp)
+            thick = _f(comp, "thickness", 0.0) or 0.0
+            if tag == "nosecone":
+                r = _f(comp, "aftradius", 0.0)
+                r = (last_radius or 0.05) if r == "auto" else r
+                shape = _t(comp, "shape", "ogive").lower()
+                if shape not in NOSE_SHAPES:
+                    warn(f"{path}: nose shape {shape!r} flown as an ogive")
+                    shape = "ogive"
+                param = _f(comp, "shapeparameter", 1.0)
+                nose = Nose(shape, length, 2 * r, param if isinstance(param, float) else 1.0, finish_of(comp))
+                from .aero.geometry import nose_wetted_area_and_volume
+                area, _ = nose_wetted_area_and_volume(nose)
+                m = area * thick * dens
+                _add(comp, m, x0 + 0.6 * length, stage_mass, x0)  # a shell's CG, ~0.6 L behind the tip
+                last_radius = r
+                x_cursor += length
+            elif tag in ("bodytube", "transition"):
+                if tag == "bodytube":
+                    r = _f(comp, "radius", "auto")
+                    r0 = r1 = (last_radius or 0.05) if r == "auto" else r
+                else:
+                    f0, f1 = _f(comp, "foreradius", "auto"), _f(comp, "aftradius", "auto")
+                    r0 = (last_radius or 0.05) if f0 == "auto" else f0
+                    r1 = r0 if f1 == "auto" else f1
+                    if _t(comp, "shape", "conical").lower() != "conical":
+                        skipped.append(f"transition {_t(comp, 'name')!r} shape {_t(comp, 'shape')} flown as conical")
+                sections.append(Section(length, 2 * r0, 2 * r1, roughness_m=finish_of(comp)))
+                area = math.pi * (r0 + r1) * math.hypot(length, r1 - r0)
+                _add(comp, area * thick * dens, x0 + length / 2, stage_mass, x0)
+                last_radius = r1
+                x_cursor += length
+            else:
+                skipped.append(f"{tag} {_t(comp, 'name')!r} (not a body component)")
+                continue
+            _children(comp, x0, length, r1 if tag != "nosecone" else r, fins, prot, recovery_devices, motor,
+                      stage_mass, skipped, config_id, path)
+        ov = stage.find("overridemass")
+        if ov is not None and ov.text:
+            cg = _f(stage, "overridecg", None)
+            m = float(ov.text)
+            if cg is None or cg == "auto":
+                cg = stage_mass.cg
+            stage_mass = _Mass()
+            stage_mass.add(m, cg)
+        total.add(stage_mass.mass, stage_mass.cg)
+    if nose is None:
+        raise DataFileError(path, "the design has no nose cone: the drag build-up needs one")
+    g = Geometry(nose, tuple(sections), tuple(fins), tuple(prot), roughness, total.cg,
+                 motor.get("aft"), motor.get("length"))
+    rec = _recovery(recovery_devices)
+    launch = _launch(root, config_id)
+    if skipped:
+        warn(f"{path}: approximated or not flown (their masses count): " + "; ".join(skipped[:8])
+             + (f" ... ({len(skipped)} in all)" if len(skipped) > 8 else ""))
+    return Imported(name, g, total.mass, total.cg, motor.get("designation"), motor.get("delay"), motor.get("aft"),
+                    motor.get("length"), rec, launch, skipped)
+
+
+def _add(comp, m, x, acc: _Mass, fore: float | None = None):
+    """A component's mass (its override when set) at its CG x (m from the nose tip; its override,
+    which OpenRocket measures from the component's fore end, when set)."""
+    ov = comp.find("overridemass")
+    if ov is not None and ov.text:
+        m = float(ov.text)
+    cg = comp.find("overridecg")
+    if cg is not None and cg.text and fore is not None:
+        try:
+            x = fore + float(cg.text)
+        except ValueError:
+            pass
+    acc.add(m, x)
+
+
+def _children(parent, px, plen, pr, fins, prot, recovery, motor, acc, skipped, config_id, path):
+    subs = parent.find("subcomponents")
+    mm = parent.find("motormount")
+    if mm is not None:
+        for mo in mm.findall("motor"):
+            if config_id is None or mo.get("configid") == config_id:
+                length = _f(mo, "length", 0.0) or 0.0
+                overhang = _f(mm, "overhang", 0.0) or 0.0
+                motor.update(designation=_t(mo, "designation") or None, delay=_t(mo, "delay") or None,
+                             length=length, aft=px + plen + overhang,
+                             manufacturer=_t(mo, "manufacturer"))
+                break
+    if subs is None:
+        return
+    prev_end = px
+    for c in subs:
+        tag = c.tag
+        typ, dens = _material_density(c)
+        name = _t(c, "name", tag)
+        if tag in ("trapezoidfinset", "freeformfinset", "ellipticalfinset"):
+            n = int(_f(c, "fincount", 3) or 3)
+            t = _f(c, "thickness", 0.003) or 0.003
+            cs = _t(c, "crosssection", "square").lower()
+            cs = cs if cs in ("square", "rounded", "airfoil") else "square"
+            if tag == "trapezoidfinset":
+                root, tip = _f(c, "rootchord", 0.1), _f(c, "tipchord", 0.0)
+                span, sweep = _f(c, "height", 0.05), _f(c, "sweeplength", 0.0)
+            elif tag == "ellipticalfinset":
+                root, span = _f(c, "rootchord", 0.1), _f(c, "height", 0.05)
+                tip, sweep = (math.pi / 2 - 1) * root, 0.25 * root  # trapezoid of the ellipse's area
+                skipped.append(f"elliptical fin set {name!r} flown as a trapezoid of its area")
+            else:
+                pts = [(float(p.get("x")), float(p.get("y"))) for p in c.iter("point")]
+                xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+                root = max(xs) - min(xs)
+                span = max(ys) if ys else 0.0
+                area = 0.5 * abs(sum(pts[i][0] * pts[i - 1][1] - pts[i - 1][0] * pts[i][1] for i in range(len(pts))))
+                tip = max(0.0, 2 * area / span - root) if span > 0 else 0.0
+                top = [p for p in pts if p[1] >= span - 1e-9]
+                sweep = min(p[0] for p in top) - min(xs) if top else 0.0
+                skipped.append(f"free-form fin set {name!r} flown as the trapezoid of its root, span and area")
+            x = _position(c, px, plen, root, prev_end)
+            if tag == "trapezoidfinset" and fins:
+                last = fins[-1]
+                same = (abs(last.position_m - x) < 1e-9 and last.root_chord_m == root and last.span_m == span
+                        and last.tip_chord_m == tip)
+                if same:  # OpenRocket users often stack single fins: one set of their count
+                    fins[-1] = FinSet(last.count + n, root, tip, span, sweep, t, x, cs, last.roughness_m)
+                    acc.add(0.5 * (root + tip) * span * t * dens * n, x + root / 2)
+                    prev_end = x + root
+                    continue
+            fins.append(FinSet(n, root, tip, span, sweep, t, x, cs,
+                               FINISH_ROUGHNESS_M.get(_t(c, "finish", "normal").lower())))
+            _add(c, 0.5 * (root + tip) * span * t * dens * n, x + root / 2, acc, x)
+            prev_end = x + root
+        elif tag == "launchlug":
+            r = _f(c, "radius", 0.005) or 0.005
+            length = _f(c, "length", 0.05) or 0.05
+            x = _position(c, px, plen, length, prev_end)
+            t = _f(c, "thickness", 0.001) or 0.001
+            prot.append(Protuberance("lug", int(_f(c, "instancecount", 1) or 1), length, 2 * r, 2 * r, t))
+            _add(c, 2 * math.pi * r * length * t * dens, x + length / 2, acc, x)
+            prev_end = x + length
+        elif tag == "railbutton":
+            d = _f(c, "outerdiameter", 0.01) or 0.01
+            h = _f(c, "height", 0.01) or 0.01
+            x = _position(c, px, plen, d, prev_end)
+            prot.append(Protuberance("buttons", int(_f(c, "instancecount", 2) or 2), d, h, d))
+            _add(c, math.pi / 4 * d * d * h * dens * 0.5, x, acc)
+        elif tag == "parachute":
+            dia = _f(c, "diameter", 0.5) or 0.5
+            cd = _f(c, "cd", "auto")
+            cd = OR_PARACHUTE_CD if cd == "auto" or cd is None else cd
+            recovery.append(dict(name=name, cd_area=cd * math.pi * dia * dia / 4, event=_t(c, "deployevent", "apogee"),
+                                 altitude=_f(c, "deployaltitude", 0.0) or 0.0, delay=_f(c, "deploydelay", 0.0) or 0.0))
+            area = math.pi * dia * dia / 4
+            _add(c, area * dens if typ == "surface" else 0.0, px + plen / 2, acc)
+        elif tag in ("masscomponent",):
+            x = _position(c, px, plen, _f(c, "packedlength", 0.0) or 0.0, prev_end)
+            _add(c, _f(c, "mass", 0.0) or 0.0, x + (_f(c, "packedlength", 0.0) or 0.0) / 2, acc, x)
+        elif tag in ("tubecoupler", "innertube", "centeringring", "bulkhead", "engineblock"):
+            length = _f(c, "length", 0.0) or 0.0
+            x = _position(c, px, plen, length, prev_end)
+            ro = _f(c, "outerradius", "auto")
+            ro = pr if ro == "auto" or ro is None else ro
+            if tag in ("tubecoupler", "innertube", "centeringring", "engineblock"):
+                ri = _f(c, "innerradius", None)
+                t = _f(c, "thickness", None)
+                if ri is None or ri == "auto":
+                    ri = max(0.0, ro - (t if isinstance(t, float) else 0.002))
+                m = math.pi * (ro * ro - ri * ri) * length * dens
+            else:
+                m = math.pi * ro * ro * length * dens
+            _add(c, m, x + length / 2, acc, x)
+            if c.find("motormount") is not None or c.find("subcomponents") is not None:
+                _children(c, x, length, ro, fins, prot, recovery, motor, acc, skipped, config_id, path)
+        elif tag in ("shockcord", "streamer"):
+            if tag == "streamer":
+                skipped.append(f"streamer {name!r} (no drag area: not a parachute)")
+            _add(c, _f(c, "mass", 0.0) or 0.0, px + plen / 2, acc)
+        else:
+            skipped.append(f"{tag} {name!r}")
+
+
+def _recovery(devices) -> dict:
+    if not devices:
+        return {}
+    drogue = next((d for d in devices if d["event"] in ("apogee", "ejection")), None)
+    main = next((d for d in devices if d["event"] == "altitude"), None)
+    out = {}
+    if drogue:
+        out.update(drogue_cd_area_m2=round(drogue["cd_area"], 6), drogue_delay_s=drogue["delay"])
+    if main:
+        out.update(main_cd_area_m2=round(main["cd_area"], 6), main_altitude_m=main["altitude"],
+                   main_delay_s=main["delay"])
+    others = [d for d in devices if d is not drogue and d is not main]
+    if others:
+        warn("parachutes not mapped onto drogue/main: " + ", ".join(f"{d['name']!r} ({d['event']})" for d in others))
+    return out
+
+
+def _launch(root, config_id) -> dict:
+    sims = root.find("simulations")
+    if sims is None:
+        return {}
+    for sim in sims.findall("simulation"):
+        cond = sim.find("conditions")
+        if cond is None:
+            continue
+        if config_id is not None and _t(cond, "configid") not in (config_id, ""):
+            continue
+        out = {"rail_length_m": _f(cond, "launchrodlength", None), "angle_deg": None,
+               "site_elevation_m": _f(cond, "launchaltitude", None), "latitude_deg": _f(cond, "launchlatitude", None),
+               "longitude_deg": _f(cond, "launchlongitude", None), "simulation": _t(sim, "name")}
+        a = _f(cond, "launchrodangle", None)
+        if isinstance(a, float):
+            out["angle_deg"] = 90.0 - a  # OpenRocket's rod angle is from the vertical
+        d = _f(cond, "launchroddirection", None)
+        if isinstance(d, float):
+            out["heading_deg"] = d % 360.0
+        return {k: v for k, v in out.items() if v is not None}
+    return {}
+
+
+def find_motor_file(design: Path, designation: str | None) -> Path | None:
+    """A .eng/.rse file next to the design whose name or header holds the designation."""
+    if not designation:
+        return None
+    key = designation.lower().replace("-", "")
+    for f in sorted(design.parent.iterdir()):
+        if f.suffix.lower() in (".eng", ".rse"):
+            if key in f.name.lower().replace("-", "").replace("_", ""):
+                return f
+            try:
+                head = f.read_text(errors="replace")[:2000].lower().replace("-", "")
+            except OSError:
+                continue
+            if key in head:
+                return f
+    return None
+
+
+def write_rocket_toml(imp: Imported, design: Path, out: Path, motor_file: Path | None,
+                      propellant_mass_kg: float | None = None, motor_dry_mass_kg: float | None = None) -> Path:
+    """The imported design as a rocket TOML (docs/rocket-format.md), commented, written atomically."""
+    import os
+
+    import tomlkit
+
+    from .fileio import atomic_open
+
+    g = imp.geometry
+    doc = tomlkit.document()
+    doc.add(tomlkit.comment(f"Imported by rocketfmu from {design.name} (OpenRocket design); edit freely."))
+    doc["name"] = imp.name
+    doc["description"] = f"{imp.name}, imported from {design.name}"
+    doc["source"] = str(design.name)
+    doc["length_m"] = round(g.length_m, 6)
+    launch = tomlkit.table()
+    for k in ("angle_deg", "rail_length_m", "site_elevation_m", "latitude_deg", "longitude_deg", "heading_deg"):
+        if k in imp.launch:
+            launch[k] = round(float(imp.launch[k]), 7)
+    if imp.launch.get("simulation"):
+        launch.comment(f"from the design's simulation {imp.launch['simulation']!r}")
+    doc["launch"] = launch
+    stage = tomlkit.table()
+    stage["diameter_m"] = round(g.max_diameter_m, 6)
+    stage["structure_mass_kg"] = round(imp.structure_mass_kg, 6)
+    stage["structure_mass_kg"].comment("without the motor: the design's component masses and overrides")
+    if motor_file is not None:
+        rel = os.path.relpath(motor_file, out.parent)
+        stage["motor_file"] = rel
+        if imp.motor_designation:
+            stage["motor_file"].comment(f"the design's motor: {imp.motor_designation}"
+                                        + (f", delay {imp.motor_delay}" if imp.motor_delay else ""))
+    if propellant_mass_kg is not None:
+        stage["propellant_mass_kg"] = float(propellant_mass_kg)
+    if motor_dry_mass_kg is not None:
+        stage["motor_dry_mass_kg"] = float(motor_dry_mass_kg)
+    geo = tomlkit.table()
+    geo["roughness_m"] = g.roughness_m
+    geo["cg_m"] = round(imp.cg_m, 6)
+    geo["cg_m"].comment("the rocket without its motor, m from the nose tip")
+    if imp.motor_position_m is not None:
+        geo["motor_position_m"] = round(imp.motor_position_m, 6)
+        geo["motor_length_m"] = round(imp.motor_length_m or 0.0, 6)
+    nose = tomlkit.table()
+    nose["shape"] = g.nose.shape
+    nose["length_m"] = round(g.nose.length_m, 6)
+    nose["diameter_m"] = round(g.nose.diameter_m, 6)
+    nose["shape_parameter"] = g.nose.shape_parameter
+    if g.nose.roughness_m is not None:
+        nose["roughness_m"] = g.nose.roughness_m
+    geo["nose"] = nose
+    secs = tomlkit.aot()
+    for s in g.sections:
+        t = tomlkit.table()
+        t["length_m"] = round(s.length_m, 6)
+        if s.is_transition:
+            t["fore_diameter_m"] = round(s.fore_diameter_m, 6)
+            t["aft_diameter_m"] = round(s.aft_diameter_m, 6)
+        else:
+            t["diameter_m"] = round(s.fore_diameter_m, 6)
+        if s.roughness_m is not None:
+            t["roughness_m"] = s.roughness_m
+        secs.append(t)
+    geo["section"] = secs
+    if g.fins:
+        fins = tomlkit.aot()
+        for f in g.fins:
+            t = tomlkit.table()
+            for k in ("count", "root_chord_m", "tip_chord_m", "span_m", "sweep_m", "thickness_m", "position_m",
+                      "cross_section"):
+                v = getattr(f, k)
+                t[k] = round(v, 6) if isinstance(v, float) else v
+            if f.roughness_m is not None:
+                t["roughness_m"] = f.roughness_m
+            fins.append(t)
+        geo["fins"] = fins
+    lugs = [p for p in g.protuberances if p.kind == "lug"]
+    buttons = [p for p in g.protuberances if p.kind == "buttons"]
+    if lugs:
+        a = tomlkit.aot()
+        for p in lugs:
+            t = tomlkit.table()
+            t["count"], t["length_m"], t["diameter_m"] = p.count, round(p.length_m, 6), round(p.height_m, 6)
+            if p.wall_m is not None:
+                t["thickness_m"] = round(p.wall_m, 6)
+            a.append(t)
+        geo["lug"] = a
+    if buttons:
+        a = tomlkit.aot()
+        for p in buttons:
+            t = tomlkit.table()
+            t["count"], t["diameter_m"], t["height_m"] = p.count, round(p.width_m, 6), round(p.height_m, 6)
+            a.append(t)
+        geo["buttons"] = a
+    doc["geometry"] = geo
+    stages = tomlkit.aot()
+    stages.append(stage)
+    doc["stage"] = stages
+    if imp.recovery:
+        rec = tomlkit.table()
+        for k, v in imp.recovery.items():
+            rec[k] = v
+        rec.comment("CdA = Cd pi D^2 / 4 of the design's parachutes")
+        doc["recovery"] = rec
+    with atomic_open(out, "w", encoding="utf-8") as fh:
+        fh.write(tomlkit.dumps(doc))
+    return out
