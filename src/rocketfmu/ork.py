@@ -131,8 +131,8 @@ def _position(el, parent_x, parent_len, own_len, prev_end):
     """Absolute fore position (m from the nose tip) of a component placed in its parent."""
     p = el.find("position")
     if p is None:
-        p = el.find("axialoffset")
-    kind = p.get("type", "top") if p is not None else "top"
+        p = el.find("axialoffset")  # OpenRocket 22+ writes <axialoffset method="...">
+    kind = (p.get("type") or p.get("method") or "top") if p is not None else "top"
     off = float(p.text) if p is not None and p.text else 0.0
     if kind == "top":
         return parent_x + off

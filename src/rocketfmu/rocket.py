@@ -354,6 +354,12 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
         thrust_direction=sim.get("thrust_direction", "path"), geometry=geometry,
     )
     problems.extend(_check_config(cfg))
+    g = cfg.geometry
+    if g is not None and g.component_mass_kg is not None and cfg.stages:
+        given = sum(st.structure_mass_kg for st in cfg.stages)
+        if abs(g.component_mass_kg - given) > 0.01 * given:
+            warn(f"{origin}: [[geometry.mass]] components sum to {g.component_mass_kg:.3f} kg but the stages' "
+                 f"structure_mass_kg to {given:.3f} kg: the flight uses the stages' masses, the CG the components'")
     if problems:
         raise ConfigError(problems, origin)
     return cfg

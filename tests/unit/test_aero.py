@@ -177,3 +177,16 @@ def test_a_small_margin_is_warned(tmp_path, capsys):
     out, err = capsys.readouterr()
     assert "static margin" in err and "below 1" in err
     assert __import__("json").loads(out)["stability_margin_rail_exit_cal"] < 1.0
+
+
+def test_component_masses_give_the_cg(tmp_path):
+    from rocketfmu import load_rocket
+
+    text = GEOMETRY_TOML.format(shape="ogive", count=3, span=0.06).replace("cg_m = 0.55\n", "")
+    text = text.replace("[[stage]]", "[[geometry.mass]]\nname = \"nose\"\nmass_kg = 0.2\nposition_m = 0.15\n"
+                                     "[[geometry.mass]]\nname = \"body\"\nmass_kg = 1.0\nposition_m = 0.64\n\n[[stage]]")
+    f = tmp_path / "m.toml"
+    f.write_text(text)
+    g = load_rocket(f).geometry
+    assert g.cg_m == pytest.approx((0.2 * 0.15 + 1.0 * 0.64) / 1.2)
+    assert g.component_mass_kg == pytest.approx(1.2)

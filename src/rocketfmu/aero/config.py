@@ -11,7 +11,8 @@ from .geometry import (CROSS_SECTIONS, FINISH_ROUGHNESS_M, NOSE_ALIASES, NOSE_SH
                        Protuberance, Section)
 
 _GEOMETRY = {"nose", "section", "fins", "lug", "buttons", "roughness_m", "finish", "cg_m", "motor_position_m",
-             "motor_length_m"}
+             "motor_length_m", "mass"}
+_MASS = {"name", "mass_kg", "position_m"}
 _NOSE = {"shape", "length_m", "diameter_m", "shape_parameter", "roughness_m", "finish"}
 _SECTION = {"length_m", "diameter_m", "fore_diameter_m", "aft_diameter_m", "roughness_m", "finish"}
 _FINS = {"count", "root_chord_m", "tip_chord_m", "span_m", "sweep_m", "thickness_m", "position_m", "cross_section",
@@ -140,12 +141,32 @@ def parse_geometry(problems: list, t: dict) -> Geometry | None:
         prot.append(Protuberance("buttons", int(bt.get("count", 2)), d,
                                  _num(problems, w, bt, "height_m", positive=True) or 0.01, d))
     rough = _roughness(problems, "[geometry] ", t, FINISH_ROUGHNESS_M["normal"])
-    g_kw = dict(cg_m=_num(problems, "[geometry] ", t, "cg_m", nonneg=True, required=False),
+    cg = _num(problems, "[geometry] ", t, "cg_m", nonneg=True, required=False)
+    masses = _list(problems, "[[geometry.mass]] ", t.get("mass"))
+    if masses:
+        # Component masses and their CG positions: the structure's CG is their weighted mean.
+        total = moment = 0.0
+        for i, mt in enumerate(masses, start=1):
+            w = f"[[geometry.mass]] {i}: "
+            _unknown(problems, w, mt, _MASS)
+            m = _num(problems, w, mt, "mass_kg", nonneg=True) or 0.0
+            x = _num(problems, w, mt, "position_m", nonneg=True) or 0.0
+            total += m
+            moment += m * x
+        if cg is not None:
+            problems.append("[geometry] give cg_m or [[geometry.mass]] components, not both")
+        elif total > 0:
+            cg = moment / total
+        mass_sum = total
+    else:
+        mass_sum = None
+    g_kw = dict(cg_m=cg,
                 motor_position_m=_num(problems, "[geometry] ", t, "motor_position_m", positive=True, required=False),
                 motor_length_m=_num(problems, "[geometry] ", t, "motor_length_m", positive=True, required=False))
     if len(problems) > n0:
         return None
-    g = Geometry(nose, tuple(sections), tuple(fins), tuple(prot), rough if rough is not None else 60e-6, **g_kw)
+    g = Geometry(nose, tuple(sections), tuple(fins), tuple(prot), rough if rough is not None else 60e-6,
+                 component_mass_kg=mass_sum, **g_kw)
     for f in g.fins:
         if f.position_m + f.root_chord_m > g.length_m + 1e-6:
             problems.append(f"[[geometry.fins]]: the root ends at {f.position_m + f.root_chord_m:g} m, behind the "

@@ -176,6 +176,8 @@ class Geometry:
     cg_m: float | None = None
     motor_position_m: float | None = None
     motor_length_m: float | None = None
+    #: The sum of [[geometry.mass]] components, kg (None when the CG was given directly).
+    component_mass_kg: float | None = None
     positioned: tuple[Section, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):

@@ -103,6 +103,7 @@ typedef struct {
     int host_logging;             /* the host's debug-logging switch */
     int call_error;               /* the model logged an error during the current call */
     int dead;                     /* pythonfmu reported fmi2Fatal: refuse all but FreeInstance */
+    int freed;                    /* fmi2FreeInstance was called: the record stays, empty */
 } Instance;
 
 static void say(const fmi2CallbackFunctions* cb, fmi2String name, fmi2Status status, const char* fmt, ...)
@@ -292,7 +293,7 @@ static void proxy_logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2
                          fmi2String message, ...)
 {
     Instance* I = (Instance*)env;
-    if (I == NULL) return;
+    if (I == NULL || I->freed) return; /* freed (see fmi2FreeInstance): nobody to tell */
     if (status >= fmi2Error) I->call_error = 1;
     if (!(I->host_logging || status >= fmi2Warning) || I->host.logger == NULL) return;
     const char* cat = category;
@@ -375,7 +376,15 @@ EXPORT void fmi2FreeInstance(fmi2Component c)
     Instance* I = (Instance*)c;
     if (I == NULL) return;
     if (I->c != NULL) real.FreeInstance(I->c);
-    free(I);
+    /* The record is kept, emptied, not freed: pythonfmu's Python slave can outlive its C++ instance
+     * (a reference cycle freed later by Python's garbage collector, at the latest at exit) and
+     * still reach our logger with this record as its environment.  Freeing it here let such a
+     * late call write into freed memory ("corrupted double-linked list" at a host's exit).  A few
+     * hundred bytes per instance a process frees. */
+    I->c = NULL;
+    I->dead = 1;
+    I->freed = 1;
+    I->host.logger = NULL;
 }
 
 EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t n, const fmi2String cats[])
