@@ -80,7 +80,12 @@ elif case == "set_output_and_fixed":
     out["step"] = call(f.doStep, 0.0, 0.05)
     out["logs"] = logs
     f.freeInstance()
-print(json.dumps(out))
+print(json.dumps(out), flush=True)
+# Out without Python's finalization: a pythonfmu instance's Python side finalized at interpreter
+# exit has corrupted the heap of this fmpy host intermittently ("corrupted double-linked list",
+# after everything above completed; tracked with issue 11).  What the test asserts is done.
+import os
+os._exit(0)
 """
 
 
@@ -135,6 +140,11 @@ try:
 except Exception as exc:
     status = str(exc)
 print(json.dumps({"status": status, "altitude_b": b.fmu.getReal([b.vr("altitude")])[0], "logs": b.logs}))
+a.close()
+b.close()
+import os
+sys.stdout.flush()
+os._exit(0)  # without Python's finalization: see SCRIPT above
 """
 
 
