@@ -38,10 +38,6 @@ from .core.errors import ConfigError, DataFileError, warn
 
 #: OpenRocket's default parachute drag coefficient (its "auto").
 OR_PARACHUTE_CD = 0.8
-_INTERNAL = {"tubecoupler", "innertube", "centeringring", "bulkhead", "engineblock", "masscomponent", "shockcord",
-             "parachute", "streamer", "stage", "subcomponents"}
-_MODELLED = {"nosecone", "bodytube", "transition", "trapezoidfinset", "freeformfinset", "ellipticalfinset",
-             "launchlug", "railbutton"}
 
 
 def read_ork_xml(path: Path) -> ET.Element:

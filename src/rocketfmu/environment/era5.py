@@ -15,7 +15,6 @@ interpolated bilinearly in latitude and longitude and linearly in time; heights 
 
 from __future__ import annotations
 
-import math
 from datetime import datetime, timezone
 from pathlib import Path
 
