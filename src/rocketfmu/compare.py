@@ -243,11 +243,7 @@ def _load_side(spec: str, role: str, settings, fmt=None, mapping=None, environme
     if role == "predicted" and (path.suffix == ".toml" or (not path.exists() and _is_preset(spec))):
         cfg = load_rocket(path) if path.suffix == ".toml" else load_preset(spec)
         if environment:
-            from dataclasses import replace
-
-            if environment.get("atmosphere_file") is not None:
-                cfg = replace(cfg, ground_temperature_k=None, ground_pressure_pa=None)
-            cfg = cfg.with_overrides(**environment)
+            cfg = cfg.with_environment(**environment)
         return track_of_config(cfg, settings), cfg.time_offset_s or 0.0
     if path.is_file():
         from .telemetry import read_log

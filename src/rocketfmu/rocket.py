@@ -119,6 +119,17 @@ class RocketConfig:
     #: the file gives no [drag], and the static margin.
     geometry: object = None
 
+    def with_environment(self, **changes) -> "RocketConfig":
+        """with_overrides for the launch site and weather: an atmosphere file given here replaces
+        the rocket's ground conditions, ground conditions given here replace its atmosphere file."""
+        changes = {k: v for k, v in changes.items() if v is not None}
+        base = self
+        if "atmosphere_file" in changes:
+            base = replace(base, ground_temperature_k=None, ground_pressure_pa=None)
+        elif "ground_temperature_k" in changes or "ground_pressure_pa" in changes:
+            base = replace(base, atmosphere_file=None)
+        return base.with_overrides(**changes)
+
     def with_overrides(self, **changes) -> "RocketConfig":
         """A copy with the given fields changed (None values are ignored), validated again."""
         changes = {k: v for k, v in changes.items() if v is not None}
@@ -628,13 +639,9 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
         except ValueError as exc:
             raise ConfigError(str(exc), cfg.name) from None
     d = cfg.drag
-    wind_along = wind_east = wind_north = 0.0
-    if cfg.wind_direction_deg is None:
-        wind_along = cfg.wind_speed_m_s
-    else:
-        from .core.model import wind_from_direction
+    from .core.model import constant_wind
 
-        wind_east, wind_north = wind_from_direction(cfg.wind_speed_m_s, cfg.wind_direction_deg)
+    wind_along, wind_east, wind_north = constant_wind(cfg.wind_speed_m_s, cfg.wind_direction_deg)
     return FlightModel(
         heading_rad=math.radians(cfg.heading_deg % 360.0), atmosphere=atmosphere_table(cfg),
         wind_along_m_s=wind_along, wind_east_m_s=wind_east, wind_north_m_s=wind_north,

@@ -136,10 +136,7 @@ def base_config(spec: StudySpec):
         from .rocket import load_preset, load_rocket
         p = Path(spec.rocket)
         cfg = load_rocket(p) if p.suffix == ".toml" else load_preset(spec.rocket)
-        env = dict(spec.environment)
-        if env.get("atmosphere_file") is not None:
-            cfg = replace(cfg, ground_temperature_k=None, ground_pressure_pa=None)
-        _CACHE[key] = cfg.with_overrides(**env) if env else cfg
+        _CACHE[key] = cfg.with_environment(**dict(spec.environment))
     return _CACHE[key]
 
 
@@ -268,17 +265,12 @@ def _run_fmu(spec: StudySpec, case: dict) -> dict:
     # the case's wind replaces it through the inputs.
     along = east = north = 0.0
     if "wind_speed" in case or "wind_direction" in case:
-        from .core.model import wind_from_direction
-        if cfg.wind_direction_deg is None:
-            along = cfg.wind_speed_m_s
-        else:
-            east, north = wind_from_direction(cfg.wind_speed_m_s, cfg.wind_direction_deg)
+        from .core.model import constant_wind
+
         base = base_config(spec)
-        if base.wind_direction_deg is None:
-            along -= base.wind_speed_m_s
-        else:
-            e0, n0 = wind_from_direction(base.wind_speed_m_s, base.wind_direction_deg)
-            east, north = east - e0, north - n0
+        case_wind = constant_wind(cfg.wind_speed_m_s, cfg.wind_direction_deg)
+        file_wind = constant_wind(base.wind_speed_m_s, base.wind_direction_deg)
+        along, east, north = (a - b for a, b in zip(case_wind, file_wind))
     use_rec = spec.recovery is not False and cfg.recovery is not None
     rec = RecoverySettings(**cfg.recovery.__dict__) if use_rec else RecoverySettings()
     for f in (rocket, chute):

@@ -61,14 +61,10 @@ def run(args) -> int:
             params[param] = env[key]
     if env["atmosphere_file"] is not None:
         params["atmosphere_file"] = str(Path(env["atmosphere_file"]).resolve())
-    wind = {}
-    speed = args.wind_speed or 0.0
-    if args.wind_direction is None:
-        wind["wind_speed_m_s"] = speed
-    else:
-        from ..core.model import wind_from_direction
+    from ..core.model import constant_wind
 
-        wind["wind_east_m_s"], wind["wind_north_m_s"] = wind_from_direction(speed, args.wind_direction)
+    along, east, north = constant_wind(args.wind_speed or 0.0, args.wind_direction)
+    wind = {"wind_speed_m_s": along, "wind_east_m_s": east, "wind_north_m_s": north}
     result = run_coupled(rocket_fmu, recovery_fmu, params, recovery, step_s=args.step, scheme=args.scheme, **wind)
     s = result.summary
     if args.out:

@@ -79,16 +79,8 @@ def environment_overrides(args) -> dict:
 
 
 def apply_environment(cfg: RocketConfig, args) -> RocketConfig:
-    """The configuration with the environment options applied (an --atmosphere replaces the rocket's
-    ground conditions, and ground conditions given here replace its atmosphere file)."""
-    from dataclasses import replace
-
-    ch = environment_overrides(args)
-    if ch["atmosphere_file"] is not None:
-        cfg = replace(cfg, ground_temperature_k=None, ground_pressure_pa=None)
-    elif ch["ground_temperature_k"] is not None or ch["ground_pressure_pa"] is not None:
-        cfg = replace(cfg, atmosphere_file=None)
-    return cfg.with_overrides(**ch)
+    """The configuration with the environment options applied (RocketConfig.with_environment)."""
+    return cfg.with_environment(**environment_overrides(args))
 
 
 def add_method_options(p: argparse.ArgumentParser) -> None:

@@ -65,6 +65,16 @@ def east_north_from_plane(heading_rad: float, along: float, cross: float) -> tup
     return along * sa + cross * ca, along * ca - cross * sa
 
 
+def constant_wind(speed_m_s: float, from_deg: float | None) -> tuple[float, float, float]:
+    """(along the heading, east, north) m/s of a constant wind: without a direction, the thesis'
+    planar wind along the launch heading (kept as 'along', so no cross-range component appears
+    by rounding); with one, east/north of a wind blowing from from_deg."""
+    if from_deg is None:
+        return speed_m_s, 0.0, 0.0
+    east, north = wind_from_direction(speed_m_s, from_deg)
+    return 0.0, east, north
+
+
 def wind_from_direction(speed_m_s: float, from_deg: float) -> tuple[float, float]:
     """(east, north) wind, m/s, of a wind of this speed blowing FROM from_deg (meteorological:
     clockwise from north; 270 = a westerly, blowing towards the east)."""

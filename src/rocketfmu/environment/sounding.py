@@ -19,6 +19,7 @@ import re
 from pathlib import Path
 
 from ..core.errors import DataFileError, warn
+from ..core.model import wind_from_direction
 from ..fileio import atomic_open
 from .profile import Profile, geometric_altitude
 
@@ -26,10 +27,8 @@ KNOT_M_S = 1852.0 / 3600.0
 FOOT_M = 0.3048
 
 
-def wind_components(speed_m_s: float, from_deg: float) -> tuple[float, float]:
-    """(east, north) m/s of a wind blowing FROM from_deg (meteorological convention)."""
-    d = math.radians(from_deg)
-    return -speed_m_s * math.sin(d), -speed_m_s * math.cos(d)
+#: (east, north) m/s of a wind blowing FROM a direction (meteorological convention).
+wind_components = wind_from_direction
 
 
 def _text(path: Path) -> str:

@@ -136,9 +136,8 @@ def build_rocket(params: RocketParameters, presets_dir: str | Path | None = None
 
             changes["launch_time"] = format_time(parse_time(params.launch_time, "launch_time"))
         if params.atmosphere_file:
-            cfg = replace(cfg, atmosphere_file=Path(params.atmosphere_file), ground_temperature_k=None,
-                          ground_pressure_pa=None)
-        cfg = cfg.with_overrides(**changes)
+            changes["atmosphere_file"] = Path(params.atmosphere_file)
+        cfg = cfg.with_environment(**changes)
         model = build_model(cfg)
     except RocketfmuError as exc:
         raise ConfigError(str(exc), "RocketFMU parameters") from None
