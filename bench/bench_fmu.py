@@ -6,8 +6,8 @@
   launch to landing): <= 1.5x the in-process library run of the same flight, side by side.
 - the coupled ndrt-2020 flight to landing at a 0.01 s comm step: <= 3x the same coupled flight
   run in-process.
-- rocketfmu's loader (the FMU's binary, forwarding to pythonfmu's): at most 0.5 us added per FMI
-  call, against pythonfmu's binary loaded directly, the same calls side by side.
+- rocketfmu's FMI binary (src/rocketfmu/fmu/loader.c, which calls the Python slave itself): at most
+  0.5 us added per FMI call against pythonfmu 0.7's own binary in the same slot, side by side.
 """
 
 from __future__ import annotations
@@ -18,9 +18,48 @@ from pathlib import Path
 from timing import interleaved
 
 from rocketfmu import build_model, load_preset
-from rocketfmu.core.stepper import FlightStepper
 from rocketfmu.fmu.master import FmuInstance, build_fmus, recovery_from_config, run_coupled
 from rocketfmu.simulate import Settings, simulate
+
+
+PER_CALL = r"""
+import json, shutil, sys, time
+from pathlib import Path
+import pythonfmu
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+sys.path.insert(0, sys.argv[3])
+from timing import interleaved
+
+path, repeat = sys.argv[1], int(sys.argv[2])
+md = read_model_description(path)
+ours_dir, theirs_dir = Path(extract(path)), Path(extract(path))
+shutil.copy(Path(pythonfmu.__file__).parent / "resources/binaries/linux64/libpythonfmu-export.so",
+            theirs_dir / "binaries/linux64/RocketFMU.so")
+vr = [next(v.valueReference for v in md.modelVariables if v.name == "altitude")]
+fmus = {}
+for name, d in (("ours", ours_dir), ("pythonfmu", theirs_dir)):
+    f = FMU2Slave(guid=md.guid, unzipDirectory=str(d), modelIdentifier="RocketFMU", instanceName=name)
+    f.instantiate()
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    f.doStep(0.0, 0.05)
+    fmus[name] = f
+calls = 20000
+
+def loop(f):
+    g = f.getReal
+    def run():
+        for _ in range(calls):
+            g(vr)
+    return run
+
+t = interleaved({k: loop(f) for k, f in fmus.items()}, repeat)
+print(json.dumps({k + "_us": v / calls * 1e6 for k, v in t.items()}), flush=True)
+import os
+os._exit(0)
+"""
 
 
 def run(quick: bool = False):
@@ -29,8 +68,10 @@ def run(quick: bool = False):
     rows = []
     n = 5 if quick else 11
 
-    # 1. bare loop: per comm step = doStep + getReal(7) + getBoolean(1); minus the model's own work
-    #    (the same FlightStepper.advance calls made directly, in-process).
+    # 1. bare loop: per comm step = doStep + getReal(7) + getBoolean(1); minus the model's own work:
+    #    the same flight's RocketModel (the slave's model, rocketfmu.fmu.slaves) advanced and asked
+    #    for its outputs in-process, as the FMU does for a host that reads them every step.  What
+    #    remains is the FMI layer: fmpy's wrappers, our C binary and the entry script's adapter.
     fmu = FmuInstance(rocket_fmu, "bare")
     fmu.initialize(0.0, {"method": 2, "dt": 0.01})
     vr = [fmu.vr(n_) for n_ in ("x", "altitude", "vx", "vy", "mass", "thrust", "cd")]
@@ -48,13 +89,16 @@ def run(quick: bool = False):
             fmu.fmu.getBoolean(vr_landed)
             t = (k + 1) * 0.01
 
-    stepper = FlightStepper(build_model(load_preset("enterprise")), "pp", "rk4", 0.01)
-    s0 = stepper.start()[0]
+    from rocketfmu.fmu.slaves import RocketModel, RocketParameters
+
+    model = RocketModel(RocketParameters(method=2, dt=0.01))
+    start = model.get_state()
 
     def model_only():
-        s = s0
+        model.set_state(start)
         for k in range(steps):
-            s, _ = stepper.advance(s, (k + 1) * 0.01)
+            model.do_step((k + 1) * 0.01, 0.0, 0.0)
+            model.outputs()
 
     times = interleaved({"fmu": bare, "model": model_only}, 3 if quick else 7)
     fmu.close()
@@ -64,48 +108,26 @@ def run(quick: bool = False):
                      note=f"fmpy loop {times['fmu'] / steps * 1e6:.1f} us/step, model alone "
                           f"{times['model'] / steps * 1e6:.1f} us/step", **{"pass": per_step_us <= 15}))
 
-    # 1b. the loader's cost per call: the same getReal calls through the loader and directly into
-    #     pythonfmu's binary (a copy of the unpacked FMU with that binary in the slot).
-    import shutil
+    # 1b. our FMI binary's cost per call against pythonfmu 0.7's C++ binary, the same getReal calls
+    #     side by side.  In a child process that leaves with os._exit: pythonfmu's binary destroys
+    #     its global state twice at process exit (the reason ours replaced it) and may crash there.
+    import json
+    import subprocess
+    import sys
 
-    from fmpy import extract
-    from fmpy.fmi2 import FMU2Slave
-
-    from rocketfmu.fmu.master import _capturing_callbacks
-
-    direct_dir = Path(extract(str(rocket_fmu)))
-    lib = direct_dir / "binaries/linux64"
-    shutil.copy(lib / "RocketFMU.pythonfmu.so", lib / "RocketFMU.so")
-    md_fmu = FmuInstance(rocket_fmu, "loader")
-    md_fmu.initialize(0.0, {})
-    logs: list = []
-    direct = FMU2Slave(guid=md_fmu.md.guid, unzipDirectory=str(direct_dir), modelIdentifier="RocketFMU",
-                       instanceName="direct")
-    cb = _capturing_callbacks(logs)
-    direct.instantiate(callbacks=cb)
-    direct.setupExperiment(startTime=0.0)
-    direct.enterInitializationMode()
-    direct.exitInitializationMode()
-    one = [md_fmu.vr("altitude")]
-    calls = 20000
-
-    def via_loader():
-        g = md_fmu.fmu.getReal
-        for _ in range(calls):
-            g(one)
-
-    def via_pythonfmu():
-        g = direct.getReal
-        for _ in range(calls):
-            g(one)
-
-    times = interleaved({"loader": via_loader, "direct": via_pythonfmu}, 5 if quick else 11)
-    added_us = (times["loader"] - times["direct"]) / calls * 1e6
-    rows.append(dict(name="loader overhead per FMI call (getReal, loader vs pythonfmu's binary directly)",
-                     value=added_us, unit="us", target="<= 0.5 us",
-                     note=f"{times['loader'] / calls * 1e6:.2f} vs {times['direct'] / calls * 1e6:.2f} us per call",
-                     **{"pass": added_us <= 0.5}))
-    md_fmu.close()
+    r = subprocess.run([sys.executable, "-c", PER_CALL, str(rocket_fmu), str(5 if quick else 11),
+                        str(Path(__file__).resolve().parent)],
+                       capture_output=True, text=True, timeout=600)
+    if r.returncode == 0:
+        per = json.loads(r.stdout.strip().splitlines()[-1])
+        added_us = per["ours_us"] - per["pythonfmu_us"]
+        rows.append(dict(name="our FMI binary per call, against pythonfmu's binary (getReal of one output)",
+                         value=added_us, unit="us", target="<= 0.5 us",
+                         note=f"{per['ours_us']:.2f} vs {per['pythonfmu_us']:.2f} us per call",
+                         **{"pass": added_us <= 0.5}))
+    else:
+        rows.append(dict(name="our FMI binary per call, against pythonfmu's binary", value=float("nan"), unit="us",
+                         target="<= 0.5 us", note="child failed: " + r.stderr[-300:], **{"pass": False}))
 
     # 2. simulate_fmu vs the library
     from fmpy import simulate_fmu

@@ -34,11 +34,9 @@ def package_copy(dest: Path) -> Path:
 
     src = Path(rocketfmu.__file__).resolve().parent
     target = dest / bundle_name()
-    # The compiled kernel stays out: with it inside, a Python host that had imported rocketfmu (its
-    # own copy of the kernel) corrupted its heap at exit in 4 of 6 runs of tests/fmu/test_faults.py
-    # after tests/fmu/test_c_host.py and test_coupled.py, and in none of 6 without it (the cause is
-    # not found yet).  The FMU runs the pure-Python core: the same results to rounding.
-    shutil.copytree(src, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.c", "*.so"))
+    # The compiled kernel goes in (used where the host's Python matches the build's, else the
+    # pure-Python core runs): its C source stays out.
+    shutil.copytree(src, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.c"))
     return target
 
 

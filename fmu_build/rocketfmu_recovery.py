@@ -4,7 +4,7 @@ Drogue after apogee (detected from the inputs), main below an altitude; it knows
 the rocket's internals.
 """
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
@@ -77,6 +77,12 @@ class Recovery(Fmi2Slave):
 
     def get_boolean(self, vrs):
         return read_values(self, Boolean, vrs, bool, super().get_boolean)
+
+    def get_integer(self, vrs):
+        return read_values(self, Integer, vrs, int, super().get_integer)
+
+    def get_string(self, vrs):
+        return read_values(self, String, vrs, str, super().get_string)
 
     def to_xml(self, model_options=None):
         units = {n: u for n, u, _, _ in PARAMETERS} | {n: u for n, u, _ in INPUTS}

@@ -167,6 +167,9 @@ class RocketFMU(Fmi2Slave):
     def get_integer(self, vrs):
         return read_values(self, Integer, vrs, int, super().get_integer)
 
+    def get_string(self, vrs):
+        return read_values(self, String, vrs, str, super().get_string)
+
     def to_xml(self, model_options=None):
         units = {n: u for n, _, u, _ in PARAMETERS + OUTPUTS if u} | {n: u for n, u, _ in INPUTS}
         # No output depends directly on an input: outputs are computed from the state and the

@@ -1,7 +1,7 @@
 """RocketFMU in a C++ host process: the ``ecos`` command-line simulator shipped with ecospy.
 
-pythonfmu's binary needs libpython's symbols, which a C++ host does not have; rocketfmu's loader
-(the FMU's binary) finds and loads libpython itself, so the host needs no LD_PRELOAD (issue 11).
+pythonfmu's binary needs libpython's symbols, which a C++ host does not have; rocketfmu's FMI binary
+(src/rocketfmu/fmu/loader.c) finds and loads libpython itself, so the host needs no LD_PRELOAD (issue 11).
 """
 
 import csv
@@ -71,7 +71,9 @@ def moved_python_fmu(rocket_fmu, tmp_path):
         for item in zin.infolist():
             data = zin.read(item.filename)
             if item.filename == "resources/rocketfmu_loader.cfg":
-                data = b"libpython=/nowhere/libpython3.11.so.1.0\npythonhome=/nowhere\n"
+                data = b"".join(line for line in data.splitlines(keepends=True)
+                                if not line.startswith((b"libpython=", b"pythonhome=")))
+                data += b"libpython=/nowhere/libpython3.11.so.1.0\npythonhome=/nowhere\n"
             zout.writestr(item, data)
     return fmu
 

@@ -1,8 +1,9 @@
-"""Fault injection through the FMU's own binary (rocketfmu's loader in front of pythonfmu), each in
-a fresh process: errors are fmi2Error with a message and a category, never fatal, and the host
-can free the instance and carry on (issue 11)."""
+"""Fault injection through the FMU's own binary (rocketfmu's FMI bridge, src/rocketfmu/fmu/loader.c),
+each in a fresh process: errors are fmi2Error with a message and a category, never fatal, the host
+can free the instance and carry on, and the process exits cleanly (issue 11)."""
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -80,12 +81,20 @@ elif case == "set_output_and_fixed":
     out["step"] = call(f.doStep, 0.0, 0.05)
     out["logs"] = logs
     f.freeInstance()
+elif case == "wrong_type_reads":
+    logs = []
+    f, cb = new(True, logs)
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    out["bool_of_real"] = call(f.getBoolean, [vr["altitude"]])
+    out["string_of_real"] = call(f.getString, [vr["altitude"]])
+    out["real_unknown"] = call(f.getReal, [99999])
+    out["step"] = call(f.doStep, 0.0, 0.05)
+    out["altitude"] = f.getReal([vr["altitude"]])[0]
+    out["logs"] = logs
+    f.freeInstance()
 print(json.dumps(out), flush=True)
-# Out without Python's finalization: a pythonfmu instance's Python side finalized at interpreter
-# exit has corrupted the heap of this fmpy host intermittently ("corrupted double-linked list",
-# after everything above completed; tracked with issue 11).  What the test asserts is done.
-import os
-os._exit(0)
 """
 
 
@@ -142,9 +151,6 @@ except Exception as exc:
 print(json.dumps({"status": status, "altitude_b": b.fmu.getReal([b.vr("altitude")])[0], "logs": b.logs}))
 a.close()
 b.close()
-import os
-sys.stdout.flush()
-os._exit(0)  # without Python's finalization: see SCRIPT above
 """
 
 
@@ -178,3 +184,72 @@ def test_fmu_runs_its_own_bundled_package(rocket_fmu):
     assert out["host"] == rocketfmu.__file__
     assert out["bundles"] == ["rocketfmu_fmu_" + rocketfmu.__version__.replace(".", "_")]
     assert out["apogee"] > 4000
+
+
+CLEAN_EXIT = r"""
+import json, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+path = sys.argv[1]
+md = read_model_description(path)
+unzip = extract(path)
+for k in range(3):
+    f = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier="RocketFMU", instanceName="i")
+    f.instantiate()
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.exitInitializationMode()
+    for n in range(20):
+        f.doStep(n * 0.05, 0.05)
+    f.terminate()
+    libs = {line.split()[-1] for line in open("/proc/self/maps") if line.rstrip().endswith(".so")}
+    f.freeInstance()  # fmpy also unloads the library here
+print(json.dumps({"ours": any(p.endswith("binaries/linux64/RocketFMU.so") for p in libs),
+                  "pythonfmu": sorted(p for p in libs if "pythonfmu" in p)}))
+"""
+
+
+def test_no_pythonfmu_binary_in_the_process_and_a_clean_exit(rocket_fmu):
+    """pythonfmu 0.7's C++ binary destroys its global interpreter state twice at exit (its static
+    destructor, then its fini function through the dangling pointer); that corrupted the heap of
+    fmpy hosts intermittently.  The FMU's Linux binary is now our bridge alone: pythonfmu's is not
+    even mapped, and three instances later the process exits with status 0."""
+    r = subprocess.run([sys.executable, "-c", CLEAN_EXIT, str(rocket_fmu)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == {"ours": True, "pythonfmu": []}
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_valgrind_finds_no_bad_access_in_the_fmu_or_at_exit(rocket_fmu):
+    """Under valgrind's memcheck (Python's own allocator off), a bad parameter, a freed instance and
+    the process's exit: no invalid read, write or free whose stack passes through the FMU's
+    binaries or the compiled kernel.  With pythonfmu's binary this showed the read of freed memory
+    in finalizePythonInterpreter in every run.  (glibc's own vectorised strncmp reads in the
+    dynamic loader are reported by valgrind on every dlopen; they are not ours and not counted.)"""
+    import os
+
+    env = dict(os.environ, PYTHONMALLOC="malloc")
+    r = subprocess.run(["valgrind", "--error-limit=no", "--num-callers=40", sys.executable, "-c", SCRIPT,
+                        str(rocket_fmu), "bad_preset_logging_off"], capture_output=True, text=True, timeout=900,
+                       env=env)
+    assert r.returncode == 0, r.stderr[-3000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert "preset = 'nope' is unknown" in " ".join(out["logs"])
+    import re
+
+    blocks = re.split(r"\n==\d+== ?\n", r.stderr)
+    ours = [b for b in blocks if ("Invalid" in b or "free'd" in b) and
+            ("binaries/linux64" in b or "_kernel" in b or "finalizePythonInterpreter" in b)]
+    assert not ours, ours[:2]
+
+
+def test_a_read_of_the_wrong_type_is_an_error_and_the_instance_goes_on(rocket_fmu):
+    """A host asking for a Real as a Boolean or a String, or for an unknown reference: fmi2Error
+    with a message naming the reference; the next doStep and reads work."""
+    out = run(rocket_fmu, "wrong_type_reads")
+    for key in ("bool_of_real", "string_of_real", "real_unknown"):
+        assert "status 3 (error)" in out[key], (key, out[key])
+    errors = [m for m in out["logs"] if m.startswith("error: logStatusError:")]
+    assert len(errors) == 3 and any("99999" in m for m in errors), errors
+    assert out["step"] == "ok" and out["altitude"] > 0.0

@@ -58,7 +58,8 @@ def test_packed_files_and_parameters(own_fmu):
     fmu, _ = own_fmu
     names = zipfile.ZipFile(fmu).namelist()
     assert "resources/rocket/rocket.toml" in names and "resources/rocket/Cesaroni_4895L1395-P.eng" in names
-    assert "binaries/linux64/NdrtRocket.so" in names and "binaries/linux64/NdrtRocket.pythonfmu.so" in names
+    # our FMI binary in the slot, in place of pythonfmu's (none left beside it)
+    assert "binaries/linux64/NdrtRocket.so" in names and not any(n.endswith(".pythonfmu.so") for n in names)
     md = zipfile.ZipFile(fmu).read("modelDescription.xml").decode()
     assert '<String start="rocket/rocket.toml"/>' in md
 

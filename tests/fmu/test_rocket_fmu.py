@@ -119,8 +119,7 @@ except FmuError as exc:
     ({"method": 0, "cd_scale": -2.0}, ["method = 0", "cd_scale = -2.0"]),
 ])
 def test_bad_parameters_fail_initialization(rocket_fmu, params, words):
-    # In a fresh process: pythonfmu 0.7 turns the Python exception into fmi2Fatal, after which
-    # the instance (and, in practice, its process) should not be used again.
+    # In a fresh process, so that each case starts from a host that has seen no other instance.
     r = subprocess.run([sys.executable, "-c", BAD_INIT, str(rocket_fmu), json.dumps(params)],
                        capture_output=True, text=True, timeout=120)
     out = json.loads(r.stdout.strip().splitlines()[-1])

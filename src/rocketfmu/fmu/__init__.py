@@ -6,6 +6,6 @@
   and the slaves' shared setters and error reporting;
 - ``master``: building the FMUs, the fmpy coupled master (``run_coupled``) and ``FmuInstance``;
 - ``importers``: the same coupling in libcosim and ecos;
-- ``loader.c`` and ``loader``: the FMUs' Linux binary (finds libpython, forwards to pythonfmu's
-  binary, repairs its error handling) and its build step.
+- ``loader.c`` and ``loader``: the FMUs' Linux binary (finds libpython, calls the Python slave
+  through its C API in place of pythonfmu's C++ binary) and its build step.
 """

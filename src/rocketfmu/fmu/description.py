@@ -98,7 +98,8 @@ def read_values(slave, kind, vrs, cast, fallback):
     """Values of the variables vrs, all of pythonfmu class ``kind``, through a cached
     {value reference: getter} map: hosts read outputs every communication step and the base
     class checks every variable's type on every call.  ``fallback(vrs)`` (the base method)
-    answers, with its error, when a reference is not of that kind."""
+    answers when a reference is not of that kind; its error is reported (fmi2Error, zeros
+    returned) and the instance stays usable."""
     cache = slave.__dict__.setdefault("_getter_cache", {})
     getters = cache.get(kind)
     if getters is None:
@@ -106,7 +107,12 @@ def read_values(slave, kind, vrs, cast, fallback):
     try:
         return [cast(getters[vr]()) for vr in vrs]
     except KeyError:
+        pass
+    try:
         return fallback(vrs)
+    except Exception as exc:  # noqa: BLE001 - a host's wrong reference: an error, the instance lives on
+        report_error(slave, f"{type(slave).__name__}: get_{kind.__name__.lower()}: {exc}")
+        return [cast(0)] * len(vrs)
 
 
 def state_to_bytes(state) -> bytes:

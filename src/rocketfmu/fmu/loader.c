@@ -1,28 +1,36 @@
 /*
- * rocketfmu's FMU loader: the binary in binaries/linux64/<model>.so of RocketFMU and Recovery.
+ * rocketfmu's FMU binary (binaries/linux64/<model>.so of RocketFMU, Recovery and the FMUs that
+ * `rocketfmu fmu build --rocket` makes): FMI 2.0 co-simulation in C over the model's Python slave.
  *
- * pythonfmu's binary needs libpython's symbols in the process, which a C or C++ host does not
- * have (fmi2Instantiate then fails with "undefined symbol: _Py_NoneStruct").  This loader, which
- * depends on nothing but libc and libdl:
+ * The slave is the entry script's pythonfmu Fmi2Slave subclass; this file calls its methods
+ * (setup_experiment, do_step, get_real, ...) directly through libpython's C API.  It replaces
+ * pythonfmu 0.7's own C++ binary, which
+ *   - needs libpython's symbols in the process, which a C or C++ host does not have
+ *     ("undefined symbol: _Py_NoneStruct");
+ *   - destroys its global interpreter state twice at process exit (a C++ static destructor, then
+ *     its own fini function through the dangling pointer): valgrind shows the read of freed
+ *     memory in every run, and a heap corrupted at exit ("corrupted double-linked list") in some;
+ *   - passes NULL log categories and the message as a printf format, reports only fmi2Fatal, and
+ *     drops errors when debug logging is off.
+ * This binary depends on nothing but libc and libdl.  It
  *   - finds a usable libpython (ROCKETFMU_LIBPYTHON if set, alone; else the build interpreter's,
  *     named in resources/rocketfmu_loader.cfg, then libpython3.13 .. 3.11 on the host's library
- *     path), loads it with RTLD_GLOBAL, or uses the one already in the process (a Python host),
- *     and checks its version (>= 3.11);
- *   - loads pythonfmu's binary, <model>.pythonfmu.so next to this file, and forwards every
- *     FMI 2.0 co-simulation call to it;
- *   - repairs what pythonfmu 0.7 gets wrong for FMI hosts: log messages always carry a category
- *     (pythonfmu passes NULL for none) and are passed as data, not as a format string; errors and
- *     warnings reach the host's logger even with debug logging off; a call during which the model
- *     logged an error returns fmi2Error; pythonfmu's fmi2Fatal (a Python exception, after which
- *     its instance is unusable) becomes fmi2Error and the instance refuses every later call but
- *     fmi2FreeInstance, so the host can free it and go on.
- * If no usable Python is found, fmi2Instantiate returns NULL after logging what was searched.
+ *     path), loads it, or uses the one already in the process (a Python host), and checks its
+ *     version (>= 3.11).  If none is usable, fmi2Instantiate returns NULL after logging what it
+ *     searched.  An interpreter it starts is never finalized (CPython cannot be restarted safely);
+ *   - logs every message with a category, as data; errors and warnings reach the host's logger
+ *     even with debug logging off; a call during which the model logged an error returns
+ *     fmi2Error; a Python exception is fmi2Error with its message, after which the instance
+ *     refuses every call but fmi2FreeInstance and fmi2Reset.
+ * libpython is used through the stable C API functions only (looked up with dlsym, no macros
+ * that touch object internals), so one binary serves Python 3.11 to 3.13.
  *
  * The FMI 2.0 types and signatures below are written from the FMI 2.0 standard.
  */
 
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -58,53 +66,9 @@ typedef struct {
 
 /* ------------------------------------------------------------------ the real library */
 
-typedef struct {
-    void* handle;
-    fmi2Component (*Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String, const fmi2CallbackFunctions*,
-                                 fmi2Boolean, fmi2Boolean);
-    void (*FreeInstance)(fmi2Component);
-    fmi2Status (*SetDebugLogging)(fmi2Component, fmi2Boolean, size_t, const fmi2String[]);
-    fmi2Status (*SetupExperiment)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real);
-    fmi2Status (*EnterInitializationMode)(fmi2Component);
-    fmi2Status (*ExitInitializationMode)(fmi2Component);
-    fmi2Status (*Terminate)(fmi2Component);
-    fmi2Status (*Reset)(fmi2Component);
-    fmi2Status (*GetReal)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Real[]);
-    fmi2Status (*GetInteger)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Integer[]);
-    fmi2Status (*GetBoolean)(fmi2Component, const fmi2ValueReference[], size_t, fmi2Boolean[]);
-    fmi2Status (*GetString)(fmi2Component, const fmi2ValueReference[], size_t, fmi2String[]);
-    fmi2Status (*SetReal)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Real[]);
-    fmi2Status (*SetInteger)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Integer[]);
-    fmi2Status (*SetBoolean)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2Boolean[]);
-    fmi2Status (*SetString)(fmi2Component, const fmi2ValueReference[], size_t, const fmi2String[]);
-    fmi2Status (*GetFMUstate)(fmi2Component, fmi2FMUstate*);
-    fmi2Status (*SetFMUstate)(fmi2Component, fmi2FMUstate);
-    fmi2Status (*FreeFMUstate)(fmi2Component, fmi2FMUstate*);
-    fmi2Status (*SerializedFMUstateSize)(fmi2Component, fmi2FMUstate, size_t*);
-    fmi2Status (*SerializeFMUstate)(fmi2Component, fmi2FMUstate, fmi2Byte[], size_t);
-    fmi2Status (*DeSerializeFMUstate)(fmi2Component, const fmi2Byte[], size_t, fmi2FMUstate*);
-    fmi2Status (*DoStep)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
-    fmi2Status (*CancelStep)(fmi2Component);
-    fmi2Status (*GetStatus)(fmi2Component, const fmi2StatusKind, fmi2Status*);
-    fmi2Status (*GetRealStatus)(fmi2Component, const fmi2StatusKind, fmi2Real*);
-    fmi2Status (*GetIntegerStatus)(fmi2Component, const fmi2StatusKind, fmi2Integer*);
-    fmi2Status (*GetBooleanStatus)(fmi2Component, const fmi2StatusKind, fmi2Boolean*);
-    fmi2Status (*GetStringStatus)(fmi2Component, const fmi2StatusKind, fmi2String*);
-} RealFmu;
+#define EXPORT __attribute__((visibility("default")))
 
-static RealFmu real;
 static char searched[4096];
-
-typedef struct {
-    fmi2Component c;              /* pythonfmu's instance */
-    fmi2CallbackFunctions host;   /* the host's callbacks */
-    fmi2CallbackFunctions proxy;  /* ours: componentEnvironment is this record */
-    char name[256];
-    int host_logging;             /* the host's debug-logging switch */
-    int call_error;               /* the model logged an error during the current call */
-    int dead;                     /* pythonfmu reported fmi2Fatal: refuse all but FreeInstance */
-    int freed;                    /* fmi2FreeInstance was called: the record stays, empty */
-} Instance;
 
 static void say(const fmi2CallbackFunctions* cb, fmi2String name, fmi2Status status, const char* fmt, ...)
 {
@@ -124,19 +88,6 @@ static void append_searched(const char* what)
 {
     size_t n = strlen(searched);
     snprintf(searched + n, sizeof searched - n, "%s%s", n ? ", " : "", what);
-}
-
-/* Directory of this library, with a trailing '/'. */
-static int own_dir(char* out, size_t size, char* own_file, size_t own_size)
-{
-    Dl_info info;
-    if (!dladdr((void*)&own_dir, &info) || info.dli_fname == NULL) return 0;
-    snprintf(own_file, own_size, "%s", info.dli_fname);
-    snprintf(out, size, "%s", info.dli_fname);
-    char* slash = strrchr(out, '/');
-    if (slash == NULL) return 0;
-    slash[1] = '\0';
-    return 1;
 }
 
 /* A 'key=value' line of resources/rocketfmu_loader.cfg. */
@@ -174,11 +125,14 @@ static int python_version_ok(const char* (*get_version)(void), char* found, size
     return major > 3 || (major == 3 && minor >= 11);
 }
 
+static void* python_handle; /* where libpython's symbols are */
+
 static int load_python(const char* resources, const fmi2CallbackFunctions* cb, fmi2String name)
 {
     char found[64];
     searched[0] = '\0';
     void* have = dlsym(RTLD_DEFAULT, "Py_IsInitialized");
+    if (python_handle != NULL) return 1;
     if (have != NULL) { /* a Python host: its interpreter is the one to use */
         const char* (*gv)(void) = (const char* (*)(void))dlsym(RTLD_DEFAULT, "Py_GetVersion");
         if (!python_version_ok(gv, found, sizeof found)) {
@@ -186,6 +140,7 @@ static int load_python(const char* resources, const fmi2CallbackFunctions* cb, f
                 "newer", found);
             return 0;
         }
+        python_handle = RTLD_DEFAULT;
         return 1;
     }
     char lib[4096], home[4096];
@@ -205,7 +160,8 @@ static int load_python(const char* resources, const fmi2CallbackFunctions* cb, f
     }
     for (int i = 0; i < n; i++) {
         append_searched(candidates[i]);
-        void* h = dlopen(candidates[i], RTLD_NOW | RTLD_GLOBAL);
+        /* never unloaded: a started interpreter stays for the process's life */
+        void* h = dlopen(candidates[i], RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE);
         if (h == NULL) continue;
         const char* (*gv)(void) = (const char* (*)(void))dlsym(h, "Py_GetVersion");
         if (!python_version_ok(gv, found, sizeof found)) {
@@ -219,6 +175,7 @@ static int load_python(const char* resources, const fmi2CallbackFunctions* cb, f
         if (have_cfg && i == 0 && getenv("PYTHONHOME") == NULL && cfg_value(resources, "pythonhome", home,
                                                                                 sizeof home))
             setenv("PYTHONHOME", home, 0);
+        python_handle = h;
         return 1;
     }
     say(cb, name, fmi2Error, "rocketfmu loader: no usable Python 3.11+ library (libpython) found; searched: %s. "
@@ -227,112 +184,396 @@ static int load_python(const char* resources, const fmi2CallbackFunctions* cb, f
     return 0;
 }
 
-#define BIND(field, sym)                                                                        \
-    do {                                                                                         \
-        *(void**)(&real.field) = dlsym(real.handle, sym);                                        \
-        if (real.field == NULL) {                                                                \
-            say(cb, name, fmi2Error, "rocketfmu loader: %s lacks %s", path, sym);                \
-            return 0;                                                                            \
-        }                                                                                        \
-    } while (0)
+/* ------------------------------------------------------------------ libpython, by dlsym */
 
-static int load_real(const fmi2CallbackFunctions* cb, fmi2String name)
+typedef struct PyObj PyObject; /* opaque */
+typedef long Py_ssize_t_;
+
+static struct {
+    int ready;
+    int (*IsInitialized)(void);
+    void (*InitializeEx)(int);
+    void* (*EvalSaveThread)(void);
+    int (*GILEnsure)(void);
+    void (*GILRelease)(int);
+    PyObject* (*ImportModule)(const char*);
+    PyObject* (*GetAttrString)(PyObject*, const char*);
+    PyObject* (*Call)(PyObject*, PyObject*, PyObject*);
+    PyObject* (*TupleNew)(Py_ssize_t_);
+    int (*TupleSetItem)(PyObject*, Py_ssize_t_, PyObject*);
+    PyObject* (*ListNew)(Py_ssize_t_);
+    int (*ListSetItem)(PyObject*, Py_ssize_t_, PyObject*);
+    PyObject* (*ListGetItem)(PyObject*, Py_ssize_t_); /* borrowed */
+    Py_ssize_t_ (*ListSize)(PyObject*);
+    int (*ListSetSlice)(PyObject*, Py_ssize_t_, Py_ssize_t_, PyObject*);
+    int (*ListInsert)(PyObject*, Py_ssize_t_, PyObject*);
+    PyObject* (*SequenceGetItem)(PyObject*, Py_ssize_t_);
+    Py_ssize_t_ (*SequenceSize)(PyObject*);
+    PyObject* (*FloatFromDouble)(double);
+    double (*FloatAsDouble)(PyObject*);
+    PyObject* (*LongFromLong)(long);
+    long (*LongAsLong)(PyObject*);
+    PyObject* (*BoolFromLong)(long);
+    int (*IsTrue)(PyObject*);
+    PyObject* (*UnicodeFromString)(const char*);
+    const char* (*UnicodeAsUTF8)(PyObject*);
+    PyObject* (*BytesFromStringAndSize)(const char*, Py_ssize_t_);
+    int (*BytesAsStringAndSize)(PyObject*, char**, Py_ssize_t_*);
+    PyObject* (*ErrOccurred)(void);
+    void (*ErrFetch)(PyObject**, PyObject**, PyObject**);
+    void (*ErrNormalize)(PyObject**, PyObject**, PyObject**);
+    void (*ErrClear)(void);
+    PyObject* (*ObjectStr)(PyObject*);
+    void (*IncRef)(PyObject*);
+    void (*DecRef)(PyObject*);
+    PyObject* (*SysGetObject)(const char*); /* borrowed */
+    PyObject* (*DictNew)(void);
+    int (*DictSetItemString)(PyObject*, const char*, PyObject*);
+    PyObject* None;
+} py;
+
+static int bind_python(void* h, const fmi2CallbackFunctions* cb, fmi2String name)
 {
-    if (real.handle != NULL) return 1;
-    char dir[4096], own[4096], path[4200];
-    if (!own_dir(dir, sizeof dir, own, sizeof own)) {
-        say(cb, name, fmi2Error, "rocketfmu loader: cannot tell where its own library is");
-        return 0;
-    }
-    /* <dir>/<model>.so -> <dir>/<model>.pythonfmu.so */
-    snprintf(path, sizeof path, "%s", own);
-    char* dot = strrchr(path, '.');
-    if (dot == NULL) return 0;
-    snprintf(dot, sizeof path - (size_t)(dot - path), ".pythonfmu.so");
-    setenv("ROCKETFMU_LOADER", "1", 1); /* the slaves report errors by log message, never by exception */
-    real.handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (real.handle == NULL) {
-        say(cb, name, fmi2Error, "rocketfmu loader: cannot load pythonfmu's library %s: %s", path, dlerror());
-        return 0;
-    }
-    BIND(Instantiate, "fmi2Instantiate");
-    BIND(FreeInstance, "fmi2FreeInstance");
-    BIND(SetDebugLogging, "fmi2SetDebugLogging");
-    BIND(SetupExperiment, "fmi2SetupExperiment");
-    BIND(EnterInitializationMode, "fmi2EnterInitializationMode");
-    BIND(ExitInitializationMode, "fmi2ExitInitializationMode");
-    BIND(Terminate, "fmi2Terminate");
-    BIND(Reset, "fmi2Reset");
-    BIND(GetReal, "fmi2GetReal");
-    BIND(GetInteger, "fmi2GetInteger");
-    BIND(GetBoolean, "fmi2GetBoolean");
-    BIND(GetString, "fmi2GetString");
-    BIND(SetReal, "fmi2SetReal");
-    BIND(SetInteger, "fmi2SetInteger");
-    BIND(SetBoolean, "fmi2SetBoolean");
-    BIND(SetString, "fmi2SetString");
-    BIND(GetFMUstate, "fmi2GetFMUstate");
-    BIND(SetFMUstate, "fmi2SetFMUstate");
-    BIND(FreeFMUstate, "fmi2FreeFMUstate");
-    BIND(SerializedFMUstateSize, "fmi2SerializedFMUstateSize");
-    BIND(SerializeFMUstate, "fmi2SerializeFMUstate");
-    BIND(DeSerializeFMUstate, "fmi2DeSerializeFMUstate");
-    BIND(DoStep, "fmi2DoStep");
-    BIND(CancelStep, "fmi2CancelStep");
-    BIND(GetStatus, "fmi2GetStatus");
-    BIND(GetRealStatus, "fmi2GetRealStatus");
-    BIND(GetIntegerStatus, "fmi2GetIntegerStatus");
-    BIND(GetBooleanStatus, "fmi2GetBooleanStatus");
-    BIND(GetStringStatus, "fmi2GetStringStatus");
+    if (py.ready) return 1;
+#define PYSYM(field, sym)                                                                              \
+    do {                                                                                               \
+        *(void**)(&py.field) = dlsym(h, sym);                                                          \
+        if (py.field == NULL) {                                                                        \
+            say(cb, name, fmi2Error, "rocketfmu: the Python library lacks %s", sym);                   \
+            return 0;                                                                                  \
+        }                                                                                              \
+    } while (0)
+    PYSYM(IsInitialized, "Py_IsInitialized");
+    PYSYM(InitializeEx, "Py_InitializeEx");
+    PYSYM(EvalSaveThread, "PyEval_SaveThread");
+    PYSYM(GILEnsure, "PyGILState_Ensure");
+    PYSYM(GILRelease, "PyGILState_Release");
+    PYSYM(ImportModule, "PyImport_ImportModule");
+    PYSYM(GetAttrString, "PyObject_GetAttrString");
+    PYSYM(Call, "PyObject_Call");
+    PYSYM(TupleNew, "PyTuple_New");
+    PYSYM(TupleSetItem, "PyTuple_SetItem");
+    PYSYM(ListNew, "PyList_New");
+    PYSYM(ListSetItem, "PyList_SetItem");
+    PYSYM(ListGetItem, "PyList_GetItem");
+    PYSYM(ListSize, "PyList_Size");
+    PYSYM(ListSetSlice, "PyList_SetSlice");
+    PYSYM(ListInsert, "PyList_Insert");
+    PYSYM(SequenceGetItem, "PySequence_GetItem");
+    PYSYM(SequenceSize, "PySequence_Size");
+    PYSYM(FloatFromDouble, "PyFloat_FromDouble");
+    PYSYM(FloatAsDouble, "PyFloat_AsDouble");
+    PYSYM(LongFromLong, "PyLong_FromLong");
+    PYSYM(LongAsLong, "PyLong_AsLong");
+    PYSYM(BoolFromLong, "PyBool_FromLong");
+    PYSYM(IsTrue, "PyObject_IsTrue");
+    PYSYM(UnicodeFromString, "PyUnicode_FromString");
+    PYSYM(UnicodeAsUTF8, "PyUnicode_AsUTF8");
+    PYSYM(BytesFromStringAndSize, "PyBytes_FromStringAndSize");
+    PYSYM(BytesAsStringAndSize, "PyBytes_AsStringAndSize");
+    PYSYM(ErrOccurred, "PyErr_Occurred");
+    PYSYM(ErrFetch, "PyErr_Fetch");
+    PYSYM(ErrNormalize, "PyErr_NormalizeException");
+    PYSYM(ErrClear, "PyErr_Clear");
+    PYSYM(ObjectStr, "PyObject_Str");
+    PYSYM(IncRef, "Py_IncRef");
+    PYSYM(DecRef, "Py_DecRef");
+    PYSYM(SysGetObject, "PySys_GetObject");
+    PYSYM(DictNew, "PyDict_New");
+    PYSYM(DictSetItemString, "PyDict_SetItemString");
+    PYSYM(None, "_Py_NoneStruct");
+#undef PYSYM
+    py.ready = 1;
     return 1;
 }
 
-/* ------------------------------------------------------------------ logging and statuses */
-
-static void proxy_logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                         fmi2String message, ...)
+static void decref(PyObject* o)
 {
-    Instance* I = (Instance*)env;
-    if (I == NULL || I->freed) return; /* freed (see fmi2FreeInstance): nobody to tell */
-    if (status >= fmi2Error) I->call_error = 1;
-    if (!(I->host_logging || status >= fmi2Warning) || I->host.logger == NULL) return;
-    const char* cat = category;
-    if (cat == NULL || cat[0] == '\0')
-        cat = status >= fmi2Error ? "logStatusError" : (status == fmi2Warning ? "logStatusWarning" : "logAll");
-    /* pythonfmu passes the message itself as the format: pass it as data. */
-    I->host.logger(I->host.componentEnvironment, instance ? instance : I->name, status, cat, "%s",
-                   message ? message : "");
+    if (o != NULL) py.DecRef(o);
 }
 
-static fmi2Status finish(Instance* I, fmi2Status s)
+static PyObject* none(void)
 {
-    if (s == fmi2Fatal) { /* a Python exception escaped: pythonfmu's instance cannot be used again */
-        I->dead = 1;
-        return fmi2Error;
+    py.IncRef(py.None);
+    return py.None;
+}
+/* ------------------------------------------------------------------ the instance */
+
+enum { M_SETUP, M_ENTER, M_EXIT, M_TERMINATE, M_STEP, M_GET_R, M_GET_I, M_GET_B, M_GET_S, M_SET_R, M_SET_I,
+       M_SET_B, M_SET_S, M_GET_STATE, M_SET_STATE, N_METHODS };
+static const char* METHOD_NAMES[N_METHODS] = {
+    "setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "terminate", "do_step",
+    "get_real", "get_integer", "get_boolean", "get_string", "set_real", "set_integer", "set_boolean", "set_string",
+    "_get_fmu_state", "_set_fmu_state"};
+
+typedef struct {
+    fmi2CallbackFunctions host;   /* the host's callbacks */
+    char name[256];
+    char resources[4096];
+    int visible;
+    int host_logging;             /* the host's debug-logging switch */
+    int call_error;               /* the model logged an error during the current call */
+    int dead;                     /* an exception or a failed initialization: only free or reset */
+    PyObject* cls;                /* the slave class */
+    PyObject* obj;                /* its instance */
+    PyObject* queue;              /* obj.log_queue, drained after every call */
+    PyObject* method[N_METHODS];  /* bound methods, looked up once */
+    PyObject* strings;            /* the last get_string result: its UTF-8 buffers live as long */
+    double last_time;             /* end of the last successful doStep (s) */
+} Instance;
+
+/* Forward the slave's queued log messages (pythonfmu LogMsg: status, category, msg) to the host. */
+static void drain(Instance* I)
+{
+    if (I->queue == NULL) return;
+    Py_ssize_t_ n = py.ListSize(I->queue);
+    if (n <= 0) {
+        if (n < 0) py.ErrClear();
+        return;
     }
-    if (I->call_error && (s == fmi2OK || s == fmi2Warning)) return fmi2Error;
-    return s;
+    for (Py_ssize_t_ i = 0; i < n; i++) {
+        PyObject* m = py.ListGetItem(I->queue, i);
+        PyObject* st = m ? py.GetAttrString(m, "status") : NULL;
+        PyObject* cat = m ? py.GetAttrString(m, "category") : NULL;
+        PyObject* msg = m ? py.GetAttrString(m, "msg") : NULL;
+        long status = st ? py.LongAsLong(st) : (long)fmi2Error;
+        if (status < fmi2OK || status > fmi2Pending) status = fmi2Error;
+        const char* c = (cat && cat != py.None) ? py.UnicodeAsUTF8(cat) : NULL;
+        PyObject* text = msg ? py.ObjectStr(msg) : NULL;
+        const char* t = text ? py.UnicodeAsUTF8(text) : NULL;
+        if (py.ErrOccurred()) py.ErrClear();
+        if (status >= fmi2Error) I->call_error = 1;
+        if ((I->host_logging || status >= fmi2Warning) && I->host.logger != NULL) {
+            if (c == NULL || c[0] == '\0')
+                c = status >= fmi2Error ? "logStatusError" : (status == fmi2Warning ? "logStatusWarning" : "logAll");
+            I->host.logger(I->host.componentEnvironment, I->name, (fmi2Status)status, c, "%s", t ? t : "");
+        }
+        decref(st); decref(cat); decref(msg); decref(text);
+    }
+    if (py.ListSetSlice(I->queue, 0, n, NULL) < 0) py.ErrClear();
 }
 
-#define ENTER(c)                                                                                \
-    Instance* I = (Instance*)(c);                                                                \
-    if (I == NULL) return fmi2Error;                                                             \
-    if (I->dead) {                                                                               \
-        say(&I->host, I->name, fmi2Error, "rocketfmu loader: this instance failed earlier; free it " \
-            "(fmi2FreeInstance) and instantiate a new one");                                     \
-        return fmi2Error;                                                                        \
-    }                                                                                            \
+/* The pending Python exception as one message for the host ("ValueError: ..."), with the
+ * traceback when the host has debug logging on; clears it. */
+static void report_exception(Instance* I, const char* where)
+{
+    PyObject *type = NULL, *value = NULL, *tb = NULL;
+    py.ErrFetch(&type, &value, &tb);
+    py.ErrNormalize(&type, &value, &tb);
+    char text[8192] = "";
+    PyObject* tname = type ? py.GetAttrString(type, "__name__") : NULL;
+    PyObject* s = value ? py.ObjectStr(value) : NULL;
+    const char* a = tname ? py.UnicodeAsUTF8(tname) : NULL;
+    const char* b = s ? py.UnicodeAsUTF8(s) : NULL;
+    snprintf(text, sizeof text, "%s: %s: %s", where, a ? a : "exception", b ? b : "");
+    decref(tname); decref(s);
+    if (I->host_logging && type != NULL) {
+        PyObject* mod = py.ImportModule("traceback");
+        PyObject* fmt = mod ? py.GetAttrString(mod, "format_exception") : NULL;
+        PyObject* args = py.TupleNew(3);
+        if (fmt && args) {
+            PyObject* parts[3] = {type, value ? value : py.None, tb ? tb : py.None};
+            for (int i = 0; i < 3; i++) { py.IncRef(parts[i]); py.TupleSetItem(args, i, parts[i]); }
+            PyObject* lines = py.Call(fmt, args, NULL);
+            Py_ssize_t_ n = lines ? py.SequenceSize(lines) : 0;
+            size_t len = strlen(text);
+            snprintf(text + len, sizeof text - len, "\n");
+            for (Py_ssize_t_ i = 0; i < n; i++) {
+                PyObject* line = py.SequenceGetItem(lines, i);
+                const char* l = line ? py.UnicodeAsUTF8(line) : NULL;
+                len = strlen(text);
+                if (l) snprintf(text + len, sizeof text - len, "%s", l);
+                decref(line);
+            }
+            decref(lines);
+        }
+        decref(args); decref(fmt); decref(mod);
+    }
+    decref(type); decref(value); decref(tb);
+    if (py.ErrOccurred()) py.ErrClear();
+    say(&I->host, I->name, fmi2Error, "%s", text);
+}
+
+static void drop_slave(Instance* I)
+{
+    for (int i = 0; i < N_METHODS; i++) { decref(I->method[i]); I->method[i] = NULL; }
+    decref(I->queue); I->queue = NULL;
+    decref(I->strings); I->strings = NULL;
+    decref(I->obj); I->obj = NULL;
+}
+
+/* A new slave object (fmi2Instantiate, fmi2Reset); with the GIL held. */
+static int make_slave(Instance* I)
+{
+    drop_slave(I);
+    PyObject* args = py.TupleNew(0);
+    PyObject* kw = py.DictNew();
+    PyObject* a = py.UnicodeFromString(I->name);
+    PyObject* b = py.UnicodeFromString(I->resources);
+    PyObject* c = py.BoolFromLong(I->visible);
+    int ok = args && kw && a && b && c && py.DictSetItemString(kw, "instance_name", a) == 0 &&
+             py.DictSetItemString(kw, "resources", b) == 0 && py.DictSetItemString(kw, "visible", c) == 0;
+    decref(a); decref(b); decref(c);
+    if (ok) I->obj = py.Call(I->cls, args, kw);
+    decref(args); decref(kw);
+    if (I->obj == NULL) {
+        report_exception(I, "rocketfmu: creating the model");
+        return 0;
+    }
+    I->queue = py.GetAttrString(I->obj, "log_queue");
+    for (int i = 0; I->queue && i < N_METHODS; i++) {
+        I->method[i] = py.GetAttrString(I->obj, METHOD_NAMES[i]);
+        if (I->method[i] == NULL) break;
+    }
+    if (I->queue == NULL || I->method[N_METHODS - 1] == NULL) {
+        report_exception(I, "rocketfmu: the model's slave lacks pythonfmu's methods");
+        drop_slave(I);
+        return 0;
+    }
+    drain(I);
+    return 1;
+}
+
+/* ------------------------------------------------------------------ calls into the slave */
+
+#define ENTER(c)                                                                                   \
+    Instance* I = (Instance*)(c);                                                                   \
+    if (I == NULL) return fmi2Error;                                                                \
+    if (I->dead || I->obj == NULL) {                                                                \
+        say(&I->host, I->name, fmi2Error, "rocketfmu: this instance failed earlier; free it "       \
+            "(fmi2FreeInstance) and instantiate a new one");                                        \
+        return fmi2Error;                                                                           \
+    }                                                                                               \
+    int gil_ = py.GILEnsure();                                                                      \
     I->call_error = 0
 
+#define LEAVE(status) do { fmi2Status s_ = (status); drain(I); py.GILRelease(gil_); \
+                           return (I->call_error && s_ <= fmi2Warning) ? fmi2Error : s_; } while (0)
+
+/* Call a bound method with a tuple of new references (stolen); the result (new) or NULL after
+ * reporting the exception (the instance is then dead). */
+static PyObject* invoke(Instance* I, int m, int n, PyObject** items)
+{
+    PyObject* args = py.TupleNew(n);
+    for (int i = 0; i < n; i++) {
+        if (args == NULL || items[i] == NULL) { for (int j = i; j < n; j++) decref(items[j]); break; }
+        py.TupleSetItem(args, i, items[i]);
+    }
+    PyObject* r = args ? py.Call(I->method[m], args, NULL) : NULL;
+    decref(args);
+    if (r == NULL) {
+        char where[128];
+        snprintf(where, sizeof where, "rocketfmu: %s raised", METHOD_NAMES[m]);
+        drain(I);
+        report_exception(I, where);
+        I->dead = 1;
+    }
+    return r;
+}
+
+static fmi2Status simple(Instance* I, int m)
+{
+    PyObject* r = invoke(I, m, 0, NULL);
+    if (r == NULL) return fmi2Error;
+    decref(r);
+    return fmi2OK;
+}
+
+static PyObject* vr_list(const fmi2ValueReference vr[], size_t n)
+{
+    PyObject* l = py.ListNew((Py_ssize_t_)n);
+    for (size_t i = 0; l && i < n; i++) py.ListSetItem(l, (Py_ssize_t_)i, py.LongFromLong((long)vr[i]));
+    return l;
+}
+
+/* get_*: the slave's list of n values, or NULL (reported). */
+static PyObject* get_values(Instance* I, int m, const fmi2ValueReference vr[], size_t n)
+{
+    PyObject* arg = vr_list(vr, n);
+    PyObject* r = invoke(I, m, 1, &arg);
+    if (r == NULL) return NULL;
+    Py_ssize_t_ got = py.SequenceSize(r);
+    if (got != (Py_ssize_t_)n) {
+        if (py.ErrOccurred()) py.ErrClear();
+        say(&I->host, I->name, fmi2Error, "rocketfmu: %s returned %ld values for %lu references",
+            METHOD_NAMES[m], (long)got, (unsigned long)n);
+        decref(r);
+        return NULL;
+    }
+    return r;
+}
 /* ------------------------------------------------------------------ the FMI functions */
 
 EXPORT const char* fmi2GetTypesPlatform(void) { return "default"; }
 EXPORT const char* fmi2GetVersion(void) { return "2.0"; }
 
+static pthread_mutex_t init_lock = PTHREAD_MUTEX_INITIALIZER;
+
+/* The interpreter, started here when the host has none (released at once: every call takes the
+ * GIL with PyGILState_Ensure, from whichever thread the host calls). */
+static void start_python(void)
+{
+    pthread_mutex_lock(&init_lock);
+    if (!py.IsInitialized()) {
+        py.InitializeEx(0); /* 0: the host keeps its signal handlers */
+        py.EvalSaveThread();
+    }
+    pthread_mutex_unlock(&init_lock);
+}
+
+/* The slave class: module from resources/slavemodule.txt (pythonfmu's builder), class from
+ * resources/rocketfmu_loader.cfg; the resources folder first on sys.path. */
+static PyObject* find_class(Instance* I)
+{
+    char path[4200], module[512] = "", klass[512] = "";
+    snprintf(path, sizeof path, "%s/slavemodule.txt", I->resources);
+    FILE* f = fopen(path, "r");
+    if (f != NULL) {
+        if (fgets(module, sizeof module, f) == NULL) module[0] = '\0';
+        fclose(f);
+        module[strcspn(module, "\r\n")] = '\0';
+    }
+    if (!cfg_value(I->resources, "slave_class", klass, sizeof klass)) {
+        /* the class is named like the model identifier: this library's file name */
+        Dl_info info;
+        if (dladdr((void*)&find_class, &info) && info.dli_fname != NULL) {
+            const char* base = strrchr(info.dli_fname, '/');
+            snprintf(klass, sizeof klass, "%s", base ? base + 1 : info.dli_fname);
+            char* dot = strchr(klass, '.');
+            if (dot != NULL) *dot = '\0';
+        }
+    }
+    if (klass[0] == '\0' || module[0] == '\0') {
+        say(&I->host, I->name, fmi2Error, "rocketfmu: %s is missing or empty: the FMU is damaged; rebuild it "
+            "(rocketfmu fmu build)", path);
+        return NULL;
+    }
+    PyObject* sys_path = py.SysGetObject("path");
+    PyObject* dir = py.UnicodeFromString(I->resources);
+    if (sys_path == NULL || dir == NULL || py.ListInsert(sys_path, 0, dir) < 0) {
+        decref(dir);
+        report_exception(I, "rocketfmu: sys.path");
+        return NULL;
+    }
+    decref(dir);
+    PyObject* mod = py.ImportModule(module);
+    if (mod == NULL) {
+        char where[4700];
+        snprintf(where, sizeof where, "rocketfmu: importing the model's module %s from %s", module, I->resources);
+        report_exception(I, where);
+        return NULL;
+    }
+    PyObject* cls = py.GetAttrString(mod, klass);
+    decref(mod);
+    if (cls == NULL) report_exception(I, "rocketfmu: the model's class");
+    return cls;
+}
+
 EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                                      fmi2String fmuResourceLocation, const fmi2CallbackFunctions* functions,
                                      fmi2Boolean visible, fmi2Boolean loggingOn)
 {
+    (void)fmuGUID;
     char resources[4096] = "";
     if (fmuResourceLocation != NULL) {
         const char* p = fmuResourceLocation;
@@ -350,24 +591,37 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, 
             }
         }
         resources[j] = '\0';
+        size_t n = strlen(resources);
+        while (n > 1 && resources[n - 1] == '/') resources[--n] = '\0';
     }
-    if (!load_python(resources, functions, instanceName) || !load_real(functions, instanceName)) return NULL;
+    if (fmuType != fmi2CoSimulation) {
+        say(functions, instanceName, fmi2Error, "rocketfmu: this FMU is co-simulation only (fmuType %d asked)",
+            (int)fmuType);
+        return NULL;
+    }
+    if (!load_python(resources, functions, instanceName)) return NULL;
+    if (!bind_python(python_handle, functions, instanceName)) return NULL;
+    start_python();
     Instance* I = (Instance*)calloc(1, sizeof(Instance));
     if (I == NULL) return NULL;
     if (functions != NULL) I->host = *functions;
     snprintf(I->name, sizeof I->name, "%s", instanceName ? instanceName : "");
+    snprintf(I->resources, sizeof I->resources, "%s", resources);
+    I->visible = visible ? 1 : 0;
     I->host_logging = loggingOn ? 1 : 0;
-    I->proxy = I->host;
-    I->proxy.logger = proxy_logger;
-    I->proxy.componentEnvironment = I;
-    /* Logging on inside: the proxy decides what reaches the host. */
-    I->c = real.Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &I->proxy, visible, 1);
-    if (I->c == NULL) {
-        say(functions, instanceName, fmi2Error, "rocketfmu loader: the model could not be instantiated (see the "
-            "messages above)");
+    setenv("ROCKETFMU_LOADER", "1", 1); /* the slaves report errors by log message, never by exception */
+    int gil = py.GILEnsure();
+    I->cls = find_class(I);
+    int ok = I->cls != NULL && make_slave(I);
+    if (!ok) {
+        decref(I->cls);
+        py.GILRelease(gil);
+        say(functions, instanceName, fmi2Error, "rocketfmu: the model could not be instantiated (see the messages "
+            "above)");
         free(I);
         return NULL;
     }
+    py.GILRelease(gil);
     return I;
 }
 
@@ -375,16 +629,11 @@ EXPORT void fmi2FreeInstance(fmi2Component c)
 {
     Instance* I = (Instance*)c;
     if (I == NULL) return;
-    if (I->c != NULL) real.FreeInstance(I->c);
-    /* The record is kept, emptied, not freed: pythonfmu's Python slave can outlive its C++ instance
-     * (a reference cycle freed later by Python's garbage collector, at the latest at exit) and
-     * still reach our logger with this record as its environment.  Freeing it here let such a
-     * late call write into freed memory ("corrupted double-linked list" at a host's exit).  A few
-     * hundred bytes per instance a process frees. */
-    I->c = NULL;
-    I->dead = 1;
-    I->freed = 1;
-    I->host.logger = NULL;
+    int gil = py.GILEnsure();
+    drop_slave(I);
+    decref(I->cls);
+    py.GILRelease(gil);
+    free(I);
 }
 
 EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t n, const fmi2String cats[])
@@ -401,70 +650,259 @@ EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, f
                                       fmi2Boolean stopDefined, fmi2Real stop)
 {
     ENTER(c);
-    return finish(I, real.SetupExperiment(I->c, tolDefined, tol, start, stopDefined, stop));
+    PyObject* a[3] = {py.FloatFromDouble(start), stopDefined ? py.FloatFromDouble(stop) : none(),
+                      tolDefined ? py.FloatFromDouble(tol) : none()};
+    I->last_time = start;
+    PyObject* r = invoke(I, M_SETUP, 3, a);
+    decref(r);
+    LEAVE(r ? fmi2OK : fmi2Error);
 }
 
-EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c)
-{
-    ENTER(c);
-    return finish(I, real.EnterInitializationMode(I->c));
-}
+EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) { ENTER(c); LEAVE(simple(I, M_ENTER)); }
 
 EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
     ENTER(c);
-    fmi2Status s = finish(I, real.ExitInitializationMode(I->c));
-    if (s >= fmi2Error) I->dead = 1; /* no model to step: only fmi2FreeInstance (or fmi2Reset) makes sense */
-    return s;
+    fmi2Status s = simple(I, M_EXIT);
+    drain(I);
+    if (s >= fmi2Error || I->call_error) I->dead = 1; /* no model to step: free it (or reset) */
+    LEAVE(s);
 }
 
-EXPORT fmi2Status fmi2Terminate(fmi2Component c) { ENTER(c); return finish(I, real.Terminate(I->c)); }
+EXPORT fmi2Status fmi2Terminate(fmi2Component c) { ENTER(c); LEAVE(simple(I, M_TERMINATE)); }
 
 EXPORT fmi2Status fmi2Reset(fmi2Component c)
 {
     Instance* I = (Instance*)c;
-    if (I == NULL) return fmi2Error;
-    if (I->dead) return fmi2Error;
+    if (I == NULL || I->cls == NULL) return fmi2Error;
+    int gil_ = py.GILEnsure();
     I->call_error = 0;
-    return finish(I, real.Reset(I->c));
+    I->dead = 0;
+    int ok = make_slave(I);
+    if (!ok) I->dead = 1;
+    LEAVE(ok ? fmi2OK : fmi2Error);
 }
 
-#define GETSET(fn, T)                                                                          \
-    EXPORT fmi2Status fmi2##fn(fmi2Component c, const fmi2ValueReference vr[], size_t n, T v[]) \
-    {                                                                                          \
-        ENTER(c);                                                                              \
-        return finish(I, real.fn(I->c, vr, n, v));                                             \
+/* get_real/get_integer/get_boolean into the host's array: 'r' doubles, 'i' and 'b' ints. */
+static fmi2Status get_numbers(Instance* I, int m, const fmi2ValueReference vr[], size_t n, char kind, void* out)
+{
+    PyObject* r = get_values(I, m, vr, n);
+    if (r == NULL) return fmi2Error;
+    for (size_t i = 0; i < n; i++) {
+        PyObject* x = py.SequenceGetItem(r, (Py_ssize_t_)i);
+        if (kind == 'r') ((fmi2Real*)out)[i] = x ? py.FloatAsDouble(x) : 0.0;
+        else if (kind == 'i') ((fmi2Integer*)out)[i] = x ? (fmi2Integer)py.LongAsLong(x) : 0;
+        else ((fmi2Boolean*)out)[i] = (x && py.IsTrue(x) > 0) ? 1 : 0;
+        decref(x);
     }
+    decref(r);
+    if (py.ErrOccurred() == NULL) return fmi2OK;
+    py.ErrClear();
+    say(&I->host, I->name, fmi2Error, "rocketfmu: %s returned a value of the wrong type", METHOD_NAMES[m]);
+    return fmi2Error;
+}
 
-GETSET(GetReal, fmi2Real)
-GETSET(GetInteger, fmi2Integer)
-GETSET(GetBoolean, fmi2Boolean)
-GETSET(GetString, fmi2String)
-GETSET(SetReal, const fmi2Real)
-GETSET(SetInteger, const fmi2Integer)
-GETSET(SetBoolean, const fmi2Boolean)
-GETSET(SetString, const fmi2String)
+EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
+{
+    ENTER(c);
+    LEAVE(get_numbers(I, M_GET_R, vr, n, 'r', v));
+}
 
-EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* s) { ENTER(c); return finish(I, real.GetFMUstate(I->c, s)); }
-EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { ENTER(c); return finish(I, real.SetFMUstate(I->c, s)); }
-EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* s) { ENTER(c); return finish(I, real.FreeFMUstate(I->c, s)); }
+EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[])
+{
+    ENTER(c);
+    LEAVE(get_numbers(I, M_GET_I, vr, n, 'i', v));
+}
+
+EXPORT fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[])
+{
+    ENTER(c);
+    LEAVE(get_numbers(I, M_GET_B, vr, n, 'b', v));
+}
+
+EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[])
+{
+    ENTER(c);
+    PyObject* r = get_values(I, M_GET_S, vr, n);
+    if (r == NULL) LEAVE(fmi2Error);
+    /* The strings' UTF-8 buffers belong to the list's str objects: keep the list until the next
+     * call (FMI 2.0: valid until the next call to this instance). */
+    PyObject* keep = py.ListNew((Py_ssize_t_)n);
+    int bad = keep == NULL;
+    for (size_t i = 0; !bad && i < n; i++) {
+        PyObject* x = py.SequenceGetItem(r, (Py_ssize_t_)i);
+        const char* s = x ? py.UnicodeAsUTF8(x) : NULL;
+        if (s == NULL) { bad = 1; decref(x); break; }
+        v[i] = s;
+        py.ListSetItem(keep, (Py_ssize_t_)i, x); /* steals x */
+    }
+    if (bad) {
+        if (py.ErrOccurred()) py.ErrClear();
+        say(&I->host, I->name, fmi2Error, "rocketfmu: get_string returned a non-string");
+        decref(keep);
+        keep = NULL;
+    }
+    decref(I->strings);
+    I->strings = keep;
+    decref(r);
+    LEAVE(bad ? fmi2Error : fmi2OK);
+}
+
+static fmi2Status set_values(Instance* I, int m, const fmi2ValueReference vr[], size_t n, PyObject* values)
+{
+    PyObject* a[2] = {vr_list(vr, n), values};
+    PyObject* r = invoke(I, m, 2, a);
+    decref(r);
+    return r ? fmi2OK : fmi2Error;
+}
+
+EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[])
+{
+    ENTER(c);
+    PyObject* l = py.ListNew((Py_ssize_t_)n);
+    for (size_t i = 0; l && i < n; i++) py.ListSetItem(l, (Py_ssize_t_)i, py.FloatFromDouble(v[i]));
+    LEAVE(set_values(I, M_SET_R, vr, n, l));
+}
+
+EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[])
+{
+    ENTER(c);
+    PyObject* l = py.ListNew((Py_ssize_t_)n);
+    for (size_t i = 0; l && i < n; i++) py.ListSetItem(l, (Py_ssize_t_)i, py.LongFromLong((long)v[i]));
+    LEAVE(set_values(I, M_SET_I, vr, n, l));
+}
+
+EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[])
+{
+    ENTER(c);
+    PyObject* l = py.ListNew((Py_ssize_t_)n);
+    for (size_t i = 0; l && i < n; i++) py.ListSetItem(l, (Py_ssize_t_)i, py.BoolFromLong(v[i] ? 1 : 0));
+    LEAVE(set_values(I, M_SET_B, vr, n, l));
+}
+
+EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[])
+{
+    ENTER(c);
+    PyObject* l = py.ListNew((Py_ssize_t_)n);
+    for (size_t i = 0; l && i < n; i++) {
+        PyObject* s = py.UnicodeFromString(v[i] ? v[i] : "");
+        if (s == NULL) { /* not UTF-8 */
+            py.ErrClear();
+            say(&I->host, I->name, fmi2Error, "rocketfmu: string value %lu (valueReference %u) is not UTF-8",
+                (unsigned long)i, vr[i]);
+            decref(l);
+            LEAVE(fmi2Error);
+        }
+        py.ListSetItem(l, (Py_ssize_t_)i, s);
+    }
+    LEAVE(set_values(I, M_SET_S, vr, n, l));
+}
+
+/* FMU states are the slave's state objects (Python references). */
+EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* s)
+{
+    ENTER(c);
+    PyObject* st = invoke(I, M_GET_STATE, 0, NULL);
+    if (st == NULL) LEAVE(fmi2Error);
+    if (*s != NULL) decref((PyObject*)*s); /* FMI 2.0: a given state is overwritten */
+    *s = st;
+    LEAVE(fmi2OK);
+}
+
+EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s)
+{
+    ENTER(c);
+    if (s == NULL) { say(&I->host, I->name, fmi2Error, "rocketfmu: fmi2SetFMUstate with a NULL state"); LEAVE(fmi2Error); }
+    py.IncRef((PyObject*)s);
+    PyObject* a[1] = {(PyObject*)s};
+    PyObject* r = invoke(I, M_SET_STATE, 1, a);
+    decref(r);
+    LEAVE(r ? fmi2OK : fmi2Error);
+}
+
+EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* s)
+{
+    Instance* I = (Instance*)c;
+    if (I == NULL || s == NULL) return fmi2Error;
+    if (*s != NULL) {
+        int gil = py.GILEnsure();
+        decref((PyObject*)*s);
+        py.GILRelease(gil);
+        *s = NULL;
+    }
+    return fmi2OK;
+}
+
+/* The slave class's _fmu_state_to_bytes(state) (new reference) or NULL, reported. */
+static PyObject* state_bytes(Instance* I, fmi2FMUstate s)
+{
+    PyObject* f = py.GetAttrString(I->cls, "_fmu_state_to_bytes");
+    PyObject* args = py.TupleNew(1);
+    PyObject* r = NULL;
+    if (f && args && s) {
+        py.IncRef((PyObject*)s);
+        py.TupleSetItem(args, 0, (PyObject*)s);
+        r = py.Call(f, args, NULL);
+    }
+    decref(args); decref(f);
+    if (r == NULL) {
+        if (py.ErrOccurred()) report_exception(I, "rocketfmu: serializing the FMU state");
+        else say(&I->host, I->name, fmi2Error, "rocketfmu: no FMU state to serialize");
+    }
+    return r;
+}
 
 EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t* size)
 {
     ENTER(c);
-    return finish(I, real.SerializedFMUstateSize(I->c, s, size));
+    PyObject* b = state_bytes(I, s);
+    char* data = NULL;
+    Py_ssize_t_ n = 0;
+    int ok = b && py.BytesAsStringAndSize(b, &data, &n) == 0;
+    if (!ok && py.ErrOccurred()) report_exception(I, "rocketfmu: FMU state bytes");
+    if (ok) *size = (size_t)n;
+    decref(b);
+    LEAVE(ok ? fmi2OK : fmi2Error);
 }
 
-EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t size)
+EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte out[], size_t size)
 {
     ENTER(c);
-    return finish(I, real.SerializeFMUstate(I->c, s, b, size));
+    PyObject* b = state_bytes(I, s);
+    char* data = NULL;
+    Py_ssize_t_ n = 0;
+    int ok = b && py.BytesAsStringAndSize(b, &data, &n) == 0;
+    if (!ok && py.ErrOccurred()) report_exception(I, "rocketfmu: FMU state bytes");
+    if (ok && (size_t)n > size) {
+        say(&I->host, I->name, fmi2Error, "rocketfmu: the serialized FMU state needs %ld bytes; %lu given",
+            (long)n, (unsigned long)size);
+        ok = 0;
+    }
+    if (ok) memcpy(out, data, (size_t)n);
+    decref(b);
+    LEAVE(ok ? fmi2OK : fmi2Error);
 }
 
-EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t size, fmi2FMUstate* s)
+EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte in[], size_t size, fmi2FMUstate* s)
 {
     ENTER(c);
-    return finish(I, real.DeSerializeFMUstate(I->c, b, size, s));
+    PyObject* f = py.GetAttrString(I->cls, "_fmu_state_from_bytes");
+    PyObject* args = py.TupleNew(1);
+    PyObject* b = py.BytesFromStringAndSize(in, (Py_ssize_t_)size);
+    PyObject* r = NULL;
+    if (f && args && b) {
+        py.TupleSetItem(args, 0, b);
+        b = NULL;
+        r = py.Call(f, args, NULL);
+    }
+    decref(b); decref(args); decref(f);
+    if (r == NULL) {
+        report_exception(I, "rocketfmu: deserializing the FMU state");
+        LEAVE(fmi2Error);
+    }
+    if (*s != NULL) decref((PyObject*)*s);
+    *s = r;
+    LEAVE(fmi2OK);
 }
 
 EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
@@ -491,14 +929,54 @@ EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueR
 
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noPrior)
 {
+    (void)noPrior;
     ENTER(c);
-    return finish(I, real.DoStep(I->c, t, h, noPrior));
+    PyObject* a[2] = {py.FloatFromDouble(t), py.FloatFromDouble(h)};
+    PyObject* r = invoke(I, M_STEP, 2, a);
+    if (r == NULL) LEAVE(fmi2Error);
+    int done = py.IsTrue(r);
+    decref(r);
+    if (done < 0) { py.ErrClear(); done = 0; }
+    if (done) I->last_time = t + h;
+    /* False: the slave refused the step, with a message (a bad input): fmi2Discard, the host may
+     * mend the input and go on from the last successful time. */
+    LEAVE(done ? fmi2OK : fmi2Discard);
 }
 
-EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { ENTER(c); return finish(I, real.CancelStep(I->c)); }
+EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; /* doStep never returns pending */ }
 
-EXPORT fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Status* v) { ENTER(c); return finish(I, real.GetStatus(I->c, k, v)); }
-EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real* v) { ENTER(c); return finish(I, real.GetRealStatus(I->c, k, v)); }
-EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer* v) { ENTER(c); return finish(I, real.GetIntegerStatus(I->c, k, v)); }
-EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean* v) { ENTER(c); return finish(I, real.GetBooleanStatus(I->c, k, v)); }
-EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String* v) { ENTER(c); return finish(I, real.GetStringStatus(I->c, k, v)); }
+EXPORT fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Status* v)
+{
+    (void)c; (void)k; (void)v;
+    return fmi2Discard; /* only defined after fmi2Pending, which this FMU never returns */
+}
+
+EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real* v)
+{
+    Instance* I = (Instance*)c;
+    if (I == NULL || v == NULL) return fmi2Error;
+    if (k != fmi2LastSuccessfulTime) return fmi2Discard;
+    *v = I->last_time;
+    return fmi2OK;
+}
+
+EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer* v)
+{
+    (void)c; (void)k; (void)v;
+    return fmi2Discard;
+}
+
+EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean* v)
+{
+    Instance* I = (Instance*)c;
+    if (I == NULL || v == NULL) return fmi2Error;
+    if (k != fmi2Terminated) return fmi2Discard;
+    *v = 0; /* a refused step can be retried once its input is mended */
+    return fmi2OK;
+}
+
+EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String* v)
+{
+    (void)c; (void)k; (void)v;
+    return fmi2Discard;
+}

@@ -1,10 +1,11 @@
-"""Build step of the FMUs' loader (loader.c): compiled with the system C compiler and put into the
-FMU's binary slot, pythonfmu's own binary moved next to it as ``<model>.pythonfmu.so``.
+"""Build step of the FMUs' Linux binary (loader.c): compiled with the system C compiler and put
+into the FMU's binary slot in place of pythonfmu 0.7's C++ binary.
 
-The loader finds libpython itself, so C and C++ hosts load the FMU as it is (no LD_PRELOAD);
-``resources/rocketfmu_loader.cfg`` names the build interpreter's libpython and prefix, which it
-tries first.  Where no C compiler is found the FMU keeps pythonfmu's binary alone (and then needs
-a host that provides libpython), with a warning.
+It finds libpython itself, so C and C++ hosts load the FMU as it is (no LD_PRELOAD), and calls
+the entry script's slave class directly.  ``resources/rocketfmu_loader.cfg`` names the slave
+class and the build interpreter's libpython and prefix, which it tries first.  Where no C
+compiler is found the FMU keeps pythonfmu's binary (which needs a host that provides libpython
+and is unsafe at process exit), with a warning.
 """
 
 from __future__ import annotations
@@ -39,20 +40,21 @@ def compile_loader(out_dir: Path) -> Path | None:
         return None
     target = out_dir / "rocketfmu_loader.so"
     r = subprocess.run([cc, "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-o", str(target),
-                        str(SOURCE), "-ldl"], capture_output=True, text=True)
+                        str(SOURCE), "-ldl", "-lpthread"], capture_output=True, text=True)
     if r.returncode != 0:
         raise RuntimeError(f"compiling the FMU loader failed:\n{r.stderr}")
     return target
 
 
 def add_loader(fmu: Path, model_identifier: str, loader_so: Path) -> None:
-    """Rewrite the FMU (atomically): the loader as <id>.so, pythonfmu's binary as <id>.pythonfmu.so,
-    and resources/rocketfmu_loader.cfg."""
+    """Rewrite the FMU (atomically): our binary as <id>.so instead of pythonfmu's, and
+    resources/rocketfmu_loader.cfg.  The slave class is named <id>, as in the entry scripts."""
     import sys
 
     fmu = Path(fmu)
     lib = libpython_path() or ""
-    cfg = f"libpython={lib}\npythonhome={sys.base_prefix}\nbuilt_with=Python {platform.python_version()}\n"
+    cfg = (f"slave_class={model_identifier}\nlibpython={lib}\npythonhome={sys.base_prefix}\n"
+           f"built_with=Python {platform.python_version()}\n")
     own = f"{PLATFORM_DIR}/{model_identifier}.so"
     fd, tmp = tempfile.mkstemp(suffix=".fmu", dir=fmu.parent)
     os.close(fd)
@@ -61,7 +63,6 @@ def add_loader(fmu: Path, model_identifier: str, loader_so: Path) -> None:
             for item in zin.infolist():
                 data = zin.read(item.filename)
                 if item.filename == own:
-                    zout.writestr(f"{PLATFORM_DIR}/{model_identifier}.pythonfmu.so", data)
                     zout.write(loader_so, own)
                 elif item.filename != "resources/rocketfmu_loader.cfg":
                     zout.writestr(item, data)
