@@ -1,7 +1,8 @@
 """Aerodynamics from geometry (issue: drag and stability from the rocket's geometry).
 
-- building the Cd table from geometry: <= 50 ms per rocket (PSAS LV2.3 imported from its .ork);
-- a flight with geometry-derived drag: <= 1.5x a flight with a Cd table (the same table as a
+- building the Cd table from geometry (Mach x altitude rows): <= 50 ms per rocket (PSAS LV2.3
+  imported from its .ork);
+- a flight with geometry-derived drag: <= 1.5x a flight with a Cd(Mach) table (its pad row as a
   [drag] table, side by side).
 """
 
@@ -12,7 +13,7 @@ from pathlib import Path
 
 from timing import interleaved, median_time
 
-from rocketfmu.aero import cd_table
+from rocketfmu.aero import TABLE_ALTITUDES_M, TABLE_MACH, cd_rows
 from rocketfmu.rocket import DragConfig, build_model, load_preset
 from rocketfmu.simulate import Settings, simulate
 
@@ -32,15 +33,17 @@ def run(quick: bool = False):
 
     def table():  # from scratch: the nose's integrals are cached per nose, so clear them
         nose_wetted_area_and_volume.cache_clear()
-        return cd_table(imp.geometry, 0.0)
+        return cd_rows(imp.geometry, 0.0)
 
     t = median_time(table, n)
-    rows = [dict(name="Cd table from geometry (PSAS LV2.3, 32 Mach numbers)", value=t * 1e3, unit="ms",
+    rows = [dict(name=f"Cd table from geometry (PSAS LV2.3, {len(TABLE_MACH)} Mach numbers x "
+                      f"{len(TABLE_ALTITUDES_M)} altitudes)", value=t * 1e3, unit="ms",
                  target="<= 50 ms", **{"pass": t <= 0.050})]
-    # The same rocket twice: drag from its geometry, and the identical table given as [drag].
+    # The same rocket twice: drag from its geometry (Cd against Mach and altitude), and its
+    # pad-altitude row given as a [drag] Cd(Mach) table.
     base = replace(load_preset("irec"), geometry=imp.geometry, drag=DragConfig("geometry"), drag_power_on=None)
-    mach, cd = cd_table(imp.geometry, base.site_elevation_m)
-    table = replace(base, drag=DragConfig("table", mach=mach, cd_table=cd))
+    mach, _, cd_by_altitude = cd_rows(imp.geometry, base.site_elevation_m)
+    table = replace(base, drag=DragConfig("table", mach=mach, cd_table=cd_by_altitude[0]))
     mg, mt = build_model(base), build_model(table)
     times = interleaved({"geometry": lambda: simulate(mg, Settings()), "table": lambda: simulate(mt, Settings())},
                         3 if quick else 9)

@@ -14,9 +14,13 @@ What becomes what:
 - masses: each component's mass from its material and size (tubes, shells, fins, plates) or its
   mass override, and its CG, summed per stage; a stage's override (mass and CG, with or without
   subcomponents) replaces its sum, as OpenRocket does;
-- the motor of the chosen configuration (default: the design's default) by designation and
-  delay; its thrust curve from ``--motor`` or a .eng/.rse file of that designation next to the
-  design; the motor's position and length for the CG;
+- stages: one [[stage]] per OpenRocket stage, bottom first, each with its masses, the stack's
+  aft end once the stages below are spent (``geometry_length_m``: the upper stack's own drag), and
+  the delays between burnout, separation and the next ignition from OpenRocket's separation and
+  ignition events;
+- each stage's motor in the chosen configuration (default: the design's default) by designation
+  and delay; its thrust curve from ``--motor`` (one per stage) or a .eng/.rse file of that
+  designation next to the design; the first motor's position and length for the CG;
 - recovery: parachutes' CdA = Cd pi D^2 / 4 (Cd "auto" is OpenRocket's 0.8), the first at apogee
   (+ delay) as the drogue, one deployed at an altitude as the main;
 - launch conditions of the first simulation using that configuration: rod length and angle
@@ -111,6 +115,25 @@ class Imported:
     recovery: dict
     launch: dict
     skipped: list = field(default_factory=list)
+    #: Per stage, bottom (first to burn) first: ImportedStage.  One for a single-stage design.
+    stages: list = field(default_factory=list)
+
+
+@dataclass
+class ImportedStage:
+    """One OpenRocket stage as our [[stage]]: its name; structure mass (kg) and CG (m from the nose
+    tip); the stack's aft end when it is the bottom (m from the nose tip); its motor (designation,
+    delay, aft end and length, m); and, for all but the top stage, the delays from its burnout to
+    separation and from separation to the next stage's ignition (s), from OpenRocket's separation
+    and ignition events."""
+
+    name: str
+    mass_kg: float
+    cg_m: float
+    aft_m: float
+    motor: dict
+    separation_delay_s: float | None = None
+    ignition_delay_s: float | None = None
 
 
 def _material_density(el) -> tuple[str, float]:
@@ -162,9 +185,6 @@ def import_ork(path: str | Path, config: str | None = None) -> Imported:
     stages = rocket.find("subcomponents").findall("stage") if rocket.find("subcomponents") is not None else []
     if not stages:
         raise DataFileError(path, "the design has no stage")
-    if len(stages) > 1:
-        warn(f"{path}: {len(stages)} stages; the import writes the sustainer and booster geometry as one body "
-             f"and the masses per stage are summed (multistage .ork import flies the whole stack as stage 1)")
 
     nose = None
     sections: list[Section] = []
@@ -181,8 +201,10 @@ def import_ork(path: str | Path, config: str | None = None) -> Imported:
     def finish_of(el):
         return FINISH_ROUGHNESS_M.get(_t(el, "finish", "normal").lower(), FINISH_ROUGHNESS_M["normal"])
 
+    found = []  # (stage element, its mass, its motor, its aft end), top stage first as in the file
     for stage in stages:
         stage_mass = _Mass()
+        motor = {}
         subs = stage.find("subcomponents")
         children = list(subs) if subs is not None else []
         for comp in children:
@@ -236,8 +258,11 @@ def import_ork(path: str | Path, config: str | None = None) -> Imported:
             stage_mass = _Mass()
             stage_mass.add(m, cg)
         total.add(stage_mass.mass, stage_mass.cg)
+        found.append((stage, stage_mass, motor, x_cursor))
     if nose is None:
         raise DataFileError(path, "the design has no nose cone: the drag build-up needs one")
+    ours = _stages(found, config_id, path)  # bottom first
+    motor = ours[0].motor  # the first to burn: the motor of the liftoff CG and margins
     g = Geometry(nose, tuple(sections), tuple(fins), tuple(prot), roughness, total.cg,
                  motor.get("aft"), motor.get("length"))
     rec = _recovery(recovery_devices)
@@ -246,7 +271,80 @@ def import_ork(path: str | Path, config: str | None = None) -> Imported:
         warn(f"{path}: approximated or not flown (their masses count): " + "; ".join(skipped[:8])
              + (f" ... ({len(skipped)} in all)" if len(skipped) > 8 else ""))
     return Imported(name, g, total.mass, total.cg, motor.get("designation"), motor.get("delay"), motor.get("aft"),
-                    motor.get("length"), rec, launch, skipped)
+                    motor.get("length"), rec, launch, skipped, ours)
+
+
+def _configured(el, tag: str, config_id):
+    """The per-configuration element (e.g. separationconfiguration) of config_id, else el itself
+    (OpenRocket writes the default's values directly in the component)."""
+    if config_id is not None:
+        for c in el.findall(tag):
+            if c.get("configid") == config_id:
+                return c
+    return el
+
+
+def _delay_s(text) -> float | None:
+    """A motor's ejection delay ('6', '6.0'); None for a plugged motor ('P', 'None', empty)."""
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return None
+
+
+def _stages(found, config_id, path) -> list:
+    """OpenRocket's stages (top first) as ours (bottom first), with the burnout-to-separation and
+    separation-to-ignition delays our stage schedule has.
+
+    OpenRocket fires events: a booster separates at the upper stage's ignition (its default,
+    'upperignition'), at its own burnout or ejection charge, plus a separation delay; the upper
+    motor ignites 'automatically' at the booster's ejection charge (burnout + the booster motor's
+    delay), or at its burnout, plus an ignition delay.  Both times are measured from the
+    booster's burnout here; an upper stage that would ignite before separating (hot staging)
+    separates at its ignition, with a warning."""
+    out = []
+    n = len(found)
+    for i, (st, mass, motor, aft) in enumerate(found):
+        out.append(ImportedStage(_t(st, "name", f"stage {i + 1}"), mass.mass, mass.cg, aft, motor))
+    out.reverse()
+    for k in range(n - 1):
+        low, up = out[k], out[k + 1]
+        st = found[n - 1 - k][0]
+        sep = _configured(st, "separationconfiguration", config_id)
+        event = _t(sep, "separationevent", "upperignition").lower().replace("_", "")
+        sep_delay = _f(sep, "separationdelay", 0.0)
+        sep_delay = sep_delay if isinstance(sep_delay, float) else 0.0
+        ign_event = (up.motor.get("ignition_event") or "automatic").lower().replace("_", "")
+        ign_delay = up.motor.get("ignition_delay") or 0.0
+        eject = _delay_s(low.motor.get("delay"))
+        if ign_event == "burnout":
+            t_ign = ign_delay
+        elif ign_event in ("automatic", "ejectioncharge", "ejection"):
+            if eject is None:
+                warn(f"{path}: stage {up.name!r} ignites at the ejection charge of {low.name!r}, whose motor "
+                     f"{low.motor.get('designation')} is plugged; flown as ignition at its burnout")
+                eject = 0.0
+            t_ign = eject + ign_delay
+        else:
+            warn(f"{path}: stage {up.name!r} ignition event {ign_event!r} is not modelled; flown as ignition at "
+                 f"the burnout of {low.name!r} + {ign_delay:g} s")
+            t_ign = ign_delay
+        if event == "burnout":
+            t_sep = sep_delay
+        elif event == "ejection":
+            t_sep = (eject or 0.0) + sep_delay
+        elif event == "upperignition":
+            t_sep = t_ign + sep_delay
+        else:
+            warn(f"{path}: stage {low.name!r} separation event {event!r} is not modelled; flown as separation "
+                 f"at the upper stage's ignition")
+            t_sep = t_ign
+        if t_sep > t_ign + 1e-9:
+            warn(f"{path}: stage {up.name!r} ignites {t_sep - t_ign:.2f} s before {low.name!r} separates (hot "
+                 f"staging); flown with the separation at the ignition")
+            t_sep = t_ign
+        low.separation_delay_s, low.ignition_delay_s = t_sep, t_ign - t_sep
+    return out
 
 
 def _add(comp, m, x, acc: _Mass, fore: float | None = None):
@@ -272,9 +370,15 @@ def _children(parent, px, plen, pr, fins, prot, recovery, motor, acc, skipped, c
             if config_id is None or mo.get("configid") == config_id:
                 length = _f(mo, "length", 0.0) or 0.0
                 overhang = _f(mm, "overhang", 0.0) or 0.0
+                ign = _configured(mm, "ignitionconfiguration", config_id)
+                if ign is mm and mo.find("ignitionevent") is not None:  # OpenRocket 1.x: in the motor
+                    ign = mo
+                delay = _f(ign, "ignitiondelay", 0.0)
                 motor.update(designation=_t(mo, "designation") or None, delay=_t(mo, "delay") or None,
                              length=length, aft=px + plen + overhang,
-                             manufacturer=_t(mo, "manufacturer"))
+                             manufacturer=_t(mo, "manufacturer"),
+                             ignition_event=_t(ign, "ignitionevent", "automatic"),
+                             ignition_delay=delay if isinstance(delay, float) else 0.0)
                 break
     if subs is None:
         return
@@ -426,15 +530,23 @@ def find_motor_file(design: Path, designation: str | None) -> Path | None:
     return None
 
 
-def write_rocket_toml(imp: Imported, design: Path, out: Path, motor_file: Path | None,
-                      propellant_mass_kg: float | None = None, motor_dry_mass_kg: float | None = None) -> Path:
-    """The imported design as a rocket TOML (docs/rocket-format.md), commented, written atomically."""
+def write_rocket_toml(imp: Imported, design: Path, out: Path, motor_files, propellant_mass_kg=None,
+                      motor_dry_mass_kg=None) -> Path:
+    """The imported design as a rocket TOML (docs/rocket-format.md), commented, written atomically.
+
+    motor_files: one thrust-curve file per stage, bottom first (a single path for a single stage);
+    propellant_mass_kg / motor_dry_mass_kg: likewise per stage (a number or None for all)."""
     import os
 
     import tomlkit
 
+    from .aero.geometry import stack_above
     from .fileio import atomic_open
 
+    def per_stage(v):
+        return list(v) if isinstance(v, (list, tuple)) else [v]
+
+    motor_files, props, drys = per_stage(motor_files), per_stage(propellant_mass_kg), per_stage(motor_dry_mass_kg)
     g = imp.geometry
     doc = tomlkit.document()
     doc.add(tomlkit.comment(f"Imported by rocketfmu from {design.name} (OpenRocket design); edit freely."))
@@ -449,24 +561,40 @@ def write_rocket_toml(imp: Imported, design: Path, out: Path, motor_file: Path |
     if imp.launch.get("simulation"):
         launch.comment(f"from the design's simulation {imp.launch['simulation']!r}")
     doc["launch"] = launch
-    stage = tomlkit.table()
-    stage["diameter_m"] = round(g.max_diameter_m, 6)
-    stage["structure_mass_kg"] = round(imp.structure_mass_kg, 6)
-    stage["structure_mass_kg"].comment("without the motor: the design's component masses and overrides")
-    if motor_file is not None:
-        rel = os.path.relpath(motor_file, out.parent)
-        stage["motor_file"] = rel
-        if imp.motor_designation:
-            stage["motor_file"].comment(f"the design's motor: {imp.motor_designation}"
-                                        + (f", delay {imp.motor_delay}" if imp.motor_delay else ""))
-    if propellant_mass_kg is not None:
-        stage["propellant_mass_kg"] = float(propellant_mass_kg)
-    if motor_dry_mass_kg is not None:
-        stage["motor_dry_mass_kg"] = float(motor_dry_mass_kg)
+    stages = tomlkit.aot()
+    ours = imp.stages or [ImportedStage(imp.name, imp.structure_mass_kg, imp.cg_m, g.length_m,
+                                        {"designation": imp.motor_designation, "delay": imp.motor_delay})]
+    for k, st in enumerate(ours):
+        stage = tomlkit.table()
+        upper = stack_above(g, st.aft_m) if k > 0 else g
+        stage["diameter_m"] = round(upper.max_diameter_m, 6)
+        stage["structure_mass_kg"] = round(st.mass_kg if len(ours) > 1 else imp.structure_mass_kg, 6)
+        stage["structure_mass_kg"].comment(f"{st.name!r} without its motor: the design's component masses and "
+                                           f"overrides" if len(ours) > 1 else
+                                           "without the motor: the design's component masses and overrides")
+        f = motor_files[k] if k < len(motor_files) else None
+        if f is not None:
+            stage["motor_file"] = os.path.relpath(f, out.parent)
+            designation = st.motor.get("designation")
+            if designation:
+                stage["motor_file"].comment(f"the design's motor: {designation}"
+                                            + (f", delay {st.motor.get('delay')}" if st.motor.get("delay") else ""))
+        if k < len(props) and props[k] is not None:
+            stage["propellant_mass_kg"] = float(props[k])
+        if k < len(drys) and drys[k] is not None:
+            stage["motor_dry_mass_kg"] = float(drys[k])
+        if k > 0:
+            stage["geometry_length_m"] = round(st.aft_m, 6)
+            stage["geometry_length_m"].comment("the stack above the spent stages ends here, m from the nose tip")
+        if st.separation_delay_s is not None:
+            stage["separation_delay_s"] = round(st.separation_delay_s, 6)
+            stage["ignition_delay_s"] = round(st.ignition_delay_s, 6)
+            stage["ignition_delay_s"].comment("from the design's separation and ignition events")
+        stages.append(stage)
     geo = tomlkit.table()
     geo["roughness_m"] = g.roughness_m
     geo["cg_m"] = round(imp.cg_m, 6)
-    geo["cg_m"].comment("the rocket without its motor, m from the nose tip")
+    geo["cg_m"].comment("the rocket without its motor(s), m from the nose tip")
     if imp.motor_position_m is not None:
         geo["motor_position_m"] = round(imp.motor_position_m, 6)
         geo["motor_length_m"] = round(imp.motor_length_m or 0.0, 6)
@@ -522,8 +650,6 @@ def write_rocket_toml(imp: Imported, design: Path, out: Path, motor_file: Path |
             a.append(t)
         geo["buttons"] = a
     doc["geometry"] = geo
-    stages = tomlkit.aot()
-    stages.append(stage)
     doc["stage"] = stages
     if imp.recovery:
         rec = tomlkit.table()

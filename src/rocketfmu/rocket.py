@@ -17,7 +17,7 @@ from pathlib import Path
 from .core.errors import ConfigError, DataFileError, RocketfmuError, warn
 from .core.integrators import METHODS
 from .core.model import FRAMES, FlightModel, Stage, deflected_launch_angle_deg
-from .core.tables import DRAG_PROFILES, Table1D, ThrustCurve
+from .core.tables import DRAG_PROFILES, Table1D, Table2D, ThrustCurve
 from .motors import Motor, is_number, read_motor
 
 PRESETS_PACKAGE = f"{__package__}.presets"  # also inside an FMU, where the package has another name
@@ -32,6 +32,8 @@ class StageConfig:
     structure_mass_kg: the stage without its motor (airframe, payload, recovery), kg.
     motor_dry_mass_kg: the motor's casing, kg; None = what the motor file says (RASP header
     total minus propellant, RSE initWt minus propWt), 0 where it says nothing.
+    geometry_length_m: with [geometry], where the stack flying with this stage at its bottom ends,
+    m from the nose tip (the spent stages below are gone); None: the whole geometry.
     """
 
     diameter_m: float
@@ -43,6 +45,7 @@ class StageConfig:
     separation_delay_s: float = 3.0
     ignition_delay_s: float = 3.0
     motor_dry_mass_kg: float | None = None
+    geometry_length_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -149,7 +152,7 @@ _LAUNCH = {"angle_deg", "rail_length_m", "site_elevation_m", "rod_radius_m", "ro
            "ground_pressure_pa", "wind_speed_m_s", "wind_direction_deg"}
 _SIM = {"frame", "method", "dt_s", "rtol", "thrust_direction"}
 _STAGE = {"diameter_m", "structure_mass_kg", "propellant_mass_kg", "average_thrust_n", "burn_time_s",
-          "motor_file", "separation_delay_s", "ignition_delay_s", "motor_dry_mass_kg"}
+          "motor_file", "separation_delay_s", "ignition_delay_s", "motor_dry_mass_kg", "geometry_length_m"}
 _DRAG = {"profile", "cd", "mach", "file", "scale", "power_on", "power_off"}
 _RECOVERY = {"drogue_cd_area_m2", "drogue_delay_s", "main_cd_area_m2", "main_altitude_m", "main_delay_s"}
 _SCALES = {"thrust_scale", "dry_mass_scale"}
@@ -296,6 +299,8 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
                                   nonneg=True) or 0.0,
             motor_dry_mass_kg=_num(problems, where, "motor_dry_mass_kg", st.get("motor_dry_mass_kg"), nonneg=True,
                                    allow_none=True),
+            geometry_length_m=_num(problems, where, "geometry_length_m", st.get("geometry_length_m"), positive=True,
+                                   allow_none=True),
         ))
 
     geometry = None
@@ -366,6 +371,17 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
     )
     problems.extend(_check_config(cfg))
     g = cfg.geometry
+    for k, st in enumerate(cfg.stages):
+        if st.geometry_length_m is None:
+            if g is not None and k > 0 and cfg.drag.profile == "geometry":
+                warn(f"{origin}: [[stage]] {k + 1} has no geometry_length_m: after separation its stack flies "
+                     f"with the whole rocket's drag from [geometry]")
+        elif g is None:
+            problems.append(f"[[stage]] {k + 1}: geometry_length_m = {st.geometry_length_m:g} needs a [geometry] "
+                            f"table")
+        elif not g.nose.length_m < st.geometry_length_m <= g.length_m + 1e-9:
+            problems.append(f"[[stage]] {k + 1}: geometry_length_m = {st.geometry_length_m:g} m must lie between the "
+                            f"nose's end ({g.nose.length_m:g} m) and the rocket's aft end ({g.length_m:g} m)")
     if g is not None and g.component_mass_kg is not None and cfg.stages:
         given = sum(st.structure_mass_kg for st in cfg.stages)
         if abs(g.component_mass_kg - given) > 0.01 * given:
@@ -647,6 +663,7 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
         wind_along_m_s=wind_along, wind_east_m_s=wind_east, wind_north_m_s=wind_north,
         thrust_along_air=cfg.thrust_direction == "air",
         stages=tuple(stages), drag=drag_table(d, cfg), launch_angle_rad=math.radians(angle),
+        stage_drag=stage_drag_tables(cfg) if len(stages) > 1 else (),
         drag_power_on=drag_table(cfg.drag_power_on, cfg) if cfg.drag_power_on is not None else None,
         rail_length_m=cfg.rail_length_m,
         # Without the rocket's length the critical-velocity rule (thesis eq. 2.4) has no length to
@@ -657,20 +674,40 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
     )
 
 
-def geometry_drag_table(cfg: RocketConfig) -> Table1D:
-    """Cd(Mach) of the rocket's [geometry] (Niskanen's build-up, rocketfmu.aero), at the site's
-    Reynolds numbers; cached per geometry."""
+def geometry_drag_table(cfg: RocketConfig, stage: int = 0) -> Table2D:
+    """Cd against Mach and altitude of the rocket's [geometry] (Niskanen's build-up,
+    rocketfmu.aero) for the stack flying with stage ``stage`` (0 = bottom) at its bottom: each row
+    at the Reynolds numbers of the flight's air at that altitude (the day's weather when the
+    configuration has one), referred to that stage's reference area (pi d^2 / 4 of its
+    diameter_m); cached per geometry, length, area and air."""
     if cfg is None or cfg.geometry is None:
         raise ConfigError("[drag] profile 'geometry' needs a [geometry] table")
-    return _geometry_table(cfg.geometry, cfg.site_elevation_m)
+    st = cfg.stages[stage] if cfg.stages else None
+    area = math.pi / 4.0 * st.diameter_m ** 2 if st is not None and st.diameter_m > 0 else None
+    return _geometry_table(cfg.geometry, cfg.site_elevation_m, atmosphere_table(cfg),
+                           st.geometry_length_m if st is not None else None, area)
+
+
+def stage_drag_tables(cfg: RocketConfig) -> tuple:
+    """FlightModel.stage_drag: per stage, the geometry drag of the stack above the spent stages
+    (a rocket file with [geometry]; () otherwise: one table for the whole flight)."""
+    if cfg.geometry is None or cfg.drag.profile != "geometry":
+        return ()
+    return tuple(geometry_drag_table(cfg, k) for k in range(len(cfg.stages)))
 
 
 @functools.lru_cache(maxsize=32)
-def _geometry_table(geometry, site_elevation_m: float) -> Table1D:
-    from .aero import cd_table
+def _geometry_table(geometry, site_elevation_m: float, atmosphere, length_m: float | None,
+                    area_m2: float | None) -> Table2D:
+    from .aero import air_of, cd_rows
+    from .aero.geometry import stack_above
 
-    mach, cd = cd_table(geometry, site_elevation_m)
-    return Table1D(mach, cd)
+    g = stack_above(geometry, length_m) if length_m is not None else geometry
+    mach, altitudes, rows = cd_rows(g, site_elevation_m, air_of(atmosphere))
+    scale = g.reference_area_m2 / area_m2 if area_m2 else 1.0  # the force is q Cd A of the geometry's A
+    if scale != 1.0:
+        rows = tuple(tuple(c * scale for c in r) for r in rows)
+    return Table2D(mach, altitudes, rows)
 
 
 def atmosphere_table(cfg: RocketConfig):
@@ -699,7 +736,7 @@ def _atmosphere_table(key):
     return table_of(profile, site - 100.0)
 
 
-def drag_table(d: DragConfig, cfg: RocketConfig | None = None) -> Table1D:
+def drag_table(d: DragConfig, cfg: RocketConfig | None = None) -> Table1D | Table2D:
     """The core Cd(Mach) table of a drag configuration (the scale is applied by the model)."""
     if d.profile == "geometry":
         return geometry_drag_table(cfg)

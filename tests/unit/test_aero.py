@@ -190,3 +190,79 @@ def test_component_masses_give_the_cg(tmp_path):
     g = load_rocket(f).geometry
     assert g.cg_m == pytest.approx((0.2 * 0.15 + 1.0 * 0.64) / 1.2)
     assert g.component_mass_kg == pytest.approx(1.2)
+
+
+def _high_flyer(tmp_path, extra=""):
+    """The geometry rocket above, polished (so that its friction is not roughness-limited and
+    follows the Reynolds number), with a motor that takes it to about 3 km."""
+    from rocketfmu import load_rocket
+
+    f = tmp_path / "high.toml"
+    text = GEOMETRY_TOML.format(shape="ogive", count=3, span=0.06).replace('finish = "smooth"', 'finish = "polished"')
+    text = text.replace(
+        "average_thrust_n = 250.0\nburn_time_s = 1.6\npropellant_mass_kg = 0.2",
+        "average_thrust_n = 400.0\nburn_time_s = 4.0\npropellant_mass_kg = 0.45")
+    f.write_text(text + extra)
+    return load_rocket(f)
+
+
+def test_cd_from_geometry_follows_the_air_along_the_flight(tmp_path):
+    """Cd depends on Mach and Reynolds number: the core's table has rows at altitudes above the
+    pad (each at its air's Reynolds numbers), so the Cd flown at every output sample equals the
+    build-up at that sample's altitude, interpolated in Mach between the table's knots as the
+    core does (within 0.2 %: what is left is the linear interpolation between altitude rows)."""
+    from bisect import bisect_right
+
+    from rocketfmu import build_model
+    from rocketfmu.aero import TABLE_MACH
+    from rocketfmu.core.tables import Table2D
+    from rocketfmu.simulate import Settings, simulate
+
+    cfg = _high_flyer(tmp_path)
+    model = build_model(cfg)
+    assert isinstance(model.drag, Table2D) and model.drag.z[0] == 0.0
+    r = simulate(model, Settings(), recovery=None)
+    assert r.summary.apogee_m > 2000.0
+    checked = 0
+    for m, h, cd in zip(r.mach, r.altitude, r.cd):
+        m, h = float(m), float(h)
+        if not TABLE_MACH[0] < m < TABLE_MACH[-1] or h < 1.0:
+            continue
+        i = bisect_right(TABLE_MACH, m)
+        m0, m1 = TABLE_MACH[i - 1], TABLE_MACH[i]
+        c0, c1 = (analyze(cfg.geometry, k, cfg.site_elevation_m + h)[0].total for k in (m0, m1))
+        expected = c0 + (c1 - c0) * (m - m0) / (m1 - m0)
+        assert cd == pytest.approx(expected, rel=0.002), (m, h)
+        checked += 1
+    assert checked > 50
+    # The polished body's friction grows with altitude (Reynolds number falls with the density):
+    # at Mach 0.51, 3 km above the pad, Cd is higher than on the pad by the build-up's own change.
+    lo = analyze(cfg.geometry, 0.51, cfg.site_elevation_m)[0]  # 0.51: a Mach knot of the table
+    hi = analyze(cfg.geometry, 0.51, cfg.site_elevation_m + 3000.0)[0]
+    assert hi.friction > lo.friction * 1.02 and hi.pressure == pytest.approx(lo.pressure)
+    assert model.drag(0.51, 3000.0) == pytest.approx(hi.total, rel=1e-12)
+    assert model.drag(0.51, 0.0) == pytest.approx(lo.total, rel=1e-12)
+
+
+def test_cd_from_geometry_takes_the_days_air(tmp_path, flightlogs):
+    """With launch-day weather the rows take that air's density and viscosity (ERA5 at NDRT's
+    site, colder and denser than US 1976): the table equals the build-up with that air, and its
+    higher Reynolds numbers give the polished body less friction than the standard day."""
+    from rocketfmu import build_model
+    from rocketfmu.aero import air_of
+    from rocketfmu.rocket import atmosphere_table
+
+    nc = flightlogs / "ndrt_2020" / "ndrt_2020_weather_data_ERA5.nc"
+    pytest.importorskip("netCDF4")
+    from dataclasses import replace
+
+    cfg = _high_flyer(tmp_path)
+    day = replace(cfg, atmosphere_file=nc, latitude_deg=41.775447, longitude_deg=-86.572467,
+                  launch_time="2020-02-23T16:00Z", site_elevation_m=206.0)
+    std = replace(cfg, site_elevation_m=206.0)
+    air = air_of(atmosphere_table(day))
+    t_day, t_std = build_model(day).drag, build_model(std).drag
+    for z in (0.0, 1500.0, 3000.0):
+        want = analyze(day.geometry, 0.51, 206.0 + z, air)[0].total
+        assert t_day(0.51, z) == pytest.approx(want, rel=1e-12)  # 0.51: a Mach knot
+    assert t_day(0.51, 0.0) < t_std(0.51, 0.0) * 0.999

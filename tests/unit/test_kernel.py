@@ -15,6 +15,7 @@ from rocketfmu.core.atmosphere import AtmosphereTable, standard_atmosphere
 from rocketfmu.core.integrators import METHODS
 from rocketfmu.core.model import DERIVATIVES, DERIVATIVES_AND_FORCES, make_params
 from rocketfmu.core.stepper import FlightStepper
+from rocketfmu.core.tables import Table2D
 from rocketfmu.simulate import Settings, _pack
 
 pytestmark = pytest.mark.skipif(not accel.AVAILABLE, reason="compiled kernel not built on this machine")
@@ -36,6 +37,11 @@ def random_cases(n=300, seed=7):
     table = _windy_table(rnd)
     models += [replace(models[1], atmosphere=table, heading_rad=3.16), replace(models[0], atmosphere=table),
                replace(models[2], atmosphere=table, thrust_along_air=True), replace(models[3], thrust_along_air=True)]
+    # Cd against Mach and altitude (a drag table from geometry: core.tables.Table2D)
+    mach = (0.01, 0.4, 0.9, 1.0, 1.1, 2.5)
+    rows = tuple(tuple(rnd.uniform(0.3, 0.9) for _ in mach) for _ in range(4))
+    models += [replace(models[0], drag=Table2D(mach, (0.0, 1500.0, 3000.0, 8000.0), rows)),
+               replace(models[1], drag=Table2D(mach, (0.0, 2000.0, 5000.0, 20000.0), rows), atmosphere=table)]
     for _ in range(n):
         m = rnd.choice(models)
         seg = rnd.choice(m.segments)

@@ -55,3 +55,44 @@ def test_curve_impulse_is_exact_trapezoid():
 def test_curve_validation(points, message):
     with pytest.raises(ValueError, match=message):
         ThrustCurve(tuple(p[0] for p in points), tuple(p[1] for p in points))
+
+
+def test_table2d_is_bilinear_and_held_past_its_ends():
+    """Cd(Mach, altitude): each row linear in Mach, then linear in altitude; clamped outside."""
+    from rocketfmu.core.tables import Table2D
+
+    t = Table2D((0.0, 1.0, 2.0), (0.0, 1000.0), ((0.4, 0.6, 0.5), (0.5, 0.7, 0.6)))
+    assert t(0.5, 0.0) == pytest.approx(0.5)
+    assert t(0.5, 500.0) == pytest.approx(0.55)  # midway in both: mean of 0.5 and 0.6
+    assert t(1.5, 250.0) == pytest.approx(0.55 + 0.25 * 0.1)
+    assert t(-1.0, -50.0) == 0.4 and t(5.0, 9e9) == 0.6
+    assert t.y == (0.4, 0.6, 0.5, 0.5, 0.7, 0.6)
+
+
+def test_table2d_core_lookup_equals_the_table():
+    """The force model's lookup (rows concatenated, model._cd_rows) is the table's own formula."""
+    import random
+
+    from rocketfmu.core.model import _cd_rows
+    from rocketfmu.core.tables import Table2D
+
+    rnd = random.Random(3)
+    mach = (0.01, 0.3, 0.8, 1.0, 1.2, 3.0)
+    z = (0.0, 1500.0, 3000.0, 6000.0)
+    t = Table2D(mach, z, tuple(tuple(rnd.uniform(0.3, 0.9) for _ in mach) for _ in z))
+    for _ in range(500):
+        m, h = rnd.uniform(-0.2, 3.5), rnd.uniform(-100.0, 7000.0)
+        assert _cd_rows(t.x, t.y, t.z, m, h) == pytest.approx(t(m, h), rel=1e-14)
+
+
+@pytest.mark.parametrize("x, z, rows, words", [
+    ((0.0, 1.0), (0.0, 10.0), ((0.5, 0.6),), ["2 altitudes", "[2]"]),
+    ((0.0, 1.0), (10.0, 0.0), ((0.5, 0.6), (0.5, 0.6)), ["increase strictly", "10.0 then 0.0"]),
+])
+def test_table2d_refuses_a_malformed_table(x, z, rows, words):
+    from rocketfmu.core.tables import Table2D
+
+    with pytest.raises(ValueError) as e:
+        Table2D(x, z, rows)
+    for w in words:
+        assert w in str(e.value)

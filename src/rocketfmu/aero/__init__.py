@@ -1,7 +1,7 @@
 """Aerodynamics from geometry: drag build-up, centre of pressure, centre of gravity, margin.
 
-Pure functions in SI (``geometry``, ``drag``, ``stability``); :func:`cd_table` turns a geometry
-into the Cd(Mach) table the core flies (standard library only, so the FMU carries it).
+Pure functions in SI (``geometry``, ``drag``, ``stability``); :func:`cd_rows` turns a geometry
+into the Cd(Mach, altitude) table the core flies (standard library only, so the FMU carries it).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from .geometry import FinSet, Geometry, Nose, Protuberance, Section
 from .stability import StabilityPoint, center_of_gravity, center_of_pressure, static_margin_cal
 
 __all__ = ["Geometry", "Nose", "Section", "FinSet", "Protuberance", "DragBreakdown", "StabilityPoint", "drag",
-           "analyze", "cd_table", "reynolds_number", "center_of_pressure", "center_of_gravity", "static_margin_cal",
+           "analyze", "cd_table", "cd_rows", "air_of", "TABLE_ALTITUDES_M", "reynolds_number", "center_of_pressure", "center_of_gravity", "static_margin_cal",
            "TABLE_MACH"]
 
 #: Mach numbers of the table handed to the core: dense through the transonic rise.
@@ -22,25 +22,54 @@ TABLE_MACH = tuple([round(0.01 + 0.05 * i, 4) for i in range(18)] + [0.9, 0.925,
                                                                       1.1, 1.2, 1.3, 1.5, 1.75, 2.0, 2.5, 3.0, 4.0])
 
 
-def reynolds_number(g: Geometry, mach: float, altitude_m: float) -> float:
-    """V L / nu of the whole rocket at a Mach number and altitude (m MSL, US 1976 air)."""
-    t, p, rho, a = standard_atmosphere(altitude_m)
+#: Altitudes above the pad (m) of the rows of the core's drag table from geometry: Cd follows the
+#: Reynolds numbers of the air along the flight (linear between rows; a polished body's turbulent
+#: friction coefficient grows by about 1.5 % per km of climb as the density falls; a roughness-limited
+#: one does not change).
+TABLE_ALTITUDES_M = (0.0, 1500.0, 3000.0, 6000.0, 10000.0, 15000.0, 25000.0)
+
+
+def _standard_air(altitude_m: float) -> tuple[float, float, float]:
+    t, _, rho, a = standard_atmosphere(altitude_m)
+    return t, rho, a
+
+
+def reynolds_number(g: Geometry, mach: float, altitude_m: float, air=None) -> float:
+    """V L / nu of the whole rocket at a Mach number and altitude (m MSL).  air(z) -> (temperature
+    K, density kg/m^3, speed of sound m/s) at z m MSL; US 1976 by default."""
+    t, rho, a = (air or _standard_air)(altitude_m)
     return rho * mach * a * g.length_m / dynamic_viscosity(t)
 
 
-def analyze(g: Geometry, mach: float, altitude_m: float = 0.0) -> tuple[DragBreakdown, StabilityPoint]:
+def analyze(g: Geometry, mach: float, altitude_m: float = 0.0, air=None) -> tuple[DragBreakdown, StabilityPoint]:
     """The drag breakdown and the centre of pressure at a Mach number and altitude (m MSL)."""
-    return drag(g, mach, reynolds_number(g, mach, altitude_m)), center_of_pressure(g, mach)
+    return drag(g, mach, reynolds_number(g, mach, altitude_m, air)), center_of_pressure(g, mach)
 
 
-def cd_table(g: Geometry, altitude_m: float = 0.0, mach=TABLE_MACH) -> tuple[tuple, tuple]:
-    """(Mach, Cd) at the Reynolds numbers of an altitude (m MSL): the flight's table.
-
-    The Reynolds number follows the speed along the table; its altitude is the one given (the
-    builder passes the site's plus a third of the expected apogee, where the drag matters most:
-    between the pad and 3 km the friction coefficient changes by under 4 %)."""
-    cds = tuple(analyze(g, m, altitude_m)[0].total for m in mach)
+def cd_table(g: Geometry, altitude_m: float = 0.0, mach=TABLE_MACH, air=None) -> tuple[tuple, tuple]:
+    """(Mach, Cd) at the Reynolds numbers of one altitude (m MSL)."""
+    cds = tuple(analyze(g, m, altitude_m, air)[0].total for m in mach)
     return tuple(mach), cds
+
+
+def cd_rows(g: Geometry, site_elevation_m: float, air=None, altitudes_agl_m=TABLE_ALTITUDES_M,
+            mach=TABLE_MACH) -> tuple[tuple, tuple, tuple]:
+    """(Mach, altitudes m AGL, rows of Cd): the flight's table (core.tables.Table2D), each row at
+    the Reynolds numbers of its altitude's air (``air`` as in reynolds_number: the day's weather,
+    or US 1976)."""
+    rows = tuple(cd_table(g, site_elevation_m + z, mach, air)[1] for z in altitudes_agl_m)
+    return tuple(mach), tuple(altitudes_agl_m), rows
+
+
+def air_of(table) -> object:
+    """air(z) for reynolds_number from a core AtmosphereTable (None: US 1976)."""
+    if table is None:
+        return None
+
+    def air(z_m: float) -> tuple[float, float, float]:
+        t, _, rho, a, _, _ = table.at(z_m)
+        return t, rho, a
+    return air
 
 
 def motor_cg_m(g: Geometry) -> float:
@@ -70,7 +99,10 @@ def flight_margins(cfg, result) -> dict:
     g = getattr(cfg, "geometry", None)
     if g is None or g.cg_m is None:
         return {}
-    structure = cfg.stages[0].structure_mass_kg * cfg.dry_mass_scale
+    # The geometry's CG is the whole structure's (every stage's); what the flight carries beyond it
+    # is motor, placed at the first motor's centre (exact for one stage; for several, the upper
+    # motors are lumped there too).
+    structure = sum(st.structure_mass_kg for st in cfg.stages) * cfg.dry_mass_scale
     out = {}
     for key, kind in (("stability_margin_rail_exit_cal", "rail_exit"), ("stability_margin_burnout_cal", "burnout")):
         e = result.event(kind)

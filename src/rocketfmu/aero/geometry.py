@@ -235,3 +235,23 @@ def frustum_wetted_area_and_volume(length: float, d_fore: float, d_aft: float) -
     r0, r1 = d_fore / 2.0, d_aft / 2.0
     return (math.pi * (r0 + r1) * math.hypot(length, r1 - r0),
             math.pi * length * (r0 * r0 + r0 * r1 + r1 * r1) / 3.0)
+
+
+def stack_above(g: Geometry, aft_m: float) -> Geometry:
+    """The rocket from its nose tip to aft_m (m from the tip): what flies on after the stages
+    below are spent and separated.  Sections are cut at aft_m (a transition at the diameter it
+    has there); fin sets whose root's leading edge is behind aft_m leave with the spent stages;
+    lugs and buttons stay (they carry no position).  The motor and CG are unknown for the upper
+    stack (no margin from it)."""
+    if aft_m >= g.length_m - 1e-12:
+        return g
+    kept = []
+    for s in g.positioned:
+        if s.position_m >= aft_m - 1e-12:
+            break
+        length = min(s.length_m, aft_m - s.position_m)
+        f = length / s.length_m if s.length_m > 0 else 1.0
+        aft_d = s.fore_diameter_m + (s.aft_diameter_m - s.fore_diameter_m) * f
+        kept.append(Section(length, s.fore_diameter_m, aft_d, roughness_m=s.roughness_m))
+    fins = tuple(f for f in g.fins if f.position_m < aft_m - 1e-12)
+    return Geometry(g.nose, tuple(kept), fins, g.protuberances, g.roughness_m, None, None, None)

@@ -19,14 +19,16 @@ def add_parser(sub) -> None:
                                      "are named in a warning.")
     o.add_argument("design", type=Path, help="the .ork file")
     o.add_argument("-o", "--out", type=Path, required=True, metavar="ROCKET.toml", help="the rocket file to write")
-    o.add_argument("--motor", type=Path, metavar="FILE",
-                   help="the thrust curve (.eng, .rse or CSV s,N); default: a motor file of the design's "
-                        "designation next to the design")
+    o.add_argument("--motor", type=Path, metavar="FILE", action="append",
+                   help="the thrust curve (.eng, .rse or CSV s,N); once per stage, bottom stage first, for a "
+                        "multistage design; default: a motor file of each stage's designation next to the design")
     o.add_argument("--config", metavar="NAME", help="the motor configuration (name or id; default: the design's)")
-    o.add_argument("--propellant-mass", type=float, metavar="KG",
-                   help="propellant mass, kg (needed when the motor file does not say, e.g. a CSV curve)")
-    o.add_argument("--motor-dry-mass", type=float, metavar="KG",
-                   help="the motor's casing mass, kg (default: what the motor file says, else 0)")
+    o.add_argument("--propellant-mass", type=float, metavar="KG", action="append",
+                   help="propellant mass, kg (needed when the motor file does not say, e.g. a CSV curve); once "
+                        "per stage, bottom first")
+    o.add_argument("--motor-dry-mass", type=float, metavar="KG", action="append",
+                   help="the motor's casing mass, kg (default: what the motor file says, else 0); once per stage, "
+                        "bottom first")
     o.set_defaults(func=run)
 
 
@@ -39,24 +41,36 @@ def run(args) -> int:
         raise ConfigError(f"design {str(args.design)!r} not found")
     if args.out.suffix.lower() != ".toml":
         raise ConfigError(f"-o {str(args.out)!r}: the rocket file must end in .toml")
-    if args.propellant_mass is not None and not (math.isfinite(args.propellant_mass) and args.propellant_mass > 0):
-        raise ConfigError(f"--propellant-mass {args.propellant_mass!r}: must be a positive number of kg")
-    refuse_overwriting_inputs([("design", args.design), ("motor", args.motor)], [("-o", args.out)])
+    props, drys, motors = args.propellant_mass or [], args.motor_dry_mass or [], args.motor or []
+    for v in props:
+        if not (math.isfinite(v) and v > 0):
+            raise ConfigError(f"--propellant-mass {v!r}: must be a positive number of kg")
+    for v in drys:
+        if not (math.isfinite(v) and v >= 0):
+            raise ConfigError(f"--motor-dry-mass {v!r}: must be a number of kg >= 0")
+    refuse_overwriting_inputs([("design", args.design)] + [("motor", m) for m in motors], [("-o", args.out)])
+    for m in motors:
+        if not m.is_file():
+            raise ConfigError(f"--motor {str(m)!r}: file not found")
     imp = import_ork(args.design, args.config)
-    motor = args.motor
-    if motor is not None and not motor.is_file():
-        raise ConfigError(f"--motor {str(motor)!r}: file not found")
-    if motor is None:
-        motor = find_motor_file(args.design, imp.motor_designation)
-        if motor is None:
-            raise ConfigError(f"{args.design.name}: no motor file of its motor {imp.motor_designation or '(none)'} "
-                              f"next to the design; give --motor FILE.eng (a thrust curve)")
-    if args.motor_dry_mass is not None and not (math.isfinite(args.motor_dry_mass) and args.motor_dry_mass >= 0):
-        raise ConfigError(f"--motor-dry-mass {args.motor_dry_mass!r}: must be a number of kg >= 0")
-    out = write_rocket_toml(imp, args.design, args.out, motor, args.propellant_mass, args.motor_dry_mass)
+    n = len(imp.stages)
+    for name, given in (("--motor", motors), ("--propellant-mass", props), ("--motor-dry-mass", drys)):
+        if len(given) > n:
+            raise ConfigError(f"{name} given {len(given)} times; {args.design.name} has {n} stage(s) (one each, "
+                              f"bottom stage first)")
+    files = []
+    for k, st in enumerate(imp.stages):
+        f = motors[k] if k < len(motors) else find_motor_file(args.design, st.motor.get("designation"))
+        if f is None:
+            which = f"stage {k + 1} ({st.name!r}, bottom first)" if n > 1 else "its motor"
+            raise ConfigError(f"{args.design.name}: no motor file of {which} {st.motor.get('designation') or '(none)'} "
+                              f"next to the design; give --motor FILE.eng (a thrust curve)"
+                              + (", once per stage, bottom first" if n > 1 else ""))
+        files.append(f)
+    out = write_rocket_toml(imp, args.design, args.out, files, props or None, drys or None)
     cfg = load_rocket(out)  # what was written flies: every problem now, not at the first flight
     g = cfg.geometry
+    motors_text = ", ".join(f"{st.motor.get('designation')} ({f.name})" for st, f in zip(imp.stages, files))
     print(f"{out}: {cfg.name}, {g.length_m:.3f} m long, {g.max_diameter_m * 1000:.1f} mm, {len(g.fins)} fin set(s), "
-          f"structure {imp.structure_mass_kg:.3f} kg (CG {imp.cg_m:.3f} m), motor {imp.motor_designation} "
-          f"({motor.name})")
+          f"{n} stage(s), structure {imp.structure_mass_kg:.3f} kg (CG {imp.cg_m:.3f} m), motor(s) {motors_text}")
     return 0

@@ -31,8 +31,8 @@ static Tableau TAB[4];
 
 typedef struct {
     PyObject_HEAD
-    int on_rail, nm, nd, const_g, drag_on, na, thrust_air;
-    double *mt, *mf, *dm, *dc;
+    int on_rail, nm, nd, const_g, drag_on, na, thrust_air, nz;
+    double *mt, *mf, *dm, *dc, *dz; /* dz: altitudes (m AGL) of 2-D Cd rows, nz of them (0: 1-D) */
     double t_ig, thrust_scale, ppi, cd_scale, area, cda, wind, site, c0, s0, windc;
     /* atmosphere table (FlightModel.plane_atmosphere), na = 0 without one */
     double az0, ainv, alast, aratio;
@@ -70,6 +70,25 @@ static Py_ssize_t bisect_right(const double *xs, int n, double x)
         if (x < xs[mid]) hi = mid; else lo = mid + 1;
     }
     return lo;
+}
+
+/* Cd of a 2-D table at a Mach number and an altitude h (m AGL): core/model.py _cd_rows */
+static double cd_rows(const Kernel *k, double mach, double h)
+{
+    int nm = k->nd, j, r, o;
+    double fm, fz, lo, hi;
+    if (mach <= k->dm[0]) { j = 0; fm = 0.0; }
+    else if (mach >= k->dm[nm - 1]) { j = nm - 1; fm = 0.0; }
+    else { j = (int)bisect_right(k->dm, nm, mach) - 1; fm = (mach - k->dm[j]) / (k->dm[j + 1] - k->dm[j]); }
+    if (h <= k->dz[0]) { r = 0; fz = 0.0; }
+    else if (h >= k->dz[k->nz - 1]) { r = k->nz - 1; fz = 0.0; }
+    else { r = (int)bisect_right(k->dz, k->nz, h) - 1; fz = (h - k->dz[r]) / (k->dz[r + 1] - k->dz[r]); }
+    o = r * nm + j;
+    lo = fm != 0.0 ? k->dc[o] + (k->dc[o + 1] - k->dc[o]) * fm : k->dc[o];
+    if (fz == 0.0) return lo;
+    o += nm;
+    hi = fm != 0.0 ? k->dc[o] + (k->dc[o + 1] - k->dc[o]) * fm : k->dc[o];
+    return lo + (hi - lo) * fz;
 }
 
 /* forces(): out = ax, ay, mdot, thrust, cd, mach, q, ac (core/model.py forces) */
@@ -131,7 +150,8 @@ static void forces(const Kernel *k, double t, double m, double vx, double vy, do
             rho *= k->aratio;
         }
         mach = va / a;
-        if (mach <= k->dm[0]) cd = k->dc[0];
+        if (k->nz > 0) cd = cd_rows(k, mach, h);
+        else if (mach <= k->dm[0]) cd = k->dc[0];
         else if (mach >= k->dm[k->nd - 1]) cd = k->dc[k->nd - 1];
         else {
             Py_ssize_t i = bisect_right(k->dm, k->nd, mach);
@@ -242,12 +262,12 @@ static int read_array(PyObject *seq, double **out, int *n)
 
 static void Kernel_dealloc(Kernel *self)
 {
-    PyMem_Free(self->mt); PyMem_Free(self->mf); PyMem_Free(self->dm); PyMem_Free(self->dc);
+    PyMem_Free(self->mt); PyMem_Free(self->mf); PyMem_Free(self->dm); PyMem_Free(self->dc); PyMem_Free(self->dz);
     PyMem_Free(self->arho); PyMem_Free(self->aa); PyMem_Free(self->awx); PyMem_Free(self->awc);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
-/* Kernel(params): params is core.model.Params (21 fields, in its order; the last, inputs, unused) */
+/* Kernel(params): params is core.model.Params (22 fields, in its order; the last, inputs, unused) */
 static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
 {
     PyObject *p, *fast;
@@ -255,9 +275,9 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
     if (!PyArg_ParseTuple(args, "O", &p)) return -1;
     fast = PySequence_Fast(p, "params must be a sequence");
     if (!fast) return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != 21) {
+    if (PySequence_Fast_GET_SIZE(fast) != 22) {
         Py_DECREF(fast);
-        PyErr_SetString(PyExc_ValueError, "params must have 21 fields");
+        PyErr_SetString(PyExc_ValueError, "params must have 22 fields");
         return -1;
     }
 #define ITEM(i) PySequence_Fast_GET_ITEM(fast, i)
@@ -269,7 +289,11 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
     DBL(3, self->t_ig); DBL(4, self->thrust_scale); DBL(5, self->ppi);
     if (read_array(ITEM(6), &self->dm, &self->nd) < 0) goto fail;
     if (read_array(ITEM(7), &self->dc, &nf) < 0) goto fail;
-    if (nf != self->nd || self->nd < 1) { PyErr_SetString(PyExc_ValueError, "drag table malformed"); goto fail; }
+    if (read_array(ITEM(20), &self->dz, &self->nz) < 0) goto fail;
+    if (self->nd < 1 || nf != self->nd * (self->nz > 0 ? self->nz : 1)) {
+        PyErr_SetString(PyExc_ValueError, "drag table malformed");
+        goto fail;
+    }
     DBL(8, self->cd_scale); DBL(9, self->area); DBL(10, self->cda); DBL(11, self->wind);
     DBL(12, self->site); DBL(13, self->c0); DBL(14, self->s0);
     self->const_g = PyObject_IsTrue(ITEM(15));

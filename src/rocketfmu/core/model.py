@@ -41,7 +41,7 @@ _T0 = T0_K
 _INV_T0 = 1.0 / T0_K
 _P0_RHO = P0_PA / R_AIR_J_KG_K
 _A_K = GAMMA_AIR * R_AIR_J_KG_K
-from .tables import Table1D, ThrustCurve
+from .tables import Table1D, Table2D, ThrustCurve
 
 #: Mean Earth radius, m (IUGG).  The thesis' Initial_Launch_Conditions.m has 6 376 000 m,
 #: which matches no standard radius; the difference changes g by under 2e-6 at 10 km.
@@ -132,7 +132,8 @@ class FlightModel:
     """A fully specified flight: vehicle, drag, launch and environment (no simulation runs here).
 
     launch_angle_rad is the angle after rod deflection, from the horizontal.
-    drag: Cd against Mach (a one-point table for constant Cd); with drag_power_on, the
+    drag: Cd against Mach (a one-point table for constant Cd), or against Mach and altitude
+    (Table2D, from geometry: each altitude's Reynolds numbers); with drag_power_on, the
     power-off table, and drag_power_on applies while a motor burns (switched at burnout).
     structure_length_m: the rocket's length for the critical-velocity rule (0: none).
     gravity: 'inverse-square' (g0 (RE/(RE+h))^2, thesis eq. 3.19) or 'constant' (g0).
@@ -143,10 +144,11 @@ class FlightModel:
     the atmosphere's wind and to a host's wind inputs.
     thrust_along_air: thrust along the air-relative velocity (a body that weathercocks at once)
     instead of along the flight path (see :func:`forces`).
+    stage_drag: per stage, the drag of the stack above the spent stages (see the field).
     """
 
     stages: tuple[Stage, ...]
-    drag: Table1D
+    drag: Table1D | Table2D
     launch_angle_rad: float
     rail_length_m: float
     structure_length_m: float
@@ -155,13 +157,17 @@ class FlightModel:
     thrust_scale: float = 1.0
     drag_enabled: bool = True
     gravity: str = "inverse-square"
-    drag_power_on: Table1D | None = None
+    drag_power_on: Table1D | None = None  # (a Table2D where drag is one)
     heading_rad: float = 0.0
     atmosphere: AtmosphereTable | None = None
     wind_along_m_s: float = 0.0
     wind_east_m_s: float = 0.0
     wind_north_m_s: float = 0.0
     thrust_along_air: bool = False
+    #: Per stage (bottom first), the drag table of the stack flying with that stage at its bottom
+    #: (a multistage rocket's geometry: the spent stages' bodies and fins gone); empty: drag (and
+    #: drag_power_on) for the whole flight.
+    stage_drag: tuple = ()
     segments: tuple[Segment, ...] = field(init=False, repr=False, compare=False)
     #: The atmosphere table as the force function reads it, winds turned into the launch axes.
     plane_atmosphere: tuple | None = field(init=False, repr=False, compare=False)
@@ -265,6 +271,9 @@ class Params(NamedTuple):
     wind_cross_m_s: float = 0.0
     atm: tuple | None = None
     thrust_along_air: bool = False
+    #: Altitudes (m AGL) of the drag table's rows when it is a Table2D (drag_cd then holds the
+    #: rows concatenated); empty for a Cd(Mach) table.
+    drag_alt: tuple = ()
     inputs: object = None
 
 
@@ -274,7 +283,10 @@ def make_params(model: FlightModel, seg: Segment, on_rail: bool,
     """Params of one span; the constant wind is wind_speed_m_s along the azimuth plus an
     east/north wind (m/s), turned into the launch axes here."""
     motor = seg.motor
-    drag = model.drag_power_on if (seg.kind == "burn" and model.drag_power_on is not None) else model.drag
+    if model.stage_drag:
+        drag = model.stage_drag[seg.stage - 1]
+    else:
+        drag = model.drag_power_on if (seg.kind == "burn" and model.drag_power_on is not None) else model.drag
     along, cross = wind_speed_m_s + model.wind_along_m_s, 0.0
     east, north = wind_east_m_s + model.wind_east_m_s, wind_north_m_s + model.wind_north_m_s
     if east or north:
@@ -285,8 +297,36 @@ def make_params(model: FlightModel, seg: Segment, on_rail: bool,
         model.thrust_scale, seg.propellant_per_impulse_kg_ns, drag.x, drag.y,
         model.cd_scale, seg.area_m2, extra_cd_area_m2, along, model.site_elevation_m,
         math.cos(model.launch_angle_rad), math.sin(model.launch_angle_rad),
-        model.gravity == "constant", model.drag_enabled, cross, model.plane_atmosphere, model.thrust_along_air, inputs,
+        model.gravity == "constant", model.drag_enabled, cross, model.plane_atmosphere, model.thrust_along_air,
+        getattr(drag, "z", ()), inputs,
     )
+
+
+def _cd_rows(dm: tuple, dc: tuple, dalt: tuple, mach: float, h: float) -> float:
+    """Cd of a 2-D table (tables.Table2D, rows concatenated in dc) at a Mach number and an
+    altitude h (m AGL): linear in Mach within the two rows about h, then linear in h."""
+    nm = len(dm)
+    if mach <= dm[0]:
+        j, fm = 0, 0.0
+    elif mach >= dm[-1]:
+        j, fm = nm - 1, 0.0
+    else:
+        j = _bisect(dm, mach) - 1
+        fm = (mach - dm[j]) / (dm[j + 1] - dm[j])
+    if h <= dalt[0]:
+        r, fz = 0, 0.0
+    elif h >= dalt[-1]:
+        r, fz = len(dalt) - 1, 0.0
+    else:
+        r = _bisect(dalt, h) - 1
+        fz = (h - dalt[r]) / (dalt[r + 1] - dalt[r])
+    o = r * nm + j
+    lo = dc[o] + (dc[o + 1] - dc[o]) * fm if fm else dc[o]
+    if not fz:
+        return lo
+    o += nm
+    hi = dc[o] + (dc[o + 1] - dc[o]) * fm if fm else dc[o]
+    return lo + (hi - lo) * fz
 
 
 def motor_thrust(p: Params, t: float) -> float:
@@ -334,7 +374,7 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: fl
     wind of the params plus the atmosphere table's wind at this altitude.
     """
     (on_rail, mt, mf, t_ig, thrust_scale, ppi, dm, dc, cd_scale, area, cda_extra, wind, site,
-     c0, s0, const_g, drag_on, windc, atm, thrust_air, _) = p
+     c0, s0, const_g, drag_on, windc, atm, thrust_air, dalt, _) = p
     if mt:
         tau = t - t_ig
         if tau < mt[0] or tau > mt[-1]:
@@ -398,7 +438,9 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: fl
             rho, a = _atmosphere(z)
             rho *= ratio
         mach = va / a
-        if mach <= dm[0]:
+        if dalt:
+            cd = _cd_rows(dm, dc, dalt, mach, h)
+        elif mach <= dm[0]:
             cd = dc[0]
         elif mach >= dm[-1]:
             cd = dc[-1]

@@ -39,6 +39,42 @@ class Table1D:
 
 
 @dataclass(frozen=True)
+class Table2D:
+    """Cd against Mach (x) at a few altitudes above the pad (z, m AGL), one row of y per
+    altitude over the same x knots: linear in x within each row, then linear in z between the
+    two rows about the altitude; held constant past every end.  A drag table from geometry
+    (rocketfmu.aero) takes the Reynolds numbers of each altitude's air."""
+
+    x: tuple[float, ...]
+    z: tuple[float, ...]
+    rows: tuple[tuple[float, ...], ...]
+
+    def __post_init__(self):
+        if not self.x or not self.z or len(self.rows) != len(self.z) or any(len(r) != len(self.x) for r in self.rows):
+            raise ValueError(f"2-D table needs one row of {len(self.x)} values per altitude: {len(self.z)} "
+                             f"altitudes, rows of {[len(r) for r in self.rows]}")
+        for xs in (self.x, self.z):
+            for a, b in zip(xs, xs[1:]):
+                if not b > a:
+                    raise ValueError(f"table knots must increase strictly: {a} then {b}")
+
+    @property
+    def y(self) -> tuple[float, ...]:
+        """The rows concatenated (the core's layout: row r, knot j at r * len(x) + j)."""
+        return tuple(v for r in self.rows for v in r)
+
+    def __call__(self, x: float, z: float = 0.0) -> float:
+        zs = self.z
+        if z <= zs[0] or len(zs) == 1:
+            return Table1D(self.x, self.rows[0])(x)
+        if z >= zs[-1]:
+            return Table1D(self.x, self.rows[-1])(x)
+        i = bisect_right(zs, z)
+        lo, hi = Table1D(self.x, self.rows[i - 1])(x), Table1D(self.x, self.rows[i])(x)
+        return lo + (hi - lo) * (z - zs[i - 1]) / (zs[i] - zs[i - 1])
+
+
+@dataclass(frozen=True)
 class ThrustCurve:
     """Thrust (N) against time since ignition (s); zero before the first and after the last knot.
 
