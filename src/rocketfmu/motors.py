@@ -221,7 +221,9 @@ def read_motor(path: str | Path) -> Motor:
     head = read_text(path, "motor file").lstrip()[:400]
     if head.startswith("<"):
         return read_rse(path)
-    first = next((ln.split(";", 1)[0].strip() for ln in head.splitlines() if ln.split(";", 1)[0].strip()), "")
+    # The first line that is neither a RASP ';' comment nor a CSV '#' comment decides.
+    first = next((ln.split(";", 1)[0].strip() for ln in head.splitlines()
+                  if ln.split(";", 1)[0].strip() and not ln.lstrip().startswith("#")), "")
     if "," not in first and (len(first.split()) >= 7 or path.suffix.lower() == ".eng"
                              or head.startswith(";")):
         return read_eng(path)

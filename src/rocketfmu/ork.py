@@ -117,6 +117,8 @@ class Imported:
     skipped: list = field(default_factory=list)
     #: Per stage, bottom (first to burn) first: ImportedStage.  One for a single-stage design.
     stages: list = field(default_factory=list)
+    #: The design's own simulation of this configuration with its flight data, if it stored one.
+    stored: "StoredFlight | None" = None
 
 
 @dataclass
@@ -271,7 +273,7 @@ def import_ork(path: str | Path, config: str | None = None) -> Imported:
         warn(f"{path}: approximated or not flown (their masses count): " + "; ".join(skipped[:8])
              + (f" ... ({len(skipped)} in all)" if len(skipped) > 8 else ""))
     return Imported(name, g, total.mass, total.cg, motor.get("designation"), motor.get("delay"), motor.get("aft"),
-                    motor.get("length"), rec, launch, skipped, ours)
+                    motor.get("length"), rec, launch, skipped, ours, stored_flight(root, config_id))
 
 
 def _configured(el, tag: str, config_id):
@@ -510,6 +512,102 @@ def _launch(root, config_id) -> dict:
             out["heading_deg"] = d % 360.0
         return {k: v for k, v in out.items() if v is not None}
     return {}
+
+
+@dataclass
+class StoredFlight:
+    """A simulation stored in the design with its flight data (OpenRocket saves them in SI):
+    its name, time (s), thrust (N), total mass (kg) and the motors' mass (kg, OpenRocket 15+) or
+    the propellant mass (kg, older files) where present, and its apogee (m)."""
+
+    simulation: str
+    time_s: tuple
+    thrust_n: tuple
+    mass_kg: tuple | None
+    motor_mass_kg: tuple | None
+    propellant_mass_kg: tuple | None
+    max_altitude_m: float | None
+
+    def thrust_curve(self) -> tuple[tuple, tuple]:
+        """(s, N) from the first sample to one past the last with thrust, negatives clipped."""
+        on = [i for i, f in enumerate(self.thrust_n) if f > 0]
+        if not on:
+            return (), ()
+        last = min(on[-1] + 1, len(self.time_s) - 1)
+        return (tuple(self.time_s[: last + 1]), tuple(max(0.0, f) for f in self.thrust_n[: last + 1]))
+
+    def motor_masses(self, structure_mass_kg: float) -> tuple[float | None, float | None]:
+        """(propellant, casing) in kg as the stored flight burnt them: the propellant column's
+        first value, or the drop of the motors' mass (else of the total mass) over the burn; the
+        casing is what the motors weigh after it (else liftoff mass - structure - propellant)."""
+        t, _ = self.thrust_curve()
+        if not t:
+            return None, None
+        end = len(t) - 1
+        if self.propellant_mass_kg is not None:
+            prop = self.propellant_mass_kg[0]
+        elif self.motor_mass_kg is not None:
+            prop = self.motor_mass_kg[0] - self.motor_mass_kg[end]
+        elif self.mass_kg is not None:
+            prop = self.mass_kg[0] - self.mass_kg[end]
+        else:
+            return None, None
+        if self.motor_mass_kg is not None:
+            casing = self.motor_mass_kg[end]
+        elif self.mass_kg is not None:
+            casing = max(0.0, self.mass_kg[0] - structure_mass_kg - prop)
+        else:
+            casing = None
+        return (prop if prop > 0 else None), casing
+
+
+def stored_flight(root, config_id) -> StoredFlight | None:
+    """The first simulation of the configuration that stored Time and Thrust data."""
+    sims = root.find("simulations")
+    if sims is None:
+        return None
+    for sim in sims.findall("simulation"):
+        cond = sim.find("conditions")
+        if cond is not None and config_id is not None and _t(cond, "configid") not in (config_id, ""):
+            continue
+        fd = sim.find("flightdata")
+        branch = fd.find("databranch") if fd is not None else None
+        if branch is None:
+            continue
+        names = [n.strip() for n in (branch.get("types") or "").split(",")]
+        if "Time" not in names or "Thrust" not in names:
+            continue
+        rows = []
+        for dp in branch.findall("datapoint"):
+            try:
+                rows.append([float(v) for v in (dp.text or "").split(",")])
+            except ValueError:
+                continue  # a damaged row: the rest of the data still serves
+        rows = [r for r in rows if len(r) == len(names)]
+        if len(rows) < 3:
+            continue
+
+        def col(name):
+            if name not in names:
+                return None
+            i = names.index(name)
+            return tuple(r[i] if math.isfinite(r[i]) else 0.0 for r in rows)
+
+        alt = fd.get("maxaltitude")
+        return StoredFlight(_t(sim, "name"), col("Time"), col("Thrust"), col("Mass"), col("Motor mass"),
+                            col("Propellant mass"), float(alt) if alt else None)
+    return None
+
+
+def write_thrust_csv(flight: StoredFlight, out: Path) -> Path:
+    """The stored flight's thrust curve as a CSV (s, N) for a [[stage]] motor_file, atomically."""
+    from .fileio import atomic_open
+
+    t, f = flight.thrust_curve()
+    with atomic_open(out, "w", encoding="utf-8") as fh:
+        fh.write(f"# thrust of OpenRocket's stored simulation {flight.simulation!r}\ntime (s),thrust (N)\n")
+        fh.writelines(f"{a!r},{b!r}\n" for a, b in zip(t, f))
+    return out
 
 
 def find_motor_file(design: Path, designation: str | None) -> Path | None:

@@ -119,3 +119,38 @@ def test_ork_errors_are_one_line(tmp_path, capsys):
     bad = tmp_path / "bad.ork"
     bad.write_bytes(b"PK\x03\x04 not really a zip")
     assert main(["import", "ork", str(bad), "-o", str(tmp_path / "y.toml"), "--motor", str(bad)]) == 2
+
+
+def test_without_a_motor_file_the_designs_stored_flight_gives_the_thrust(imported, export, tmp_path, capsys):
+    """An .ork saved with its simulation's data (OpenRocket writes <databranch> rows in SI): with
+    no --motor and no motor file next to it, the import flies the thrust curve of that stored
+    simulation, with its propellant and casing masses, and says so.  Here LV2.3.ork gets OpenRocket
+    13.05's own export of 'L-10 Launch' as that data; the result equals the import with the same
+    curve given by --motor (the `imported` fixture) within 0.1 % of apogee."""
+    import zipfile
+
+    from rocketfmu import build_model
+    from rocketfmu.simulate import Settings, simulate
+
+    with zipfile.ZipFile(PSAS / "LV2.3.ork") as z:
+        xml = z.read("rocket.ork").decode("utf-8")
+    rows = "".join(f"<datapoint>{r[COL['t']]},{r[COL['alt']]},{r[COL['mass_g']] / 1000},"
+                   f"{r[COL['prop_g']] / 1000},{r[COL['thrust']]}</datapoint>\n" for r in export)
+    branch = f'<databranch name="Main" types="Time,Altitude,Mass,Propellant mass,Thrust">\n{rows}</databranch>\n'
+    anchor = '<warning>Recovery device deployment at high speed (23.0 m/s).</warning>'
+    assert xml.count(anchor) == 1
+    design = tmp_path / "LV2.3_with_data.ork"
+    with zipfile.ZipFile(design, "w") as z:
+        z.writestr("rocket.ork", xml.replace(anchor, anchor + "\n" + branch))
+    out = tmp_path / "lv2.toml"
+    assert main(["import", "ork", str(design), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "stored simulation 'L-10 Launch'" in err and "lv2_thrust.csv" in err, err
+    cfg = load_rocket(out)
+    st, ref = cfg.stages[0], imported.stages[0]
+    assert st.motor_file.name == "lv2_thrust.csv"
+    assert st.propellant_mass_kg == pytest.approx(ref.propellant_mass_kg, rel=1e-9)
+    assert st.motor_dry_mass_kg == pytest.approx(ref.motor_dry_mass_kg, abs=0.02)
+    a = simulate(build_model(cfg), Settings()).summary.apogee_m
+    b = simulate(build_model(imported), Settings()).summary.apogee_m
+    assert a == pytest.approx(b, rel=1e-3)

@@ -34,6 +34,16 @@ def test_rse(data_dir):
     assert read_motor(data_dir / "sample_motor.rse").name == "J350W"  # detected by content
 
 
+def test_csv_with_a_comment_line_of_many_words_is_still_a_csv(tmp_path):
+    """A '#' comment before the header (here one of 7+ words, as long as a RASP header line) does
+    not make the file look like an .eng."""
+    f = tmp_path / "thrust.csv"
+    f.write_text("# thrust of OpenRocket's stored simulation 'L-10 Launch' exported by hand\n"
+                 "time (s),thrust (N)\n0.0,0.0\n0.1,100.0\n1.0,100.0\n1.1,0.0\n")
+    m = read_motor(f)
+    assert m.curve.t == (0.0, 0.1, 1.0, 1.1) and m.curve.thrust[1] == 100.0
+
+
 def test_csv_with_header(tmp_path):
     f = tmp_path / "curve.csv"
     f.write_text("time_s,thrust_n\n0.0,0\n0.1,50\n1.0,50\n1.1,0\n")

@@ -34,7 +34,8 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     from ..fileio import refuse_overwriting_inputs
-    from ..ork import find_motor_file, import_ork, write_rocket_toml
+    from ..core.errors import warn
+    from ..ork import find_motor_file, import_ork, write_rocket_toml, write_thrust_csv
     from ..rocket import load_rocket
 
     if not args.design.is_file():
@@ -61,6 +62,17 @@ def run(args) -> int:
     files = []
     for k, st in enumerate(imp.stages):
         f = motors[k] if k < len(motors) else find_motor_file(args.design, st.motor.get("designation"))
+        if f is None and n == 1 and imp.stored is not None and imp.stored.thrust_curve()[0]:
+            # No thrust curve at hand: the one OpenRocket flew in the design's stored simulation.
+            f = write_thrust_csv(imp.stored, args.out.with_name(args.out.stem + "_thrust.csv"))
+            prop, casing = imp.stored.motor_masses(imp.structure_mass_kg)
+            props = props or ([prop] if prop is not None else [])
+            drys = drys or ([casing] if casing is not None else [])
+            warn(f"{args.design.name}: no motor file of {st.motor.get('designation') or 'its motor'} next to the "
+                 f"design; its thrust curve is the one of the design's stored simulation "
+                 f"{imp.stored.simulation!r} ({len(imp.stored.thrust_curve()[0])} points, written to {f.name}), "
+                 f"propellant {prop if prop is not None else float('nan'):.3f} kg, casing "
+                 f"{casing if casing is not None else float('nan'):.3f} kg; give --motor FILE to fly another")
         if f is None:
             which = f"stage {k + 1} ({st.name!r}, bottom first)" if n > 1 else "its motor"
             raise ConfigError(f"{args.design.name}: no motor file of {which} {st.motor.get('designation') or '(none)'} "
