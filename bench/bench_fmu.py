@@ -62,6 +62,24 @@ os._exit(0)
 """
 
 
+def _null_fmu(tmp: Path) -> Path | None:
+    """RocketFMU's unpacked folder with bench/null_fmu.c compiled into its binary slot (None
+    without a C compiler)."""
+    import shutil
+    import subprocess
+
+    from fmpy import extract
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        return None
+    d = Path(extract(str(tmp / "RocketFMU.fmu")))
+    r = subprocess.run([cc, "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-o",
+                        str(d / "binaries/linux64/RocketFMU.so"), str(Path(__file__).with_name("null_fmu.c"))],
+                       capture_output=True, text=True)
+    return d if r.returncode == 0 else None
+
+
 def run(quick: bool = False):
     tmp = Path(tempfile.mkdtemp(prefix="bench-fmu-"))
     rocket_fmu, recovery_fmu = build_fmus(tmp)
@@ -100,13 +118,38 @@ def run(quick: bool = False):
             model.do_step((k + 1) * 0.01, 0.0, 0.0)
             model.outputs()
 
-    times = interleaved({"fmu": bare, "model": model_only}, 3 if quick else 7)
+    # The host's own floor: the same loop over a do-nothing C binary (bench/null_fmu.c) in
+    # RocketFMU's unpacked folder, so fmpy reads the same model description and references.
+    null = _null_fmu(tmp)
+    floor_fn = None
+    if null is not None:
+        from fmpy.fmi2 import FMU2Slave
+
+        nf = FMU2Slave(guid=fmu.md.guid, unzipDirectory=str(null), modelIdentifier="RocketFMU", instanceName="null")
+        nf.instantiate()
+        nf.setupExperiment(startTime=0.0)
+        nf.enterInitializationMode()
+        nf.exitInitializationMode()
+
+        def floor_fn():
+            t = 0.0
+            for k in range(steps):
+                nf.doStep(t, 0.01)
+                nf.getReal(vr)
+                nf.getBoolean(vr_landed)
+                t = (k + 1) * 0.01
+
+    fns = {"fmu": bare, "model": model_only} | ({"host floor": floor_fn} if floor_fn else {})
+    times = interleaved(fns, 3 if quick else 7)
     fmu.close()
     per_step_us = (times["fmu"] - times["model"]) / steps * 1e6
+    floor_us = times["host floor"] / steps * 1e6 if floor_fn else float("nan")
     rows.append(dict(name="RocketFMU comm step in a bare fmpy loop, beyond the model's work", value=per_step_us,
                      unit="us", target="<= 15 us",
                      note=f"fmpy loop {times['fmu'] / steps * 1e6:.1f} us/step, model alone "
-                          f"{times['model'] / steps * 1e6:.1f} us/step", **{"pass": per_step_us <= 15}))
+                          f"{times['model'] / steps * 1e6:.1f} us/step; fmpy's own floor (the same calls to a "
+                          f"do-nothing C FMU) {floor_us:.1f} us/step, so the FMU's layer adds "
+                          f"{per_step_us - floor_us:.1f} us", **{"pass": per_step_us <= 15}))
 
     # 1b. our FMI binary's cost per call against pythonfmu 0.7's C++ binary, the same getReal calls
     #     side by side.  In a child process that leaves with os._exit: pythonfmu's binary destroys
@@ -134,15 +177,21 @@ def run(quick: bool = False):
     from fmpy.fmi2 import FMU2Slave  # noqa: F401  (imported once, outside the timing)
 
     ent = build_model(load_preset("enterprise"))
-    times = interleaved({
+    fns = {
         # stop at the first communication point after landing (62.69 s), as the library run stops
         "fmu": lambda: simulate_fmu(str(rocket_fmu), stop_time=62.75, output_interval=0.05,
                                     start_values={"method": 2, "dt": 0.01}),
         "library": lambda: simulate(ent, Settings(frame="pp", method="rk4", dt_s=0.01)),
-    }, n)
+    }
+    if null is not None:  # simulate_fmu's own cost: the same run over the do-nothing binary
+        fns["host floor"] = lambda: simulate_fmu(str(null), stop_time=62.75, output_interval=0.05,
+                                                 start_values={"method": 2, "dt": 0.01})
+    times = interleaved(fns, n)
     ratio = times["fmu"] / times["library"]
+    floor_ms = times.get("host floor", float("nan")) * 1e3
     rows.append(dict(name="simulate_fmu / library (enterprise rk4 dt 0.01, comm 0.05)", value=ratio, unit="x",
-                     target="<= 1.5x", note=f"fmu {times['fmu'] * 1e3:.0f} ms, library {times['library'] * 1e3:.0f} ms",
+                     target="<= 1.5x", note=f"fmu {times['fmu'] * 1e3:.0f} ms, library {times['library'] * 1e3:.0f} ms; "
+                                            f"simulate_fmu over a do-nothing FMU {floor_ms:.0f} ms",
                      **{"pass": ratio <= 1.5}))
 
     # 3. coupled ndrt-2020, comm step 0.01 s: fmpy master vs in-process

@@ -44,7 +44,7 @@ class RecoverySettings:
 
 class RecoveryState(NamedTuple):
     """What the logic has seen: times in s (None until they happen).  A NamedTuple: one is
-    made per sample, and _replace is cheap."""
+    made per sample."""
 
     t_prev: float | None = None
     vy_prev: float | None = None
@@ -76,7 +76,8 @@ def update(settings: RecoverySettings, state: RecoveryState, t: float, altitude_
         if (s.main_time_s is None and settings.main_cd_area_m2 > 0.0 and s.main_trigger_time_s is not None
                 and t >= s.main_trigger_time_s + settings.main_delay_s - 1e-12):
             s = s._replace(main_time_s=t)
-    return s._replace(t_prev=t, vy_prev=vy)
+    # Made directly (every sample makes one; NamedTuple._replace costs twice as much)
+    return RecoveryState(t, vy, s.apogee_time_s, s.main_trigger_time_s, s.drogue_time_s, s.main_time_s)
 
 
 def deployed_cd_area(settings: RecoverySettings, state: RecoveryState) -> float:

@@ -157,19 +157,25 @@ def report_error(slave, message: str) -> None:
 
 def guarded_set(slave, kind, vrs, values, prefix: str) -> None:
     """set_real/integer/boolean/string: every refused value is an error message, never an
-    exception out of the FMU (an output, a wrong type, an unknown reference, a bad value)."""
-    from pythonfmu import Fmi2Causality
+    exception out of the FMU (an output, a wrong type, an unknown reference, a bad value).
+    The settable variables of each kind are looked up once (hosts set inputs every step)."""
+    cache = slave.__dict__.setdefault("_setter_cache", {})
+    setters = cache.get(kind)
+    if setters is None:
+        from pythonfmu import Fmi2Causality
 
+        setters = cache[kind] = {vr: v for vr, v in slave.vars.items() if isinstance(v, kind)
+                                 and v.causality != Fmi2Causality.output and v.setter is not None}
     for vr, value in zip(vrs, values):
-        var = slave.vars.get(vr)
+        var = setters.get(vr)
         if var is None:
-            report_error(slave, f"{prefix}: no variable has valueReference {vr}")
-            continue
-        if not isinstance(var, kind):
-            report_error(slave, f"{prefix}: {var.name} (valueReference {vr}) is not a {kind.__name__}")
-            continue
-        if var.causality == Fmi2Causality.output or var.setter is None:
-            report_error(slave, f"{prefix}: {var.name} is an output; it cannot be set")
+            var = slave.vars.get(vr)
+            if var is None:
+                report_error(slave, f"{prefix}: no variable has valueReference {vr}")
+            elif not isinstance(var, kind):
+                report_error(slave, f"{prefix}: {var.name} (valueReference {vr}) is not a {kind.__name__}")
+            else:
+                report_error(slave, f"{prefix}: {var.name} is an output; it cannot be set")
             continue
         try:
             var.setter(value)

@@ -202,18 +202,16 @@ def recovery_from_config(cfg: RocketConfig, **overrides) -> RecoverySettings:
     return out.validated()
 
 
-def _checked(inst: "FmuInstance", name: str):
-    """The FMU's C function ``name`` as fmpy loaded it (argument types set), called directly with a
-    status check: fmpy's Python wrapper around each call costs as much as a 10 ms step of the model."""
-    raw = getattr(inst.fmu.dll, name)
+def _raw(inst: "FmuInstance", name: str):
+    """The FMU's C function ``name`` as fmpy loaded it (argument types set), to call directly:
+    fmpy's Python wrapper around each call costs as much as a 10 ms step of the model."""
+    return getattr(inst.fmu.dll, name)
 
-    def call(*args):
-        status = raw(*args)
-        if status > 1:  # fmi2Discard, fmi2Error, fmi2Fatal
-            last = inst.logs[-1] if inst.logs else ""
-            raise FmuError(f"{inst.path.name}: {name} returned status {status}. {last}".strip())
-        return status
-    return call
+
+def _failed(inst: "FmuInstance", name: str, status: int):
+    """The error of a call that returned fmi2Discard, fmi2Error or fmi2Fatal."""
+    last = inst.logs[-1] if inst.logs else ""
+    return FmuError(f"{inst.path.name}: {name} returned status {status}. {last}".strip())
 
 
 def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params: dict,
@@ -256,10 +254,11 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         i_land = ROCKET_OUTPUTS.index("landing_time")
         rocket.fmu.setReal([rocket.vr(n) for n in ("wind_speed", "wind_east", "wind_north")],
                            [wind_speed_m_s, wind_east_m_s, wind_north_m_s])
-        r_get, r_set, r_step = (_checked(rocket, n) for n in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
-        c_get, c_set, c_step = (_checked(chute, n) for n in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
+        r_get, r_set, r_step = (_raw(rocket, n) for n in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
+        c_get, c_set, c_step = (_raw(chute, n) for n in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
         r_c, c_c = rocket.fmu.component, chute.fmu.component
-        r_get(r_c, out_vr, n_out, out_val)
+        if (st := r_get(r_c, out_vr, n_out, out_val)) > 1:
+            raise _failed(rocket, "fmi2GetReal", st)
         rows = [list(out_val)]
         areas = [0.0]
         times = [0.0]
@@ -269,20 +268,27 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         while t < t_max_s:
             cur = rows[-1]
             rec_in_val[0], rec_in_val[1] = cur[i_alt], cur[i_vy]
-            c_set(c_c, rec_in_vr, 2, rec_in_val)
-            if jacobi:  # the rocket steps with Recovery's output at t, before Recovery steps
-                c_get(c_c, area_vr, 1, area_val)
-            c_step(c_c, t, step_s, 1)
-            if not jacobi:
-                c_get(c_c, area_vr, 1, area_val)
+            # Each status is checked in line (> 1: fmi2Discard, fmi2Error, fmi2Fatal): a wrapper
+            # function per call would cost a tenth of the step.
+            if (st := c_set(c_c, rec_in_vr, 2, rec_in_val)) > 1:
+                raise _failed(chute, "fmi2SetReal", st)
+            if jacobi and (st := c_get(c_c, area_vr, 1, area_val)) > 1:  # Recovery's output at t
+                raise _failed(chute, "fmi2GetReal", st)
+            if (st := c_step(c_c, t, step_s, 1)) > 1:
+                raise _failed(chute, "fmi2DoStep", st)
+            if not jacobi and (st := c_get(c_c, area_vr, 1, area_val)) > 1:
+                raise _failed(chute, "fmi2GetReal", st)
             area = area_val[0]
             if area != area_set:  # FMI inputs keep their value: set only on change
-                r_set(r_c, chute_in_vr, 1, area_val)
+                if (st := r_set(r_c, chute_in_vr, 1, area_val)) > 1:
+                    raise _failed(rocket, "fmi2SetReal", st)
                 area_set = area
-            r_step(r_c, t, step_s, 1)
+            if (st := r_step(r_c, t, step_s, 1)) > 1:
+                raise _failed(rocket, "fmi2DoStep", st)
             n += 1
             t = n * step_s
-            r_get(r_c, out_vr, n_out, out_val)
+            if (st := r_get(r_c, out_vr, n_out, out_val)) > 1:
+                raise _failed(rocket, "fmi2GetReal", st)
             rows.append(list(out_val))
             areas.append(area)
             times.append(t)
