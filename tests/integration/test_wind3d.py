@@ -87,9 +87,11 @@ def test_a_crosswind_carries_the_rocket_downwind(frame):
 
 def test_frames_and_methods_agree_in_a_crosswind():
     """xy and pp, rk4 and rk45 give the same 3-D flight (the vertical launch starts on the pp
-    frame's pole: its heading angle is aligned with the crosswind there)."""
+    frame's pole: its heading angle is aligned with the crosswind there).  Unbounded rk45 too,
+    whose step control measures the drift against the distance from the pad (stepper._error_norm)."""
     ref = _windy("xy", "rk4", 0.001).summary
-    for frame, method, dt in (("pp", "rk4", 0.001), ("xy", "rk45", 0.05), ("pp", "rk45", 0.05), ("pp", "rk45", None)):
+    for frame, method, dt in (("pp", "rk4", 0.001), ("xy", "rk45", 0.05), ("pp", "rk45", 0.05), ("pp", "rk45", None),
+                              ("xy", "rk45", None)):
         s = _windy(frame, method, dt).summary
         assert s.apogee_m == pytest.approx(ref.apogee_m, rel=2e-6), (frame, method)
         assert s.landing_east_m == pytest.approx(ref.landing_east_m, rel=1e-4), (frame, method)

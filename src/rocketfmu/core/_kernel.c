@@ -402,6 +402,11 @@ static PyObject *Kernel_step(Kernel *self, PyObject *args)
             for (j = 0; j < 5; j++) { e5[j] = err[j]; a5[j] = y[j]; b5[j] = yn[j]; }
             e5[jp] = hypot(err[jp], err[5]); a5[jp] = hypot(y[jp], y[5]); b5[jp] = hypot(yn[jp], yn[5]);
             e5[2] = hypot(err[2], err[6]); a5[2] = hypot(y[2], y[6]); b5[2] = hypot(yn[2], yn[6]);
+            if (y[5] != 0.0 || y[6] != 0.0 || yn[5] != 0.0 || yn[6] != 0.0) {
+                /* cross-range motion: positions against the distance from the pad (stepper._error_norm) */
+                a5[2] = hypot(a5[2], y[3]); b5[2] = hypot(b5[2], yn[3]);
+                if (jp == 0) { a5[0] = hypot(a5[0], y[1]); b5[0] = hypot(b5[0], yn[1]); }
+            }
             for (j = 0; j < 5; j++) {
                 double ay = fabs(a5[j]), ab = fabs(b5[j]);
                 double sc = atol + rtol * (ay > ab ? ay : ab);

@@ -525,7 +525,11 @@ class FlightStepper:
 
         Each cross-range component joins its planar partner as a vector (xy: (u, w) and (x, c);
         pp: (theta, psi) and (x, c)), so the step control does not depend on the launch azimuth,
-        and without cross-range motion the norm is the planar model's exactly.
+        and without cross-range motion the norm is the planar model's exactly.  With cross-range
+        motion the horizontal position's error is measured against the distance from the pad
+        (x, c and the altitude), and in xy the horizontal velocity's against the speed: a
+        crosswind drifting a vertical launch a few metres would otherwise ask micrometres of the
+        drift (1e-6 of it) and a third more steps, for nothing the trajectory shows.
         """
         rtol, atol = self.rtol, self.atol
         e = list(err[:5])
@@ -534,6 +538,10 @@ class FlightStepper:
         j = 0 if self.frame == "xy" else 1
         e[j], a[j], b[j] = math.hypot(e[j], err[5]), math.hypot(a[j], y[5]), math.hypot(b[j], yn[5])
         e[2], a[2], b[2] = math.hypot(e[2], err[6]), math.hypot(a[2], y[6]), math.hypot(b[2], yn[6])
+        if y[5] or y[6] or yn[5] or yn[6]:
+            a[2], b[2] = math.hypot(a[2], y[3]), math.hypot(b[2], yn[3])
+            if j == 0:
+                a[0], b[0] = math.hypot(a[0], y[1]), math.hypot(b[0], yn[1])
         acc = 0.0
         for ei, ai, bi in zip(e, a, b):
             sc = atol + rtol * (abs(ai) if abs(ai) > abs(bi) else abs(bi))
