@@ -159,3 +159,34 @@ def test_old_python_is_named(rocket_fmu, tmp_path):
     subprocess.run([cc, "-shared", "-fPIC", "-o", str(lib), str(src)], check=True)
     out = probe(rocket_fmu, tmp_path, {"ROCKETFMU_LIBPYTHON": str(lib)})
     assert "(found Python 3.10, too old)" in out and "instance NULL" in out, out
+
+
+def test_c_host_flies_era5_weather_with_the_build_environments_packages(ecos, tmp_path):
+    """An FMU of NDRT carrying its ERA5 file, in ecos without LD_PRELOAD: the interpreter the FMU
+    starts is the build interpreter's, which lacks netCDF4 itself; the FMU adds the build
+    environment's site-packages (named in rocketfmu_loader.cfg, where they still exist), so the
+    weather is read and the flight equals the library's in that weather (pp, rk4, 0.01 s)."""
+    pytest.importorskip("netCDF4")
+    from rocketfmu import load_rocket
+    from rocketfmu.cli import main
+
+    root = Path(__file__).resolve().parents[2] / "flightlogs" / "ndrt_2020"
+    for name in ("rocket.toml", "Cesaroni_4895L1395-P.eng", "ndrt_2020_weather_data_ERA5.nc"):
+        shutil.copy(root / name, tmp_path / name)
+    toml = tmp_path / "rocket.toml"
+    text = toml.read_text().replace("[launch]\n", '[launch]\natmosphere = "ndrt_2020_weather_data_ERA5.nc"\n', 1)
+    toml.write_text(text.split("[recovery]")[0])  # ballistic: the apogee is the check
+    assert main(["fmu", "build", "--rocket", str(toml), "--name", "NdrtWeather", "--out", str(tmp_path / "out")]) == 0
+    fmu = tmp_path / "out" / "NdrtWeather.fmu"
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "LD_PRELOAD")}
+    r = subprocess.run([str(ecos), "simulate", "--path", str(fmu), "--stopTime", "25", "--stepSize", "0.05",
+                        "-l", "warn"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = list(csv.reader((tmp_path / "NdrtWeather.csv").open()))
+    head = [c.strip() for c in rows[0]]
+    last = {h: c.strip() for h, c in zip(head, rows[-1])}
+    lib = simulate(build_model(load_rocket(toml)), Settings(frame="pp", method="rk4", dt_s=0.01)).summary
+    std = simulate(build_model(load_rocket(root / "rocket.toml")), Settings(frame="pp", method="rk4", dt_s=0.01),
+                   recovery=None).summary
+    assert float(last["instance::apogee[REAL]"]) == pytest.approx(lib.apogee_m, abs=2e-6)
+    assert abs(lib.apogee_m - std.apogee_m) > 5.0  # the day's air, not US 1976

@@ -31,6 +31,7 @@
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <pthread.h>
+#include <unistd.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -126,6 +127,8 @@ static int python_version_ok(const char* (*get_version)(void), char* found, size
 }
 
 static void* python_handle; /* where libpython's symbols are */
+static int build_python;     /* it is the build interpreter's (resources/rocketfmu_loader.cfg) */
+static int started_here;     /* this library started the interpreter (a C or C++ host) */
 
 static int load_python(const char* resources, const fmi2CallbackFunctions* cb, fmi2String name)
 {
@@ -171,10 +174,13 @@ static int load_python(const char* resources, const fmi2CallbackFunctions* cb, f
             dlclose(h);
             continue;
         }
-        /* The build interpreter's library: its standard library is under its prefix. */
-        if (have_cfg && i == 0 && getenv("PYTHONHOME") == NULL && cfg_value(resources, "pythonhome", home,
-                                                                                sizeof home))
-            setenv("PYTHONHOME", home, 0);
+        /* The build interpreter's library: its standard library is under its prefix, and the build
+         * environment's packages (netCDF4 for ERA5 weather, say) are usable where they still are. */
+        if (have_cfg && i == 0) {
+            if (getenv("PYTHONHOME") == NULL && cfg_value(resources, "pythonhome", home, sizeof home))
+                setenv("PYTHONHOME", home, 0);
+            build_python = 1;
+        }
         python_handle = h;
         return 1;
     }
@@ -517,8 +523,36 @@ static void start_python(void)
     if (!py.IsInitialized()) {
         py.InitializeEx(0); /* 0: the host keeps its signal handlers */
         py.EvalSaveThread();
+        started_here = 1;
     }
     pthread_mutex_unlock(&init_lock);
+}
+
+/* In an interpreter started here from the build interpreter's library: the build environment's
+ * site-packages (resources/rocketfmu_loader.cfg 'sitepackages', ':'-separated) that still exist,
+ * added with site.addsitedir (after the FMU's own resources on sys.path).  With the GIL held. */
+static void add_build_site(Instance* I)
+{
+    static int done;
+    char dirs[8192];
+    if (done || !started_here || !build_python || !cfg_value(I->resources, "sitepackages", dirs, sizeof dirs)) return;
+    done = 1;
+    PyObject* site = py.ImportModule("site");
+    PyObject* add = site ? py.GetAttrString(site, "addsitedir") : NULL;
+    for (char* d = strtok(dirs, ":"); add != NULL && d != NULL; d = strtok(NULL, ":")) {
+        if (access(d, R_OK) != 0) continue; /* moved to another machine: not there */
+        PyObject* args = py.TupleNew(1);
+        PyObject* r = NULL;
+        if (args != NULL) {
+            py.TupleSetItem(args, 0, py.UnicodeFromString(d));
+            r = py.Call(add, args, NULL);
+        }
+        decref(r);
+        decref(args);
+    }
+    if (py.ErrOccurred()) py.ErrClear();
+    decref(add);
+    decref(site);
 }
 
 /* The slave class: module from resources/slavemodule.txt (pythonfmu's builder), class from
@@ -556,6 +590,7 @@ static PyObject* find_class(Instance* I)
         return NULL;
     }
     decref(dir);
+    add_build_site(I);
     PyObject* mod = py.ImportModule(module);
     if (mod == NULL) {
         char where[4700];

@@ -53,8 +53,12 @@ def add_loader(fmu: Path, model_identifier: str, loader_so: Path) -> None:
 
     fmu = Path(fmu)
     lib = libpython_path() or ""
+    # The build environment's packages, for an interpreter the FMU starts from that libpython in
+    # a C host (ERA5 weather needs netCDF4); ignored where they no longer exist.
+    site_dirs = [d for d in dict.fromkeys((sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]))
+                 if os.path.isdir(d) and ":" not in d]
     cfg = (f"slave_class={model_identifier}\nlibpython={lib}\npythonhome={sys.base_prefix}\n"
-           f"built_with=Python {platform.python_version()}\n")
+           f"sitepackages={':'.join(site_dirs)}\nbuilt_with=Python {platform.python_version()}\n")
     own = f"{PLATFORM_DIR}/{model_identifier}.so"
     fd, tmp = tempfile.mkstemp(suffix=".fmu", dir=fmu.parent)
     os.close(fd)
