@@ -461,11 +461,16 @@ static int make_slave(Instance* I)
 static PyObject* invoke(Instance* I, int m, int n, PyObject** items)
 {
     PyObject* args = py.TupleNew(n);
+    int complete = args != NULL;
     for (int i = 0; i < n; i++) {
-        if (args == NULL || items[i] == NULL) { for (int j = i; j < n; j++) decref(items[j]); break; }
+        if (!complete || items[i] == NULL) { /* out of memory: no call with a hole in its arguments */
+            complete = 0;
+            decref(items[i]);
+            continue;
+        }
         py.TupleSetItem(args, i, items[i]);
     }
-    PyObject* r = args ? py.Call(I->method[m], args, NULL) : NULL;
+    PyObject* r = complete ? py.Call(I->method[m], args, NULL) : NULL;
     decref(args);
     if (r == NULL) {
         char where[128];
