@@ -204,9 +204,11 @@ def import_ork(path: str | Path, config: str | None = None) -> Imported:
         return FINISH_ROUGHNESS_M.get(_t(el, "finish", "normal").lower(), FINISH_ROUGHNESS_M["normal"])
 
     found = []  # (stage element, its mass, its motor, its aft end), top stage first as in the file
+    spent_chutes = []  # parachutes of the lower stages: they come down with the spent stages
     for stage in stages:
         stage_mass = _Mass()
         motor = {}
+        chutes_before = len(recovery_devices)
         subs = stage.find("subcomponents")
         children = list(subs) if subs is not None else []
         for comp in children:
@@ -260,6 +262,9 @@ def import_ork(path: str | Path, config: str | None = None) -> Imported:
             stage_mass = _Mass()
             stage_mass.add(m, cg)
         total.add(stage_mass.mass, stage_mass.cg)
+        if found:  # not the top stage, the one that flies on to apogee
+            spent_chutes += [(d, _t(stage, "name", "a lower stage")) for d in recovery_devices[chutes_before:]]
+            del recovery_devices[chutes_before:]
         found.append((stage, stage_mass, motor, x_cursor))
     if nose is None:
         raise DataFileError(path, "the design has no nose cone: the drag build-up needs one")
@@ -267,6 +272,10 @@ def import_ork(path: str | Path, config: str | None = None) -> Imported:
     motor = ours[0].motor  # the first to burn: the motor of the liftoff CG and margins
     g = Geometry(nose, tuple(sections), tuple(fins), tuple(prot), roughness, total.cg,
                  motor.get("aft"), motor.get("length"))
+    if spent_chutes:
+        warn(f"{path}: " + ", ".join(f"parachute {d['name']!r} of {st!r}" for d, st in spent_chutes)
+             + ": it comes down with its spent stage, which the flight does not follow (the recovery is the top "
+               "stage's)")
     rec = _recovery(recovery_devices)
     launch = _launch(root, config_id)
     if skipped:

@@ -46,6 +46,12 @@ DESIGN = """<?xml version='1.0' encoding='utf-8'?>
               </motor>
             </motormount>
             <subcomponents>
+              <parachute>
+                <name>Sustainer chute</name><position type="top">0.0</position><cd>0.8</cd>
+                <material type="surface" density="0.067">Ripstop nylon</material>
+                <deployevent>apogee</deployevent><deployaltitude>0.0</deployaltitude><deploydelay>1.0</deploydelay>
+                <diameter>0.6</diameter>
+              </parachute>
               <trapezoidfinset>
                 <name>Sustainer fins</name><finish>smooth</finish>
                 <position type="bottom">0.0</position>
@@ -80,6 +86,12 @@ DESIGN = """<?xml version='1.0' encoding='utf-8'?>
               </motor>
             </motormount>
             <subcomponents>
+              <parachute>
+                <name>Booster chute</name><position type="top">0.0</position><cd>0.8</cd>
+                <material type="surface" density="0.067">Ripstop nylon</material>
+                <deployevent>apogee</deployevent><deployaltitude>0.0</deployaltitude><deploydelay>0.0</deploydelay>
+                <diameter>0.9</diameter>
+              </parachute>
               <trapezoidfinset>
                 <name>Booster fins</name><finish>smooth</finish>
                 <position type="bottom">0.0</position>
@@ -129,13 +141,20 @@ def _design(tmp_path, **events):
     ({"sus_event": "automatic", "sus_delay": "0.25", "sep_event": "upperignition", "sep_delay": "0.0",
       "boost_delay": "2"}, 2.25, 0.0),
 ])
-def test_two_stages_with_their_masses_motors_and_events(tmp_path, events, sep, ign):
+def test_two_stages_with_their_masses_motors_and_events(tmp_path, capsys, events, sep, ign):
+    import math
+
     from rocketfmu.rocket import load_rocket
 
     ork = _design(tmp_path, **events)
     out = tmp_path / "two.toml"
     assert main(["import", "ork", str(ork), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
     cfg = load_rocket(out)
+    # the sustainer's parachute is the recovery; the booster's comes down with the booster (named)
+    assert cfg.recovery.drogue_cd_area_m2 == pytest.approx(0.8 * math.pi * 0.6 ** 2 / 4, rel=1e-5)
+    assert cfg.recovery.drogue_delay_s == pytest.approx(1.0)
+    assert "parachute 'Booster chute' of 'Booster'" in err and "spent stage" in err, err
     assert len(cfg.stages) == 2
     booster, sustainer = cfg.stages
     assert booster.structure_mass_kg == pytest.approx(0.60) and sustainer.structure_mass_kg == pytest.approx(1.10)
