@@ -206,3 +206,19 @@ def test_too_many_motors_for_the_stages_is_one_clear_error(tmp_path, capsys):
                "--motor", str(eng)])
     err = capsys.readouterr().err
     assert rc == 2 and "--motor given 3 times" in err and "2 stage(s)" in err and "Traceback" not in err
+
+
+def test_a_stage_without_a_motor_is_named(tmp_path, capsys):
+    """A configuration in which the sustainer has no motor: one line naming the stage and what to do."""
+    ork = _design(tmp_path)
+    with zipfile.ZipFile(ork) as z:
+        xml = z.read("rocket.ork").decode()
+    start = xml.index("<motor configid=\"c1\">\n                <type>single</type><manufacturer>Test</manufacturer>"
+                      "<designation>S100</designation>")
+    end = xml.index("</motor>", start) + len("</motor>")
+    with zipfile.ZipFile(ork, "w") as z:
+        z.writestr("rocket.ork", xml[:start] + xml[end:])
+    rc = main(["import", "ork", str(ork), "-o", str(tmp_path / "x.toml")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "stage 2 ('Sustainer', bottom first) has no motor" in err and "Traceback" not in err, err
+    assert not (tmp_path / "x.toml").exists()

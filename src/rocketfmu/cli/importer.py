@@ -73,6 +73,13 @@ def run(args) -> int:
                  f"{imp.stored.simulation!r} ({len(imp.stored.thrust_curve()[0])} points, written to {f.name}), "
                  f"propellant {prop if prop is not None else float('nan'):.3f} kg, casing "
                  f"{casing if casing is not None else float('nan'):.3f} kg; give --motor FILE to fly another")
+        if f is None and not st.motor.get("designation"):
+            where = f"stage {k + 1} ({st.name!r}, bottom first)" if n > 1 else "the design"
+            raise ConfigError(f"{args.design.name}: {where} has no motor in motor configuration "
+                              f"{args.config or '(the default)'}; each rocketfmu stage burns a motor: choose a "
+                              f"configuration with --config, give its thrust curve with --motor FILE.eng"
+                              + (", once per stage, bottom first, or join a motorless stage to the one below "
+                                 "in OpenRocket" if n > 1 else ""))
         if f is None:
             which = f"stage {k + 1} ({st.name!r}, bottom first)" if n > 1 else "its motor"
             raise ConfigError(f"{args.design.name}: no motor file of {which} {st.motor.get('designation') or '(none)'} "
