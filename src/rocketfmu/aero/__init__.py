@@ -14,8 +14,8 @@ from .geometry import FinSet, Geometry, Nose, Protuberance, Section
 from .stability import StabilityPoint, center_of_gravity, center_of_pressure, static_margin_cal
 
 __all__ = ["Geometry", "Nose", "Section", "FinSet", "Protuberance", "DragBreakdown", "StabilityPoint", "drag",
-           "analyze", "cd_table", "cd_rows", "air_of", "TABLE_ALTITUDES_M", "reynolds_number", "center_of_pressure", "center_of_gravity", "static_margin_cal",
-           "TABLE_MACH"]
+           "analyze", "cd_table", "cd_rows", "air_of", "reynolds_number", "center_of_pressure", "center_of_gravity",
+           "static_margin_cal", "TABLE_MACH", "TABLE_ALTITUDES_M"]
 
 #: Mach numbers of the table handed to the core: dense through the transonic rise.
 TABLE_MACH = tuple([round(0.01 + 0.05 * i, 4) for i in range(18)] + [0.9, 0.925, 0.95, 0.975, 1.0, 1.025, 1.05,

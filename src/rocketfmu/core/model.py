@@ -157,7 +157,7 @@ class FlightModel:
     thrust_scale: float = 1.0
     drag_enabled: bool = True
     gravity: str = "inverse-square"
-    drag_power_on: Table1D | None = None  # (a Table2D where drag is one)
+    drag_power_on: Table1D | Table2D | None = None
     heading_rad: float = 0.0
     atmosphere: AtmosphereTable | None = None
     wind_along_m_s: float = 0.0

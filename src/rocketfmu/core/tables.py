@@ -27,15 +27,19 @@ class Table1D:
                 raise ValueError(f"table x values must increase strictly: {a} then {b}")
 
     def __call__(self, x: float) -> float:
-        xs = self.x
-        if x <= xs[0]:
-            return self.y[0]
-        if x >= xs[-1]:
-            return self.y[-1]
-        i = bisect_right(xs, x)
-        x0 = xs[i - 1]
-        y0 = self.y[i - 1]
-        return y0 + (self.y[i] - y0) * (x - x0) / (xs[i] - x0)
+        return _interp(self.x, self.y, x)
+
+
+def _interp(xs, ys, x: float) -> float:
+    """ys(x), linear between the knots xs, held constant past the ends."""
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    i = bisect_right(xs, x)
+    x0 = xs[i - 1]
+    y0 = ys[i - 1]
+    return y0 + (ys[i] - y0) * (x - x0) / (xs[i] - x0)
 
 
 @dataclass(frozen=True)
@@ -66,11 +70,11 @@ class Table2D:
     def __call__(self, x: float, z: float = 0.0) -> float:
         zs = self.z
         if z <= zs[0] or len(zs) == 1:
-            return Table1D(self.x, self.rows[0])(x)
+            return _interp(self.x, self.rows[0], x)
         if z >= zs[-1]:
-            return Table1D(self.x, self.rows[-1])(x)
+            return _interp(self.x, self.rows[-1], x)
         i = bisect_right(zs, z)
-        lo, hi = Table1D(self.x, self.rows[i - 1])(x), Table1D(self.x, self.rows[i])(x)
+        lo, hi = _interp(self.x, self.rows[i - 1], x), _interp(self.x, self.rows[i], x)
         return lo + (hi - lo) * (z - zs[i - 1]) / (zs[i] - zs[i - 1])
 
 
