@@ -9,13 +9,14 @@ motion computed at each state.
 from __future__ import annotations
 
 import math
+from array import array
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .core.errors import ConfigError
 from .core.model import FlightModel
-from .core.stepper import EventKind, FlightEvent, FlightState, FlightStepper, Inputs, Phase
+from .core.stepper import ROW_FIELDS, EventKind, FlightEvent, FlightState, FlightStepper, Inputs, Phase
 
 
 #: The one default every command uses (simulate, compare, validate, calibrate, sweep,
@@ -188,18 +189,30 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
     stepper = FlightStepper(model, settings.frame, settings.method, settings.dt_s, settings.rtol, settings.atol)
     state, events = stepper.start()
     inputs = Inputs(wind_speed_m_s=wind_speed_m_s, wind_east_m_s=wind_east_m_s, wind_north_m_s=wind_north_m_s)
-    states: list[FlightState] = [state]
+    # The trajectory, one row of stepper.ROW_FIELDS per state, packed as it is made.
+    rows = array("d")
+    extend = rows.extend
+    rates = stepper._rates
+
+    def record(s: FlightState, inp: Inputs) -> None:
+        extend((s.t,) + s.y + (s.fr if s.fr is not None else rates(s, inp)[1]) + s[2:8])
+
+    record(state, inputs)
     step = stepper.step
     t_max = settings.max_time_s
-    append = states.append
     if controller is None:
+        # The compiled kernel takes the runs of plain steps between events in one call each.
+        plain = stepper.run_plain if stepper.accelerated else None
         while not state.landed and state.t < t_max:
+            if plain is not None:
+                n, state = plain(state, t_max, inputs, None, rows)
+                if n:
+                    continue
             state, ev = step(state, t_max, inputs)
-            append(state)
+            record(state, inputs)
             if ev:
                 events.extend(ev)
-        return _pack(stepper, states, None, events, settings, name)
-    inputs_log: list[Inputs] = [inputs]
+        return _pack(stepper, rows, state, events, settings, name)
     next_time = getattr(controller, "next_time", lambda: None)
     watch = getattr(controller, "watch_altitude_m", lambda: None)
     # A controller with sample(t, altitude, vertical velocity, events) needs no Outputs: the
@@ -209,8 +222,7 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
         t_due = next_time()
         limit = t_max if t_due is None or t_due <= state.t else min(t_max, t_due)
         state, ev = step(state, limit, inputs, watch())
-        append(state)
-        inputs_log.append(inputs)
+        record(state, inputs)
         if ev:
             # The altitude trigger is the controller's business; its deployments are recorded.
             events.extend(e for e in ev if e.kind is not EventKind.ALTITUDE_TRIGGER)
@@ -224,76 +236,75 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
                 events.append(stepper.event_at(kind, state))
         if new_inputs is not None and new_inputs is not inputs and new_inputs != inputs:
             inputs = new_inputs
-    return _pack(stepper, states, inputs_log, events, settings, name)
+    return _pack(stepper, rows, state, events, settings, name)
 
 
-def _pack(stepper: FlightStepper, states, inputs_log, events, settings: Settings, name: str) -> SimulationResult:
-    ys = np.array([s.y for s in states], dtype=float)
-    frs = np.array([s.fr if s.fr is not None else
-                    stepper._rates(s, inputs_log[i] if inputs_log is not None else Inputs())[1]
-                    for i, s in enumerate(states)], dtype=float)
-    # (t, segment, on_rail, moved, past_apogee, landed, lifted_off) of every state, in one pass
-    flags = np.array([s[:1] + s[2:8] for s in states], dtype=float)
+_PAD, _RAIL, _POWERED, _COAST, _DESCENT, _LANDED = (int(p) for p in (
+    Phase.PAD, Phase.RAIL, Phase.POWERED, Phase.COAST, Phase.DESCENT, Phase.LANDED))
+
+
+def _pack(stepper: FlightStepper, rows, last: FlightState, events, settings: Settings, name: str) -> SimulationResult:
+    """The result from the trajectory rows (an array.array('d') of stepper.ROW_FIELDS rows)."""
+    r = np.frombuffer(rows, dtype=float).reshape(-1, len(ROW_FIELDS))
+    ys, frs = r[:, 1:8], r[:, 8:16]
     if stepper.frame == "xy":
-        vx, vy, vc = ys[:, 0], ys[:, 1], ys[:, 5]
+        vx, vy, vc = ys[:, 0].copy(), ys[:, 1].copy(), ys[:, 5].copy()
     else:
         vh = ys[:, 0] * np.cos(ys[:, 1])
         vx, vy, vc = vh * np.cos(ys[:, 5]), ys[:, 0] * np.sin(ys[:, 1]), vh * np.sin(ys[:, 5])
     speed = np.sqrt(vx * vx + vy * vy + vc * vc)
     # In the launch plane the angle may pass 90 deg (atan2(vy, vx)); out of it, above the horizontal.
-    angle = np.where(speed > 0, np.where(vc != 0, np.arctan2(vy, np.hypot(vx, vc)), np.arctan2(vy, vx)),
+    angle = np.where(speed > 0, np.arctan2(vy, np.where(vc != 0, np.hypot(vx, vc), vx)),
                      stepper.model.launch_angle_rad)
     heading = stepper.model.heading_rad
     sa, ca = math.sin(heading), math.cos(heading)
-    cross = ys[:, 6].copy()
-    east = ys[:, 2] * sa + cross * ca
-    north = ys[:, 2] * ca - cross * sa
+    x, cross = ys[:, 2], ys[:, 6]
+    east = x * sa + cross * ca
+    north = x * ca - cross * sa
     segs = stepper.model.segments
-    stage = np.array([sg.stage for sg in segs], dtype=np.int64)[flags[:, 1].astype(np.int64)]
+    seg = r[:, 16].astype(np.int64)
+    stage = np.array([sg.stage for sg in segs], dtype=np.int64)[seg]
     thrust = frs[:, 3]
-    on_rail, moved, past, landed, lifted = (flags[:, k] != 0 for k in range(2, 7))
-    # FlightStepper.phase, vectorized
-    P = {k: int(v) for k, v in Phase.__members__.items()}
-    phase = np.where(landed, np.where(lifted, P["LANDED"], P["PAD"]),
-                     np.where(on_rail, np.where(moved, P["RAIL"], P["PAD"]),
-                              np.where(past, P["DESCENT"], np.where(thrust > 0.0, P["POWERED"], P["COAST"]))))
-    phase = phase.astype(np.int64)
+    on_rail, moved, past, landed, lifted = (r[:, k] != 0 for k in range(17, 22))
+    # FlightStepper.phase, vectorized (np.where on int codes: np.select is slower for a short flight)
+    flying = np.where(past, _DESCENT, np.where(thrust > 0.0, _POWERED, _COAST))
+    phase = np.where(landed, np.where(lifted, _LANDED, _PAD),
+                     np.where(on_rail, np.where(moved, _RAIL, _PAD), flying)).astype(np.int64)
     acc = np.sqrt(frs[:, 0] ** 2 + frs[:, 1] ** 2 + frs[:, 7] ** 2)
-    specific = _axial_specific_force(stepper.model, ys[:, 3], frs[:, 0], frs[:, 1], frs[:, 7], vx, vy, vc, on_rail,
-                                     past)
-    arrays = dict(t=flags[:, 0].copy(), x=ys[:, 2].copy(), altitude=ys[:, 3].copy(), vx=vx, vy=vy,
+    specific = _axial_specific_force(stepper.model, ys[:, 3], frs[:, 0], frs[:, 1], frs[:, 7], vx, vy, vc, speed,
+                                     on_rail, past)
+    # Columns of the rows are copied out: each result array owns its memory.
+    arrays = dict(t=r[:, 0].copy(), x=x.copy(), altitude=ys[:, 3].copy(), vx=vx, vy=vy,
                   speed=speed, flight_angle=angle, mass=ys[:, 4].copy(), thrust=thrust.copy(), cd=frs[:, 4].copy(),
                   mach=frs[:, 5].copy(), dynamic_pressure=frs[:, 6].copy(), acceleration=acc, stage=stage,
-                  phase=phase, specific_force=specific, cross=cross, vcross=vc, east=east, north=north)
+                  phase=phase, specific_force=specific, cross=cross.copy(),
+                  vcross=vc, east=east, north=north)
     for a in arrays.values():
         a.setflags(write=False)
     events = tuple(events)
-    summary = _summary(arrays, events, stepper, states[-1])
+    summary = _summary(arrays, events, stepper, last)
     return SimulationResult(settings=settings, name=name, events=events, summary=summary, model=stepper.model,
                             **arrays)
 
 
-def _axial_specific_force(model, altitude, ax, ay, ac, vx, vy, vc, on_rail, past) -> np.ndarray:
-    """Specific force (a - g) along the rocket's axis, m/s^2 (see SimulationResult.specific_force)."""
+def _axial_specific_force(model, altitude, ax, ay, ac, vx, vy, vc, speed, on_rail, past) -> np.ndarray:
+    """Specific force (a - g) along the rocket's axis, m/s^2 (see SimulationResult.specific_force).
+
+    The axis is the rail's on the rail, else the velocity's (reversed after apogee, the nose up
+    under a parachute; the launch direction at zero speed)."""
     from .core.atmosphere import G0_M_S2
     from .core.model import EARTH_RADIUS_M
 
     if model.gravity == "constant":  # the law of core.model.gravity_m_s2, vectorized
-        g = np.full_like(altitude, G0_M_S2)
+        g = G0_M_S2
     else:
-        g = G0_M_S2 * (EARTH_RADIUS_M / (EARTH_RADIUS_M + model.site_elevation_m + altitude)) ** 2
-    fx, fy = ax, ay + g  # a - g_vector, with g_vector = (0, -g)
-    speed = np.sqrt(vx * vx + vy * vy + vc * vc)
-    c0, s0 = math.cos(model.launch_angle_rad), math.sin(model.launch_angle_rad)
-    safe = np.where(speed > 0, speed, 1.0)
-    ux = np.where(speed > 0, vx / safe, c0)
-    uy = np.where(speed > 0, vy / safe, s0)
-    uc = np.where(speed > 0, vc / safe, 0.0)
-    sign = np.where(past, -1.0, 1.0)
-    ux = np.where(on_rail, c0, sign * ux)
-    uy = np.where(on_rail, s0, sign * uy)
-    uc = np.where(on_rail, 0.0, sign * uc)
-    return fx * ux + fy * uy + ac * uc
+        r = EARTH_RADIUS_M / (EARTH_RADIUS_M + model.site_elevation_m + altitude)
+        g = G0_M_S2 * (r * r)
+    fy = ay + g  # a - g_vector, with g_vector = (0, -g)
+    along_rail = ax * math.cos(model.launch_angle_rad) + fy * math.sin(model.launch_angle_rad)
+    moving = speed > 0
+    along_v = np.where(moving, (ax * vx + fy * vy + ac * vc) / np.where(moving, speed, 1.0), along_rail)
+    return np.where(on_rail, along_rail, np.where(past, -along_v, along_v))
 
 
 def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summary:
@@ -312,14 +323,14 @@ def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summ
     if main is not None and land is not None:
         rate_main = -land.vy_m_s
     return Summary(
-        apogee_m=float(apo.altitude_m) if apo else float(np.max(a["altitude"])),
+        apogee_m=float(apo.altitude_m) if apo else float(a["altitude"].max()),
         apogee_time_s=apo.time_s if apo else None,
         landing_distance_m=land.x_m if land else None,
         landing_time_s=land.time_s if land else None,
-        max_speed_m_s=float(np.max(a["speed"])),
-        max_mach=float(np.max(a["mach"])),
-        max_acceleration_m_s2=float(np.max(a["acceleration"])),
-        max_dynamic_pressure_pa=float(np.max(a["dynamic_pressure"])),
+        max_speed_m_s=float(a["speed"].max()),
+        max_mach=float(a["mach"].max()),
+        max_acceleration_m_s2=float(a["acceleration"].max()),
+        max_dynamic_pressure_pa=float(a["dynamic_pressure"].max()),
         rail_exit_speed_m_s=rail.speed_m_s if rail else None,
         rail_exit_time_s=rail.time_s if rail else None,
         launch_angle_deg=math.degrees(stepper.model.launch_angle_rad),

@@ -7,6 +7,7 @@ import math
 import random
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from rocketfmu import build_model, load_preset
@@ -14,9 +15,11 @@ from rocketfmu.core import accel
 from rocketfmu.core.atmosphere import AtmosphereTable, standard_atmosphere
 from rocketfmu.core.integrators import METHODS
 from rocketfmu.core.model import DERIVATIVES, DERIVATIVES_AND_FORCES, make_params
-from rocketfmu.core.stepper import FlightStepper
+from rocketfmu.core.stepper import FlightStepper, Inputs
 from rocketfmu.core.tables import Table2D
-from rocketfmu.simulate import Settings, _pack
+from array import array
+
+from rocketfmu.simulate import Settings, _pack, simulate
 
 pytestmark = pytest.mark.skipif(not accel.AVAILABLE, reason="compiled kernel not built on this machine")
 
@@ -78,6 +81,30 @@ def test_steps_agree(method):
             assert c[2] == pytest.approx(py[2], rel=1e-9, abs=1e-15)
 
 
+def _fly(st, plain: bool):
+    """A whole flight by FlightStepper.step alone, or with run_plain between (as simulate does);
+    returns (trajectory rows, events, last state)."""
+    rows = array("d")
+    s, ev = st.start()
+    taken = 0
+
+    def rec(s_):
+        rows.extend((s_.t,) + s_.y + (s_.fr if s_.fr is not None else st._rates(s_, Inputs())[1]) + s_[2:8])
+
+    rec(s)
+    while not s.landed:
+        if plain:
+            n, s = st.run_plain(s, record=rows)
+            if n:
+                taken += n
+                continue
+        s, e = st.step(s)
+        rec(s)
+        ev += e
+    assert taken or not (plain and st.accelerated)  # the compiled runs did take steps
+    return rows, ev, s
+
+
 @pytest.mark.parametrize("preset", ["enterprise", "mostly-harmless", "ndrt-2020"])
 @pytest.mark.parametrize("method, dt", [("rk4", 0.01), ("rk45", None), ("euler", 0.01)])
 def test_whole_flight_pure_equals_accelerated(preset, method, dt):
@@ -86,13 +113,8 @@ def test_whole_flight_pure_equals_accelerated(preset, method, dt):
     for accelerated in (True, False):
         st = FlightStepper(model, "pp", method, dt, accelerated=accelerated)
         assert st.accelerated is accelerated
-        s, ev = st.start()
-        states = [s]
-        while not s.landed:
-            s, e = st.step(s)
-            states.append(s)
-            ev += e
-        out.append(_pack(st, states, None, ev, Settings(method=method, dt_s=dt), preset))
+        rows, ev, last = _fly(st, plain=False)
+        out.append(_pack(st, rows, last, ev, Settings(method=method, dt_s=dt), preset))
     a, b = out
     assert len(a.t) == len(b.t)
     assert a.summary.apogee_m == pytest.approx(b.summary.apogee_m, rel=1e-10)
@@ -100,3 +122,56 @@ def test_whole_flight_pure_equals_accelerated(preset, method, dt):
     assert [e.kind for e in a.events] == [e.kind for e in b.events]
     assert max(abs(x - y) for x, y in zip(a.altitude, b.altitude)) < 1e-6
     assert math.isfinite(a.summary.max_mach)
+
+
+def _windy_models():
+    rnd = random.Random(3)
+    table = _windy_table(rnd)
+    ndrt = build_model(load_preset("ndrt-2020"))
+    return {"enterprise": build_model(load_preset("enterprise")), "jot-at": build_model(load_preset("jot-at")),
+            "ndrt windy": replace(ndrt, atmosphere=table, heading_rad=0.7),
+            "bella windy": replace(build_model(load_preset("bella-lui-2020")), atmosphere=table)}
+
+
+@pytest.mark.parametrize("name", list(_windy_models()))
+@pytest.mark.parametrize("frame", ["pp", "xy"])
+@pytest.mark.parametrize("method, dt", [("rk4", 0.01), ("rk45", None), ("rk45", 0.05), ("euler", 0.02)])
+def test_compiled_runs_of_steps_equal_single_steps(name, frame, method, dt):
+    """run_plain (the C loop of plain steps) and the C event search give the states that
+    step() alone gives, to rounding: the same arithmetic in the same order (tolerance 1e-12)."""
+    model = _windy_models()[name]
+    st = FlightStepper(model, frame, method, dt)
+    single, ev1, last1 = _fly(st, plain=False)
+    runs, ev2, last2 = _fly(FlightStepper(model, frame, method, dt), plain=True)
+    assert len(single) == len(runs)
+    np.testing.assert_allclose(np.frombuffer(runs), np.frombuffer(single), rtol=1e-12, atol=1e-12)
+    assert [(e.kind, e.time_s) for e in ev2] == [(e.kind, pytest.approx(e.time_s, rel=1e-12)) for e in ev1]
+    assert last2.landed and last1.landed
+
+
+@pytest.mark.parametrize("frame", ["pp", "xy"])
+@pytest.mark.parametrize("method, dt", [("rk4", 0.01), ("rk45", None)])
+def test_compiled_event_search_equals_python(frame, method, dt):
+    """The C event search (Kernel.locate) against stepper._locate in Python, kernel off for it,
+    on the same steps: liftoff, rail exit, apogee, landing all agree to 1e-12 s."""
+    model = _windy_models()["ndrt windy"]
+    fast = FlightStepper(model, frame, method, dt)
+    slow = FlightStepper(model, frame, method, dt)
+    slow.accelerated = False  # pure-Python steps and event search
+    a, b = _fly(fast, plain=True)[1], _fly(slow, plain=False)[1]
+    assert [e.kind for e in a] == [e.kind for e in b]
+    for ea, eb in zip(a, b):
+        assert ea.time_s == pytest.approx(eb.time_s, rel=1e-10, abs=1e-12)
+        assert ea.altitude_m == pytest.approx(eb.altitude_m, rel=1e-9, abs=1e-9)
+
+
+def test_simulate_uses_the_compiled_runs():
+    """simulate's result equals the step-by-step flight (the runs are an optimisation only)."""
+    model = _windy_models()["ndrt windy"]
+    res = simulate(model, Settings(dt_s=None))
+    st = FlightStepper(model, "pp", "rk45", None)
+    rows, ev, last = _fly(st, plain=False)
+    ref = _pack(st, rows, last, ev, Settings(dt_s=None), "")
+    assert len(res.t) == len(ref.t)
+    assert res.altitude == pytest.approx(ref.altitude, rel=1e-12, abs=1e-12)
+    assert res.summary.apogee_m == pytest.approx(ref.summary.apogee_m, rel=1e-12)

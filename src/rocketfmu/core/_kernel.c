@@ -350,23 +350,14 @@ static PyObject *Kernel_deriv(Kernel *self, PyObject *args)
     return res;
 }
 
-/* step(method, frame, t, y, h, k1[, rtol, atol]) -> (y_new, k_last | None, err | None)
- * With rtol and atol (FSAL methods), (y_new, k_last, norm, forces_at_y_new): norm is the
- * RMS error norm of stepper._error_norm, sqrt(mean((err / (atol + rtol max(|y|, |y_new|)))^2)) over the
- * 5 planar quantities, each cross-range component joined to its partner as a vector. */
-static PyObject *Kernel_step(Kernel *self, PyObject *args)
+/* One Runge-Kutta step of tableau tb from (t, y) with k[0] = k1 filled in: yn, the stages in k
+ * (k[s] the derivative at yn for FSAL methods, with its forces in fr) and, for embedded methods,
+ * err (the error estimate, NS components).  core/integrators.py step(), statement for statement. */
+static void rk_step(const Kernel *self, const Tableau *tb, int frame, double t, const double *y, double h,
+                    double k[MAXS + 1][NS], double *yn, double *fr, double *err)
 {
-    int method, frame, i, j, l;
-    double t, h, y[NS], k[MAXS + 1][NS], yi[NS], yn[NS], fr[8], err[NS], rtol = -1.0, atol = -1.0;
-    PyObject *ys, *k1s, *a = NULL, *b = NULL, *c = NULL, *res;
-    const Tableau *tb;
-    if (!PyArg_ParseTuple(args, "iidOdO|dd", &method, &frame, &t, &ys, &h, &k1s, &rtol, &atol)) return NULL;
-    if (method < 0 || method > 3 || !TAB[method].set) {
-        PyErr_SetString(PyExc_ValueError, "unknown method");
-        return NULL;
-    }
-    tb = &TAB[method];
-    if (readns(ys, y) < 0 || readns(k1s, k[0]) < 0) return NULL;
+    double yi[NS];
+    int i, j, l;
     for (i = 1; i < tb->s; i++) {
         for (j = 0; j < NS; j++) {
             double acc = 0.0;
@@ -381,14 +372,7 @@ static PyObject *Kernel_step(Kernel *self, PyObject *args)
         for (l = 0; l < tb->s; l++) if (tb->b[l] != 0.0) acc += tb->b[l] * k[l][j];
         yn[j] = y[j] + h * acc;
     }
-    a = tuple_n(yn, NS);
-    if (!a) return NULL;
-    if (tb->fsal) {
-        deriv(self, frame, t + h, yn, k[tb->s], fr);
-        b = tuple_n(k[tb->s], NS);
-    } else {
-        b = Py_None; Py_INCREF(b);
-    }
+    if (tb->fsal) deriv(self, frame, t + h, yn, k[tb->s], fr);
     if (tb->has_e) {
         int ns = tb->s + (tb->fsal ? 1 : 0);
         for (j = 0; j < NS; j++) {
@@ -396,26 +380,57 @@ static PyObject *Kernel_step(Kernel *self, PyObject *args)
             for (l = 0; l < ns; l++) if (tb->e[l] != 0.0) acc += tb->e[l] * k[l][j];
             err[j] = h * acc;
         }
-        if (rtol >= 0.0) {
-            double norm = 0.0, e5[5], a5[5], b5[5];
-            int jp = frame == 0 ? 0 : 1;
-            for (j = 0; j < 5; j++) { e5[j] = err[j]; a5[j] = y[j]; b5[j] = yn[j]; }
-            e5[jp] = hypot(err[jp], err[5]); a5[jp] = hypot(y[jp], y[5]); b5[jp] = hypot(yn[jp], yn[5]);
-            e5[2] = hypot(err[2], err[6]); a5[2] = hypot(y[2], y[6]); b5[2] = hypot(yn[2], yn[6]);
-            if (y[5] != 0.0 || y[6] != 0.0 || yn[5] != 0.0 || yn[6] != 0.0) {
-                /* cross-range motion: positions against the distance from the pad (stepper._error_norm) */
-                a5[2] = hypot(a5[2], y[3]); b5[2] = hypot(b5[2], yn[3]);
-                if (jp == 0) { a5[0] = hypot(a5[0], y[1]); b5[0] = hypot(b5[0], yn[1]); }
-            }
-            for (j = 0; j < 5; j++) {
-                double ay = fabs(a5[j]), ab = fabs(b5[j]);
-                double sc = atol + rtol * (ay > ab ? ay : ab);
-                norm += (e5[j] / sc) * (e5[j] / sc);
-            }
-            c = PyFloat_FromDouble(sqrt(norm / 5.0));
-        } else {
-            c = tuple_n(err, NS);
-        }
+    }
+}
+
+/* stepper._error_norm: sqrt(mean((err / (atol + rtol max(|y|, |y_new|)))^2)) over the 5 planar
+ * quantities, each cross-range component joined to its partner as a vector. */
+static double error_norm(int frame, const double *y, const double *yn, const double *err, double rtol, double atol)
+{
+    double norm = 0.0, e5[5], a5[5], b5[5];
+    int j, jp = frame == 0 ? 0 : 1;
+    for (j = 0; j < 5; j++) { e5[j] = err[j]; a5[j] = y[j]; b5[j] = yn[j]; }
+    e5[jp] = hypot(err[jp], err[5]); a5[jp] = hypot(y[jp], y[5]); b5[jp] = hypot(yn[jp], yn[5]);
+    e5[2] = hypot(err[2], err[6]); a5[2] = hypot(y[2], y[6]); b5[2] = hypot(yn[2], yn[6]);
+    if (y[5] != 0.0 || y[6] != 0.0 || yn[5] != 0.0 || yn[6] != 0.0) {
+        /* cross-range motion: positions against the distance from the pad (stepper._error_norm) */
+        a5[2] = hypot(a5[2], y[3]); b5[2] = hypot(b5[2], yn[3]);
+        if (jp == 0) { a5[0] = hypot(a5[0], y[1]); b5[0] = hypot(b5[0], yn[1]); }
+    }
+    for (j = 0; j < 5; j++) {
+        double ay = fabs(a5[j]), ab = fabs(b5[j]);
+        double sc = atol + rtol * (ay > ab ? ay : ab);
+        norm += (e5[j] / sc) * (e5[j] / sc);
+    }
+    return sqrt(norm / 5.0);
+}
+
+/* step(method, frame, t, y, h, k1[, rtol, atol]) -> (y_new, k_last | None, err | None)
+ * With rtol and atol (FSAL methods), (y_new, k_last, norm, forces_at_y_new): norm is the
+ * error norm of stepper._error_norm (error_norm above). */
+static PyObject *Kernel_step(Kernel *self, PyObject *args)
+{
+    int method, frame;
+    double t, h, y[NS], k[MAXS + 1][NS], yn[NS], fr[8], err[NS], rtol = -1.0, atol = -1.0;
+    PyObject *ys, *k1s, *a = NULL, *b = NULL, *c = NULL, *res;
+    const Tableau *tb;
+    if (!PyArg_ParseTuple(args, "iidOdO|dd", &method, &frame, &t, &ys, &h, &k1s, &rtol, &atol)) return NULL;
+    if (method < 0 || method > 3 || !TAB[method].set) {
+        PyErr_SetString(PyExc_ValueError, "unknown method");
+        return NULL;
+    }
+    tb = &TAB[method];
+    if (readns(ys, y) < 0 || readns(k1s, k[0]) < 0) return NULL;
+    rk_step(self, tb, frame, t, y, h, k, yn, fr, err);
+    a = tuple_n(yn, NS);
+    if (!a) return NULL;
+    if (tb->fsal) {
+        b = tuple_n(k[tb->s], NS);
+    } else {
+        b = Py_None; Py_INCREF(b);
+    }
+    if (tb->has_e) {
+        c = rtol >= 0.0 ? PyFloat_FromDouble(error_norm(frame, y, yn, err, rtol, atol)) : tuple_n(err, NS);
     } else {
         c = Py_None; Py_INCREF(c);
     }
@@ -433,9 +448,313 @@ static PyObject *Kernel_step(Kernel *self, PyObject *args)
     return res;
 }
 
+/* ---- state events (core/stepper.py _g_liftoff, _g_rail, _vy, _altitude, g_watch) ---- */
+enum { G_LIFTOFF = 0, G_RAIL = 1, G_APOGEE = 2, G_LANDING = 3, G_WATCH = 4 };
+
+/* core/model.py motor_thrust (_interp_zero, then the thrust scale), N */
+static double motor_thrust(const Kernel *k, double t)
+{
+    double tau = t - k->t_ig, x0, y0;
+    Py_ssize_t i;
+    if (!k->nm || tau < k->mt[0] || tau > k->mt[k->nm - 1]) return 0.0;
+    i = bisect_right(k->mt, k->nm, tau);
+    if (i >= k->nm) return k->mf[k->nm - 1] * k->thrust_scale;
+    x0 = k->mt[i - 1];
+    y0 = k->mf[i - 1];
+    return (y0 + (k->mf[i] - y0) * (tau - x0) / (k->mt[i] - x0)) * k->thrust_scale;
+}
+
+typedef struct {
+    int kind, frame;
+    double rail_len, ls, watch;
+} EventSpec;
+
+static double g_event(const Kernel *k, const EventSpec *ev, double t, const double *y)
+{
+    switch (ev->kind) {
+    case G_LIFTOFF:
+        return motor_thrust(k, t) / y[4] - G0 * k->s0;
+    case G_RAIL: {
+        double vx, vy, travelled, v, along, speed_ok;
+        if (ev->frame == 0) { vx = y[0]; vy = y[1]; }
+        else { double vh = y[0] * cos(y[1]); vx = vh * cos(y[5]); vy = y[0] * sin(y[1]); }
+        travelled = y[2] * k->c0 + y[3] * k->s0;
+        v = 2.0 * motor_thrust(k, t) / y[4] * ev->ls;
+        along = travelled - ev->rail_len;
+        speed_ok = vx * k->c0 + vy * k->s0 - sqrt(v > 0.0 ? v : 0.0);
+        return speed_ok < along ? speed_ok : along;
+    }
+    case G_APOGEE:
+        return ev->frame == 0 ? y[1] : y[0] * sin(y[1]);
+    case G_LANDING:
+        return y[3];
+    default:
+        return y[3] - ev->watch;
+    }
+}
+
+/* "after" of stepper._locate: g has left the side of g(step start) (sign sgn of it) */
+static int after(int sgn, double v) { return sgn < 0 ? v >= 0.0 : (sgn > 0 ? v <= 0.0 : v < 0.0); }
+
+typedef struct {
+    const Kernel *k;
+    const Tableau *tb;
+    const EventSpec *ev;
+    int frame, herm;
+    double t, h;
+    const double *y, *k1, *yn, *kn;
+    double (*kk)[NS];
+} Locator;
+
+/* g at step length c: on the step's cubic Hermite interpolant (herm; the planar components, the
+ * cross-range pair from the step start), or on the method's own step of length c (state in yc) */
+static double loc_g(Locator *L, double c, double *yc)
+{
+    double yy[NS], fr[8], err[NS];
+    int j;
+    if (L->herm) {
+        double s_ = c / L->h, s2 = s_ * s_, s3 = s_ * s_ * s_;
+        double h00 = 2 * s3 - 3 * s2 + 1, h10 = (s3 - 2 * s2 + s_) * L->h, h01 = -2 * s3 + 3 * s2, h11 = (s3 - s2) * L->h;
+        for (j = 0; j < 5; j++) yy[j] = h00 * L->y[j] + h10 * L->k1[j] + h01 * L->yn[j] + h11 * L->kn[j];
+        yy[5] = L->y[5]; yy[6] = L->y[6];
+        return g_event(L->k, L->ev, L->t + c, yy);
+    }
+    rk_step(L->k, L->tb, L->frame, L->t, L->y, c, L->kk, yc, fr, err);
+    return g_event(L->k, L->ev, L->t + c, yc);
+}
+
+/* stepper._illinois, statement for statement; the found state in pb (true steps only) */
+static double illinois(Locator *L, double a, double b, double ga, double gb, int sgn, double tol,
+                       double *pb, int have_pb, double first, int have_first)
+{
+    int side = 0, it, j;
+    double pc[NS] = {0}, pn[NS] = {0};
+    for (it = 0; it < 100; it++) {
+        double c, gc;
+        if (b - a <= tol) break;
+        if (have_first && a < first && first < b) { c = first; have_first = 0; }
+        else c = gb != ga ? b - gb * (b - a) / (gb - ga) : 0.5 * (a + b);
+        if (!(a < c && c < b)) c = 0.5 * (a + b);
+        gc = loc_g(L, c, pc);
+        if (after(sgn, gc)) {
+            b = c; gb = gc;
+            for (j = 0; j < NS; j++) pb[j] = pc[j];
+            have_pb = 1;
+            if (side == -1) ga *= 0.5;
+            side = -1;
+            if (c - tol > a) {
+                double gn = loc_g(L, c - tol, pn);
+                if (!after(sgn, gn)) break; /* root in [c - tol, c] */
+                b = c - tol; gb = gn;
+                have_pb = 0;
+            }
+        } else {
+            a = c; ga = gc;
+            if (side == 1) gb *= 0.5;
+            side = 1;
+            if (c + tol < b) {
+                double gn = loc_g(L, c + tol, pn);
+                if (after(sgn, gn)) {
+                    for (j = 0; j < NS; j++) pb[j] = pn[j];
+                    return c + tol; /* root in [c, c + tol] */
+                }
+                a = c + tol; ga = gn;
+            }
+        }
+    }
+    if (!have_pb && !L->herm) loc_g(L, b, pb);
+    return b;
+}
+
+/* locate(kind, method, frame, t, y, h, k1, g0, g1, y_new, k_new, rail_len, structure_len, watch)
+ * -> (step length, state there): stepper._locate, statement for statement. */
+static PyObject *Kernel_locate(Kernel *self, PyObject *args)
+{
+    int method, frame, sgn, j;
+    double t, h, g0, g1, y[NS], kk[MAXS + 1][NS], yn[NS], kn[NS], yc0[NS], yb[NS], c0, gc0, a, ga, b, gb, eps;
+    double lo, hi, slope, first = 0.0, res;
+    PyObject *ys, *k1s, *yns, *kns;
+    EventSpec ev;
+    Locator L;
+    if (!PyArg_ParseTuple(args, "iiidOdOddOOddd", &ev.kind, &method, &frame, &t, &ys, &h, &k1s, &g0, &g1, &yns,
+                          &kns, &ev.rail_len, &ev.ls, &ev.watch))
+        return NULL;
+    if (method < 0 || method > 3 || !TAB[method].set || ev.kind < 0 || ev.kind > G_WATCH) {
+        PyErr_SetString(PyExc_ValueError, "unknown method or event kind");
+        return NULL;
+    }
+    if (readns(ys, y) < 0 || readns(k1s, kk[0]) < 0 || readns(yns, yn) < 0 || readns(kns, kn) < 0) return NULL;
+    ev.frame = frame;
+    sgn = g0 < 0.0 ? -1 : (g0 > 0.0 ? 1 : 0);
+    L.k = self; L.tb = &TAB[method]; L.ev = &ev; L.frame = frame; L.t = t; L.h = h;
+    L.y = y; L.k1 = kk[0]; L.yn = yn; L.kn = kn; L.kk = kk;
+    L.herm = 1;
+    c0 = illinois(&L, 0.0, h, g0, g1, sgn, 1e-7 * h, yb, 0, 0.0, 0);
+    L.herm = 0;
+    gc0 = loc_g(&L, c0, yc0);
+    if (after(sgn, gc0)) { a = 0.0; ga = g0; b = c0; gb = gc0; for (j = 0; j < NS; j++) yb[j] = yc0[j]; }
+    else { a = c0; ga = gc0; b = h; gb = g1; for (j = 0; j < NS; j++) yb[j] = yn[j]; }
+    eps = 1e-6 * h;
+    hi = h < c0 + eps ? h : c0 + eps;
+    lo = c0 - eps > 0.0 ? c0 - eps : 0.0;
+    L.herm = 1;
+    slope = (loc_g(&L, hi, NULL) - loc_g(&L, lo, NULL)) / (hi - lo);
+    L.herm = 0;
+    if (slope != 0.0) first = c0 - gc0 / slope;
+    res = illinois(&L, a, b, ga, gb, sgn, 1e-13 * (fabs(t) > 1.0 ? fabs(t) : 1.0), yb, 1, first, slope != 0.0);
+    return Py_BuildValue("(dN)", res, tuple_n(yb, NS));
+}
+
+/* run(method, frame, t, y, k1, forces, h_next, seg_end, t_limit, knots, dt, rtol, atol, moved,
+ *     past_apogee, watch, max_alt, rail_len, structure_len, n_max, record)
+ *     -> None | (n, (t, y, max_alt, h_next, k1, forces) of the last step)
+ *
+ * The plain steps of FlightStepper.step, in a loop: inside one stage segment, with constant inputs.
+ * Each step is the one step() takes (the same step ends: the segment's end, t_limit, thrust knots,
+ * the fixed grid or rk45's error control, in the same arithmetic; held on the pad, the position
+ * kept), so the states are the ones step() returns.  The loop stops before any step that step()
+ * treats specially (liftoff, rail exit, an apogee, landing or watched-altitude crossing inside it,
+ * a heading to align, a step-size underflow, a zero rk45 step proposal) and after a step reaching
+ * the segment's end or t_limit: the caller takes that step with step().  dt: the fixed step
+ * (euler, rk4) or rk45's largest step (<= 0: none); watch: NaN for none.  record: None or an
+ * array.array('d') that gets, per step, the 22 numbers t, y (7), forces (8), segment, on_rail,
+ * moved, past_apogee, landed, lifted_off (simulate's trajectory rows). */
+static PyObject *Kernel_run(Kernel *self, PyObject *args)
+{
+    int method, frame, moved, past, n_max, nk = 0, count = 0, adaptive, seg_i, j;
+    double t, y[NS], k[MAXS + 1][NS], fr[8], h_next, seg_end, t_limit, dt, rtol, atol, watch, max_alt;
+    double yn[NS], frn[8], err[NS], *knots = NULL, *rows = NULL;
+    EventSpec rail;
+    PyObject *ys, *k1s, *frs, *ks, *rec, *last;
+    const Tableau *tb;
+    if (!PyArg_ParseTuple(args, "iidOOOdddOdddppdddddiiO", &method, &frame, &t, &ys, &k1s, &frs, &h_next, &seg_end,
+                          &t_limit, &ks, &dt, &rtol, &atol, &moved, &past, &watch, &max_alt, &rail.rail_len,
+                          &rail.ls, &rail.watch, &seg_i, &n_max, &rec))
+        return NULL;
+    rail.kind = G_RAIL; rail.frame = frame;
+    if (method < 0 || method > 3 || !TAB[method].set) {
+        PyErr_SetString(PyExc_ValueError, "unknown method");
+        return NULL;
+    }
+    tb = &TAB[method];
+    adaptive = tb->has_e && tb->fsal;
+    if (!adaptive && !(dt > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "a fixed-step method needs dt > 0");
+        return NULL;
+    }
+    if (readns(ys, y) < 0 || readns(k1s, k[0]) < 0) return NULL;
+    {
+        PyObject *fast = PySequence_Fast(frs, "forces must be a sequence of 8 floats");
+        if (!fast) return NULL;
+        if (PySequence_Fast_GET_SIZE(fast) != 8) {
+            Py_DECREF(fast);
+            PyErr_SetString(PyExc_ValueError, "forces must have 8 components");
+            return NULL;
+        }
+        for (j = 0; j < 8; j++) fr[j] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(fast, j));
+        Py_DECREF(fast);
+        if (PyErr_Occurred()) return NULL;
+    }
+    if (n_max < 1) n_max = 1;
+    if (read_array(ks, &knots, &nk) < 0) { PyMem_Free(knots); return NULL; }
+    if (rec != Py_None && !(rows = PyMem_Malloc(sizeof(double) * 22 * (size_t)(n_max < 4096 ? n_max : 4096)))) {
+        PyMem_Free(knots);
+        return PyErr_NoMemory();
+    }
+    while (count < n_max && count < (rows ? 4096 : n_max) && t < seg_end && t < t_limit) {
+        double t_cap = seg_end < t_limit ? seg_end : t_limit, h, t_new, hn = h_next;
+        if (!self->on_rail && frame == 1 && fr[7] != 0.0) {
+            double vh = y[0] * cos(y[1]);
+            if (-V_HOLD < vh && vh < V_HOLD && (y[0] > V_HOLD || y[0] < -V_HOLD)) break; /* _align_heading */
+        }
+        if (nk) {
+            Py_ssize_t i = bisect_right(knots, nk, t + 1e-12 * (t > 1.0 ? t : 1.0));
+            if (i < nk && knots[i] < t_cap) t_cap = knots[i];
+        }
+        if (adaptive) {
+            /* stepper._adaptive_step */
+            double hh = h_next, norm;
+            int ok = 0;
+            if (hh == 0.0) break;
+            if (dt > 0.0 && hh > dt) hh = dt;
+            for (;;) {
+                int clipped = t + hh >= t_cap;
+                double h_try = clipped ? t_cap - t : hh, q;
+                rk_step(self, tb, frame, t, y, h_try, k, yn, frn, err);
+                norm = error_norm(frame, y, yn, err, rtol, atol);
+                if (norm <= 1.0) {
+                    double factor = 10.0, grown, keep = clipped ? hh : 0.0;
+                    if (norm != 0.0) { q = 0.9 * pow(norm, -0.2); factor = q < 10.0 ? q : 10.0; }
+                    grown = h_try * factor;
+                    hn = keep > grown ? keep : grown;
+                    h = h_try;
+                    ok = 1;
+                    break;
+                }
+                q = 0.9 * pow(norm, -0.2);
+                hh = h_try * (q > 0.2 ? q : 0.2);
+                if (hh < 1e-12 * (fabs(t) > 1.0 ? fabs(t) : 1.0)) break; /* step() raises */
+            }
+            if (!ok) break;
+            for (j = 0; j < NS; j++) k[MAXS][j] = k[tb->s][j];
+        } else {
+            double t_grid = (double)((long long)(t / dt + 1e-7) + 1) * dt;
+            if (t_grid - t < 1e-9 * dt) t_grid += dt;
+            h = (t_grid < t_cap ? t_grid : t_cap) - t;
+            rk_step(self, tb, frame, t, y, h, k, yn, frn, err);
+            deriv(self, frame, t + h, yn, k[MAXS], frn);
+        }
+        t_new = t + h;
+        /* state events inside the step: step() locates them (k[3] is dz/dt in both frames) */
+        if (self->on_rail && !moved) {
+            if (k[MAXS][2] * self->c0 + k[MAXS][3] * self->s0 > 0.0) break; /* liftoff */
+            /* still held on the pad (thrust below weight): only propellant changes */
+            yn[0] = y[0]; yn[1] = y[1]; yn[2] = y[2]; yn[3] = y[3]; yn[5] = y[5]; yn[6] = y[6];
+            deriv(self, frame, t_new, yn, k[MAXS], frn);
+        } else if (self->on_rail) {
+            if (g_event(self, &rail, t_new, yn) >= 0.0) break; /* rail exit */
+        } else {
+            if (!past && k[0][3] > 0.0 && k[MAXS][3] <= 0.0) break;
+            if (!isnan(watch) && past && y[3] > watch && watch >= yn[3]) break;
+            if (yn[3] < 0.0 && 0.0 <= y[3]) break;
+        }
+        if (seg_end - t_new < 1e-12 * (t_new > 1.0 ? t_new : 1.0)) t_new = seg_end;
+        if (yn[3] > max_alt) max_alt = yn[3];
+        t = t_new;
+        h_next = hn;
+        for (j = 0; j < NS; j++) { y[j] = yn[j]; k[0][j] = k[MAXS][j]; }
+        for (j = 0; j < 8; j++) fr[j] = frn[j];
+        if (rows) {
+            double *r = rows + 22 * (size_t)count;
+            r[0] = t;
+            for (j = 0; j < NS; j++) r[1 + j] = y[j];
+            for (j = 0; j < 8; j++) r[8 + j] = fr[j];
+            r[16] = seg_i; r[17] = self->on_rail; r[18] = moved; r[19] = past; r[20] = 0.0; r[21] = 1.0;
+        }
+        count++;
+    }
+    PyMem_Free(knots);
+    if (rows) {
+        if (count) {
+            PyObject *b = PyBytes_FromStringAndSize((const char *)rows, sizeof(double) * 22 * (Py_ssize_t)count);
+            PyObject *r = b ? PyObject_CallMethod(rec, "frombytes", "O", b) : NULL;
+            Py_XDECREF(b);
+            if (!r) { PyMem_Free(rows); return NULL; }
+            Py_DECREF(r);
+        }
+        PyMem_Free(rows);
+    }
+    if (!count) Py_RETURN_NONE;
+    last = Py_BuildValue("(dNddNN)", t, tuple_n(y, NS), max_alt, h_next, tuple_n(k[0], NS), tuple_n(fr, 8));
+    if (!last) return NULL;
+    return Py_BuildValue("(iN)", count, last);
+}
+
 static PyMethodDef Kernel_methods[] = {
     {"deriv", (PyCFunction)Kernel_deriv, METH_VARARGS, "deriv(frame, t, y) -> (dy, forces)"},
     {"step", (PyCFunction)Kernel_step, METH_VARARGS, "step(method, frame, t, y, h, k1) -> (y_new, k_last, err)"},
+    {"run", (PyCFunction)Kernel_run, METH_VARARGS, "run(...) -> the plain steps of FlightStepper.step in a loop"},
+    {"locate", (PyCFunction)Kernel_locate, METH_VARARGS, "locate(...) -> (step length, state): stepper._locate"},
     {NULL}
 };
 

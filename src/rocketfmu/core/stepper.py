@@ -14,6 +14,7 @@ with the trial length, so the located state is what the method itself gives ther
 from __future__ import annotations
 
 import math
+import weakref
 from bisect import bisect_right
 from dataclasses import dataclass
 from enum import Enum
@@ -144,6 +145,15 @@ class Outputs(NamedTuple):
 
 _NO_INPUTS = Inputs()
 
+#: The state events' numbers in the compiled kernel (core/_kernel.c g_event)
+_G_LIFTOFF, _G_RAIL, _G_APOGEE, _G_LANDING, _G_WATCH = range(5)
+
+#: The numbers of one trajectory row (FlightStepper.run_plain's record, simulate's trajectory):
+#: t (s), the state y (7, see core.model), the forces (8, see core.model.forces), then segment,
+#: on_rail, moved, past_apogee, landed, lifted_off (0 or 1).
+ROW_FIELDS = ("t",) + tuple(f"y{i}" for i in range(7)) + tuple(f"f{i}" for i in range(8)) + (
+    "segment", "on_rail", "moved", "past_apogee", "landed", "lifted_off")
+
 
 def _vy_xy(t, y, p) -> float:
     return y[1]
@@ -207,6 +217,31 @@ def _illinois(fn, a, b, ga, gb, after, tol, payload_b=None, first=None):
     return b, payload_b
 
 
+#: id(model) -> (weak reference to the model, its shared cache): see _model_cache
+_CACHES: dict[int, tuple] = {}
+
+
+def _model_cache(model: FlightModel) -> dict:
+    """A cache of derived data shared by every stepper of one model, dropped with the model.
+
+    The model is immutable, so Params made from it (keyed by segment, rail and inputs) and the
+    compiled kernels made from those Params stay valid across flights: a study or an FMU reset
+    does not rebuild them (a kernel with a weather table takes ~15 us to build).
+    """
+    key = id(model)
+    hit = _CACHES.get(key)
+    if hit is not None and hit[0]() is model:
+        return hit[1]
+
+    def gone(ref, key=key):
+        if _CACHES.get(key, (None,))[0] is ref:
+            del _CACHES[key]
+
+    entry = (weakref.ref(model, gone), {})
+    _CACHES[key] = entry
+    return entry[1]
+
+
 def _new_state(fields: tuple) -> "FlightState":
     # tuple.__new__ directly: a state is made every step and the generated __new__ is slower.
     return tuple.__new__(FlightState, fields)
@@ -256,9 +291,10 @@ class FlightStepper:
         self._fid = accel.FRAME_IDS[frame]
         self._mid = accel.METHOD_IDS[method]
         self._ops_cache: dict = {}
-        self._last_ops: tuple = (None, None, None)
+        self._last_ops: tuple = (None, None, None, None)
         self._rail_len = model.rail_length_m
         self._ls = model.structure_length_m
+        self._shared = _model_cache(model)
 
     # -- setup -----------------------------------------------------------------
     def initial_state(self) -> FlightState:
@@ -275,9 +311,31 @@ class FlightStepper:
         return state, [self._event(EventKind(k), state) for k in kinds if k]
 
     def _make_params(self, state: FlightState, inputs: Inputs) -> Params:
-        return make_params(self.model, self.model.segments[state.segment], state.on_rail,
-                           inputs.wind_speed_m_s, inputs.chute_cd_area_m2, inputs.wind_east_m_s,
-                           inputs.wind_north_m_s, inputs)
+        key = (state.segment, state.on_rail, inputs)
+        try:
+            return self._shared[key]
+        except (KeyError, TypeError):  # TypeError: inputs of a host's own unhashable kind
+            pass
+        p = make_params(self.model, self.model.segments[state.segment], state.on_rail,
+                        inputs.wind_speed_m_s, inputs.chute_cd_area_m2, inputs.wind_east_m_s,
+                        inputs.wind_north_m_s, inputs)
+        if len(self._shared) > 256:  # a host varying its inputs every step
+            self._shared.clear()
+        try:
+            self._shared[key] = p
+        except TypeError:
+            pass
+        return p
+
+    def _kernel(self, p: Params):
+        """The compiled kernel of p, from the model's shared cache."""
+        key = ("kernel", id(p))
+        hit = self._shared.get(key)
+        if hit is not None and hit[0] is p:
+            return hit[1]
+        kern = accel.kernel(p)
+        self._shared[key] = (p, kern)  # p kept alive with it: its id stays unique
+        return kern
 
     def _ops(self, p: Params):
         """(df(t, y) -> (dy, forces), st(t, y, h, k1) -> (y_new, k_last, err)) bound to params p;
@@ -290,8 +348,9 @@ class FlightStepper:
             return hit[1], hit[2]
         if len(self._ops_cache) > 64:
             self._ops_cache.clear()
+        kern = None
         if self.accelerated:
-            kern = accel.kernel(p)
+            kern = self._kernel(p)
             fid, mid = self._fid, self._mid
             kd, ks = kern.deriv, kern.step
 
@@ -321,8 +380,38 @@ class FlightStepper:
             else:
                 def st(t, y, h, k1):
                     return step(f, t, y, h, p, k1)
-        self._ops_cache[id(p)] = self._last_ops = (p, df, st)  # p kept alive: its id stays unique
+        self._ops_cache[id(p)] = self._last_ops = (p, df, st, kern)  # p kept alive: its id stays unique
         return df, st
+
+    def run_plain(self, state: FlightState, t_limit: float = math.inf, inputs: Inputs = _NO_INPUTS,
+                  watch_altitude_m: float | None = None, record=None, max_steps: int = 1 << 30
+                  ) -> tuple[int, FlightState]:
+        """As many consecutive plain steps from ``state`` as the compiled kernel takes in one call:
+        the steps :meth:`step` would take, their states equal to its states.  Returns (number of
+        steps, last state); (0, state) when there is no kernel or nothing plain to take.
+
+        Plain means inside one stage segment, with these inputs, and no event: the loop stops before
+        a step holding liftoff, rail exit, apogee, landing or the watched altitude's crossing, and
+        after one reaching the segment's end or t_limit, so the caller's next :meth:`step` takes
+        what is special.  record: an ``array.array('d')`` that receives each step's trajectory row
+        (:data:`ROW_FIELDS`), or None.
+        """
+        p = state.params
+        if not self.accelerated or state.landed or state.k1 is None or _stale(p, inputs):
+            return 0, state
+        self._ops(p)
+        seg_i = state.segment
+        seg = self.model.segments[seg_i]
+        out = self._last_ops[3].run(
+            self._mid, self._fid, state.t, state.y, state.k1, state.fr, state.h_next_s, seg.t_end_s, t_limit,
+            seg.knots, self.dt_s or 0.0, self.rtol, self.atol, state.moved, state.past_apogee,
+            math.nan if watch_altitude_m is None else watch_altitude_m, state.max_altitude_m, self._rail_len,
+            self._ls, 0.0, seg_i, max_steps, record)
+        if out is None:
+            return 0, state
+        n, (t, y, ma, hn, k, fr) = out
+        return n, tuple.__new__(FlightState, (t, y, seg_i, state.on_rail, state.moved, state.past_apogee, False, True,
+                                              ma, hn, k, fr, p))
 
     def _rates(self, state: FlightState, inputs: Inputs):
         """(k1, forces, params) at the state, from its cache when valid for these inputs."""
@@ -469,7 +558,7 @@ class FlightStepper:
                     # Thrust overcame weight inside the step: locate that instant; until
                     # then the rocket rests, so the state there is at rest with its mass.
                     hc, yc = self._locate(st, self._g_liftoff, t, y, h, p, k1, g0,
-                                              self._g_liftoff(t_new, yn, p), yn, k_new)
+                                          self._g_liftoff(t_new, yn, p), yn, k_new, _G_LIFTOFF)
                     fired = (EventKind.LIFTOFF, hc, y[:4] + (yc[4],) + y[5:])
                 else:
                     # Euler: at rest at the step start, moving at its end; thrust beat weight at t.
@@ -480,21 +569,23 @@ class FlightStepper:
             if g1 >= 0.0:
                 g0 = self._g_rail(t, y, p)
                 fired = (EventKind.RAIL_EXIT, 0.0, y) if g0 >= 0.0 else \
-                    (EventKind.RAIL_EXIT,) + self._locate(st, self._g_rail, t, y, h, p, k1, g0, g1, yn, k_new)
+                    (EventKind.RAIL_EXIT,) + self._locate(st, self._g_rail, t, y, h, p, k1, g0, g1, yn, k_new, _G_RAIL)
         else:
             if not state.past_apogee and k1[3] > 0.0 and k_new[3] <= 0.0:
                 fired = (EventKind.APOGEE,) + self._locate(st, self._vy, t, y, h, p, k1, k1[3], k_new[3],
-                                                                 yn, k_new)
+                                                           yn, k_new, _G_APOGEE)
             if (watch_altitude_m is not None and state.past_apogee
                     and y[3] > watch_altitude_m >= yn[3]):
                 def g_watch(t_, y_, p_, _w=watch_altitude_m):
                     return y_[3] - _w
                 trig = (EventKind.ALTITUDE_TRIGGER,) + self._locate(st, g_watch, t, y, h, p, k1, g_watch(t, y, p),
-                                                                      g_watch(t_new, yn, p), yn, k_new)
+                                                                    g_watch(t_new, yn, p), yn, k_new, _G_WATCH,
+                                                                    watch_altitude_m)
                 if fired is None or trig[1] < fired[1]:
                     fired = trig
             if yn[3] < 0.0 <= y[3]:
-                land = (EventKind.LANDING,) + self._locate(st, _altitude, t, y, h, p, k1, y[3], yn[3], yn, k_new)
+                land = (EventKind.LANDING,) + self._locate(st, _altitude, t, y, h, p, k1, y[3], yn[3], yn, k_new,
+                                                           _G_LANDING)
                 if fired is None or land[1] < fired[1]:
                     fired = land
         if fired is not None:
@@ -587,9 +678,14 @@ class FlightStepper:
         With watch_altitude_m, stop early at its crossing (see :meth:`step`)."""
         events: list[FlightEvent] = []
         segs = self.model.segments
+        plain = self.run_plain if self.accelerated else None
         while not state.landed:
             if state.t >= t_target and state.t < segs[state.segment].t_end_s:
                 break
+            if plain is not None:
+                n, state = plain(state, t_target, inputs, watch_altitude_m)
+                if n:
+                    continue
             state, ev = self.step(state, t_target, inputs, watch_altitude_m)
             if ev:
                 events.extend(ev)
@@ -597,14 +693,20 @@ class FlightStepper:
                     break
         return state, events
 
-    def _locate(self, st, g, t, y, h, p, k1, g0, g1, yn, kn):
+    def _locate(self, st, g, t, y, h, p, k1, g0, g1, yn, kn, kind: int = -1, watch_m: float = 0.0):
         """First time in (t, t+h] where g has left g0's side; returns (step length, state there).
 
         "Left" means g >= 0 when g0 < 0, g <= 0 when g0 > 0 and g < 0 when g0 == 0.
         The root is first found on the cubic Hermite interpolant of the step (no model
         evaluations), then bracketed tightly and polished by Illinois false position on the
         method's own steps of trial length, so the located state is the method's state.
+        kind: g's number in the compiled kernel (_G_LIFTOFF ...), which then does the same search
+        in C (tests/unit/test_kernel.py); -1 for a g it does not know.
         """
+        if kind >= 0 and self.accelerated:
+            self._ops(p)
+            return self._last_ops[3].locate(kind, self._mid, self._fid, t, y, h, k1, g0, g1, yn, kn,
+                                            self._rail_len, self._ls, watch_m)
         if g0 < 0.0:
             after = lambda v: v >= 0.0  # noqa: E731
         elif g0 > 0.0:
