@@ -9,9 +9,8 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RecoveryModel
-from rocketfmu.fmu.description import (finish, guarded_set, read_values, rehome_bundle, report_error,
-                               state_from_bytes,
-                               state_to_bytes)
+from rocketfmu.fmu.description import (finish, guarded_set, output_map, read_values, rehome_bundle,
+                                       report_error, state_from_bytes, state_to_bytes)
 from rocketfmu.recovery import RecoverySettings
 
 PARAMETERS = [
@@ -55,6 +54,8 @@ class Recovery(Fmi2Slave):
             ("main_time", Real, "Main deployment time (-1 before it)", lambda: self._deployed("main_time_s")),
             ("apogee_time", Real, "Detected apogee time (-1 before it)", lambda: self._deployed("apogee_time_s")),
         ]
+        self._out_names = [name for name, _, _, _ in outputs]
+        self._out_getters = [getter for _, _, _, getter in outputs]
         for name, kind, desc, getter in outputs:
             variability = Fmi2Variability.continuous if kind is Real else Fmi2Variability.discrete
             self.register_variable(kind(name, causality=Fmi2Causality.output, variability=variability,
@@ -65,6 +66,13 @@ class Recovery(Fmi2Slave):
             return -1.0
         v = getattr(self._model.state, field)
         return -1.0 if v is None else v
+
+    def _fmi_output_map(self):
+        return output_map(self, self._out_names)
+
+    def _fmi_output_values(self):
+        # The FMU binary's one fetch per step (description.output_map).
+        return tuple([g() for g in self._out_getters]) if self._model is not None else None
 
     def get_real(self, vrs):
         return read_values(self, Real, vrs, float, super().get_real)

@@ -9,9 +9,8 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RocketModel, RocketOutputs, RocketParameters
-from rocketfmu.fmu.description import (finish, guarded_set, read_values, rehome_bundle, report_error,
-                               state_from_bytes,
-                               state_to_bytes)
+from rocketfmu.fmu.description import (finish, guarded_set, output_map, read_values, rehome_bundle,
+                                       report_error, state_from_bytes, state_to_bytes)
 
 PARAMETERS = [
     # (name, type, unit, description)
@@ -134,6 +133,13 @@ class RocketFMU(Fmi2Slave):
         if self._out is None:
             self._out = self._model.outputs()
         return self._out
+
+    def _fmi_output_map(self):
+        return output_map(self, RocketOutputs._fields)
+
+    def _fmi_output_values(self):
+        # The FMU binary's one fetch per step (description.output_map).
+        return self._outputs() if self._model is not None else None
 
     def get_real(self, vrs):
         if self._model is not None:  # the common case: outputs, by their index in RocketOutputs

@@ -54,6 +54,11 @@ class RecoveryState(NamedTuple):
     main_time_s: float | None = None
 
 
+#: A deployment is due at a sample this close before its time (s): the sample a step ending on
+#: the due time gives, whatever the rounding of the sum of its steps.
+DUE_TOLERANCE_S = 1e-12
+
+
 def update(settings: RecoverySettings, state: RecoveryState, t: float, altitude_m: float,
            vertical_velocity_m_s: float) -> RecoveryState:
     """Advance the logic with one sample at time t (s).
@@ -69,12 +74,12 @@ def update(settings: RecoverySettings, state: RecoveryState, t: float, altitude_
         s = s._replace(apogee_time_s=s.t_prev + frac * (t - s.t_prev))
     if s.apogee_time_s is not None:
         if (s.drogue_time_s is None and settings.drogue_cd_area_m2 > 0.0
-                and t >= s.apogee_time_s + settings.drogue_delay_s - 1e-12):
+                and t >= s.apogee_time_s + settings.drogue_delay_s - DUE_TOLERANCE_S):
             s = s._replace(drogue_time_s=t)
         if s.main_trigger_time_s is None and altitude_m < settings.main_altitude_m:
             s = s._replace(main_trigger_time_s=t)
         if (s.main_time_s is None and settings.main_cd_area_m2 > 0.0 and s.main_trigger_time_s is not None
-                and t >= s.main_trigger_time_s + settings.main_delay_s - 1e-12):
+                and t >= s.main_trigger_time_s + settings.main_delay_s - DUE_TOLERANCE_S):
             s = s._replace(main_time_s=t)
     # Made directly (every sample makes one; NamedTuple._replace costs twice as much)
     return RecoveryState(t, vy, s.apogee_time_s, s.main_trigger_time_s, s.drogue_time_s, s.main_time_s)
@@ -99,6 +104,12 @@ class RecoveryController:
     delay again a time to end on.  (The Recovery FMU sees communication-step samples only.)
     After each call, ``deployed`` lists the EventKinds (DROGUE, MAIN) that opened at that state.
     """
+
+    #: Its inputs change only at apogee, at next_time() and at the watched altitude, so
+    #: simulate() may let the compiled kernel take the steps between in one run.
+    event_driven = True
+    #: A time from next_time() counts as reached this close before it (update's rule), s.
+    due_tolerance_s = DUE_TOLERANCE_S
 
     def __init__(self, settings: RecoverySettings, wind_speed_m_s: float = 0.0, wind_east_m_s: float = 0.0,
                  wind_north_m_s: float = 0.0):

@@ -179,7 +179,9 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
     wind along +x, m/s; wind_east_m_s / wind_north_m_s: a constant wind towards east / north,
     m/s (all add to the model's atmosphere wind).  controller: optional object called ``controller(outputs, events) ->
     Inputs`` after every step (with an optional ``next_time()`` giving a time a step must end
-    on); it replaces recovery and wind.
+    on, and ``event_driven = True`` when its inputs change only at events, at those times and at
+    its ``watch_altitude_m()``: it is then called after each run of plain steps, not each step);
+    it replaces recovery and wind.
     """
     if not settings.max_time_s > 0:
         raise ConfigError(f"max_time_s {settings.max_time_s!r} must be > 0")
@@ -218,11 +220,22 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
     # A controller with sample(t, altitude, vertical velocity, events) needs no Outputs: the
     # state's cached derivative holds the vertical velocity (dz/dt, index 3 in both frames).
     sample = getattr(controller, "sample", None)
+    # A controller whose inputs change only at events, at next_time() and at the watched altitude
+    # (event_driven, as RecoveryController) sees the same states if the kernel takes the plain
+    # steps between them in one run and hands it the run's last state.
+    plain = stepper.run_plain if stepper.accelerated and getattr(controller, "event_driven", False) else None
+    due_tol = getattr(controller, "due_tolerance_s", 0.0)
     while not state.landed and state.t < t_max:
         t_due = next_time()
         limit = t_max if t_due is None or t_due <= state.t else min(t_max, t_due)
-        state, ev = step(state, limit, inputs, watch())
-        record(state, inputs)
+        n = 0
+        if plain is not None:
+            # The run ends where the controller counts its due time as reached.
+            n, state = plain(state, limit, inputs, watch(), rows, t_stop=limit - due_tol if limit < t_max else limit)
+            ev = []
+        if not n:
+            state, ev = step(state, limit, inputs, watch())
+            record(state, inputs)
         if ev:
             # The altitude trigger is the controller's business; its deployments are recorded.
             events.extend(e for e in ev if e.kind is not EventKind.ALTITUDE_TRIGGER)

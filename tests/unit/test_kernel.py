@@ -175,3 +175,25 @@ def test_simulate_uses_the_compiled_runs():
     assert len(res.t) == len(ref.t)
     assert res.altitude == pytest.approx(ref.altitude, rel=1e-12, abs=1e-12)
     assert res.summary.apogee_m == pytest.approx(ref.summary.apogee_m, rel=1e-12)
+
+
+@pytest.mark.parametrize("method, dt", [("rk45", 0.05), ("rk45", None), ("rk4", 0.01), ("euler", 0.01)])
+def test_recovery_flight_with_compiled_runs_equals_step_by_step(method, dt, monkeypatch):
+    """With parachutes, simulate hands the recovery logic only the last state of each compiled run
+    (RecoveryController.event_driven); its deployments are due at apogee + delay and at the main
+    altitude's crossing, which end runs, so the flight equals the one sampled every step."""
+    from rocketfmu.recovery import RecoveryController, RecoverySettings
+
+    model = _windy_models()["ndrt windy"]
+    rec = RecoverySettings(drogue_cd_area_m2=0.44, drogue_delay_s=1.0, main_cd_area_m2=16.0, main_altitude_m=200.0,
+                           main_delay_s=1.0)
+    settings = Settings(method=method, dt_s=dt)
+    fast = simulate(model, settings, recovery=rec)
+    monkeypatch.setattr(RecoveryController, "event_driven", False)
+    slow = simulate(model, settings, recovery=rec)
+    assert [e.kind for e in fast.events] == [e.kind for e in slow.events]
+    assert "main" in [e.kind.value for e in fast.events]
+    assert len(fast.t) == len(slow.t)
+    np.testing.assert_allclose(fast.t, slow.t, rtol=1e-12)
+    np.testing.assert_allclose(fast.altitude, slow.altitude, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(fast.east, slow.east, rtol=1e-12, atol=1e-9)

@@ -605,7 +605,7 @@ static PyObject *Kernel_locate(Kernel *self, PyObject *args)
     return Py_BuildValue("(dN)", res, tuple_n(yb, NS));
 }
 
-/* run(method, frame, t, y, k1, forces, h_next, seg_end, t_limit, knots, dt, rtol, atol, moved,
+/* run(method, frame, t, y, k1, forces, h_next, seg_end, t_limit, t_stop, knots, dt, rtol, atol, moved,
  *     past_apogee, watch, max_alt, rail_len, structure_len, n_max, record)
  *     -> None | (n, (t, y, max_alt, h_next, k1, forces) of the last step)
  *
@@ -615,20 +615,20 @@ static PyObject *Kernel_locate(Kernel *self, PyObject *args)
  * kept), so the states are the ones step() returns.  The loop stops before any step that step()
  * treats specially (liftoff, rail exit, an apogee, landing or watched-altitude crossing inside it,
  * a heading to align, a step-size underflow, a zero rk45 step proposal) and after a step reaching
- * the segment's end or t_limit: the caller takes that step with step().  dt: the fixed step
+ * the segment's end or t_stop (<= t_limit): the caller takes that step with step().  dt: the fixed step
  * (euler, rk4) or rk45's largest step (<= 0: none); watch: NaN for none.  record: None or an
  * array.array('d') that gets, per step, the 22 numbers t, y (7), forces (8), segment, on_rail,
  * moved, past_apogee, landed, lifted_off (simulate's trajectory rows). */
 static PyObject *Kernel_run(Kernel *self, PyObject *args)
 {
     int method, frame, moved, past, n_max, nk = 0, count = 0, adaptive, seg_i, j;
-    double t, y[NS], k[MAXS + 1][NS], fr[8], h_next, seg_end, t_limit, dt, rtol, atol, watch, max_alt;
+    double t, y[NS], k[MAXS + 1][NS], fr[8], h_next, seg_end, t_limit, t_stop, dt, rtol, atol, watch, max_alt;
     double yn[NS], frn[8], err[NS], *knots = NULL, *rows = NULL;
     EventSpec rail;
     PyObject *ys, *k1s, *frs, *ks, *rec, *last;
     const Tableau *tb;
-    if (!PyArg_ParseTuple(args, "iidOOOdddOdddppdddddiiO", &method, &frame, &t, &ys, &k1s, &frs, &h_next, &seg_end,
-                          &t_limit, &ks, &dt, &rtol, &atol, &moved, &past, &watch, &max_alt, &rail.rail_len,
+    if (!PyArg_ParseTuple(args, "iidOOOddddOdddppdddddiiO", &method, &frame, &t, &ys, &k1s, &frs, &h_next, &seg_end,
+                          &t_limit, &t_stop, &ks, &dt, &rtol, &atol, &moved, &past, &watch, &max_alt, &rail.rail_len,
                           &rail.ls, &rail.watch, &seg_i, &n_max, &rec))
         return NULL;
     rail.kind = G_RAIL; rail.frame = frame;
@@ -661,7 +661,7 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
         PyMem_Free(knots);
         return PyErr_NoMemory();
     }
-    while (count < n_max && count < (rows ? 4096 : n_max) && t < seg_end && t < t_limit) {
+    while (count < n_max && count < (rows ? 4096 : n_max) && t < seg_end && t < t_limit && t < t_stop) {
         double t_cap = seg_end < t_limit ? seg_end : t_limit, h, t_new, hn = h_next;
         if (!self->on_rail && frame == 1 && fr[7] != 0.0) {
             double vh = y[0] * cos(y[1]);

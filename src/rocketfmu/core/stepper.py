@@ -384,8 +384,8 @@ class FlightStepper:
         return df, st
 
     def run_plain(self, state: FlightState, t_limit: float = math.inf, inputs: Inputs = _NO_INPUTS,
-                  watch_altitude_m: float | None = None, record=None, max_steps: int = 1 << 30
-                  ) -> tuple[int, FlightState]:
+                  watch_altitude_m: float | None = None, record=None, max_steps: int = 1 << 30,
+                  t_stop: float | None = None) -> tuple[int, FlightState]:
         """As many consecutive plain steps from ``state`` as the compiled kernel takes in one call:
         the steps :meth:`step` would take, their states equal to its states.  Returns (number of
         steps, last state); (0, state) when there is no kernel or nothing plain to take.
@@ -394,7 +394,8 @@ class FlightStepper:
         a step holding liftoff, rail exit, apogee, landing or the watched altitude's crossing, and
         after one reaching the segment's end or t_limit, so the caller's next :meth:`step` takes
         what is special.  record: an ``array.array('d')`` that receives each step's trajectory row
-        (:data:`ROW_FIELDS`), or None.
+        (:data:`ROW_FIELDS`), or None.  t_stop: stop once a step ends at or after it (s; default
+        t_limit), for a caller that treats t_limit as reached a little before it.
         """
         p = state.params
         if not self.accelerated or state.landed or state.k1 is None or _stale(p, inputs):
@@ -404,7 +405,7 @@ class FlightStepper:
         seg = self.model.segments[seg_i]
         out = self._last_ops[3].run(
             self._mid, self._fid, state.t, state.y, state.k1, state.fr, state.h_next_s, seg.t_end_s, t_limit,
-            seg.knots, self.dt_s or 0.0, self.rtol, self.atol, state.moved, state.past_apogee,
+            t_limit if t_stop is None else t_stop, seg.knots, self.dt_s or 0.0, self.rtol, self.atol, state.moved, state.past_apogee,
             math.nan if watch_altitude_m is None else watch_altitude_m, state.max_altitude_m, self._rail_len,
             self._ls, 0.0, seg_i, max_steps, record)
         if out is None:

@@ -115,6 +115,21 @@ def read_values(slave, kind, vrs, cast, fallback):
         return [cast(0)] * len(vrs)
 
 
+def output_map(slave, fields) -> list[tuple[int, int, int]]:
+    """Each output of the slave as (value reference, index of its name in ``fields``, kind: 0 Real,
+    1 Integer, 2 Boolean): the slave's ``_fmi_output_map()``.  With it and ``_fmi_output_values()``
+    (the tuple of those fields now, None before initialization) the FMU's binary (fmu/loader.c)
+    serves reads of outputs from one fetch per communication step, without calling Python for
+    each read; any other reference is read through the slave as before."""
+    from pythonfmu import Boolean, Integer, Real
+    from pythonfmu.enums import Fmi2Causality
+
+    kinds = {Real: 0, Integer: 1, Boolean: 2}
+    fields = list(fields)
+    return [(vr, fields.index(v.name), kinds[type(v)]) for vr, v in slave.vars.items()
+            if v.causality == Fmi2Causality.output and type(v) in kinds and v.name in fields]
+
+
 def state_to_bytes(state) -> bytes:
     """FMU state serialization (pickle: the state holds the model's immutable records)."""
     import pickle

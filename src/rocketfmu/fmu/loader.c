@@ -326,6 +326,17 @@ typedef struct {
     PyObject* method[N_METHODS];  /* bound methods, looked up once */
     PyObject* strings;            /* the last get_string result: its UTF-8 buffers live as long */
     double last_time;             /* end of the last successful doStep (s) */
+    /* Reads of outputs served from one fetch per step (fast_get): the slave's optional
+     * _fmi_output_map() gives each output's (value reference, index in the tuple that
+     * _fmi_output_values() returns, kind 0 Real / 1 Integer / 2 Boolean). */
+    PyObject* outvals;            /* bound _fmi_output_values, NULL: every read goes to Python */
+    size_t map_n;                 /* entries of map_idx and map_kind: the largest reference + 1 */
+    int* map_idx;                 /* by value reference: index into vals, or -1 */
+    signed char* map_kind;        /* by value reference: kind, or -1 */
+    int nvals;                    /* length of the values tuple */
+    signed char* val_kind;        /* by tuple index: kind, or -1 (not an output read here) */
+    double* vals;                 /* the values at the last fetch (Integer and Boolean as doubles) */
+    int vals_valid;               /* vals are current: cleared by every other call (ENTER, reset) */
 } Instance;
 
 /* Forward the slave's queued log messages (pythonfmu LogMsg: status, category, msg) to the host. */
@@ -400,8 +411,111 @@ static void report_exception(Instance* I, const char* where)
     say(&I->host, I->name, fmi2Error, "%s", text);
 }
 
+static void drop_map(Instance* I)
+{
+    decref(I->outvals); I->outvals = NULL;
+    free(I->map_idx); I->map_idx = NULL;
+    free(I->map_kind); I->map_kind = NULL;
+    free(I->val_kind); I->val_kind = NULL;
+    free(I->vals); I->vals = NULL;
+    I->map_n = 0; I->nvals = 0; I->vals_valid = 0;
+}
+
+/* The slave's output map (see Instance.outvals), with the GIL held; none when the slave has no
+ * _fmi_output_map (any pythonfmu slave) or it is malformed: then every read goes to Python. */
+static void load_map(Instance* I)
+{
+    drop_map(I);
+    PyObject* fn = py.GetAttrString(I->obj, "_fmi_output_map");
+    PyObject* vals = fn ? py.GetAttrString(I->obj, "_fmi_output_values") : NULL;
+    PyObject* args = vals ? py.TupleNew(0) : NULL;
+    PyObject* map = args ? py.Call(fn, args, NULL) : NULL;
+    Py_ssize_t_ n = map ? py.SequenceSize(map) : -1;
+    long vr_max = -1, idx_max = -1;
+    int ok = n > 0;
+    for (int pass = 0; ok && pass < 2; pass++) {
+        if (pass == 1) {
+            I->map_n = (size_t)vr_max + 1;
+            I->nvals = (int)idx_max + 1;
+            I->map_idx = malloc(sizeof(int) * I->map_n);
+            I->map_kind = malloc(I->map_n);
+            I->val_kind = malloc((size_t)I->nvals);
+            I->vals = calloc((size_t)I->nvals, sizeof(double));
+            if (!I->map_idx || !I->map_kind || !I->val_kind || !I->vals) { ok = 0; break; }
+            for (size_t v = 0; v < I->map_n; v++) { I->map_idx[v] = -1; I->map_kind[v] = -1; }
+            for (int j = 0; j < I->nvals; j++) I->val_kind[j] = -1;
+        }
+        for (Py_ssize_t_ i = 0; ok && i < n; i++) {
+            PyObject* row = py.SequenceGetItem(map, i);
+            long f[3] = {-1, -1, -1};
+            for (int k = 0; row && k < 3; k++) {
+                PyObject* x = py.SequenceGetItem(row, k);
+                f[k] = x ? py.LongAsLong(x) : -1;
+                decref(x);
+            }
+            decref(row);
+            if (py.ErrOccurred() || f[0] < 0 || f[0] > 1000000 || f[1] < 0 || f[1] > 10000 || f[2] < 0 || f[2] > 2) {
+                ok = 0;
+                break;
+            }
+            if (pass == 0) {
+                if (f[0] > vr_max) vr_max = f[0];
+                if (f[1] > idx_max) idx_max = f[1];
+            } else {
+                I->map_idx[f[0]] = (int)f[1];
+                I->map_kind[f[0]] = (signed char)f[2];
+                I->val_kind[f[1]] = (signed char)f[2];
+            }
+        }
+    }
+    decref(map); decref(args); decref(fn);
+    if (py.ErrOccurred()) py.ErrClear();
+    if (ok) I->outvals = vals;
+    else { decref(vals); drop_map(I); }
+}
+
+/* Reads of n outputs of one kind from the values fetched once after each step: no Python when
+ * they are current.  0: not served here (a reference that is no output of this kind, no map, no
+ * model yet); the caller then asks the slave, which also reports what is wrong. */
+static int fast_get(Instance* I, const fmi2ValueReference vr[], size_t n, int kind, void* out)
+{
+    if (I == NULL || I->outvals == NULL || I->dead || I->obj == NULL) return 0;
+    for (size_t i = 0; i < n; i++)
+        if (vr[i] >= I->map_n || I->map_kind[vr[i]] != kind) return 0;
+    if (!I->vals_valid) {
+        int gil = py.GILEnsure();
+        PyObject* args = py.TupleNew(0);
+        PyObject* t = args ? py.Call(I->outvals, args, NULL) : NULL;
+        int ok = t != NULL && t != py.None && py.SequenceSize(t) >= I->nvals;
+        for (int j = 0; ok && j < I->nvals; j++) {
+            if (I->val_kind[j] < 0) continue;
+            PyObject* x = py.SequenceGetItem(t, j);
+            if (x == NULL) { ok = 0; break; }
+            if (I->val_kind[j] == 0) I->vals[j] = py.FloatAsDouble(x);
+            else if (I->val_kind[j] == 1) I->vals[j] = (double)py.LongAsLong(x);
+            else { int b = py.IsTrue(x); I->vals[j] = b > 0 ? 1.0 : 0.0; if (b < 0) ok = 0; }
+            decref(x);
+            if (py.ErrOccurred()) ok = 0;
+        }
+        if (py.ErrOccurred()) py.ErrClear();
+        decref(t); decref(args);
+        drain(I);
+        py.GILRelease(gil);
+        if (!ok) return 0;
+        I->vals_valid = 1;
+    }
+    for (size_t i = 0; i < n; i++) {
+        double v = I->vals[I->map_idx[vr[i]]];
+        if (kind == 0) ((fmi2Real*)out)[i] = v;
+        else if (kind == 1) ((fmi2Integer*)out)[i] = (fmi2Integer)v;
+        else ((fmi2Boolean*)out)[i] = v != 0.0;
+    }
+    return 1;
+}
+
 static void drop_slave(Instance* I)
 {
+    drop_map(I);
     for (int i = 0; i < N_METHODS; i++) { decref(I->method[i]); I->method[i] = NULL; }
     decref(I->queue); I->queue = NULL;
     decref(I->strings); I->strings = NULL;
@@ -436,6 +550,7 @@ static int make_slave(Instance* I)
         drop_slave(I);
         return 0;
     }
+    load_map(I);
     drain(I);
     return 1;
 }
@@ -451,7 +566,8 @@ static int make_slave(Instance* I)
         return fmi2Error;                                                                           \
     }                                                                                               \
     int gil_ = py.GILEnsure();                                                                      \
-    I->call_error = 0
+    I->call_error = 0;                                                                              \
+    I->vals_valid = 0
 
 #define LEAVE(status) do { fmi2Status s_ = (status); drain(I); py.GILRelease(gil_); \
                            return (I->call_error && s_ <= fmi2Warning) ? fmi2Error : s_; } while (0)
@@ -744,18 +860,21 @@ static fmi2Status get_numbers(Instance* I, int m, const fmi2ValueReference vr[],
 
 EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
 {
+    if (fast_get((Instance*)c, vr, n, 0, v)) return fmi2OK;
     ENTER(c);
     LEAVE(get_numbers(I, M_GET_R, vr, n, 'r', v));
 }
 
 EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[])
 {
+    if (fast_get((Instance*)c, vr, n, 1, v)) return fmi2OK;
     ENTER(c);
     LEAVE(get_numbers(I, M_GET_I, vr, n, 'i', v));
 }
 
 EXPORT fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[])
 {
+    if (fast_get((Instance*)c, vr, n, 2, v)) return fmi2OK;
     ENTER(c);
     LEAVE(get_numbers(I, M_GET_B, vr, n, 'b', v));
 }
