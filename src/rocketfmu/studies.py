@@ -395,6 +395,10 @@ def _iter_results(spec, chunks, workers, engine, address):
     # forkserver, not fork: workers forked from a process that has threads (pyarrow's pools after a
     # log was read, Rerun's) can deadlock; the fork server is a clean, single-threaded parent.
     ctx = mp.get_context("forkserver" if sys.platform.startswith("linux") else "spawn")
+    if sys.platform.startswith("linux"):
+        # The fork server imports the flight code once; each worker then starts with it loaded
+        # (importing it in every worker took longer than 1,000 flights).
+        ctx.set_forkserver_preload([__name__])
     with ctx.Pool(workers) as pool:
         yield from pool.imap_unordered(_run_chunk, [(spec, c) for c in chunks])
 

@@ -290,3 +290,55 @@ def test_model_structure_declares_no_direct_feedthrough(rocket_fmu, recovery_fmu
         init = {u.get("index") for u in root.find("ModelStructure/InitialUnknowns").findall("Unknown")}
         assert init == {u.get("index") for u in outs}
         assert {c.get("name") for c in root.find("LogCategories")} >= {"logStatusError"}
+
+
+@pytest.mark.parametrize("which", ["rocket", "recovery"])
+def test_reads_served_by_the_binary_equal_the_slaves_own(rocket_fmu, recovery_fmu, which):
+    """The FMU binary answers reads of outputs from one fetch per step (description.output_map).
+    Each read equals the slave's own answer: the same references read together with a parameter,
+    which the binary hands to the slave, at every step, after an input change, a state restore
+    and a reset (each must drop the fetched values)."""
+    path = rocket_fmu if which == "rocket" else recovery_fmu
+    md = read_model_description(str(path))
+    outs = {t: [v for v in md.modelVariables if v.causality == "output" and v.type == t]
+            for t in ("Real", "Integer", "Boolean")}
+    # per type, a parameter of that type: read with the outputs, it sends the whole read to the slave
+    params = {t: next((v.valueReference for v in md.modelVariables if v.causality == "parameter" and v.type == t),
+                      None) for t in outs}
+    inp = next(v for v in md.modelVariables if v.causality == "input")
+    f = FmuInstance(path, "reads")
+    get = {"Real": f.fmu.getReal, "Integer": f.fmu.getInteger, "Boolean": f.fmu.getBoolean}
+    compared = set()
+
+    def check():
+        for t, vs in outs.items():
+            vr = [v.valueReference for v in vs]
+            if vr and params[t] is not None:
+                assert get[t](vr) == get[t](vr + [params[t]])[:-1], t
+                compared.add(t)
+        return [get[t]([v.valueReference for v in vs]) for t, vs in outs.items() if vs]
+
+    try:
+        f.initialize(0.0, {})
+        first = check()
+        t = 0.0
+        saved = None
+        for k in range(200):
+            if which == "recovery":  # a rising then falling rocket: the drogue opens
+                f.fmu.setReal([f.vr("altitude"), f.vr("vertical_velocity")], [1000.0 - (k - 60) ** 2, 120.0 - 2 * k])
+            elif k == 50:
+                f.fmu.setReal([inp.valueReference], [7.0])
+            f.fmu.doStep(t, 0.05)
+            t += 0.05
+            now = check()
+            if k == 20:
+                saved, at20 = f.fmu.getFMUstate(), now
+        assert now != first
+        f.fmu.setFMUstate(saved)
+        assert check() == at20
+        f.fmu.reset()
+        f.initialize(0.0, {})
+        assert check() == first
+        assert "Real" in compared
+    finally:
+        f.close()
