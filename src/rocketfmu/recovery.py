@@ -122,13 +122,15 @@ class RecoveryController:
         self._inputs = Inputs(wind_speed_m_s, 0.0, wind_east_m_s, wind_north_m_s)
 
     def next_time(self) -> float | None:
-        """The next time (s) a step should end on: a pending deployment."""
+        """The next time (s) a step should end on: the earliest pending deployment (the main may
+        be due before the drogue: a low apogee with a main delay shorter than the drogue's)."""
         s, st = self.settings, self.state
+        due = []
         if s.drogue_cd_area_m2 > 0 and st.apogee_time_s is not None and st.drogue_time_s is None:
-            return st.apogee_time_s + s.drogue_delay_s
+            due.append(st.apogee_time_s + s.drogue_delay_s)
         if s.main_cd_area_m2 > 0 and st.main_trigger_time_s is not None and st.main_time_s is None:
-            return st.main_trigger_time_s + s.main_delay_s
-        return None
+            due.append(st.main_trigger_time_s + s.main_delay_s)
+        return min(due) if due else None
 
     def watch_altitude_m(self) -> float | None:
         """The altitude AGL (m) whose crossing on the way down the stepper must locate."""

@@ -93,3 +93,18 @@ def test_apogee_below_main_altitude_opens_main_at_apogee():
     cfg = load_preset("bella-lui-2020")  # apogee ~ 462 m
     r = simulate(build_model(cfg), settings_for(cfg), recovery=RecoverySettings(0.0, 0.0, 3.0, 600.0, 0.0))
     assert r.event(EventKind.MAIN).time_s == pytest.approx(r.event(EventKind.APOGEE).time_s)
+
+
+@pytest.mark.parametrize("method,dt", METHODS)
+def test_main_due_before_the_drogue_opens_on_time(method, dt):
+    """A main altitude above apogee triggers the main at apogee; with a main delay (0.5 s) shorter
+    than the drogue's (1 s) the main is due first and opens exactly at apogee + 0.5 s, the drogue at
+    apogee + 1 s (RecoveryController.next_time gives the earliest pending deployment)."""
+    cfg = load_preset("bella-lui-2020")
+    rec = RecoverySettings(0.785, 1.0, 3.0, 5000.0, 0.5)
+    r = simulate(build_model(cfg), Settings(method=method, dt_s=dt), recovery=rec)
+    apogee, main, drogue = (r.event(k) for k in (EventKind.APOGEE, EventKind.MAIN, EventKind.DROGUE))
+    assert main.time_s == pytest.approx(apogee.time_s + 0.5, abs=1e-9)
+    assert drogue.time_s == pytest.approx(apogee.time_s + 1.0, abs=1e-9)
+    kinds = [e.kind for e in r.events]
+    assert kinds.index(EventKind.MAIN) < kinds.index(EventKind.DROGUE)

@@ -178,15 +178,17 @@ def test_simulate_uses_the_compiled_runs():
 
 
 @pytest.mark.parametrize("method, dt", [("rk45", 0.05), ("rk45", None), ("rk4", 0.01), ("euler", 0.01)])
-def test_recovery_flight_with_compiled_runs_equals_step_by_step(method, dt, monkeypatch):
+@pytest.mark.parametrize("delays, main_altitude_m", [((1.0, 1.0), 200.0), ((0.0, 0.0), 200.0),
+                                                     ((1.0, 0.5), 5000.0)])  # the last: main due at apogee
+def test_recovery_flight_with_compiled_runs_equals_step_by_step(method, dt, delays, main_altitude_m, monkeypatch):
     """With parachutes, simulate hands the recovery logic only the last state of each compiled run
     (RecoveryController.event_driven); its deployments are due at apogee + delay and at the main
     altitude's crossing, which end runs, so the flight equals the one sampled every step."""
     from rocketfmu.recovery import RecoveryController, RecoverySettings
 
     model = _windy_models()["ndrt windy"]
-    rec = RecoverySettings(drogue_cd_area_m2=0.44, drogue_delay_s=1.0, main_cd_area_m2=16.0, main_altitude_m=200.0,
-                           main_delay_s=1.0)
+    rec = RecoverySettings(drogue_cd_area_m2=0.44, drogue_delay_s=delays[0], main_cd_area_m2=16.0,
+                           main_altitude_m=main_altitude_m, main_delay_s=delays[1])
     settings = Settings(method=method, dt_s=dt)
     fast = simulate(model, settings, recovery=rec)
     monkeypatch.setattr(RecoveryController, "event_driven", False)

@@ -606,7 +606,7 @@ static PyObject *Kernel_locate(Kernel *self, PyObject *args)
 }
 
 /* run(method, frame, t, y, k1, forces, h_next, seg_end, t_limit, t_stop, knots, dt, rtol, atol, moved,
- *     past_apogee, watch, max_alt, rail_len, structure_len, n_max, record)
+ *     past_apogee, watch, max_alt, rail_len, structure_len, segment, n_max, record)
  *     -> None | (n, (t, y, max_alt, h_next, k1, forces) of the last step)
  *
  * The plain steps of FlightStepper.step, in a loop: inside one stage segment, with constant inputs.
@@ -627,11 +627,11 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
     EventSpec rail;
     PyObject *ys, *k1s, *frs, *ks, *rec, *last;
     const Tableau *tb;
-    if (!PyArg_ParseTuple(args, "iidOOOddddOdddppdddddiiO", &method, &frame, &t, &ys, &k1s, &frs, &h_next, &seg_end,
+    if (!PyArg_ParseTuple(args, "iidOOOddddOdddppddddiiO", &method, &frame, &t, &ys, &k1s, &frs, &h_next, &seg_end,
                           &t_limit, &t_stop, &ks, &dt, &rtol, &atol, &moved, &past, &watch, &max_alt, &rail.rail_len,
-                          &rail.ls, &rail.watch, &seg_i, &n_max, &rec))
+                          &rail.ls, &seg_i, &n_max, &rec))
         return NULL;
-    rail.kind = G_RAIL; rail.frame = frame;
+    rail.kind = G_RAIL; rail.frame = frame; rail.watch = 0.0;
     if (method < 0 || method > 3 || !TAB[method].set) {
         PyErr_SetString(PyExc_ValueError, "unknown method");
         return NULL;

@@ -405,9 +405,9 @@ class FlightStepper:
         seg = self.model.segments[seg_i]
         out = self._last_ops[3].run(
             self._mid, self._fid, state.t, state.y, state.k1, state.fr, state.h_next_s, seg.t_end_s, t_limit,
-            t_limit if t_stop is None else t_stop, seg.knots, self.dt_s or 0.0, self.rtol, self.atol, state.moved, state.past_apogee,
-            math.nan if watch_altitude_m is None else watch_altitude_m, state.max_altitude_m, self._rail_len,
-            self._ls, 0.0, seg_i, max_steps, record)
+            t_limit if t_stop is None else t_stop, seg.knots, self.dt_s or 0.0, self.rtol, self.atol, state.moved,
+            state.past_apogee, math.nan if watch_altitude_m is None else watch_altitude_m, state.max_altitude_m,
+            self._rail_len, self._ls, seg_i, max_steps, record)
         if out is None:
             return 0, state
         n, (t, y, ma, hn, k, fr) = out
