@@ -150,7 +150,12 @@ def weather_times(spec: StudySpec) -> list[str]:
                           "[launch] atmosphere)")
     from .environment.era5 import times_of
 
-    return [format_time(t) for t in times_of(cfg.atmosphere_file)]
+    times = [format_time(t) for t in times_of(cfg.atmosphere_file)]
+    if len(times) == 1:
+        from .core.errors import warn
+        warn(f"--draw-weather: {cfg.atmosphere_file} holds one time ({times[0]}); every case flies that air "
+             "(a file with more times disperses the weather)")
+    return times
 
 
 def effective_case(case: dict) -> dict:
@@ -435,7 +440,8 @@ class ParquetSink:
         if self.schema is None:
             fields = []
             for k in rows[0]:
-                kind = pa.string() if k == "error" else (pa.int64() if k == "case" else pa.float64())
+                text = k in TEXT_COLUMNS or any(isinstance(r.get(k), str) for r in rows)
+                kind = pa.string() if text else (pa.int64() if k == "case" else pa.float64())
                 fields.append(pa.field(k, kind))
             self.schema = pa.schema(fields)
             self.writer = pq.ParquetWriter(self.part, self.schema)

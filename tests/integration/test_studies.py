@@ -229,12 +229,13 @@ def test_heading_is_the_launch_azimuth():
     assert abs(r90["landing_north_m"]) < 1e-6
 
 
-def test_draw_weather_uses_the_files_times(tmp_path, capsys):
+@pytest.mark.parametrize("ext", ["csv", "parquet"])  # the weather time is a text column in both
+def test_draw_weather_uses_the_files_times(tmp_path, capsys, ext):
     pytest.importorskip("netCDF4")
     from rocketfmu.cli import main
 
     nc = Path(__file__).parents[2] / "flightlogs" / "ndrt_2020" / "ndrt_2020_weather_data_ERA5.nc"
-    out = tmp_path / "mc.csv"
+    out = tmp_path / f"mc.{ext}"
     assert main(["montecarlo", "--preset", "ndrt-2020", "-n", "12", "--seed", "2", "--atmosphere", str(nc),
                  "--draw-weather", "-o", str(out), "--workers", "1", "--json"]) == 0
     rows = read_rows(out)
@@ -244,3 +245,8 @@ def test_draw_weather_uses_the_files_times(tmp_path, capsys):
     assert len({round(r["apogee_m"], 6) for r in rows}) == len(times)  # each time its own air
     assert main(["montecarlo", "--preset", "ndrt-2020", "-n", "2", "--draw-weather", "-o", str(out)]) == 2
     assert "--draw-weather needs a reanalysis" in capsys.readouterr().err
+    # a file of one time (the NDRT netCDF4 download): the study runs, and says the air is not dispersed
+    one = nc.with_name("ndrt_2020_weather_data_ERA5_new.nc")
+    assert main(["montecarlo", "--preset", "ndrt-2020", "-n", "3", "--atmosphere", str(one), "--draw-weather",
+                 "-o", str(out), "--workers", "1"]) == 0
+    assert "holds one time (2020-02-23T16:00:00Z); every case flies that air" in capsys.readouterr().err
