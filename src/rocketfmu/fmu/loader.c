@@ -214,6 +214,7 @@ static struct {
     int (*ListSetSlice)(PyObject*, Py_ssize_t_, Py_ssize_t_, PyObject*);
     int (*ListInsert)(PyObject*, Py_ssize_t_, PyObject*);
     PyObject* (*SequenceGetItem)(PyObject*, Py_ssize_t_);
+    PyObject* (*TupleGetItem)(PyObject*, Py_ssize_t_); /* borrowed */
     Py_ssize_t_ (*SequenceSize)(PyObject*);
     PyObject* (*FloatFromDouble)(double);
     double (*FloatAsDouble)(PyObject*);
@@ -266,6 +267,7 @@ static int bind_python(void* h, const fmi2CallbackFunctions* cb, fmi2String name
     PYSYM(ListSetSlice, "PyList_SetSlice");
     PYSYM(ListInsert, "PyList_Insert");
     PYSYM(SequenceGetItem, "PySequence_GetItem");
+    PYSYM(TupleGetItem, "PyTuple_GetItem");
     PYSYM(SequenceSize, "PySequence_Size");
     PYSYM(FloatFromDouble, "PyFloat_FromDouble");
     PYSYM(FloatAsDouble, "PyFloat_AsDouble");
@@ -475,7 +477,8 @@ static void load_map(Instance* I)
 }
 
 /* Reads of n outputs of one kind from the values fetched once after each step: no Python when
- * they are current.  0: not served here (a reference that is no output of this kind, no map, no
+ * they are current.  The fetch reads the tuple's items borrowed (PyTuple_GetItem: a tuple or a
+ * NamedTuple; PySequence_GetItem cost 0.2 us an item on a NamedTuple, 4 us a fetch).  0: not served here (a reference that is no output of this kind, no map, no
  * model yet); the caller then asks the slave, which also reports what is wrong. */
 static int fast_get(Instance* I, const fmi2ValueReference vr[], size_t n, int kind, void* out)
 {
@@ -489,14 +492,13 @@ static int fast_get(Instance* I, const fmi2ValueReference vr[], size_t n, int ki
         int ok = t != NULL && t != py.None && py.SequenceSize(t) >= I->nvals;
         for (int j = 0; ok && j < I->nvals; j++) {
             if (I->val_kind[j] < 0) continue;
-            PyObject* x = py.SequenceGetItem(t, j);
+            PyObject* x = py.TupleGetItem(t, j);
             if (x == NULL) { ok = 0; break; }
             if (I->val_kind[j] == 0) I->vals[j] = py.FloatAsDouble(x);
             else if (I->val_kind[j] == 1) I->vals[j] = (double)py.LongAsLong(x);
             else { int b = py.IsTrue(x); I->vals[j] = b > 0 ? 1.0 : 0.0; if (b < 0) ok = 0; }
-            decref(x);
-            if (py.ErrOccurred()) ok = 0;
         }
+        if (ok && py.ErrOccurred()) ok = 0;
         if (py.ErrOccurred()) py.ErrClear();
         decref(t); decref(args);
         drain(I);
