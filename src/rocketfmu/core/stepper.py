@@ -295,6 +295,8 @@ class FlightStepper:
         self._rail_len = model.rail_length_m
         self._ls = model.structure_length_m
         self._shared = _model_cache(model)
+        self._heading_sc = (math.sin(model.heading_rad), math.cos(model.heading_rad))
+        self._stages = tuple(sg.stage for sg in model.segments)
 
     # -- setup -----------------------------------------------------------------
     def initial_state(self) -> FlightState:
@@ -426,7 +428,8 @@ class FlightStepper:
     # -- outputs ---------------------------------------------------------------
     def outputs(self, state: FlightState, inputs: Inputs = _NO_INPUTS) -> Outputs:
         """Derived outputs from the same force function as the equations of motion."""
-        _, fr, _ = self._rates(state, inputs)
+        p = state.params
+        fr = self._rates(state, inputs)[1] if _stale(p, inputs) else state.fr
         ax, ay, _, thrust, cd, mach, q, ac = fr
         vx, vy, vc, x, h, c, m = kinematics(self.frame, state.y)
         speed = math.sqrt(vx * vx + vy * vy + vc * vc)
@@ -434,10 +437,11 @@ class FlightStepper:
             angle = math.atan2(vy, math.hypot(vx, vc)) if vc else math.atan2(vy, vx)
         else:
             angle = self.model.launch_angle_rad
-        east, north = east_north_from_plane(self.model.heading_rad, x, c)
-        return Outputs(state.t, x, h, vx, vy, speed, angle, m, thrust, cd, mach, q,
-                       math.sqrt(ax * ax + ay * ay + ac * ac), self.model.segments[state.segment].stage,
-                       self.phase(state, thrust), c, vc, east, north)
+        sa, ca = self._heading_sc  # core.model.east_north_from_plane, with the heading's sine and cosine kept
+        # tuple.__new__: hosts read one per communication step, the NamedTuple constructor is slower
+        return tuple.__new__(Outputs, (state.t, x, h, vx, vy, speed, angle, m, thrust, cd, mach, q,
+                                       math.sqrt(ax * ax + ay * ay + ac * ac), self._stages[state.segment],
+                                       self.phase(state, thrust), c, vc, x * sa + c * ca, x * ca - c * sa))
 
     def phase(self, state: FlightState, thrust_n: float) -> Phase:
         if state.landed:
