@@ -199,3 +199,36 @@ def test_recovery_flight_with_compiled_runs_equals_step_by_step(method, dt, dela
     np.testing.assert_allclose(fast.t, slow.t, rtol=1e-12)
     np.testing.assert_allclose(fast.altitude, slow.altitude, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(fast.east, slow.east, rtol=1e-12, atol=1e-9)
+
+
+VALGRIND_SCRIPT = """
+from dataclasses import replace
+from rocketfmu import build_model, load_preset
+from rocketfmu.recovery import RecoverySettings
+from rocketfmu.simulate import Settings, simulate
+cfg = load_preset("ndrt-2020")
+m = build_model(cfg)
+rec = RecoverySettings(**cfg.recovery.__dict__)
+for s in (Settings(dt_s=None), Settings(method="rk4", dt_s=0.05), Settings(frame="xy", method="euler", dt_s=0.05)):
+    assert simulate(m, s, recovery=rec).summary.landed
+    assert simulate(replace(m, heading_rad=1.0, wind_east_m_s=4.0), s).summary.landed
+print("flown")
+"""
+
+
+@pytest.mark.skipif(__import__("shutil").which("valgrind") is None, reason="valgrind is not installed")
+def test_valgrind_finds_nothing_in_the_compiled_runs_and_event_search():
+    """Under valgrind's memcheck (Python's own allocator off), flights in every method with the
+    compiled runs and event search, with parachutes and a crosswind: no invalid access and no use
+    of an uninitialised value whose stack passes through the kernel."""
+    import os
+    import re
+    import subprocess
+    import sys
+
+    r = subprocess.run(["valgrind", "--error-limit=no", "--num-callers=40", sys.executable, "-c", VALGRIND_SCRIPT],
+                       capture_output=True, text=True, timeout=900, env=dict(os.environ, PYTHONMALLOC="malloc"))
+    assert r.returncode == 0 and "flown" in r.stdout, r.stderr[-3000:]
+    blocks = re.split(r"\n==\d+== ?\n", r.stderr)
+    ours = [b for b in blocks if "_kernel" in b and ("Invalid" in b or "uninitialised" in b or "free'd" in b)]
+    assert not ours, ours[:2]
