@@ -423,13 +423,15 @@ def open_sink(path: str | Path):
 
 class ParquetSink:
     """Rows to Parquet as they come (a row group per batch) into a .part file that becomes the
-    target on close, also when the study is interrupted: finished rows are kept."""
+    target on close, also when the study is interrupted: finished rows are kept (with none, the
+    .part file is removed and an earlier file of the target's name is left alone)."""
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self.part = part_path(self.path)
         self.writer = None
         self.schema = None
+        self.written = 0  # rows in the file
 
     def write(self, rows: list[dict]) -> None:
         import pyarrow as pa
@@ -447,12 +449,14 @@ class ParquetSink:
             self.writer = pq.ParquetWriter(self.part, self.schema)
         cols = {f.name: [r.get(f.name) for r in rows] for f in self.schema}
         self.writer.write_table(pa.table(cols, schema=self.schema))
+        self.written += len(rows)
 
     def close(self) -> None:
         if self.writer is not None:
             self.writer.close()
+        if self.written:
             publish(self.part, self.path)
-        else:
+        elif os.path.exists(self.part):  # nothing finished: an earlier file of that name stays
             os.unlink(self.part)
 
 
@@ -465,6 +469,7 @@ class CsvSink:
         self.part = part_path(self.path)
         self.fh = open(self.part, "w", newline="", encoding="utf-8")
         self.writer = None
+        self.written = 0  # rows in the file
 
     def write(self, rows: list[dict]) -> None:
         import csv
@@ -476,12 +481,13 @@ class CsvSink:
             self.writer.writeheader()
         for r in rows:
             self.writer.writerow({k: ("" if v is None else v) for k, v in r.items()})
+            self.written += 1
 
     def close(self) -> None:
         self.fh.close()
-        if self.writer is not None:
+        if self.written:
             publish(self.part, self.path)
-        else:
+        else:  # nothing finished: an earlier file of that name stays
             os.unlink(self.part)
 
 

@@ -128,6 +128,24 @@ def test_interrupted_run_keeps_finished_rows(tmp_path, monkeypatch):
     assert 1 <= len(kept) <= 3 and all(r["error"] is None for r in kept)
 
 
+@pytest.mark.parametrize("ext", ["parquet", "csv"])
+def test_a_run_that_finishes_nothing_leaves_an_earlier_file_alone(tmp_path, monkeypatch, ext):
+    """Interrupted before its first row is written: no empty table replaces the earlier result of
+    the same name, and no .part file stays behind."""
+    out = tmp_path / f"r.{ext}"
+    run_study(StudySpec("enterprise"), [{"angle": 85.0}, {"angle": 80.0}], out, workers=1, progress=False)
+    before = out.read_bytes()
+
+    def stop(spec, case):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(studies, "run_case", stop)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(StudySpec("enterprise"), [{"angle": 70.0}], out, workers=1, progress=False)
+    assert out.read_bytes() == before and len(read_rows(out)) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == [out.name]
+
+
 def test_fmu_mode_matches_library(tmp_path):
     cases = [{"angle": 85.0}, {"angle": 60.0, "cd_scale": 1.2},
              {"heading": 30.0, "wind_speed": 5.0, "wind_direction": 250.0}]
