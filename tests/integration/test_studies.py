@@ -128,19 +128,22 @@ def test_interrupted_run_keeps_finished_rows(tmp_path, monkeypatch):
     assert 1 <= len(kept) <= 3 and all(r["error"] is None for r in kept)
 
 
-@pytest.mark.parametrize("ext", ["parquet", "csv"])
-def test_a_run_that_finishes_nothing_leaves_an_earlier_file_alone(tmp_path, monkeypatch, ext):
-    """Interrupted before its first row is written: no empty table replaces the earlier result of
-    the same name, and no .part file stays behind."""
+@pytest.mark.parametrize("ext, failure", [("parquet", "interrupt"), ("csv", "interrupt"), ("parquet", "bad row")])
+def test_a_run_that_finishes_nothing_leaves_an_earlier_file_alone(tmp_path, monkeypatch, ext, failure):
+    """Interrupted before its first row is written, or failing in the first write (the table was
+    already opened): no empty table replaces the earlier result of the same name, and no .part
+    file stays behind."""
     out = tmp_path / f"r.{ext}"
     run_study(StudySpec("enterprise"), [{"angle": 85.0}, {"angle": 80.0}], out, workers=1, progress=False)
     before = out.read_bytes()
 
     def stop(spec, case):
-        raise KeyboardInterrupt
+        if failure == "interrupt":
+            raise KeyboardInterrupt
+        return {"apogee_m": object()}  # no table can hold it
 
     monkeypatch.setattr(studies, "run_case", stop)
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises((KeyboardInterrupt, Exception)):
         run_study(StudySpec("enterprise"), [{"angle": 70.0}], out, workers=1, progress=False)
     assert out.read_bytes() == before and len(read_rows(out)) == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == [out.name]
