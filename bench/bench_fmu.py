@@ -1,7 +1,8 @@
 """FMU speed (issue: RocketFMU and Recovery FMUs).
 
 - cost of one communication step of RocketFMU in a bare fmpy loop (doStep + reading x, altitude,
-  vx, vy, mass, thrust, cd, landed), beyond the model's own integration work: <= 15 us.
+  vx, vy, mass, thrust, cd, landed), beyond the model's own integration work: <= 15 us; and, for
+  the record, the same loop through fmpy's raw fmi2 functions with the arrays made once.
 - RocketFMU through fmpy's simulate_fmu (enterprise, 85 deg, rk4, dt 0.01 s, comm step 0.05 s,
   launch to landing): <= 1.5x the in-process library run of the same flight, side by side.
 - the coupled ndrt-2020 flight to landing at a 0.01 s comm step: <= 3x the same coupled flight
@@ -139,7 +140,35 @@ def run(quick: bool = False):
                 nf.getBoolean(vr_landed)
                 t = (k + 1) * 0.01
 
-    fns = {"fmu": bare, "model": model_only} | ({"host floor": floor_fn} if floor_fn else {})
+    # The same loop through fmpy's raw fmi2 functions with the arrays made once (as rocketfmu's
+    # coupled master calls them): what the FMU costs a lean host, fmpy's Python wrappers aside.
+    from fmpy.fmi2 import fmi2Boolean, fmi2Real, fmi2ValueReference
+
+    vr_c, val_c = (fmi2ValueReference * len(vr))(*vr), (fmi2Real * len(vr))()
+    vl_c, bl_c = (fmi2ValueReference * 1)(*vr_landed), (fmi2Boolean * 1)()
+
+    def raw_loop(f):
+        dll, comp = f.dll, f.component
+        step, get_r, get_b = dll.fmi2DoStep, dll.fmi2GetReal, dll.fmi2GetBoolean
+        n = len(vr)
+
+        def run():
+            t = 0.0
+            for k in range(steps):
+                step(comp, t, 0.01, 1)
+                get_r(comp, vr_c, n, val_c)
+                get_b(comp, vl_c, 1, bl_c)
+                t = (k + 1) * 0.01
+        return run
+
+    raw_fmu = raw_loop(fmu.fmu)
+
+    def raw():
+        fmu.fmu.setFMUstate(saved)
+        raw_fmu()
+
+    fns = {"fmu": bare, "model": model_only, "fmu raw": raw} | (
+        {"host floor": floor_fn, "raw floor": raw_loop(nf)} if floor_fn else {})
     times = interleaved(fns, 3 if quick else 7)
     fmu.close()
     per_step_us = (times["fmu"] - times["model"]) / steps * 1e6
@@ -150,6 +179,12 @@ def run(quick: bool = False):
                           f"{times['model'] / steps * 1e6:.1f} us/step; fmpy's own floor (the same calls to a "
                           f"do-nothing C FMU) {floor_us:.1f} us/step, so the FMU's layer adds "
                           f"{per_step_us - floor_us:.1f} us", **{"pass": per_step_us <= 15}))
+    raw_us = (times["fmu raw"] - times["model"]) / steps * 1e6
+    raw_floor_us = times["raw floor"] / steps * 1e6 if floor_fn else float("nan")
+    rows.append(dict(name="the same loop through fmpy's raw fmi2 functions, arrays made once, beyond the model's work",
+                     value=raw_us, unit="us", target="(record)",
+                     note=f"loop {times['fmu raw'] / steps * 1e6:.1f} us/step; the same raw calls to the do-nothing "
+                          f"C FMU {raw_floor_us:.1f} us/step"))
 
     # 1b. our FMI binary's cost per call against pythonfmu 0.7's C++ binary, the same getReal calls
     #     side by side.  In a child process that leaves with os._exit: pythonfmu's binary destroys
