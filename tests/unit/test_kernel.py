@@ -232,3 +232,25 @@ def test_valgrind_finds_nothing_in_the_compiled_runs_and_event_search():
     blocks = re.split(r"\n==\d+== ?\n", r.stderr)
     ours = [b for b in blocks if "_kernel" in b and ("Invalid" in b or "uninitialised" in b or "free'd" in b)]
     assert not ours, ours[:2]
+
+
+def test_params_and_kernels_are_shared_per_model_and_dropped_with_it():
+    """Steppers of one model share its Params and compiled kernels (a study or an FMU reset does
+    not rebuild them); another model, even an equal one, has its own; a model's cache goes with it."""
+    import gc
+
+    from rocketfmu.core import stepper as stepper_mod
+
+    model = build_model(load_preset("enterprise"))
+    a, b = FlightStepper(model), FlightStepper(model)
+    sa, sb = a.start()[0], b.start()[0]
+    pa, pb = a._make_params(sa, Inputs()), b._make_params(sb, Inputs())
+    assert pa is pb and a._kernel(pa) is b._kernel(pb)
+    other = replace(model)
+    c = FlightStepper(other)
+    assert c._make_params(c.start()[0], Inputs()) is not pa
+    key = id(model)
+    assert key in stepper_mod._CACHES
+    del a, b, sa, sb, pa, pb, model
+    gc.collect()
+    assert key not in stepper_mod._CACHES

@@ -237,7 +237,10 @@ def _model_cache(model: FlightModel) -> dict:
         if _CACHES.get(key, (None,))[0] is ref:
             del _CACHES[key]
 
-    entry = (weakref.ref(model, gone), {})
+    try:
+        entry = (weakref.ref(model, gone), {})
+    except TypeError:  # a model object that takes no weak reference: a cache of this stepper's own
+        return {}
     _CACHES[key] = entry
     return entry[1]
 
