@@ -9,7 +9,7 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RecoveryModel
-from rocketfmu.fmu.description import (finish, guarded_set, output_map, read_values, rehome_bundle,
+from rocketfmu.fmu.description import (finish, guarded_set, input_map, output_map, read_values, rehome_bundle,
                                        report_error, state_from_bytes, state_to_bytes)
 from rocketfmu.recovery import RecoverySettings
 
@@ -46,33 +46,42 @@ class Recovery(Fmi2Slave):
         for name, _, desc in INPUTS:
             self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
                                         description=desc))
+        # (name, type, description); each value comes from _output_tuple, which the FMU binary also
+        # fetches once per step (description.output_map)
         outputs = [
-            ("cd_area", Real, "Drag area of the open parachutes", lambda: self._model.cd_area if self._model else 0.0),
-            ("drogue_deployed", Boolean, "Drogue open", lambda: self._deployed("drogue_time_s") >= 0),
-            ("main_deployed", Boolean, "Main open", lambda: self._deployed("main_time_s") >= 0),
-            ("drogue_time", Real, "Drogue deployment time (-1 before it)", lambda: self._deployed("drogue_time_s")),
-            ("main_time", Real, "Main deployment time (-1 before it)", lambda: self._deployed("main_time_s")),
-            ("apogee_time", Real, "Detected apogee time (-1 before it)", lambda: self._deployed("apogee_time_s")),
+            ("cd_area", Real, "Drag area of the open parachutes"),
+            ("drogue_deployed", Boolean, "Drogue open"),
+            ("main_deployed", Boolean, "Main open"),
+            ("drogue_time", Real, "Drogue deployment time (-1 before it)"),
+            ("main_time", Real, "Main deployment time (-1 before it)"),
+            ("apogee_time", Real, "Detected apogee time (-1 before it)"),
         ]
-        self._out_names = [name for name, _, _, _ in outputs]
-        self._out_getters = [getter for _, _, _, getter in outputs]
-        for name, kind, desc, getter in outputs:
+        self._out_names = [name for name, _, _ in outputs]
+        for i, (name, kind, desc) in enumerate(outputs):
             variability = Fmi2Variability.continuous if kind is Real else Fmi2Variability.discrete
             self.register_variable(kind(name, causality=Fmi2Causality.output, variability=variability,
-                                        initial=Fmi2Initial.exact, description=desc, getter=getter))
+                                        initial=Fmi2Initial.exact, description=desc,
+                                        getter=lambda i=i: self._output_tuple()[i]))
 
-    def _deployed(self, field):
+    def _output_tuple(self):
+        """(cd_area m2, drogue_deployed, main_deployed, drogue_time s, main_time s, apogee_time s),
+        the times -1 before the event."""
         if self._model is None:
-            return -1.0
-        v = getattr(self._model.state, field)
-        return -1.0 if v is None else v
+            return (0.0, False, False, -1.0, -1.0, -1.0)
+        st = self._model.state
+        drogue, main, apogee = st.drogue_time_s, st.main_time_s, st.apogee_time_s
+        return (self._model.cd_area, drogue is not None, main is not None, -1.0 if drogue is None else drogue,
+                -1.0 if main is None else main, -1.0 if apogee is None else apogee)
 
     def _fmi_output_map(self):
         return output_map(self, self._out_names)
 
+    def _fmi_input_map(self):
+        return input_map(self)
+
     def _fmi_output_values(self):
         # The FMU binary's one fetch per step (description.output_map).
-        return tuple([g() for g in self._out_getters]) if self._model is not None else None
+        return self._output_tuple() if self._model is not None else None
 
     def get_real(self, vrs):
         return read_values(self, Real, vrs, float, super().get_real)

@@ -9,7 +9,7 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RocketModel, RocketOutputs, RocketParameters
-from rocketfmu.fmu.description import (finish, guarded_set, output_map, read_values, rehome_bundle,
+from rocketfmu.fmu.description import (finish, guarded_set, input_map, output_map, read_values, rehome_bundle,
                                        report_error, state_from_bytes, state_to_bytes)
 
 PARAMETERS = [
@@ -136,6 +136,9 @@ class RocketFMU(Fmi2Slave):
 
     def _fmi_output_map(self):
         return output_map(self, RocketOutputs._fields)
+
+    def _fmi_input_map(self):
+        return input_map(self)
 
     def _fmi_output_values(self):
         # The FMU binary's one fetch per step (description.output_map).

@@ -342,3 +342,22 @@ def test_reads_served_by_the_binary_equal_the_slaves_own(rocket_fmu, recovery_fm
         assert "Real" in compared
     finally:
         f.close()
+
+
+def test_inputs_set_by_the_binary_and_a_set_it_hands_to_the_slave(rocket_fmu):
+    """Real inputs are stored by the FMU binary itself (description.input_map); a set that also names
+    an output goes to the slave, which sets the input and refuses the output with fmi2Error."""
+    from fmpy.fmi1 import FMICallException
+
+    f = FmuInstance(rocket_fmu, "inputs")
+    try:
+        f.initialize(0.0, {})
+        f.fmu.setReal([f.vr("wind_east")], [6.0])
+        assert f.fmu.getReal([f.vr("wind_east")]) == [6.0]
+        with pytest.raises(FMICallException):
+            f.fmu.setReal([f.vr("wind_north"), f.vr("altitude")], [-2.0, 5.0])
+        assert f.fmu.getReal([f.vr("wind_north")]) == [-2.0]
+        assert any("altitude is an output" in m for m in f.logs)
+        f.fmu.doStep(0.0, 0.05)  # the instance goes on
+    finally:
+        f.close()

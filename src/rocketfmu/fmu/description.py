@@ -130,6 +130,18 @@ def output_map(slave, fields) -> list[tuple[int, int, int]]:
             if v.causality == Fmi2Causality.output and type(v) in kinds and v.name in fields]
 
 
+def input_map(slave) -> list[tuple[int, str]]:
+    """Each Real input of the slave as (value reference, attribute name): the slave's
+    ``_fmi_input_map()``, for inputs that are plain attributes read by do_step (pythonfmu's
+    default setter).  The FMU's binary then stores a host's value there itself, as that setter
+    would, without a call into the slave's set_real; other references go to set_real as before."""
+    from pythonfmu import Real
+    from pythonfmu.enums import Fmi2Causality
+
+    return [(vr, v.name) for vr, v in slave.vars.items()
+            if v.causality == Fmi2Causality.input and type(v) is Real and "." not in v.name]
+
+
 def state_to_bytes(state) -> bytes:
     """FMU state serialization (pickle: the state holds the model's immutable records)."""
     import pickle

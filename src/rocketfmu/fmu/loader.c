@@ -204,6 +204,7 @@ static struct {
     void (*GILRelease)(int);
     PyObject* (*ImportModule)(const char*);
     PyObject* (*GetAttrString)(PyObject*, const char*);
+    int (*SetAttr)(PyObject*, PyObject*, PyObject*);
     PyObject* (*Call)(PyObject*, PyObject*, PyObject*);
     PyObject* (*TupleNew)(Py_ssize_t_);
     int (*TupleSetItem)(PyObject*, Py_ssize_t_, PyObject*);
@@ -257,6 +258,7 @@ static int bind_python(void* h, const fmi2CallbackFunctions* cb, fmi2String name
     PYSYM(GILRelease, "PyGILState_Release");
     PYSYM(ImportModule, "PyImport_ImportModule");
     PYSYM(GetAttrString, "PyObject_GetAttrString");
+    PYSYM(SetAttr, "PyObject_SetAttr");
     PYSYM(Call, "PyObject_Call");
     PYSYM(TupleNew, "PyTuple_New");
     PYSYM(TupleSetItem, "PyTuple_SetItem");
@@ -339,6 +341,10 @@ typedef struct {
     signed char* val_kind;        /* by tuple index: kind, or -1 (not an output read here) */
     double* vals;                 /* the values at the last fetch (Integer and Boolean as doubles) */
     int vals_valid;               /* vals are current: cleared by every other call (ENTER, reset) */
+    /* Real inputs set without the slave's set_real (fast_set): its optional _fmi_input_map() gives
+     * each as (value reference, attribute name), an attribute that do_step reads. */
+    size_t in_n;                  /* entries of in_name: the largest reference + 1 */
+    PyObject** in_name;           /* by value reference: the attribute's name (str), or NULL */
 } Instance;
 
 /* Forward the slave's queued log messages (pythonfmu LogMsg: status, category, msg) to the host. */
@@ -421,6 +427,53 @@ static void drop_map(Instance* I)
     free(I->val_kind); I->val_kind = NULL;
     free(I->vals); I->vals = NULL;
     I->map_n = 0; I->nvals = 0; I->vals_valid = 0;
+    for (size_t v = 0; v < I->in_n; v++) decref(I->in_name[v]);
+    free(I->in_name); I->in_name = NULL; I->in_n = 0;
+}
+
+/* The slave's input map (see Instance.in_name), with the GIL held; none without
+ * _fmi_input_map or when it is malformed: then every set goes to the slave's set_real. */
+static void load_input_map(Instance* I)
+{
+    PyObject* fn = py.GetAttrString(I->obj, "_fmi_input_map");
+    PyObject* args = fn ? py.TupleNew(0) : NULL;
+    PyObject* map = args ? py.Call(fn, args, NULL) : NULL;
+    Py_ssize_t_ n = map ? py.SequenceSize(map) : -1;
+    long vr_max = -1;
+    int ok = n > 0;
+    for (Py_ssize_t_ i = 0; ok && i < n; i++) {
+        PyObject* row = py.SequenceGetItem(map, i);
+        PyObject* x = row ? py.SequenceGetItem(row, 0) : NULL;
+        long vr = x ? py.LongAsLong(x) : -1;
+        decref(x); decref(row);
+        if (py.ErrOccurred() || vr < 0 || vr > 1000000) ok = 0;
+        else if (vr > vr_max) vr_max = vr;
+    }
+    if (ok) {
+        I->in_n = (size_t)vr_max + 1;
+        I->in_name = calloc(I->in_n, sizeof(PyObject*));
+        ok = I->in_name != NULL;
+    }
+    for (Py_ssize_t_ i = 0; ok && i < n; i++) {
+        PyObject* row = py.SequenceGetItem(map, i);
+        PyObject* x = row ? py.SequenceGetItem(row, 0) : NULL;
+        PyObject* name = row ? py.SequenceGetItem(row, 1) : NULL;
+        long vr = x ? py.LongAsLong(x) : -1;
+        decref(x); decref(row);
+        if (name == NULL || py.UnicodeAsUTF8(name) == NULL || vr < 0 || (size_t)vr >= I->in_n) {
+            decref(name);
+            ok = 0;
+            break;
+        }
+        decref(I->in_name[vr]);
+        I->in_name[vr] = name; /* owned */
+    }
+    decref(map); decref(args); decref(fn);
+    if (py.ErrOccurred()) py.ErrClear();
+    if (!ok && I->in_name != NULL) {
+        for (size_t v = 0; v < I->in_n; v++) decref(I->in_name[v]);
+        free(I->in_name); I->in_name = NULL; I->in_n = 0;
+    }
 }
 
 /* The slave's output map (see Instance.outvals), with the GIL held; none when the slave has no
@@ -474,6 +527,7 @@ static void load_map(Instance* I)
     if (py.ErrOccurred()) py.ErrClear();
     if (ok) I->outvals = vals;
     else { decref(vals); drop_map(I); }
+    load_input_map(I);
 }
 
 /* Reads of n outputs of one kind from the values fetched once after each step: no Python when
@@ -917,9 +971,32 @@ static fmi2Status set_values(Instance* I, int m, const fmi2ValueReference vr[], 
     return r ? fmi2OK : fmi2Error;
 }
 
+/* Sets of n Real inputs straight into the slave's attributes (Instance.in_name); 0 when a
+ * reference is not such an input: then the slave's set_real takes them all (and names what is wrong). */
+static int fast_set(Instance* I, const fmi2ValueReference vr[], size_t n, const fmi2Real v[], fmi2Status* status)
+{
+    if (I->in_name == NULL) return 0;
+    for (size_t i = 0; i < n; i++)
+        if (vr[i] >= I->in_n || I->in_name[vr[i]] == NULL) return 0;
+    *status = fmi2OK;
+    for (size_t i = 0; i < n; i++) {
+        PyObject* f = py.FloatFromDouble(v[i]);
+        int r = f ? py.SetAttr(I->obj, I->in_name[vr[i]], f) : -1;
+        decref(f);
+        if (r < 0) {
+            report_exception(I, "rocketfmu: setting an input");
+            *status = fmi2Error;
+            break;
+        }
+    }
+    return 1;
+}
+
 EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[])
 {
     ENTER(c);
+    fmi2Status fs;
+    if (fast_set(I, vr, n, v, &fs)) LEAVE(fs);
     PyObject* l = py.ListNew((Py_ssize_t_)n);
     for (size_t i = 0; l && i < n; i++) py.ListSetItem(l, (Py_ssize_t_)i, py.FloatFromDouble(v[i]));
     LEAVE(set_values(I, M_SET_R, vr, n, l));
