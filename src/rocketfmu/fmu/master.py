@@ -259,15 +259,15 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         r_c, c_c = rocket.fmu.component, chute.fmu.component
         if (st := r_get(r_c, out_vr, n_out, out_val)) > 1:
             raise _failed(rocket, "fmi2GetReal", st)
-        rows = [list(out_val)]
+        # The outputs of each step appended as raw doubles (list(out_val) costs ten times as much)
+        rows = bytearray(out_val)
         areas = [0.0]
         times = [0.0]
         t = 0.0
         n = 0
         area_set = 0.0
         while t < t_max_s:
-            cur = rows[-1]
-            rec_in_val[0], rec_in_val[1] = cur[i_alt], cur[i_vy]
+            rec_in_val[0], rec_in_val[1] = out_val[i_alt], out_val[i_vy]
             # Each status is checked in line (> 1: fmi2Discard, fmi2Error, fmi2Fatal): a wrapper
             # function per call would cost a tenth of the step.
             if (st := c_set(c_c, rec_in_vr, 2, rec_in_val)) > 1:
@@ -289,7 +289,7 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
             t = n * step_s
             if (st := r_get(r_c, out_vr, n_out, out_val)) > 1:
                 raise _failed(rocket, "fmi2GetReal", st)
-            rows.append(list(out_val))
+            rows += out_val
             areas.append(area)
             times.append(t)
             if out_val[i_land] >= 0.0:
@@ -302,7 +302,7 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
     finally:
         rocket.close()
         chute.close()
-    data = np.array(rows)
+    data = np.frombuffer(rows, dtype=float).reshape(-1, n_out)
     series = {name: data[:, i] for i, name in enumerate(ROCKET_OUTPUTS) if name != "landing_time"}
     landed = landing_time >= 0
     summary = CoupledSummary(
