@@ -243,7 +243,7 @@ def _fmu_pair(spec: StudySpec):
 
 
 def _run_fmu(spec: StudySpec, case: dict) -> dict:
-    from .fmu.master import FmuError
+    from .fmu.master import FmuError, RawReals, raw_step
     from .recovery import RecoverySettings
     from .rocket import preset_path
     from .simulate import settings_for
@@ -286,22 +286,27 @@ def _run_fmu(spec: StudySpec, case: dict) -> dict:
                            "main_delay": rec.main_delay_s})
     names = ("apogee", "apogee_time", "landing_time", "x", "speed", "mach", "acceleration", "altitude", "vy", "east",
              "north")
-    vr = [rocket.vr(n) for n in names]
-    rocket.fmu.setReal([rocket.vr(n) for n in ("wind_speed", "wind_east", "wind_north")], [along, east, north])
+    out = RawReals(rocket, names)
+    RawReals(rocket, ("wind_speed", "wind_east", "wind_north")).set(along, east, north)
+    r_step, c_step = raw_step(rocket), raw_step(chute)
+    rin, area, chute_in = RawReals(chute, ("altitude", "vertical_velocity")), RawReals(chute, ("cd_area",)), \
+        RawReals(rocket, ("chute_cd_area",))
     step, t, n = 0.05, 0.0, 0
     vmax = mmax = amax = 0.0
-    rin = [chute.vr("altitude"), chute.vr("vertical_velocity")]
-    area_vr, chute_in = [chute.vr("cd_area")], [rocket.vr("chute_cd_area")]
-    vals = rocket.fmu.getReal(vr)
+    area_set = 0.0
+    vals = out.get()
     while t < 3600.0:
         if use_rec:
-            chute.fmu.setReal(rin, [vals[7], vals[8]])
-            chute.fmu.doStep(t, step)
-            rocket.fmu.setReal(chute_in, chute.fmu.getReal(area_vr))
-        rocket.fmu.doStep(t, step)
+            rin.set(vals[7], vals[8])
+            c_step(t, step)
+            a = area.get()[0]
+            if a != area_set:  # FMI inputs keep their value: set only on change
+                chute_in.set(a)
+                area_set = a
+        r_step(t, step)
         n += 1
         t = n * step
-        vals = rocket.fmu.getReal(vr)
+        vals = out.get()
         vmax, mmax, amax = max(vmax, vals[4]), max(mmax, vals[5]), max(amax, vals[6])
         if vals[2] >= 0:
             break

@@ -202,6 +202,47 @@ def recovery_from_config(cfg: RocketConfig, **overrides) -> RecoverySettings:
     return out.validated()
 
 
+class RawReals:
+    """Real variables of one FMU instance read and written through fmpy's raw fmi2 functions,
+    with their ctypes arrays made once: fmpy's getReal/setReal build new arrays and lists on
+    every call, which costs as much as the model's step.  ``values`` is the array (read it by
+    index); a call that fails raises FmuError with the FMU's last message."""
+
+    def __init__(self, inst: "FmuInstance", names):
+        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+
+        self.inst, self.n = inst, len(names)
+        self.refs = (fmi2ValueReference * self.n)(*[inst.vr(n) for n in names])
+        self.values = (fmi2Real * self.n)()
+        self._get, self._set = _raw(inst, "fmi2GetReal"), _raw(inst, "fmi2SetReal")
+        self._c = inst.fmu.component
+
+    def get(self):
+        """Read the variables into ``values`` and return it."""
+        if (st := self._get(self._c, self.refs, self.n, self.values)) > 1:
+            raise _failed(self.inst, "fmi2GetReal", st)
+        return self.values
+
+    def set(self, *values: float) -> None:
+        """Write these values (one per variable, in order)."""
+        v = self.values
+        for i, x in enumerate(values):
+            v[i] = x
+        if (st := self._set(self._c, self.refs, self.n, v)) > 1:
+            raise _failed(self.inst, "fmi2SetReal", st)
+
+
+def raw_step(inst: "FmuInstance"):
+    """``step(t, h)``: fmi2DoStep of the instance through fmpy's raw function; FmuError on a
+    status above fmi2Warning."""
+    fn, c = _raw(inst, "fmi2DoStep"), inst.fmu.component
+
+    def step(t: float, h: float) -> None:
+        if (st := fn(c, t, h, 1)) > 1:
+            raise _failed(inst, "fmi2DoStep", st)
+    return step
+
+
 def _raw(inst: "FmuInstance", name: str):
     """The FMU's C function ``name`` as fmpy loaded it (argument types set), to call directly:
     fmpy's Python wrapper around each call costs as much as a 10 ms step of the model."""
