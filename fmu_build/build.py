@@ -143,7 +143,9 @@ def build_rocket_fmu(toml: Path, name: str | None, out: Path) -> Path:
         pkg = package_copy(tmp)
         packed = pack_rocket(toml, tmp)
         text = ENTRY_SCRIPTS["RocketFMU"].read_text()
-        text = text.replace("class RocketFMU(Fmi2Slave):", f"class {ident}(Fmi2Slave):")
+        text, renamed = re.subn(r"^class RocketFMU\(", f"class {ident}(", text, count=1, flags=re.M)
+        if not renamed:  # the entry script's class line changed: an FMU with no class of its name
+            raise RuntimeError(f"{ENTRY_SCRIPTS['RocketFMU']}: no 'class RocketFMU(' line to rename")
         text = re.sub(r'PACKED_ROCKET = ""', f'PACKED_ROCKET = "rocket/{packed.name}"', text, count=1)
         text = re.sub(r"STOP_TIME = 120\.0", f"STOP_TIME = {stop!r}", text, count=1)
         text = text.replace('description = ("Multistage point-mass', f'description = ("{cfg.name}: multistage point-mass'

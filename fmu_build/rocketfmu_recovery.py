@@ -9,7 +9,7 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RecoveryModel
-from rocketfmu.fmu.description import (finish, guarded_set, input_map, output_map, read_values, rehome_bundle,
+from rocketfmu.fmu.description import (BinaryFastPaths, finish, guarded_set, read_values, rehome_bundle,
                                        report_error, state_from_bytes, state_to_bytes)
 from rocketfmu.recovery import RecoverySettings
 
@@ -23,7 +23,7 @@ PARAMETERS = [
 INPUTS = [("altitude", "m", "Altitude above ground"), ("vertical_velocity", "m/s", "Vertical velocity (up +)")]
 
 
-class Recovery(Fmi2Slave):
+class Recovery(BinaryFastPaths, Fmi2Slave):
     author = "rocketfmu"
     description = "Parachute recovery: drogue after apogee, main below an altitude; outputs the drag area"
     license = "MIT"
@@ -46,7 +46,7 @@ class Recovery(Fmi2Slave):
         for name, _, desc in INPUTS:
             self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
                                         description=desc))
-        # (name, type, description); each value comes from _output_tuple, which the FMU binary also
+        # (name, type, description); each value comes from _current_outputs, which the FMU binary also
         # fetches once per step (description.output_map)
         outputs = [
             ("cd_area", Real, "Drag area of the open parachutes"),
@@ -56,14 +56,14 @@ class Recovery(Fmi2Slave):
             ("main_time", Real, "Main deployment time (-1 before it)"),
             ("apogee_time", Real, "Detected apogee time (-1 before it)"),
         ]
-        self._out_names = [name for name, _, _ in outputs]
+        self._output_fields = [name for name, _, _ in outputs]  # BinaryFastPaths
         for i, (name, kind, desc) in enumerate(outputs):
             variability = Fmi2Variability.continuous if kind is Real else Fmi2Variability.discrete
             self.register_variable(kind(name, causality=Fmi2Causality.output, variability=variability,
                                         initial=Fmi2Initial.exact, description=desc,
-                                        getter=lambda i=i: self._output_tuple()[i]))
+                                        getter=lambda i=i: self._current_outputs()[i]))
 
-    def _output_tuple(self):
+    def _current_outputs(self):
         """(cd_area m2, drogue_deployed, main_deployed, drogue_time s, main_time s, apogee_time s),
         the times -1 before the event."""
         if self._model is None:
@@ -72,16 +72,6 @@ class Recovery(Fmi2Slave):
         drogue, main, apogee = st.drogue_time_s, st.main_time_s, st.apogee_time_s
         return (self._model.cd_area, drogue is not None, main is not None, -1.0 if drogue is None else drogue,
                 -1.0 if main is None else main, -1.0 if apogee is None else apogee)
-
-    def _fmi_output_map(self):
-        return output_map(self, self._out_names)
-
-    def _fmi_input_map(self):
-        return input_map(self)
-
-    def _fmi_output_values(self):
-        # The FMU binary's one fetch per step (description.output_map).
-        return self._output_tuple() if self._model is not None else None
 
     def get_real(self, vrs):
         return read_values(self, Real, vrs, float, super().get_real)

@@ -9,7 +9,7 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RocketModel, RocketOutputs, RocketParameters
-from rocketfmu.fmu.description import (finish, guarded_set, input_map, output_map, read_values, rehome_bundle,
+from rocketfmu.fmu.description import (BinaryFastPaths, finish, guarded_set, read_values, rehome_bundle,
                                        report_error, state_from_bytes, state_to_bytes)
 
 PARAMETERS = [
@@ -69,7 +69,7 @@ OUTPUTS = [
 ]
 
 
-class RocketFMU(Fmi2Slave):
+class RocketFMU(BinaryFastPaths, Fmi2Slave):
     #: An FMU of one rocket ('rocketfmu fmu build --rocket'): its TOML in the resources, the default
     #: of rocket_file; and the default experiment's stop time (s).  Set in the generated script.
     PACKED_ROCKET = ""
@@ -128,21 +128,15 @@ class RocketFMU(Fmi2Slave):
     def _out_getter(self, name):
         return lambda: getattr(self._outputs(), name)
 
+    _output_fields = RocketOutputs._fields  # the order of _current_outputs() (BinaryFastPaths)
+
     def _outputs(self):
         # Computed on the first read after a step, not in do_step: a host may not read every step.
         if self._out is None:
             self._out = self._model.outputs()
         return self._out
 
-    def _fmi_output_map(self):
-        return output_map(self, RocketOutputs._fields)
-
-    def _fmi_input_map(self):
-        return input_map(self)
-
-    def _fmi_output_values(self):
-        # The FMU binary's one fetch per step (description.output_map).
-        return self._outputs() if self._model is not None else None
+    _current_outputs = _outputs
 
     def get_real(self, vrs):
         if self._model is not None:  # the common case: outputs, by their index in RocketOutputs

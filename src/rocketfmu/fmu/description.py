@@ -142,6 +142,23 @@ def input_map(slave) -> list[tuple[int, str]]:
             if v.causality == Fmi2Causality.input and type(v) is Real and "." not in v.name]
 
 
+class BinaryFastPaths:
+    """Mixin for an entry script's slave: what the FMU binary (fmu/loader.c) asks for to read
+    outputs and write Real inputs without a call into the slave per value.  The slave defines
+    ``_output_fields`` (output names, in the order of the tuple ``_current_outputs()`` returns)
+    and ``_current_outputs()``; ``_model`` is None before a successful initialization."""
+
+    def _fmi_output_map(self):
+        return output_map(self, self._output_fields)
+
+    def _fmi_input_map(self):
+        return input_map(self)
+
+    def _fmi_output_values(self):
+        # The binary's one fetch per step; None (before initialization): every read asks the slave.
+        return self._current_outputs() if self._model is not None else None
+
+
 def state_to_bytes(state) -> bytes:
     """FMU state serialization (pickle: the state holds the model's immutable records)."""
     import pickle

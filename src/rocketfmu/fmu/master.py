@@ -279,18 +279,13 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         chute.initialize(0.0, {"drogue_cd_area": recovery.drogue_cd_area_m2, "drogue_delay": recovery.drogue_delay_s,
                                "main_cd_area": recovery.main_cd_area_m2, "main_altitude": recovery.main_altitude_m,
                                "main_delay": recovery.main_delay_s})
-        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
-
-        # fmpy's fmi2* functions with buffers allocated once: the high-level getReal/setReal
-        # build new ctypes arrays on every call, which dominates a 10 ms communication step.
-        def vrs(fmu, names):
-            return (fmi2ValueReference * len(names))(*[fmu.vr(n) for n in names])
-
-        n_out = len(ROCKET_OUTPUTS)
-        out_vr, out_val = vrs(rocket, ROCKET_OUTPUTS), (fmi2Real * n_out)()
-        rec_in_vr, rec_in_val = vrs(chute, ("altitude", "vertical_velocity")), (fmi2Real * 2)()
-        area_vr, area_val = vrs(chute, ("cd_area",)), (fmi2Real * 1)()
-        chute_in_vr = vrs(rocket, ("chute_cd_area",))
+        # fmpy's fmi2* functions with the arrays of RawReals, called in line below: a method call
+        # per FMI call would cost a tenth of the 10 ms communication step.
+        out, rec_in = RawReals(rocket, ROCKET_OUTPUTS), RawReals(chute, ("altitude", "vertical_velocity"))
+        area, chute_in = RawReals(chute, ("cd_area",)), RawReals(rocket, ("chute_cd_area",))
+        n_out, out_vr, out_val = out.n, out.refs, out.values
+        rec_in_vr, rec_in_val, area_vr, area_val, chute_in_vr = rec_in.refs, rec_in.values, area.refs, area.values, \
+            chute_in.refs
         i_alt, i_vy = ROCKET_OUTPUTS.index("altitude"), ROCKET_OUTPUTS.index("vy")
         i_land = ROCKET_OUTPUTS.index("landing_time")
         rocket.fmu.setReal([rocket.vr(n) for n in ("wind_speed", "wind_east", "wind_north")],
