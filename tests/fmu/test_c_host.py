@@ -190,3 +190,24 @@ def test_c_host_flies_era5_weather_with_the_build_environments_packages(ecos, tm
                    recovery=None).summary
     assert float(last["instance::apogee[REAL]"]) == pytest.approx(lib.apogee_m, abs=2e-6)
     assert abs(lib.apogee_m - std.apogee_m) > 5.0  # the day's air, not US 1976
+
+
+def test_c_host_that_reads_after_a_failed_instantiation_does_not_crash(ecos, rocket_fmu, tmp_path):
+    """An FMU whose model cannot be made (here its class name in rocketfmu_loader.cfg is wrong):
+    fmi2Instantiate fails, and ecos goes on reading String variables all the same.  The binary
+    hands back empty strings with its error status, so the host process survives (before, ecos
+    died in strlen on the array it passed)."""
+    import zipfile
+
+    broken = tmp_path / "Broken.fmu"
+    with zipfile.ZipFile(rocket_fmu) as src, zipfile.ZipFile(broken, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename.endswith("rocketfmu_loader.cfg"):
+                data = b"\n".join(b"slave_class=Nope" if ln.startswith(b"slave_class=") else ln
+                                  for ln in data.splitlines()) + b"\n"
+            dst.writestr(item, data)
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "LD_PRELOAD")}
+    r = subprocess.run([str(ecos), "simulate", "--path", str(broken), "--stopTime", "0.1", "--stepSize", "0.01"],
+                       cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode >= 0, f"ecos died of signal {-r.returncode}: {r.stderr[-1500:]}"

@@ -937,6 +937,9 @@ EXPORT fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[],
 
 EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[])
 {
+    /* Empty strings first: a host that reads them after an error status (ecos does, after a failed
+     * instantiation) gets "" rather than whatever its array held. */
+    for (size_t i = 0; v != NULL && i < n; i++) v[i] = "";
     ENTER(c);
     PyObject* r = get_values(I, M_GET_S, vr, n);
     if (r == NULL) LEAVE(fmi2Error);
