@@ -1,0 +1,97 @@
+/*
+ * The flight model's physics in plain C99 (no Python API): the force function, the frame
+ * derivatives, the Runge-Kutta tableau step, rk45's error norm, the state events and their exact
+ * location, and runs of plain steps.  core/model.py, core/integrators.py and core/stepper.py are
+ * the reference and the documentation; this file follows them statement for statement, so the
+ * results agree to rounding (tests/unit/test_kernel.py, tests/fmu/test_native_*.py).
+ *
+ * Two fronts build it: the CPython extension core/_kernel.c (the library's compiled kernel) and the
+ * native FMU (fmu/native/).  Constants and Butcher tableaux are not written here: the Python modules
+ * hand them over (the extension at import, the FMU through its resources), so they have one source.
+ */
+#ifndef RKCORE_H
+#define RKCORE_H
+
+/* state components (core/model.py N_STATE): 5 planar, then the cross-range pair */
+#define RK_NS 7
+#define RK_MAXS 8
+
+typedef struct {
+    int s, fsal, has_e, set;
+    double a[RK_MAXS][RK_MAXS], b[RK_MAXS], c[RK_MAXS], e[RK_MAXS + 1];
+} RkTableau;
+
+/* Constants of core/atmosphere.py and core/model.py, the US 1976 layers, the four tableaux
+ * (core/integrators.py: 0 euler, 1 rk4, 2 rk45). */
+typedef struct {
+    double G0, RE, R0, T0, INV_T0, P0_RHO, A_K, TROPO_EXP, G_OVER_R, RHO_K, V_HOLD;
+    int nlayers;
+    double lhb[16], llb[16], ltb[16], lpb[16], lexpo[16];
+    RkTableau tab[4];
+} RkConst;
+
+/* core.model.Params: everything the equations of motion need over one smooth span.  The arrays are
+ * borrowed (owned by the front). */
+typedef struct {
+    const RkConst *k;
+    int on_rail, nm, nd, const_g, drag_on, na, thrust_air, nz;
+    const double *mt, *mf, *dm, *dc, *dz; /* dz: altitudes (m AGL) of 2-D Cd rows, nz of them (0: 1-D) */
+    double t_ig, thrust_scale, ppi, cd_scale, area, cda, wind, site, c0, s0, windc;
+    /* atmosphere table (FlightModel.plane_atmosphere), na = 0 without one */
+    double az0, ainv, alast, aratio;
+    const double *arho, *aa, *awx, *awc;
+} RkParams;
+
+/* state events (core/stepper.py _g_liftoff, _g_rail, _vy, _altitude, g_watch, _g_leave) */
+enum { RK_G_LIFTOFF = 0, RK_G_RAIL = 1, RK_G_APOGEE = 2, RK_G_LANDING = 3, RK_G_WATCH = 4, RK_G_LEAVE = 5 };
+
+typedef struct {
+    int kind, frame;
+    double rail_len, ls, watch;
+} RkEventSpec;
+
+/* US 1976 density (kg/m^3) and sound speed (m/s) at z m above MSL (atmosphere.density_and_sound_speed) */
+void rk_atmosphere(const RkConst *k, double z, double *rho, double *a);
+/* US 1976 temperature (K) and pressure (Pa) at z m above MSL (atmosphere.temperature_pressure) */
+void rk_temperature_pressure(const RkConst *k, double z, double *t, double *p);
+int rk_bisect_right(const double *xs, int n, double x);
+
+/* core/model.py forces: out = ax, ay, mdot, thrust, cd, mach, q, ac */
+void rk_forces(const RkParams *p, double t, double m, double vx, double vy, double vc, double h, double *out);
+/* frame 0 = xy, 1 = pp: dy = d/dt y, fr = the forces */
+void rk_deriv(const RkParams *p, int frame, double t, const double *y, double *dy, double *fr);
+/* core/model.py motor_thrust, N */
+double rk_motor_thrust(const RkParams *p, double t);
+
+/* One step of tableau tb from (t, y) with k[0] = k1 filled in (core/integrators.py step) */
+void rk_step(const RkParams *p, const RkTableau *tb, int frame, double t, const double *y, double h,
+             double k[RK_MAXS + 1][RK_NS], double *yn, double *fr, double *err);
+/* stepper._error_norm */
+double rk_error_norm(int frame, const double *y, const double *yn, const double *err, double rtol, double atol);
+
+double rk_g_event(const RkParams *p, const RkEventSpec *ev, double t, const double *y);
+
+/* stepper._locate: the first step length in (0, h] where event ev has left g0's side; the state
+ * there in yb.  y, k1: the step's start and derivative; yn, kn: its end. */
+double rk_locate(const RkParams *p, const RkTableau *tb, const RkEventSpec *ev, int frame, double t,
+                 const double *y, double h, const double *k1, double g0, double g1, const double *yn,
+                 const double *kn, double *yb);
+
+/* The input and output of rk_run (FlightStepper.run_plain): see rkcore.c. */
+typedef struct {
+    int method, frame, moved, past, seg_i, n_max, nk;
+    double seg_end, t_limit, t_stop, dt, rtol, atol, watch, rail_len, ls;
+    const double *knots;
+    double *rows;   /* NULL, or room for n_max rows of RK_ROW numbers */
+} RkRunArgs;
+
+#define RK_ROW 22
+
+typedef struct {
+    double t, y[RK_NS], max_alt, h_next, k1[RK_NS], fr[8];
+} RkRunState;
+
+/* Plain steps in a loop from st (updated in place); returns their number (0: none taken). */
+int rk_run(const RkParams *p, const RkRunArgs *a, RkRunState *st);
+
+#endif
