@@ -1,0 +1,125 @@
+/*
+ * The flight stepper in plain C99: core/stepper.py's FlightStepper (stage schedule, the pad hold,
+ * the rail and the thesis' critical-velocity hold, apogee, landing, a watched altitude, rk45's step
+ * control) over the physics of rkcore.c, statement for statement with the library's compiled path
+ * (FlightStepper.advance with run_plain), so a native FMU flies the library's numbers.
+ *
+ * No I/O, no allocation in the stepping functions, no global state: a model is read-only data, a
+ * flight holds the settings and derived tables, a state is plain bytes (FMU get/set state copies it).
+ */
+#ifndef RKFLIGHT_H
+#define RKFLIGHT_H
+
+#include "rkcore.h"
+
+/* core/model.py Segment.kind */
+enum { RK_SEG_BURN = 0, RK_SEG_COAST = 1, RK_SEG_WAIT = 2, RK_SEG_FINAL = 3 };
+
+/* core/stepper.py EventKind, in its order */
+enum {
+    RK_EV_IGNITION = 0, RK_EV_LIFTOFF, RK_EV_RAIL_EXIT, RK_EV_HOLD_END, RK_EV_BURNOUT, RK_EV_SEPARATION,
+    RK_EV_APOGEE, RK_EV_LANDING, RK_EV_NO_LIFTOFF, RK_EV_ALTITUDE_TRIGGER, RK_EV_DROGUE, RK_EV_MAIN, RK_EV_COUNT
+};
+extern const char *const rk_event_names[RK_EV_COUNT];
+
+/* core/stepper.py Phase */
+enum { RK_PHASE_PAD = 0, RK_PHASE_RAIL, RK_PHASE_POWERED, RK_PHASE_COAST, RK_PHASE_DESCENT, RK_PHASE_LANDED };
+
+/* One span of the stage schedule (core/model.py Segment); times s, area m^2, masses kg */
+typedef struct {
+    int kind, stage, drag, nstart;
+    int start_events[4];
+    double t_start, t_end, area, mass_start, t_ig, ppi;
+    int nm, nk;
+    const double *mt, *mf, *knots; /* thrust curve (s since ignition, N); interior knots (absolute s) */
+} RkSegment;
+
+/* A drag table as Params carries it: Cd(Mach) (nz = 0) or Cd(Mach, altitude AGL) rows */
+typedef struct {
+    int nm, nz;
+    const double *mach, *alt, *cd;
+} RkDragTable;
+
+/* The day's air (core/atmosphere.py AtmosphereTable): row i at z0 + i dz m above MSL */
+typedef struct {
+    int n;
+    double z0, dz, ratio;
+    const double *rho, *a, *temp, *pres, *we, *wn; /* kg/m^3, m/s, K, Pa, m/s east, m/s north */
+} RkAirTable;
+
+/* A rocket as the library's FlightModel holds it, before the launch settings a host may change */
+typedef struct {
+    RkConst k;
+    int nseg, ndrag, has_air, drag_on, const_g, thrust_air;
+    const RkSegment *seg;
+    const RkDragTable *drag;
+    RkAirTable air;
+    double angle_deg, heading_deg, rail_length_m, structure_length_m, site_m, cd_scale, thrust_scale;
+    double wind_along, wind_east, wind_north; /* the rocket file's constant wind, m/s */
+    double rod_radius_m, rod_modulus_pa, liftoff_mass_kg; /* launch-rod deflection (rod_radius NaN: none) */
+} RkModel;
+
+/* Host inputs (core/stepper.py Inputs): wind along +x, drag area, wind east, wind north (m/s, m^2) */
+typedef struct {
+    double wind, cda, east, north;
+} RkInputs;
+
+/* A flight: a model with its settings (frame 0 xy / 1 pp, method 0 euler / 1 rk4 / 2 rk45) and the
+ * derived launch geometry.  awx, awc: room for the plane wind columns (model air n doubles each). */
+typedef struct {
+    const RkModel *m;
+    int frame, method;
+    double dt, rtol, atol; /* dt <= 0: none (rk45 unbounded) */
+    double launch_angle_rad, heading_rad, rail_len, cd_scale, thrust_scale;
+    double c0, s0, hs, hc;
+    double *awx, *awc;
+} RkFlight;
+
+/* core/stepper.py FlightState, as plain data; cached: k1, fr are valid for cache_in */
+typedef struct {
+    double t, y[RK_NS];
+    int segment, on_rail, moved, past_apogee, landed, lifted_off, cached;
+    double max_alt, h_next, k1[RK_NS], fr[8];
+    RkInputs cache_in;
+} RkState;
+
+/* core/stepper.py FlightEvent (SI) */
+typedef struct {
+    int kind, stage;
+    double t, x, h, vx, vy, m, c, vc, east, north;
+} RkEvent;
+
+/* core/stepper.py Outputs, plus the air at the rocket (K, Pa) */
+typedef struct {
+    double t, x, h, vx, vy, speed, angle, m, thrust, cd, mach, q, acc;
+    int stage, phase;
+    double c, vc, east, north, v_east, v_north, v_up, specific_force, temperature, pressure;
+} RkOutputs;
+
+#define RK_MAX_EVENTS_PER_STEP 8
+
+/* deflected launch angle, deg (core/model.py deflected_launch_angle_deg); NaN when negative */
+double rk_deflected_angle_deg(double angle_deg, double mass_kg, double rod_m, double radius_m, double modulus_pa,
+                              double g0, double *delta_deg);
+
+/* Set up a flight: angles in rad; fills the derived fields (awx/awc must have room for m->air.n). */
+void rk_flight_setup(RkFlight *f, const RkModel *m, int frame, int method, double dt, double rtol, double atol,
+                     double launch_angle_rad, double heading_rad, double rail_len, double cd_scale,
+                     double thrust_scale);
+
+/* FlightStepper.start: the initial state and the events at t = 0 (returns their number) */
+int rk_start(const RkFlight *f, RkState *st, RkEvent *ev);
+
+/* FlightStepper.advance: step until t_target (s) or landing; watch: NaN or an altitude AGL (m).
+ * Events go to ev (room for cap), their number to *nev (events past cap are counted, not stored).
+ * Returns 0, or -1 on an rk45 step-size underflow (the state stays at the last good step). */
+int rk_advance(const RkFlight *f, RkState *st, double t_target, const RkInputs *in, double watch, RkEvent *ev,
+               int cap, int *nev);
+
+/* FlightStepper.outputs with the air at the rocket (core.model.air_at) */
+void rk_outputs(const RkFlight *f, const RkState *st, const RkInputs *in, RkOutputs *o);
+
+/* the speed of an event's state, m/s (FlightEvent.speed_m_s) */
+double rk_event_speed(const RkEvent *e);
+
+#endif
