@@ -8,6 +8,7 @@
 #define M_PI 3.14159265358979323846
 #endif
 #include "rocket_data.h"
+#include "model.h"
 
 /* out: per communication step, t, x, altitude, east, north, speed, mass, v_east, v_north, v_up,
  * specific force, pressure, temperature (13 numbers); summary: apogee, apogee time, landing time,
@@ -57,4 +58,18 @@ int fly(const char *path, int frame, int method, double dt, double rtol, double 
     free(aw);
     rk_data_free(d);
     return 0;
+}
+
+/* resources.c logs through rk_logf (the FMI API file defines it in an FMU): here, to stderr */
+#include <stdarg.h>
+#include <stdio.h>
+void rk_logf(const RkLogger *lg, int status, const char *category, const char *fmt, ...)
+{
+    va_list ap;
+    (void)lg;
+    fprintf(stderr, "[%d %s] ", status, category);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
 }

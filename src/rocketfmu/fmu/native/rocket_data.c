@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "rocket_data.h"
+#include "resources.h"
 
 #define MAGIC "RKFMUDAT"
 #define END "RKFMUEND"
@@ -108,7 +109,7 @@ RkRocketData *rk_data_load(const char *path, char *err, size_t errlen)
     RkModel *m;
     uint32_t i, j, n;
     double c[11];
-    fp = fopen(path, "rb");
+    fp = rk_fopen(path, "rb");
     if (!fp) { snprintf(err, errlen, "cannot open rocket data %s", path); return NULL; }
     if (fseek(fp, 0, SEEK_END) != 0 || (size = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET) != 0) {
         fclose(fp);

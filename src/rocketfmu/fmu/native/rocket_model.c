@@ -1,0 +1,645 @@
+/*
+ * RocketFMU's model callbacks (model.h) over the C stepper (core/native/rkflight.c): the native twin
+ * of rocketfmu.fmu.slaves.RocketModel and the pythonfmu entry script fmu_build/rocketfmu_rocket.py,
+ * with the same parameters (the subset of fmu.variables.NATIVE_ROCKET_PARAMETERS), inputs, outputs,
+ * messages and doStep semantics, so a host gets the library's numbers.  No physics here.
+ *
+ * Resources (rocketfmu-native.txt): presets=<name>,<name>... (each flown from rocket/<name>.rkd),
+ * default_preset=<name>, packed=0|1 (1: an FMU of one rocket file; a preset other than its name is
+ * refused, as the Python FMU does).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <ctype.h>
+
+#include "model.h"
+#include "resources.h"
+#include "rocket_data.h"
+#include "rkflight.h"
+#include "rocket_vars.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+const char *const model_interface = MODEL_INTERFACE;
+
+#define MAX_PRESETS 64
+#define NAME_LEN 128
+#define USE_ROCKET (-1.0)
+
+/* RocketParameters of the native FMU (SI, angles in deg; -1 = the rocket file's) */
+typedef struct {
+    char preset[NAME_LEN];
+    int frame, method, deflection;
+    double dt, rtol, launch_angle, rail_length, heading, thrust_scale, cd_scale;
+} Params;
+
+/* Everything a host's get/set FMU state saves: plain bytes */
+typedef struct {
+    Params par;
+    RkState st;
+    RkInputs in;      /* the inputs in force (those of the last doStep) */
+    RkInputs set_in;  /* the inputs as last set */
+    double start_time, apogee_time, landing_time, landing_speed;
+    int initialized;
+} State;
+
+typedef struct {
+    const RkLogger *lg;
+    char *resources;
+    RkRes *res;
+    int npresets, packed;
+    char presets[MAX_PRESETS][NAME_LEN];
+    char default_preset[NAME_LEN];
+    Params start;
+    State s;
+    RkRocketData *data;
+    char data_preset[NAME_LEN];
+    RkFlight f;
+    double *aw;
+    RkOutputs out;
+    int out_valid;
+} Rocket;
+
+#define ERR(r, ...) rk_logf((r)->lg, RK_ERROR, "logStatusError", __VA_ARGS__)
+
+static int casefold_eq(const char *a, const char *b)
+{
+    while (*a && *b) {
+        if (tolower((unsigned char)*a) != tolower((unsigned char)*b)) return 0;
+        a++; b++;
+    }
+    return *a == *b;
+}
+
+/* the preset's embedded name, by Python's str(preset).strip().casefold() match; NULL if none */
+static const char *find_preset(const Rocket *r, const char *value)
+{
+    char buf[NAME_LEN];
+    size_t n;
+    int i;
+    while (*value && isspace((unsigned char)*value)) value++;
+    n = strlen(value);
+    while (n && isspace((unsigned char)value[n - 1])) n--;
+    if (n >= sizeof buf) return NULL;
+    memcpy(buf, value, n);
+    buf[n] = 0;
+    for (i = 0; i < r->npresets; i++) if (casefold_eq(buf, r->presets[i])) return r->presets[i];
+    return NULL;
+}
+
+static void allowed_presets(const Rocket *r, char *buf, size_t size)
+{
+    int i;
+    size_t used = 0;
+    buf[0] = 0;
+    for (i = 0; i < r->npresets && used + 3 < size; i++) {
+        int k = snprintf(buf + used, size - used, "%s%s", i ? ", " : "", r->presets[i]);
+        if (k < 0) break;
+        used += (size_t)k;
+    }
+}
+
+/* an integer start value of the resources file (decimal) */
+static int start_int(const Rocket *r, const char *key, int *out)
+{
+    const char *v = rk_res_get(r->res, key);
+    char *end;
+    long x;
+    if (!v) {
+        rk_logf(r->lg, RK_ERROR, "logStatusError", "%s/%s: no %s= line", r->resources, RK_RESOURCES_FILE, key);
+        return 1;
+    }
+    x = strtol(v, &end, 10);
+    if (end == v || *end || x < -1000000 || x > 1000000) {
+        rk_logf(r->lg, RK_ERROR, "logStatusError", "%s/%s: %s=%s is not an integer", r->resources,
+                RK_RESOURCES_FILE, key, v);
+        return 1;
+    }
+    *out = (int)x;
+    return 0;
+}
+
+void *model_new(const char *resources, const RkLogger *lg)
+{
+    Rocket *r;
+    const char *v;
+    int i;
+    RkRes *res = rk_res_load(resources, lg);
+    if (!res) return NULL;
+    v = rk_res_get(res, "model");
+    if (!v || strcmp(v, "RocketFMU") != 0) {
+        rk_logf(lg, RK_ERROR, "logStatusError", "%s/%s: model=%s, this binary is the RocketFMU model", resources,
+                RK_RESOURCES_FILE, v ? v : "(none)");
+        rk_res_free(res);
+        return NULL;
+    }
+    r = calloc(1, sizeof *r);
+    if (!r || !(r->resources = malloc(strlen(resources) + 1))) {
+        rk_logf(lg, RK_ERROR, "logStatusError", "RocketFMU: out of memory");
+        free(r);
+        rk_res_free(res);
+        return NULL;
+    }
+    strcpy(r->resources, resources);
+    r->lg = lg;
+    r->res = res;
+    v = rk_res_get(res, "presets");
+    while (v && *v && r->npresets < MAX_PRESETS) {
+        const char *end = strchr(v, ',');
+        size_t n = end ? (size_t)(end - v) : strlen(v);
+        if (n > 0 && n < NAME_LEN) {
+            memcpy(r->presets[r->npresets], v, n);
+            r->presets[r->npresets++][n] = 0;
+        }
+        v = end ? end + 1 : NULL;
+    }
+    if (!r->npresets) {
+        rk_logf(lg, RK_ERROR, "logStatusError", "%s/%s: no presets= line naming the embedded rockets", resources,
+                RK_RESOURCES_FILE);
+        model_free(r);
+        return NULL;
+    }
+    /* every embedded rocket file is there and readable: a damaged FMU fails at instantiation */
+    for (i = 0; i < r->npresets; i++) {
+        char name[NAME_LEN + 16], *path;
+        FILE *fp;
+        snprintf(name, sizeof name, "rocket/%s.rkd", r->presets[i]);
+        path = rk_path_join(resources, name);
+        fp = path ? rk_fopen(path, "rb") : NULL;
+        if (!fp) {
+            rk_logf(lg, RK_ERROR, "logStatusError", "RocketFMU: the embedded rocket %s is missing or unreadable",
+                    path ? path : name);
+            free(path);
+            model_free(r);
+            return NULL;
+        }
+        fclose(fp);
+        free(path);
+    }
+    v = rk_res_get(res, "default_preset");
+    strcpy(r->default_preset, v && find_preset(r, v) ? find_preset(r, v) : r->presets[0]);
+    v = rk_res_get(res, "packed");
+    r->packed = v && strcmp(v, "1") == 0;
+    /* start values: rocketfmu.fmu.slaves.RocketParameters, written into the resources with the model
+     * description's (one source); one cached binary serves every build */
+    strcpy(r->start.preset, r->default_preset);
+    if (start_int(r, "start.frame", &r->start.frame) || start_int(r, "start.method", &r->start.method)
+        || start_int(r, "start.deflection", &r->start.deflection)
+        || rk_res_get_double(res, "start.dt", &r->start.dt) || rk_res_get_double(res, "start.rtol", &r->start.rtol)
+        || rk_res_get_double(res, "start.launch_angle", &r->start.launch_angle)
+        || rk_res_get_double(res, "start.rail_length", &r->start.rail_length)
+        || rk_res_get_double(res, "start.heading", &r->start.heading)
+        || rk_res_get_double(res, "start.thrust_scale", &r->start.thrust_scale)
+        || rk_res_get_double(res, "start.cd_scale", &r->start.cd_scale)) {
+        model_free(r);
+        return NULL;
+    }
+    model_reset(r);
+    return r;
+}
+
+void model_free(void *m)
+{
+    Rocket *r = m;
+    if (!r) return;
+    rk_data_free(r->data);
+    free(r->aw);
+    rk_res_free(r->res);
+    free(r->resources);
+    free(r);
+}
+
+int model_reset(void *m)
+{
+    Rocket *r = m;
+    memset(&r->s, 0, sizeof r->s);
+    r->s.par = r->start;
+    r->s.apogee_time = r->s.landing_time = r->s.landing_speed = -1.0;
+    r->out_valid = 0;
+    return RK_OK;
+}
+
+int model_setup(void *m, double start_time_s)
+{
+    Rocket *r = m;
+    r->s.start_time = start_time_s;
+    return RK_OK;
+}
+
+/* The problems of one parameter value, as rocketfmu.fmu.slaves.build_rocket words them (0: none) */
+static int check_real(const Rocket *r, unsigned vr, double v, char *msg, size_t n)
+{
+    (void)r;
+    switch (vr) {
+    case VR_dt:
+    case VR_rtol:
+        if (!(isfinite(v) && v > 0.0)) { snprintf(msg, n, "%s = %.17g must be > 0", vr == VR_dt ? "dt" : "rtol", v); return 1; }
+        if (vr == VR_rtol && v >= 1.0) { snprintf(msg, n, "rtol = %.17g must be < 1", v); return 1; }
+        return 0;
+    case VR_thrust_scale:
+    case VR_cd_scale: {
+        const char *name = vr == VR_cd_scale ? "cd_scale" : "thrust_scale";
+        if (!(isfinite(v) && v >= 0.0)) { snprintf(msg, n, "%s = %.17g must be a finite number >= 0", name, v); return 1; }
+        if (vr == VR_cd_scale && v == 0.0) { snprintf(msg, n, "cd_scale = 0 must be > 0"); return 1; }
+        return 0;
+    }
+    case VR_launch_angle:
+        if (!(isfinite(v) && (v == USE_ROCKET || (0.0 <= v && v <= 90.0)))) {
+            snprintf(msg, n, "launch_angle = %.17g deg must be between 0 and 90 (or -1: the rocket's)", v);
+            return 1;
+        }
+        return 0;
+    case VR_rail_length:
+        if (!(isfinite(v) && (v == USE_ROCKET || v >= 0.0))) {
+            snprintf(msg, n, "rail_length = %.17g m must be >= 0 (or -1: the rocket's)", v);
+            return 1;
+        }
+        return 0;
+    case VR_heading:
+        if (!(isfinite(v) && (v == USE_ROCKET || (0.0 <= v && v <= 360.0)))) {
+            snprintf(msg, n, "heading = %.17g deg must be between 0 and 360 (or -1: the rocket's)", v);
+            return 1;
+        }
+        return 0;
+    default:
+        return 0;
+    }
+}
+
+int model_exit_init(void *m)
+{
+    Rocket *r = m;
+    Params *p = &r->s.par;
+    const RkModel *md;
+    char msg[512], err[512], name[NAME_LEN + 16], *path;
+    const char *preset;
+    int bad = 0;
+    double angle, heading, rail;
+    static const unsigned reals[] = {VR_dt, VR_rtol, VR_thrust_scale, VR_cd_scale, VR_launch_angle, VR_rail_length,
+                                     VR_heading};
+    const double vals[] = {p->dt, p->rtol, p->thrust_scale, p->cd_scale, p->launch_angle, p->rail_length, p->heading};
+    size_t i;
+    if (p->frame != 1 && p->frame != 2) { ERR(r, "RocketFMU parameters: frame = %d is not allowed: 1 = xy, 2 = pp", p->frame); bad = 1; }
+    if (p->method < 1 || p->method > 3) {
+        ERR(r, "RocketFMU parameters: method = %d is not allowed: 1 = euler, 2 = rk4, 3 = rk45", p->method);
+        bad = 1;
+    }
+    for (i = 0; i < sizeof reals / sizeof reals[0]; i++) {
+        if (check_real(r, reals[i], vals[i], msg, sizeof msg)) { ERR(r, "RocketFMU parameters: %s", msg); bad = 1; }
+    }
+    preset = find_preset(r, p->preset);
+    if (!preset) {
+        allowed_presets(r, msg, sizeof msg);
+        ERR(r, "RocketFMU parameters: preset = '%s' is unknown; allowed: %s", p->preset, msg);
+        return RK_ERROR;
+    }
+    if (bad) return RK_ERROR;
+    if (!r->data || strcmp(r->data_preset, preset) != 0) {
+        rk_data_free(r->data);
+        r->data = NULL;
+        free(r->aw);
+        r->aw = NULL;
+        snprintf(name, sizeof name, "rocket/%s.rkd", preset);
+        path = rk_path_join(r->resources, name);
+        r->data = path ? rk_data_load(path, err, sizeof err) : NULL;
+        free(path);
+        if (!r->data) { ERR(r, "RocketFMU: %s", path ? err : "out of memory"); return RK_ERROR; }
+        strcpy(r->data_preset, preset);
+        r->aw = calloc(2 * (size_t)(r->data->model.has_air ? r->data->model.air.n : 1), sizeof(double));
+        if (!r->aw) { ERR(r, "RocketFMU: out of memory"); return RK_ERROR; }
+    }
+    md = &r->data->model;
+    /* rocketfmu.rocket.build_model with the parameters as the Python FMU's build_rocket applies them */
+    angle = p->launch_angle != USE_ROCKET ? p->launch_angle : md->angle_deg;
+    rail = p->rail_length != USE_ROCKET ? p->rail_length : md->rail_length_m;
+    heading = p->heading != USE_ROCKET ? p->heading : md->heading_deg;
+    if (p->deflection) {
+        double delta, out;
+        if (!(md->rod_radius_m > 0.0)) {
+            ERR(r, "RocketFMU parameters: deflection = true needs the rocket's launch-rod radius ([launch] "
+                   "rod_radius_m), which rocket %s does not give", r->data->name);
+            return RK_ERROR;
+        }
+        out = rk_deflected_angle_deg(angle, md->liftoff_mass_kg, rail, md->rod_radius_m, md->rod_modulus_pa,
+                                     md->k.G0, &delta);
+        if (isnan(out)) {
+            ERR(r, "RocketFMU parameters: launch-rod deflection of %.3g deg makes the launch angle %.17g deg "
+                   "negative (%.3g deg); use a stiffer or shorter rod or a steeper angle", delta, angle, angle - delta);
+            return RK_ERROR;
+        }
+        angle = out;
+    }
+    r->f.awx = r->aw;
+    r->f.awc = r->aw + (md->has_air ? md->air.n : 1);
+    rk_flight_setup(&r->f, md, p->frame - 1, p->method - 1, p->dt, p->rtol, p->rtol, angle * (M_PI / 180.0),
+                    fmod(heading, 360.0) * (M_PI / 180.0), rail, md->cd_scale * p->cd_scale,
+                    md->thrust_scale * p->thrust_scale);
+    rk_start(&r->f, &r->s.st, NULL);
+    memset(&r->s.in, 0, sizeof r->s.in);
+    r->s.apogee_time = r->s.landing_time = r->s.landing_speed = -1.0;
+    r->s.initialized = 1;
+    r->out_valid = 0;
+    return RK_OK;
+}
+
+int model_do_step(void *m, double t, double h)
+{
+    Rocket *r = m;
+    RkEvent ev[64];
+    int nev = 0, i;
+    const RkInputs *si = &r->s.set_in;
+    if (!r->s.initialized) { ERR(r, "RocketFMU: doStep before a successful initialization"); return RK_ERROR; }
+    /* RocketModel.do_step: the inputs set since the last step take effect now */
+    if (si->wind != r->s.in.wind || si->cda != r->s.in.cda || si->east != r->s.in.east || si->north != r->s.in.north) {
+        r->s.in = *si;
+        r->out_valid = 0;
+    }
+    if (r->s.st.landed) return RK_OK;
+    if (rk_advance(&r->f, &r->s.st, t + h - r->s.start_time, &r->s.in, NAN, ev, 64, &nev) < 0) {
+        ERR(r, "RocketFMU: rk45 step size underflow at t = %.17g s", r->s.st.t);
+        r->out_valid = 0;
+        return RK_ERROR;
+    }
+    for (i = 0; i < nev && i < 64; i++) {
+        const RkEvent *e = &ev[i];
+        if (e->kind == RK_EV_APOGEE) r->s.apogee_time = e->t + r->s.start_time;
+        else if (e->kind == RK_EV_LANDING) {
+            r->s.landing_time = e->t + r->s.start_time;
+            r->s.landing_speed = rk_event_speed(e);
+        }
+        rk_logf(r->lg, RK_OK, "logEvents", "RocketFMU: %s at t = %.6f s, altitude %.3f m", rk_event_names[e->kind],
+                e->t + r->s.start_time, e->h);
+    }
+    r->out_valid = 0;
+    return RK_OK;
+}
+
+int model_terminated(void *m)
+{
+    Rocket *r = m;
+    return r->s.initialized && r->s.st.landed;
+}
+
+static const RkOutputs *outputs(Rocket *r)
+{
+    if (!r->out_valid) {
+        rk_outputs(&r->f, &r->s.st, &r->s.in, &r->out);
+        r->out_valid = 1;
+    }
+    return &r->out;
+}
+
+int model_get_real(void *m, unsigned vr, double *value)
+{
+    Rocket *r = m;
+    const Params *p = &r->s.par;
+    const RkOutputs *o;
+    switch (vr) {
+    case VR_dt: *value = p->dt; return RK_OK;
+    case VR_rtol: *value = p->rtol; return RK_OK;
+    case VR_launch_angle: *value = p->launch_angle; return RK_OK;
+    case VR_rail_length: *value = p->rail_length; return RK_OK;
+    case VR_heading: *value = p->heading; return RK_OK;
+    case VR_thrust_scale: *value = p->thrust_scale; return RK_OK;
+    case VR_cd_scale: *value = p->cd_scale; return RK_OK;
+    case VR_wind_speed: *value = r->s.set_in.wind; return RK_OK;
+    case VR_chute_cd_area: *value = r->s.set_in.cda; return RK_OK;
+    case VR_wind_east: *value = r->s.set_in.east; return RK_OK;
+    case VR_wind_north: *value = r->s.set_in.north; return RK_OK;
+    case VR_apogee_time: *value = r->s.apogee_time; return RK_OK;
+    case VR_landing_time: *value = r->s.landing_time; return RK_OK;
+    case VR_landing_speed: *value = r->s.landing_speed; return RK_OK;
+    default: break;
+    }
+    if (!r->s.initialized) {
+        /* RocketOutputs() before initialization: zeros */
+        switch (vr) {
+        case VR_x: case VR_altitude: case VR_vx: case VR_vy: case VR_speed: case VR_flight_angle:
+        case VR_acceleration: case VR_mass: case VR_thrust: case VR_cd: case VR_mach: case VR_dynamic_pressure:
+        case VR_apogee: case VR_east: case VR_north: case VR_v_east: case VR_v_north: case VR_v_up:
+        case VR_specific_force: case VR_pressure: case VR_temperature:
+            *value = 0.0;
+            return RK_OK;
+        default:
+            break;
+        }
+    } else {
+        o = outputs(r);
+        switch (vr) {
+        case VR_x: *value = o->x; return RK_OK;
+        case VR_altitude: *value = o->h; return RK_OK;
+        case VR_vx: *value = o->vx; return RK_OK;
+        case VR_vy: *value = o->vy; return RK_OK;
+        case VR_speed: *value = o->speed; return RK_OK;
+        case VR_flight_angle: *value = o->angle * (180.0 / M_PI); return RK_OK;
+        case VR_acceleration: *value = o->acc; return RK_OK;
+        case VR_mass: *value = o->m; return RK_OK;
+        case VR_thrust: *value = o->thrust; return RK_OK;
+        case VR_cd: *value = o->cd; return RK_OK;
+        case VR_mach: *value = o->mach; return RK_OK;
+        case VR_dynamic_pressure: *value = o->q; return RK_OK;
+        case VR_apogee: *value = r->s.st.max_alt; return RK_OK;
+        case VR_east: *value = o->east; return RK_OK;
+        case VR_north: *value = o->north; return RK_OK;
+        case VR_v_east: *value = o->v_east; return RK_OK;
+        case VR_v_north: *value = o->v_north; return RK_OK;
+        case VR_v_up: *value = o->v_up; return RK_OK;
+        case VR_specific_force: *value = o->specific_force; return RK_OK;
+        case VR_pressure: *value = o->pressure; return RK_OK;
+        case VR_temperature: *value = o->temperature; return RK_OK;
+        default: break;
+        }
+    }
+    ERR(r, "RocketFMU: value reference %u is not a Real variable", vr);
+    return RK_ERROR;
+}
+
+int model_get_integer(void *m, unsigned vr, int *value)
+{
+    Rocket *r = m;
+    switch (vr) {
+    case VR_frame: *value = r->s.par.frame; return RK_OK;
+    case VR_method: *value = r->s.par.method; return RK_OK;
+    case VR_stage: *value = r->s.initialized ? outputs(r)->stage : 1; return RK_OK;
+    case VR_phase: *value = r->s.initialized ? outputs(r)->phase : 0; return RK_OK;
+    default:
+        ERR(r, "RocketFMU: value reference %u is not an Integer variable", vr);
+        return RK_ERROR;
+    }
+}
+
+int model_get_boolean(void *m, unsigned vr, int *value)
+{
+    Rocket *r = m;
+    switch (vr) {
+    case VR_deflection: *value = r->s.par.deflection; return RK_OK;
+    case VR_landed: *value = r->s.initialized && r->s.st.landed; return RK_OK;
+    default:
+        ERR(r, "RocketFMU: value reference %u is not a Boolean variable", vr);
+        return RK_ERROR;
+    }
+}
+
+int model_get_string(void *m, unsigned vr, const char **value)
+{
+    Rocket *r = m;
+    if (vr == VR_preset) { *value = r->s.par.preset; return RK_OK; }
+    ERR(r, "RocketFMU: value reference %u is not a String variable", vr);
+    return RK_ERROR;
+}
+
+static int fixed(Rocket *r, const char *name, int initialized)
+{
+    if (!initialized) return 0;
+    ERR(r, "RocketFMU: parameter %s is fixed; it can be set only before initialization (the value is ignored)", name);
+    return 1;
+}
+
+int model_set_real(void *m, unsigned vr, double value, int initialized)
+{
+    Rocket *r = m;
+    Params *p = &r->s.par;
+    char msg[256];
+    double *dst = NULL;
+    const char *name = NULL;
+    switch (vr) {
+    case VR_wind_speed: case VR_chute_cd_area: case VR_wind_east: case VR_wind_north: {
+        const char *iname = vr == VR_wind_speed ? "wind_speed" : vr == VR_chute_cd_area ? "chute_cd_area"
+                          : vr == VR_wind_east ? "wind_east" : "wind_north";
+        if (!isfinite(value) || (vr == VR_chute_cd_area && value < 0.0)) {
+            ERR(r, "RocketFMU: input %s = %.17g %s refused: needs a finite number%s", iname, value,
+                vr == VR_chute_cd_area ? "m2" : "m/s", vr == VR_chute_cd_area ? " >= 0" : "");
+            return RK_ERROR;
+        }
+        if (vr == VR_wind_speed) r->s.set_in.wind = value;
+        else if (vr == VR_chute_cd_area) r->s.set_in.cda = value;
+        else if (vr == VR_wind_east) r->s.set_in.east = value;
+        else r->s.set_in.north = value;
+        return RK_OK;
+    }
+    case VR_dt: dst = &p->dt; name = "dt"; break;
+    case VR_rtol: dst = &p->rtol; name = "rtol"; break;
+    case VR_launch_angle: dst = &p->launch_angle; name = "launch_angle"; break;
+    case VR_rail_length: dst = &p->rail_length; name = "rail_length"; break;
+    case VR_heading: dst = &p->heading; name = "heading"; break;
+    case VR_thrust_scale: dst = &p->thrust_scale; name = "thrust_scale"; break;
+    case VR_cd_scale: dst = &p->cd_scale; name = "cd_scale"; break;
+    default:
+        ERR(r, "RocketFMU: value reference %u is not a Real parameter or input (outputs cannot be set)", vr);
+        return RK_ERROR;
+    }
+    if (fixed(r, name, initialized)) return RK_ERROR;
+    if (check_real(r, vr, value, msg, sizeof msg)) {
+        ERR(r, "RocketFMU: %s (not set)", msg);
+        return RK_ERROR;
+    }
+    *dst = value;
+    return RK_OK;
+}
+
+int model_set_integer(void *m, unsigned vr, int value, int initialized)
+{
+    Rocket *r = m;
+    if (vr == VR_frame || vr == VR_method) {
+        const char *name = vr == VR_frame ? "frame" : "method";
+        if (fixed(r, name, initialized)) return RK_ERROR;
+        if (vr == VR_frame && value != 1 && value != 2) {
+            ERR(r, "RocketFMU: frame = %d is not allowed: 1 = xy, 2 = pp (not set)", value);
+            return RK_ERROR;
+        }
+        if (vr == VR_method && (value < 1 || value > 3)) {
+            ERR(r, "RocketFMU: method = %d is not allowed: 1 = euler, 2 = rk4, 3 = rk45 (not set)", value);
+            return RK_ERROR;
+        }
+        if (vr == VR_frame) r->s.par.frame = value;
+        else r->s.par.method = value;
+        return RK_OK;
+    }
+    ERR(r, "RocketFMU: value reference %u is not an Integer parameter (outputs cannot be set)", vr);
+    return RK_ERROR;
+}
+
+int model_set_boolean(void *m, unsigned vr, int value, int initialized)
+{
+    Rocket *r = m;
+    if (vr == VR_deflection) {
+        if (fixed(r, "deflection", initialized)) return RK_ERROR;
+        r->s.par.deflection = value != 0;
+        return RK_OK;
+    }
+    ERR(r, "RocketFMU: value reference %u is not a Boolean parameter (outputs cannot be set)", vr);
+    return RK_ERROR;
+}
+
+int model_set_string(void *m, unsigned vr, const char *value, int initialized)
+{
+    Rocket *r = m;
+    const char *found;
+    char allowed[1024];
+    if (vr != VR_preset) {
+        ERR(r, "RocketFMU: value reference %u is not a String parameter", vr);
+        return RK_ERROR;
+    }
+    if (fixed(r, "preset", initialized)) return RK_ERROR;
+    if (!value) { ERR(r, "RocketFMU: preset = NULL refused: give a rocket's name"); return RK_ERROR; }
+    found = find_preset(r, value);
+    if (!found) {
+        allowed_presets(r, allowed, sizeof allowed);
+        if (r->packed) {
+            ERR(r, "RocketFMU: preset = '%s' refused: this FMU embeds rocket '%s' and flies it; use the RocketFMU of "
+                   "'rocketfmu fmu build --native' for the presets", value, allowed);
+        } else {
+            ERR(r, "RocketFMU: preset = '%s' is unknown; allowed: %s (not set)", value, allowed);
+        }
+        return RK_ERROR;
+    }
+    strcpy(r->s.par.preset, found);
+    return RK_OK;
+}
+
+size_t model_state_size(void *m)
+{
+    (void)m;
+    return sizeof(State);
+}
+
+int model_get_state(void *m, void *buffer)
+{
+    Rocket *r = m;
+    memcpy(buffer, &r->s, sizeof r->s);
+    return RK_OK;
+}
+
+static int same_params(const Params *a, const Params *b)
+{
+    return strncmp(a->preset, b->preset, NAME_LEN) == 0 && a->frame == b->frame && a->method == b->method
+           && a->deflection == b->deflection && a->dt == b->dt && a->rtol == b->rtol
+           && a->launch_angle == b->launch_angle && a->rail_length == b->rail_length && a->heading == b->heading
+           && a->thrust_scale == b->thrust_scale && a->cd_scale == b->cd_scale;
+}
+
+int model_set_state(void *m, const void *buffer)
+{
+    Rocket *r = m;
+    State s;
+    memcpy(&s, buffer, sizeof s);
+    if (r->s.initialized && s.initialized && !same_params(&s.par, &r->s.par)) {
+        ERR(r, "RocketFMU: this FMU state was saved by an instance with other parameters (preset '%s', frame %d, "
+               "method %d, dt %.17g; here '%s', %d, %d, %.17g); it is not restored", s.par.preset, s.par.frame,
+            s.par.method, s.par.dt, r->s.par.preset, r->s.par.frame, r->s.par.method, r->s.par.dt);
+        return RK_ERROR;
+    }
+    s.par.preset[NAME_LEN - 1] = 0;
+    if (s.initialized && (!r->s.initialized || s.st.segment < 0 || !r->data || s.st.segment >= r->data->model.nseg)) {
+        ERR(r, "RocketFMU: this FMU state is of an initialized flight; restore it into an initialized instance of "
+               "the same parameters");
+        return RK_ERROR;
+    }
+    r->s = s;
+    r->out_valid = 0;
+    return RK_OK;
+}
