@@ -54,6 +54,7 @@ typedef struct {
     int npresets, packed;
     char presets[MAX_PRESETS][NAME_LEN];
     char default_preset[NAME_LEN];
+    char alias[NAME_LEN];
     Params start;
     State s;
     RkRocketData *data;
@@ -88,6 +89,8 @@ static const char *find_preset(const Rocket *r, const char *value)
     memcpy(buf, value, n);
     buf[n] = 0;
     for (i = 0; i < r->npresets; i++) if (casefold_eq(buf, r->presets[i])) return r->presets[i];
+    /* an FMU of one rocket file also answers to that rocket's own name (the Python FMU's PACKED_NAME) */
+    if (r->packed && r->alias[0] && casefold_eq(buf, r->alias)) return r->presets[0];
     return NULL;
 }
 
@@ -184,6 +187,8 @@ void *model_new(const char *resources, const RkLogger *lg)
     strcpy(r->default_preset, v && find_preset(r, v) ? find_preset(r, v) : r->presets[0]);
     v = rk_res_get(res, "packed");
     r->packed = v && strcmp(v, "1") == 0;
+    v = rk_res_get(res, "alias");
+    if (v && strlen(v) < NAME_LEN) strcpy(r->alias, v);
     /* start values: rocketfmu.fmu.slaves.RocketParameters, written into the resources with the model
      * description's (one source); one cached binary serves every build */
     strcpy(r->start.preset, r->default_preset);

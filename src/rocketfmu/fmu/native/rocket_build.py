@@ -1,0 +1,155 @@
+"""``rocketfmu fmu build --native``: the native RocketFMU and Recovery FMUs, compiled C, no Python.
+
+Without a rocket file every shipped preset is embedded (``preset`` selects one, as in the Python
+FMU); with one, that rocket alone, its motor curves, drag tables and the day's weather table
+turned into the numbers the stepper flies (:mod:`.rocketdata`), so the FMU reads nothing but its
+own resources.  The binaries do not depend on the rocket: the toolchain caches them, and a build
+of another rocket only writes new resources.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import sys
+import tempfile
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+from ...core.errors import ConfigError
+from . import description as D
+from .build import NATIVE_DIR, build_recovery_fmu, compile_model, package_fmu
+from .rocketdata import encode_config
+
+CORE_DIR = NATIVE_DIR.parent.parent / "core" / "native"
+#: The RocketFMU's sources beside the FMI API files: its model, the rocket reader, the physics.
+ROCKET_SOURCES = (NATIVE_DIR / "rocket_model.c", NATIVE_DIR / "rocket_data.c", CORE_DIR / "rkcore.c",
+                  CORE_DIR / "rkflight.c")
+ALL_PLATFORMS = ("linux64", "win64", "darwin64")
+#: The generic RocketFMU's default experiment (s), as the Python RocketFMU's.
+STOP_TIME_S = 120.0
+
+
+def default_platforms() -> tuple[str, ...]:
+    """Every platform with zig; linux64 alone without it (the system compiler), saying so."""
+    from .toolchain import have_zig
+
+    if have_zig():
+        return ALL_PLATFORMS
+    print("rocketfmu: warning: no zig (pip install 'rocketfmu[native]'): the native FMUs get a linux64 binary "
+          "only", file=sys.stderr)
+    return ("linux64",)
+
+
+def identifier(text: str) -> str:
+    """An FMI model identifier from a name: letters, digits and '_', starting with a letter."""
+    parts = re.split(r"[^A-Za-z0-9]+", text)
+    name = "".join(p[:1].upper() + p[1:] for p in parts if p)
+    if not name or not name[0].isalpha():
+        name = "Rocket" + name
+    return name
+
+
+def parameter_starts(preset: str) -> dict:
+    """The native RocketFMU's parameter start values: the Python FMU's (RocketParameters)."""
+    from ..slaves import RocketParameters
+    from ..variables import NATIVE_ROCKET_PARAMETERS
+
+    defaults = RocketParameters()
+    starts = {name: getattr(defaults, name) for name in NATIVE_ROCKET_PARAMETERS}
+    starts["preset"] = preset
+    return starts
+
+
+def _resources(embedded: dict[str, bytes], default: str, packed: bool, alias: str, guid: str) -> dict:
+    starts = parameter_starts(default)
+    extra = {"presets": ",".join(embedded), "default_preset": default, "packed": packed, "alias": alias}
+    extra.update({f"start.{k}": (float(v) if isinstance(v, float) else v) for k, v in starts.items()
+                  if k != "preset"})
+    files = {D.RESOURCES_FILE: D.resources_text("rocket", guid, extra)}
+    files.update({f"rocket/{name}.rkd": data for name, data in embedded.items()})
+    return files
+
+
+def _rocket_fmu(out: Path, ident: str, embedded: dict[str, bytes], default: str, packed: bool, alias: str,
+                description: str, preset_text: str, stop_time_s: float, platforms) -> Path:
+    guid = D.new_guid()
+    xml = D.model_description_xml("rocket", model_name=ident, model_identifier=ident, guid=guid,
+                                  description=description, parameter_starts=parameter_starts(default),
+                                  stop_time_s=stop_time_s, step_size_s=0.05)
+    # the preset parameter's description names what this FMU embeds
+    xml = re.sub(r'(name="preset" valueReference="\d+" description=)"[^"]*"',
+                 lambda m: m.group(1) + quoteattr(preset_text), xml, count=1)
+    with tempfile.TemporaryDirectory(prefix="rocketfmu-native-") as tmp:
+        libs = compile_model("rocket", ROCKET_SOURCES, platforms, tmp, ident, extra_include_dirs=[CORE_DIR])
+        return package_fmu(out / f"{ident}.fmu", ident, xml, libs, _resources(embedded, default, packed, alias, guid))
+
+
+def build_native_fmus(out_dir, platforms=None) -> tuple[Path, Path]:
+    """out_dir/RocketFMU.fmu (every shipped preset embedded) and out_dir/Recovery.fmu (NDRT 2020's
+    parachutes, as the Python Recovery FMU)."""
+    from ...rocket import load_preset, preset_names
+
+    platforms = tuple(platforms or default_platforms())
+    out = Path(out_dir)
+    names = preset_names()
+    embedded = {n: encode_config(load_preset(n), n) for n in names}
+    default = parameter_starts_default()
+    text = "Shipped rocket (embedded): " + ", ".join(names)
+    rocket = _rocket_fmu(out, "RocketFMU", embedded, default, False, "",
+                         "Multistage point-mass rocket flight (thesis model, in 3-D with the day's wind), compiled: "
+                         "no Python needed", text, STOP_TIME_S, platforms)
+    recovery = build_recovery_fmu(out, "Recovery", None, platforms)
+    return rocket, recovery
+
+
+def parameter_starts_default() -> str:
+    """The generic RocketFMU's default preset: the Python RocketFMU's."""
+    from ..slaves import RocketParameters
+
+    return RocketParameters().preset
+
+
+def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms=None) -> tuple[Path, Path]:
+    """The native FMUs of one rocket file: (out_dir/<Name>.fmu, out_dir/<Name>Recovery.fmu), the
+    Recovery FMU's parameters starting at the file's [recovery] (zeros without one, with a warning)."""
+    from ...flight.recovery import RecoverySettings
+    from ...flight.simulate import Settings, simulate
+    from ...rocket import build_model, load_rocket
+
+    platforms = tuple(platforms or default_platforms())
+    cfg = load_rocket(rocket)
+    ident = identifier(name or cfg.name)
+    rec = RecoverySettings(**cfg.recovery.__dict__) if cfg.recovery is not None else None
+    flight = simulate(build_model(cfg), Settings(frame="pp", method="rk4", dt_s=0.01), recovery=rec)
+    land = flight.summary.landing_time_s or flight.t[-1]
+    stop = float(math.ceil(land * 1.1 + 5.0))
+    if rec is None:
+        print(f"rocketfmu: warning: rocket {cfg.name!r} has no [recovery] table: {ident}Recovery.fmu opens no "
+              "parachute (drag areas 0) unless its host sets them", file=sys.stderr)
+    chutes = rec or RecoverySettings()
+    parachutes = {"drogue_cd_area": chutes.drogue_cd_area_m2, "drogue_delay": chutes.drogue_delay_s,
+                  "main_cd_area": chutes.main_cd_area_m2, "main_altitude": chutes.main_altitude_m,
+                  "main_delay": chutes.main_delay_s}
+    out = Path(out_dir)
+    weather = f", the day's air from {Path(cfg.atmosphere_file).name}" if cfg.atmosphere_file else ""
+    rocket_fmu = _rocket_fmu(
+        out, ident, {ident: encode_config(cfg, cfg.name)}, ident, True, cfg.name,
+        f"{cfg.name}: multistage point-mass rocket flight (thesis model, in 3-D with the day's wind), compiled: no "
+        f"Python needed; the rocket embedded{weather}",
+        f"This FMU flies its embedded rocket {cfg.name} ({ident}); a preset other than its name is refused", stop,
+        platforms)
+    recovery_fmu = build_recovery_fmu(out, f"{ident}Recovery", parachutes, platforms, stop_time_s=stop)
+    return rocket_fmu, recovery_fmu
+
+
+def check_platforms(names) -> tuple[str, ...]:
+    """--platform values: each one of ALL_PLATFORMS (one clear error otherwise)."""
+    bad = [n for n in names if n not in ALL_PLATFORMS]
+    if bad:
+        raise ConfigError(f"--platform {', '.join(bad)}: allowed: {', '.join(ALL_PLATFORMS)}")
+    return tuple(dict.fromkeys(names))
+
+
+__all__ = ["build_native_fmus", "build_native_rocket_fmus", "identifier", "ALL_PLATFORMS", "ROCKET_SOURCES",
+           "default_platforms", "check_platforms"]
