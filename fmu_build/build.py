@@ -71,12 +71,44 @@ def build(out: Path) -> list[Path]:
                                             canSerializeFMUstate=True)
                 if loader is not None:
                     add_loader(Path(made), name, loader)
+                    record_guid(Path(made))
                 target = out / f"{name}.fmu"
                 Path(made).replace(target)  # atomic: a failed build never leaves a half-written FMU
                 built.append(target)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
     return built
+
+
+def record_guid(fmu: Path) -> None:
+    """Add the modelDescription's guid to resources/rocketfmu_loader.cfg (a 'guid=' line), rewriting the
+    FMU atomically: the FMU's binary checks fmi2Instantiate's fmuGUID against it.  Hosts may unzip
+    only binaries/ and resources/ (fmpy's simulate_fmu does), so the modelDescription itself may be
+    absent where the binary runs."""
+    import os
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    cfg_name = "resources/rocketfmu_loader.cfg"
+    fd, tmp = tempfile.mkstemp(suffix=".fmu", dir=fmu.parent)
+    os.close(fd)
+    try:
+        with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
+            guid = ET.fromstring(zin.read("modelDescription.xml")).get("guid")
+            if not guid:
+                raise RuntimeError(f"{fmu}: its modelDescription.xml has no guid")
+            for item in zin.infolist():
+                data = zin.read(item.filename)
+                if item.filename == cfg_name:
+                    text = "".join(line for line in data.decode().splitlines(keepends=True)
+                                   if not line.startswith("guid="))
+                    data = (text + f"guid={guid}\n").encode()
+                zout.writestr(item, data)
+        os.chmod(tmp, fmu.stat().st_mode & 0o777)
+        os.replace(tmp, fmu)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def model_name(text: str) -> str:
@@ -158,11 +190,7 @@ def build_rocket_fmu(toml: Path, name: str | None, out: Path) -> tuple[Path, Pat
         text = re.sub(r"STOP_TIME = 120\.0", f"STOP_TIME = {stop!r}", text, count=1)
         label = cfg.name.replace("\\", "/").replace('"', "'")  # inside a string literal of the script
         text = text.replace('description = ("Multistage point-mass', f'description = ("{label}: multistage point-mass')
-        text, n = re.subn(r'\("preset", String, None, "[^)]*\),', lambda m: (
-            f'("preset", String, None, "This FMU flies its packed rocket {label} (rocket_file); a preset other '
-            'than its name is refused"),'), text, count=1)
-        if not n:
-            raise RuntimeError(f"{ENTRY_SCRIPTS['RocketFMU']}: no preset parameter line to describe")
+        # The preset parameter's description names the packed rocket (the entry script, from PACKED_NAME).
         script = entry_script(ENTRY_SCRIPTS["RocketFMU"], tmp, f"rocketfmu_{ident.lower()}", text)
         rec_ident = f"{ident}Recovery"
         rtext = _renamed(ENTRY_SCRIPTS["Recovery"], "Recovery", rec_ident)
@@ -203,6 +231,7 @@ def _one_fmu(script: Path, ident: str, project_files: list, staging: Path, loade
                                 canSerializeFMUstate=True)
     if loader is not None:
         add_loader(Path(made), ident, loader)
+        record_guid(Path(made))
     return Path(made)
 
 

@@ -12,15 +12,15 @@ from rocketfmu.fmu.slaves import RecoveryModel
 from rocketfmu.fmu.description import (BinaryFastPaths, finish, guarded_set, read_values, rehome_bundle,
                                        report_error, state_from_bytes, state_to_bytes)
 from rocketfmu.flight.recovery import RecoverySettings
+from rocketfmu.fmu.variables import RECOVERY_INPUTS, RECOVERY_OUTPUTS, RECOVERY_PARAMETERS
 
-PARAMETERS = [
-    ("drogue_cd_area", "m2", "Drogue drag area Cd*A (0 = none)", "drogue_cd_area_m2"),
-    ("drogue_delay", "s", "Drogue deployment delay after apogee", "drogue_delay_s"),
-    ("main_cd_area", "m2", "Main drag area Cd*A (0 = none)", "main_cd_area_m2"),
-    ("main_altitude", "m", "Main deploys on descent below this altitude AGL", "main_altitude_m"),
-    ("main_delay", "s", "Main deployment delay after passing main_altitude", "main_delay_s"),
-]
-INPUTS = [("altitude", "m", "Altitude above ground"), ("vertical_velocity", "m/s", "Vertical velocity (up +)")]
+#: pythonfmu's class of each type letter of rocketfmu.fmu.variables.
+_KINDS = {"r": Real, "i": Integer, "b": Boolean, "s": String}
+# (name, unit, description, RecoverySettings field); INPUTS: (name, unit, description), all Real.
+PARAMETERS = list(RECOVERY_PARAMETERS)
+INPUTS = list(RECOVERY_INPUTS)
+# (name, pythonfmu class, unit, description), in the order of _current_outputs()
+OUTPUTS = [(name, _KINDS[t], unit, desc) for name, t, unit, desc in RECOVERY_OUTPUTS]
 
 
 class Recovery(BinaryFastPaths, Fmi2Slave):
@@ -49,18 +49,10 @@ class Recovery(BinaryFastPaths, Fmi2Slave):
         for name, _, desc in INPUTS:
             self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
                                         description=desc))
-        # (name, type, description); each value comes from _current_outputs, which the FMU binary also
-        # fetches once per step (description.output_map)
-        outputs = [
-            ("cd_area", Real, "Drag area of the open parachutes"),
-            ("drogue_deployed", Boolean, "Drogue open"),
-            ("main_deployed", Boolean, "Main open"),
-            ("drogue_time", Real, "Drogue deployment time (-1 before it)"),
-            ("main_time", Real, "Main deployment time (-1 before it)"),
-            ("apogee_time", Real, "Detected apogee time (-1 before it)"),
-        ]
-        self._output_fields = [name for name, _, _ in outputs]  # BinaryFastPaths
-        for i, (name, kind, desc) in enumerate(outputs):
+        # Each value comes from _current_outputs, which the FMU binary also fetches once per step
+        # (description.output_map).
+        self._output_fields = [name for name, _, _, _ in OUTPUTS]  # BinaryFastPaths
+        for i, (name, kind, _, desc) in enumerate(OUTPUTS):
             variability = Fmi2Variability.continuous if kind is Real else Fmi2Variability.discrete
             self.register_variable(kind(name, causality=Fmi2Causality.output, variability=variability,
                                         initial=Fmi2Initial.exact, description=desc,
@@ -96,7 +88,7 @@ class Recovery(BinaryFastPaths, Fmi2Slave):
 
     def to_xml(self, model_options=None):
         units = {n: u for n, u, _, _ in PARAMETERS} | {n: u for n, u, _ in INPUTS}
-        units |= {"cd_area": "m2", "drogue_time": "s", "main_time": "s", "apogee_time": "s"}
+        units |= {n: u for n, _, u, _ in OUTPUTS if u}
         # Outputs change only in doStep (from the inputs at the step's start): no direct feedthrough.
         return finish(super().to_xml(model_options or {}), units, stop_time=120.0, step_size=0.05, dependencies={})
 

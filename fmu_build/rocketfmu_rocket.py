@@ -11,81 +11,15 @@ from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RocketModel, RocketOutputs, RocketParameters, search_places
 from rocketfmu.fmu.description import (BinaryFastPaths, finish, guarded_set, read_values, rehome_bundle,
                                        report_error, state_from_bytes, state_to_bytes)
+from rocketfmu.fmu.variables import ROCKET_INPUTS, ROCKET_OUTPUTS, ROCKET_PARAMETERS
 
-PARAMETERS = [
-    # (name, type, unit, description)
-    ("preset", String, None, "Shipped rocket: enterprise, irec, intro, model, mostly-harmless, jot-at, ndrt-2020, "
-                             "bella-lui-2020"),
-    ("rocket_file", String, None, "Path to a rocket TOML file; overrides preset when not empty. A relative path is "
-                                  "looked for in the working directory first, then in the FMU's resources. An FMU "
-                                  "built with --rocket: the default is its packed rocket, always read from the "
-                                  "resources"),
-    ("frame", Integer, None, "Frame: 1 = xy, 2 = pp (velocity-aligned)"),
-    ("method", Integer, None, "Method: 1 = euler, 2 = rk4, 3 = rk45"),
-    ("dt", Real, "s", "Internal step: fixed step of euler/rk4, largest step of rk45"),
-    ("rtol", Real, None, "rk45 relative (and absolute) tolerance"),
-    ("launch_angle", Real, "deg", "Launch angle above the horizontal, 0-90; -1 = the rocket file's"),
-    ("rail_length", Real, "m", "Launch rail length; -1 = the rocket file's"),
-    ("site_elevation", Real, "m", "Launch-site elevation above sea level; -1000 or less = the rocket file's"),
-    ("deflection", Boolean, None, "Apply launch-rod deflection (needs the rocket's rod radius)"),
-    ("thrust_scale", Real, None, "Multiplies the thrust (>= 0)"),
-    ("cd_scale", Real, None, "Multiplies the drag coefficient (> 0)"),
-    # Named cd_constant, not cd: FMI names must be unique and the output is cd.
-    ("cd_constant", Real, None, "Constant Cd replacing the drag model when > 0"),
-    ("dry_mass_scale", Real, None, "Multiplies every structure mass (> 0)"),
-    ("heading", Real, "deg", "Launch azimuth, clockwise from north, 0-360; -1 = the rocket file's"),
-    ("latitude", Real, "deg", "Launch-site latitude (north); -1000 = the rocket file's"),
-    ("longitude", Real, "deg", "Launch-site longitude (east); -1000 = the rocket file's"),
-    ("launch_time", String, None, "UTC launch time, ISO 8601 (e.g. 2020-02-23T16:00Z); empty = the rocket file's"),
-    ("atmosphere_file", String, None, "The day's air: ERA5 netCDF (needs netCDF4 in the host's Python), a Wyoming "
-                                      "sounding or a CSV profile; absolute, or relative to the working directory, "
-                                      "else to the FMU's resources; "
-                                      "empty = the rocket file's, else US 1976"),
-]
-INPUTS = [
-    ("wind_speed", "m/s", "Horizontal wind along the launch heading (+x); drag acts on the air-relative velocity"),
-    ("chute_cd_area", "m2", "Drag area Cd*A added by a recovery device"),
-    ("wind_east", "m/s", "Wind towards the east, added to wind_speed and the atmosphere's wind"),
-    ("wind_north", "m/s", "Wind towards the north, added likewise"),
-]
-#: Each output's exact meaning: frame, unit, sign.  The pad's axes are east-north-up; "along the
-#: heading" is the horizontal axis at the launch azimuth (parameter heading, clockwise from
-#: north).  Velocities are relative to the ground, not the air.  Once landed the rocket is at
-#: rest: every velocity and acceleration output is 0.
-OUTPUTS = [
-    ("x", Real, "m", "Position along the launch heading from the pad (downrange, + ahead); not the horizontal "
-                     "distance: a crosswind drift is in east/north only"),
-    ("altitude", Real, "m", "Altitude above ground level (the pad), + up"),
-    ("vx", Real, "m/s", "Ground velocity component along the launch heading (+ ahead); not the horizontal speed: "
-                        "in a pure crosswind it stays 0 while v_east/v_north show the drift; 0 once landed"),
-    ("vy", Real, "m/s", "Vertical ground velocity, + up (= v_up); 0 once landed"),
-    ("speed", Real, "m/s", "Ground speed: magnitude of the 3-D ground velocity; 0 once landed"),
-    ("flight_angle", Real, "deg", "Flight-path angle of the ground velocity above the horizontal (+ climbing); "
-                                  "the launch angle before lift-off, 0 once landed"),
-    ("acceleration", Real, "m/s2", "Magnitude of the kinematic acceleration dv/dt (gravity included: about 9.8 "
-                                   "in free fall), not an accelerometer reading (see specific_force); 0 once landed"),
-    ("mass", Real, "kg", "Mass"),
-    ("thrust", Real, "N", "Thrust"),
-    ("cd", Real, None, "Drag coefficient in use"),
-    ("mach", Real, None, "Mach number of the air-relative speed"),
-    ("dynamic_pressure", Real, "Pa", "Dynamic pressure of the air-relative speed"),
-    ("stage", Integer, None, "Active stage (1 = bottom)"),
-    ("phase", Integer, None, "Phase: 0 pad, 1 rail, 2 powered, 3 coast, 4 descent, 5 landed"),
-    ("landed", Boolean, None, "True once the rocket is on the ground (the state then stays frozen, at rest)"),
-    ("apogee", Real, "m", "Highest altitude above ground so far"),
-    ("apogee_time", Real, "s", "Time of apogee (-1 before it)"),
-    ("landing_time", Real, "s", "Time of ground impact (-1 before it)"),
-    ("east", Real, "m", "Position east of the pad (+ east, - west)"),
-    ("north", Real, "m", "Position north of the pad (+ north, - south)"),
-    ("v_east", Real, "m/s", "Ground velocity towards the east (+ east, - west); 0 once landed"),
-    ("v_north", Real, "m/s", "Ground velocity towards the north (+ north, - south); 0 once landed"),
-    ("v_up", Real, "m/s", "Vertical ground velocity, + up (= vy); 0 once landed"),
-    ("specific_force", Real, "m/s2", "What an accelerometer along the rocket's axis reads: (a - g) along the "
-                                     "axis, + towards the nose (the rail's axis on the rail, so g*sin(launch angle) "
-                                     "at rest there; the velocity's in flight, reversed after apogee: nose up under "
-                                     "a parachute); 0 once landed"),
-    ("landing_speed", Real, "m/s", "Ground speed at impact (-1 before it; speed itself is 0 once landed)"),
-]
+#: pythonfmu's class of each type letter of rocketfmu.fmu.variables.
+_KINDS = {"r": Real, "i": Integer, "b": Boolean, "s": String}
+# (name, pythonfmu class, unit, description); INPUTS: (name, unit, description), all Real.
+PARAMETERS = [(name, _KINDS[t], unit, desc) for name, t, unit, desc in ROCKET_PARAMETERS]
+INPUTS = list(ROCKET_INPUTS)
+#: Each output's exact meaning (frame, unit, sign): see rocketfmu.fmu.variables.ROCKET_OUTPUTS.
+OUTPUTS = [(name, _KINDS[t], unit, desc) for name, t, unit, desc in ROCKET_OUTPUTS]
 
 
 class RocketFMU(BinaryFastPaths, Fmi2Slave):
@@ -114,6 +48,10 @@ class RocketFMU(BinaryFastPaths, Fmi2Slave):
         self.wind_east = 0.0
         self.wind_north = 0.0
         for name, kind, _, desc in PARAMETERS:
+            if name == "preset" and self.PACKED_ROCKET:
+                label = self.PACKED_NAME.replace("\\", "/").replace('"', "'")
+                desc = (f"This FMU flies its packed rocket {label} (rocket_file); a preset other than its name is "
+                        "refused")
             self.register_variable(kind(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
                                         description=desc, getter=self._param_getter(name),
                                         setter=self._param_setter(name)))

@@ -109,7 +109,7 @@ int main(int argc, char** argv)
     void* (*instantiate)(const char*, int, const char*, const char*, const Callbacks*, int, int) =
         dlsym(lib, "fmi2Instantiate");
     Callbacks cb = {logger, 0, 0, 0, 0};
-    void* c = instantiate("probe", 1, "", argv[2], &cb, 0, 0);
+    void* c = instantiate("probe", 1, argv[3], argv[2], &cb, 0, 0);
     printf("instance %s\n", c ? "made" : "NULL");
     return 0;
 }
@@ -128,8 +128,11 @@ def probe(rocket_fmu, tmp_path, env_extra):
     unz = tmp_path / "fmu"
     zipfile.ZipFile(rocket_fmu).extractall(unz)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"} | env_extra
+    from fmpy import read_model_description
+
+    guid = read_model_description(str(rocket_fmu)).guid  # the loader refuses another GUID
     r = subprocess.run([str(tmp_path / "host"), str(unz / "binaries/linux64/RocketFMU.so"),
-                        (unz / "resources").as_uri()], env=env, capture_output=True, text=True, timeout=120)
+                        (unz / "resources").as_uri(), guid], env=env, capture_output=True, text=True, timeout=120)
     return r.stdout + r.stderr
 
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from .atmosphere import (G0_M_S2, GAMMA_AIR, P0_PA, R0_GEOPOTENTIAL_M, R_AIR_J_KG_K, T0_K, AtmosphereTable,
-                         density_and_sound_speed as _atmosphere)
+                         density_and_sound_speed as _atmosphere, temperature_pressure)
 from .atmosphere import _TROPO_EXP
 
 _R0 = R0_GEOPOTENTIAL_M
@@ -471,6 +471,19 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: fl
                 return tm * vx - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q, tm * vc - k * vac
         return thrust / m * c0, thrust / m * s0 - g, mdot, thrust, cd, mach, q, 0.0
     return -k * vax, -k * vy - g, mdot, thrust, cd, mach, q, -k * vac
+
+
+def air_at(model: FlightModel, h: float) -> tuple[float, float]:
+    """Static air at altitude h AGL (m) of a model: (temperature K, pressure Pa), what a barometer reads.
+
+    The day's air when the model has an atmosphere table (interpolated as AtmosphereTable.at), else
+    the US 1976 standard atmosphere, at geometric altitude site_elevation_m + h above MSL.  Nothing
+    more is computed here: the native FMU reproduces these values bit for bit.
+    """
+    z = model.site_elevation_m + h
+    if model.atmosphere is None:
+        return temperature_pressure(z)
+    return model.atmosphere.at(z)[:2]
 
 
 def gravity_m_s2(model: FlightModel, h: float) -> float:

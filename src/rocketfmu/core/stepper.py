@@ -25,7 +25,7 @@ from . import accel
 from .atmosphere import G0_M_S2
 from .errors import ConfigError
 from .integrators import METHODS
-from .model import (DERIVATIVES, FRAMES, FlightModel, Params, axial_specific_force, critical_velocity,
+from .model import (DERIVATIVES, FRAMES, FlightModel, Params, air_at, axial_specific_force, critical_velocity,
                     east_north_from_plane, DERIVATIVES_AND_FORCES, from_xy, gravity_m_s2, kinematics, make_params,
                     motor_thrust, to_xy)
 from .model import _V_HOLD
@@ -136,7 +136,8 @@ class Outputs(NamedTuple):
     acceleration_m_s2: magnitude of the kinematic acceleration (m/s^2).  specific_force_m_s2:
     what an accelerometer along the rocket's axis reads (a - g along the axis, +g sin(angle)
     at rest on the rail; see core.model.axial_specific_force).  Once landed the rocket is at
-    rest: every velocity and acceleration is 0.
+    rest: every velocity and acceleration is 0.  pressure_pa, temperature_k: the static air at the
+    rocket (Pa, K; core.model.air_at), what a barometer reads.
     """
 
     t: float
@@ -162,6 +163,8 @@ class Outputs(NamedTuple):
     v_north_m_s: float = 0.0
     v_up_m_s: float = 0.0
     specific_force_m_s2: float = 0.0
+    pressure_pa: float = 0.0
+    temperature_k: float = 0.0
 
 
 _NO_INPUTS = Inputs()
@@ -463,11 +466,12 @@ class FlightStepper:
         ax, ay, _, thrust, cd, mach, q, ac = self.forces_at(state, inputs)
         vx, vy, vc, x, h, c, m = kinematics(self.frame, state.y)
         sa, ca = self._heading_sc  # core.model.east_north_from_plane, with the heading's sine and cosine kept
+        temp, pres = air_at(self.model, h)
         if state.landed and state.lifted_off:
             # On the ground: at rest (the state keeps the impact velocity for the record only).
             return tuple.__new__(Outputs, (state.t, x, h, 0.0, 0.0, 0.0, 0.0, m, thrust, cd, 0.0, 0.0, 0.0,
                                            self._stages[state.segment], Phase.LANDED, c, 0.0,
-                                           x * sa + c * ca, x * ca - c * sa, 0.0, 0.0, 0.0, 0.0))
+                                           x * sa + c * ca, x * ca - c * sa, 0.0, 0.0, 0.0, 0.0, pres, temp))
         speed = math.sqrt(vx * vx + vy * vy + vc * vc)
         if speed > 0.0:
             angle = math.atan2(vy, math.hypot(vx, vc)) if vc else math.atan2(vy, vx)
@@ -479,7 +483,7 @@ class FlightStepper:
         return tuple.__new__(Outputs, (state.t, x, h, vx, vy, speed, angle, m, thrust, cd, mach, q,
                                        math.sqrt(ax * ax + ay * ay + ac * ac), self._stages[state.segment],
                                        self.phase(state, thrust), c, vc, x * sa + c * ca, x * ca - c * sa,
-                                       vx * sa + vc * ca, vx * ca - vc * sa, vy, sf))
+                                       vx * sa + vc * ca, vx * ca - vc * sa, vy, sf, pres, temp))
 
     def phase(self, state: FlightState, thrust_n: float) -> Phase:
         if state.landed:

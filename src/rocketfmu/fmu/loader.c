@@ -21,7 +21,13 @@
  *   - logs every message with a category, as data; errors and warnings reach the host's logger
  *     even with debug logging off; a call during which the model logged an error returns
  *     fmi2Error; a Python exception is fmi2Error with its message, after which the instance
- *     refuses every call but fmi2FreeInstance and fmi2Reset.
+ *     refuses every call but fmi2FreeInstance and fmi2Reset;
+ *   - checks what FMI 2.0 asks of a host before any Python runs: fmi2Instantiate refuses a GUID other
+ *     than the modelDescription's and a resource location that is not a local file: URI of an existing
+ *     folder; fmi2SetupExperiment a start or stop time that is not finite (or a stop before the start);
+ *     fmi2DoStep a step size that is not finite and > 0, a step that does not start at the instance's
+ *     time or ends past the experiment's stop time (see fmi2DoStep).  Each is fmi2Error with one
+ *     logged line naming the values, and changes nothing in the instance.
  * libpython is used through the stable C API functions only (looked up with dlsym, no macros
  * that touch object internals), so one binary serves Python 3.11 to 3.13.
  *
@@ -30,7 +36,10 @@
 
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <math.h>
 #include <pthread.h>
+#include <strings.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -80,7 +89,8 @@ static void say(const fmi2CallbackFunctions* cb, fmi2String name, fmi2Status sta
     va_end(ap);
     if (cb != NULL && cb->logger != NULL)
         cb->logger(cb->componentEnvironment, name ? name : "", status,
-                   status >= fmi2Error ? "logStatusError" : "logAll", "%s", buf);
+                   status >= fmi2Error ? "logStatusError" : (status == fmi2Warning ? "logStatusWarning" : "logAll"),
+                   "%s", buf);
     else
         fprintf(stderr, "%s: %s\n", name ? name : "rocketfmu", buf);
 }
@@ -329,7 +339,10 @@ typedef struct {
     PyObject* queue;              /* obj.log_queue, drained after every call */
     PyObject* method[N_METHODS];  /* bound methods, looked up once */
     PyObject* strings;            /* the last get_string result: its UTF-8 buffers live as long */
-    double last_time;             /* end of the last successful doStep (s) */
+    double last_time;             /* the instance's time (s): the start time of fmi2SetupExperiment (0 before
+                                   * it), then the end of each accepted doStep; carried by FMU states */
+    int stop_defined;             /* fmi2SetupExperiment gave a stop time */
+    double stop_time;             /* that stop time (s) */
     /* Reads of outputs served from one fetch per step (fast_get): the slave's optional
      * _fmi_output_map() gives each output's (value reference, index in the tuple that
      * _fmi_output_values() returns, kind 0 Real / 1 Integer / 2 Boolean). */
@@ -781,31 +794,152 @@ static PyObject* find_class(Instance* I)
     return cls;
 }
 
+/* ------------------------------------------------------------------ checks of fmi2Instantiate */
+
+/* The local folder that fmuResourceLocation names (FMI 2.0: a URI, RFC 3986, of the unzipped FMU's
+ * resources folder): file:///path, file://localhost/path or file:/path, %XX escapes decoded, trailing
+ * slashes dropped.  0 with the reason in why when it is NULL, not a file: URI of this machine, or no
+ * existing folder. */
+static int resource_folder(fmi2String uri, char* out, size_t size, char* why, size_t whysize)
+{
+    out[0] = '\0';
+    if (uri == NULL) {
+        snprintf(why, whysize, "fmuResourceLocation is NULL; this FMU needs the file: URI of its unzipped "
+                 "resources folder");
+        return 0;
+    }
+    const char* p = uri;
+    if (strncasecmp(p, "file:", 5) != 0) {
+        snprintf(why, whysize, "fmuResourceLocation = '%.4000s' is not a file: URI; this FMU needs the file: URI "
+                 "of its unzipped resources folder (e.g. file:///tmp/fmu/resources)", uri);
+        return 0;
+    }
+    p += 5;
+    if (strncmp(p, "//", 2) == 0) { /* an authority: empty or localhost only */
+        p += 2;
+        if (strncasecmp(p, "localhost", 9) == 0 && (p[9] == '/' || p[9] == '\0')) p += 9;
+        if (*p != '/') {
+            snprintf(why, whysize, "fmuResourceLocation = '%.4000s' names another host; this FMU needs a local "
+                     "file: URI (file:///path)", uri);
+            return 0;
+        }
+    }
+    if (*p != '/') {
+        snprintf(why, whysize, "fmuResourceLocation = '%.4000s' is not an absolute file: URI (file:///path)", uri);
+        return 0;
+    }
+    size_t j = 0;
+    for (size_t i = 0; p[i] && j + 1 < size; i++) {
+        if (p[i] == '%' && p[i + 1] && p[i + 2]) {
+            char hex[3] = {p[i + 1], p[i + 2], 0};
+            out[j++] = (char)strtol(hex, NULL, 16);
+            i += 2;
+        } else {
+            out[j++] = p[i];
+        }
+    }
+    out[j] = '\0';
+    size_t n = strlen(out);
+    while (n > 1 && out[n - 1] == '/') out[--n] = '\0';
+    struct stat st;
+    if (stat(out, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        snprintf(why, whysize, "fmuResourceLocation = '%.2000s': no folder %.2000s (the FMU's unzipped resources "
+                 "folder must exist)", uri, out);
+        return 0;
+    }
+    return 1;
+}
+
+/* The guid attribute of the fmiModelDescription element of the file at path, into out; 0 when the
+ * file cannot be read or has none.  A small scanner of that one start tag, not an XML parser. */
+static int model_guid(const char* path, char* out, size_t size)
+{
+    FILE* f = fopen(path, "rb");
+    if (f == NULL) return 0;
+    char* text = NULL;
+    long len = -1;
+    if (fseek(f, 0, SEEK_END) == 0) len = ftell(f);
+    if (len > 0 && len < (64L << 20) && fseek(f, 0, SEEK_SET) == 0) text = malloc((size_t)len + 1);
+    if (text != NULL && fread(text, 1, (size_t)len, f) != (size_t)len) { free(text); text = NULL; }
+    fclose(f);
+    if (text == NULL) return 0;
+    text[len] = '\0';
+    int found = 0;
+    const char* p = strstr(text, "<fmiModelDescription");
+    if (p != NULL) p += strlen("<fmiModelDescription");
+    while (p != NULL && !found) {
+        while (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n') p++;
+        if (*p == '\0' || *p == '>' || *p == '/') break;
+        const char* name = p;
+        while (*p && *p != '=' && *p != ' ' && *p != '\t' && *p != '\r' && *p != '\n' && *p != '>') p++;
+        size_t nlen = (size_t)(p - name);
+        while (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n') p++;
+        if (*p != '=') break;
+        p++;
+        while (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n') p++;
+        char q = *p;
+        if (q != '"' && q != '\'') break;
+        const char* value = ++p;
+        while (*p && *p != q) p++;
+        if (*p != q) break;
+        if (nlen == 4 && strncmp(name, "guid", 4) == 0) {
+            snprintf(out, size, "%.*s", (int)(p - value), value);
+            found = 1;
+        }
+        p++;
+    }
+    free(text);
+    return found;
+}
+
+/* fmi2Instantiate's fmuGUID against the FMU's guid: the 'guid' line of resources/rocketfmu_loader.cfg
+ * (written at build from the modelDescription: fmu_build/build.py record_guid), else the guid of the
+ * modelDescription.xml next to the resources folder (the unzipped FMU's root; a host may unzip only
+ * binaries/ and resources/, as fmpy's simulate_fmu does).  pythonfmu's slave cannot check it (it makes
+ * a new uuid1 per instance).  0, reported, when the GUID is NULL or differs; where neither can be
+ * read the GUID is not checked (a warning). */
+static int guid_matches(fmi2String guid, const char* resources, const fmi2CallbackFunctions* cb,
+                        fmi2String name)
+{
+    char path[4200], want[512];
+    if (guid == NULL) {
+        say(cb, name, fmi2Error, "rocketfmu: fmi2Instantiate refused: fmuGUID is NULL; pass the guid of the FMU's "
+            "modelDescription.xml");
+        return 0;
+    }
+    snprintf(path, sizeof path, "%s/rocketfmu_loader.cfg", resources);
+    int have = cfg_value(resources, "guid", want, sizeof want) && want[0] != '\0';
+    if (!have) {
+        snprintf(path, sizeof path, "%s", resources);
+        char* slash = strrchr(path, '/');
+        if (slash != NULL) snprintf(slash + 1, sizeof path - (size_t)(slash + 1 - path), "modelDescription.xml");
+        have = slash != NULL && model_guid(path, want, sizeof want);
+    }
+    if (!have) {
+        say(cb, name, fmi2Warning, "rocketfmu: fmuGUID '%.400s' not checked: no guid in %s/rocketfmu_loader.cfg nor "
+            "in %s (an FMU built before these checks, unzipped in part?)", guid, resources, path);
+        return 1;
+    }
+    if (strcmp(guid, want) != 0) {
+        say(cb, name, fmi2Error, "rocketfmu: fmi2Instantiate refused: fmuGUID = '%.400s' is not this FMU's guid "
+            "'%s' (%s): the host's model description belongs to another FMU or another build of it", guid, want,
+            path);
+        return 0;
+    }
+    return 1;
+}
+
 EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                                      fmi2String fmuResourceLocation, const fmi2CallbackFunctions* functions,
                                      fmi2Boolean visible, fmi2Boolean loggingOn)
 {
-    (void)fmuGUID;
-    char resources[4096] = "";
-    if (fmuResourceLocation != NULL) {
-        const char* p = fmuResourceLocation;
-        if (strncmp(p, "file://", 7) == 0) p += 7;
-        if (strncmp(p, "localhost/", 10) == 0) p += 9;
-        /* decode %XX escapes (spaces in paths) */
-        size_t j = 0;
-        for (size_t i = 0; p[i] && j + 1 < sizeof resources; i++) {
-            if (p[i] == '%' && p[i + 1] && p[i + 2]) {
-                char hex[3] = {p[i + 1], p[i + 2], 0};
-                resources[j++] = (char)strtol(hex, NULL, 16);
-                i += 2;
-            } else {
-                resources[j++] = p[i];
-            }
-        }
-        resources[j] = '\0';
-        size_t n = strlen(resources);
-        while (n > 1 && resources[n - 1] == '/') resources[--n] = '\0';
+    char resources[4096];
+    char why[4400];
+    if (!resource_folder(fmuResourceLocation, resources, sizeof resources, why, sizeof why)) {
+        say(functions, instanceName, fmi2Error, "rocketfmu: fmi2Instantiate refused: %s", why);
+        return NULL;
     }
+    if (!guid_matches(fmuGUID, resources, functions, instanceName)) return NULL;
     if (fmuType != fmi2CoSimulation) {
         say(functions, instanceName, fmi2Error, "rocketfmu: this FMU is co-simulation only (fmuType %d asked)",
             (int)fmuType);
@@ -862,11 +996,21 @@ EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, f
                                       fmi2Boolean stopDefined, fmi2Real stop)
 {
     ENTER(c);
+    if (!isfinite(start) || (stopDefined && (!isfinite(stop) || stop < start))) {
+        say(&I->host, I->name, fmi2Error, "rocketfmu: fmi2SetupExperiment refused: startTime = %.16g s, stopTime = "
+            "%.16g s (%s); startTime must be finite and a defined stopTime finite and >= startTime", start, stop,
+            stopDefined ? "defined" : "not defined");
+        LEAVE(fmi2Error);
+    }
     PyObject* a[3] = {py.FloatFromDouble(start), stopDefined ? py.FloatFromDouble(stop) : none(),
                       tolDefined ? py.FloatFromDouble(tol) : none()};
-    I->last_time = start;
     PyObject* r = invoke(I, M_SETUP, 3, a);
     decref(r);
+    if (r != NULL) {
+        I->last_time = start;
+        I->stop_defined = stopDefined ? 1 : 0;
+        I->stop_time = stop;
+    }
     LEAVE(r ? fmi2OK : fmi2Error);
 }
 
@@ -892,6 +1036,8 @@ EXPORT fmi2Status fmi2Reset(fmi2Component c)
     I->dead = 0;
     int ok = make_slave(I);
     if (!ok) I->dead = 1;
+    I->last_time = 0.0; /* back to the instantiated state: no experiment set up */
+    I->stop_defined = 0;
     LEAVE(ok ? fmi2OK : fmi2Error);
 }
 
@@ -1039,14 +1185,44 @@ EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], 
     LEAVE(set_values(I, M_SET_S, vr, n, l));
 }
 
-/* FMU states are the slave's state objects (Python references). */
+/* An FMU state: the slave's state object (a Python reference) and the instance's time, which
+ * fmi2SetFMUstate restores with it (fmi2DoStep's time check).  Serialized as STATE_HEAD_BYTES of
+ * header ("RFMS", version 1, the time as a double of this machine) and the slave's bytes. */
+#define STATE_MAGIC 0x534d4652u /* "RFMS" */
+#define STATE_HEAD_BYTES 16
+typedef struct {
+    unsigned magic;
+    PyObject* obj;
+    double time;
+} State;
+
+static State* state_of(Instance* I, fmi2FMUstate s)
+{
+    State* S = (State*)s;
+    if (S == NULL || S->magic != STATE_MAGIC) {
+        say(&I->host, I->name, fmi2Error, "rocketfmu: the FMU state %p is not one of this FMU's states", s);
+        return NULL;
+    }
+    return S;
+}
+
 EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* s)
 {
     ENTER(c);
+    if (s == NULL) { say(&I->host, I->name, fmi2Error, "rocketfmu: fmi2GetFMUstate with a NULL pointer"); LEAVE(fmi2Error); }
+    State* S = NULL;
+    if (*s != NULL && (S = state_of(I, *s)) == NULL) LEAVE(fmi2Error); /* FMI 2.0: a given state is overwritten */
     PyObject* st = invoke(I, M_GET_STATE, 0, NULL);
     if (st == NULL) LEAVE(fmi2Error);
-    if (*s != NULL) decref((PyObject*)*s); /* FMI 2.0: a given state is overwritten */
-    *s = st;
+    if (S == NULL) {
+        S = (State*)calloc(1, sizeof(State));
+        if (S == NULL) { decref(st); say(&I->host, I->name, fmi2Error, "rocketfmu: out of memory"); LEAVE(fmi2Error); }
+        S->magic = STATE_MAGIC;
+        *s = S;
+    }
+    decref(S->obj);
+    S->obj = st;
+    S->time = I->last_time;
     LEAVE(fmi2OK);
 }
 
@@ -1054,10 +1230,14 @@ EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s)
 {
     ENTER(c);
     if (s == NULL) { say(&I->host, I->name, fmi2Error, "rocketfmu: fmi2SetFMUstate with a NULL state"); LEAVE(fmi2Error); }
-    py.IncRef((PyObject*)s);
-    PyObject* a[1] = {(PyObject*)s};
+    State* S = state_of(I, s);
+    if (S == NULL) LEAVE(fmi2Error);
+    py.IncRef(S->obj);
+    PyObject* a[1] = {S->obj};
     PyObject* r = invoke(I, M_SET_STATE, 1, a);
     decref(r);
+    drain(I);
+    if (r != NULL && !I->call_error) I->last_time = S->time; /* the slave took it (not refused) */
     LEAVE(r ? fmi2OK : fmi2Error);
 }
 
@@ -1066,9 +1246,13 @@ EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* s)
     Instance* I = (Instance*)c;
     if (I == NULL || s == NULL) return fmi2Error;
     if (*s != NULL) {
+        State* S = state_of(I, *s);
+        if (S == NULL) return fmi2Error;
         int gil = py.GILEnsure();
-        decref((PyObject*)*s);
+        decref(S->obj);
         py.GILRelease(gil);
+        S->magic = 0;
+        free(S);
         *s = NULL;
     }
     return fmi2OK;
@@ -1077,18 +1261,19 @@ EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* s)
 /* The slave class's _fmu_state_to_bytes(state) (new reference) or NULL, reported. */
 static PyObject* state_bytes(Instance* I, fmi2FMUstate s)
 {
-    PyObject* f = py.GetAttrString(I->cls, "_fmu_state_to_bytes");
-    PyObject* args = py.TupleNew(1);
+    State* S = s ? state_of(I, s) : NULL;
+    PyObject* f = S ? py.GetAttrString(I->cls, "_fmu_state_to_bytes") : NULL;
+    PyObject* args = f ? py.TupleNew(1) : NULL;
     PyObject* r = NULL;
-    if (f && args && s) {
-        py.IncRef((PyObject*)s);
-        py.TupleSetItem(args, 0, (PyObject*)s);
+    if (f && args) {
+        py.IncRef(S->obj);
+        py.TupleSetItem(args, 0, S->obj);
         r = py.Call(f, args, NULL);
     }
     decref(args); decref(f);
     if (r == NULL) {
         if (py.ErrOccurred()) report_exception(I, "rocketfmu: serializing the FMU state");
-        else say(&I->host, I->name, fmi2Error, "rocketfmu: no FMU state to serialize");
+        else if (s == NULL) say(&I->host, I->name, fmi2Error, "rocketfmu: no FMU state to serialize");
     }
     return r;
 }
@@ -1101,7 +1286,7 @@ EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, si
     Py_ssize_t_ n = 0;
     int ok = b && py.BytesAsStringAndSize(b, &data, &n) == 0;
     if (!ok && py.ErrOccurred()) report_exception(I, "rocketfmu: FMU state bytes");
-    if (ok) *size = (size_t)n;
+    if (ok) *size = STATE_HEAD_BYTES + (size_t)n;
     decref(b);
     LEAVE(ok ? fmi2OK : fmi2Error);
 }
@@ -1114,12 +1299,17 @@ EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byt
     Py_ssize_t_ n = 0;
     int ok = b && py.BytesAsStringAndSize(b, &data, &n) == 0;
     if (!ok && py.ErrOccurred()) report_exception(I, "rocketfmu: FMU state bytes");
-    if (ok && (size_t)n > size) {
-        say(&I->host, I->name, fmi2Error, "rocketfmu: the serialized FMU state needs %ld bytes; %lu given",
-            (long)n, (unsigned long)size);
+    if (ok && STATE_HEAD_BYTES + (size_t)n > size) {
+        say(&I->host, I->name, fmi2Error, "rocketfmu: the serialized FMU state needs %lu bytes; %lu given",
+            (unsigned long)(STATE_HEAD_BYTES + (size_t)n), (unsigned long)size);
         ok = 0;
     }
-    if (ok) memcpy(out, data, (size_t)n);
+    if (ok) {
+        unsigned head[2] = {STATE_MAGIC, 1u};
+        memcpy(out, head, 8);
+        memcpy(out + 8, &((State*)s)->time, 8);
+        memcpy(out + STATE_HEAD_BYTES, data, (size_t)n);
+    }
     decref(b);
     LEAVE(ok ? fmi2OK : fmi2Error);
 }
@@ -1127,9 +1317,18 @@ EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byt
 EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte in[], size_t size, fmi2FMUstate* s)
 {
     ENTER(c);
+    unsigned head[2] = {0, 0};
+    if (in != NULL && size >= STATE_HEAD_BYTES) memcpy(head, in, 8);
+    if (s == NULL || head[0] != STATE_MAGIC || head[1] != 1u) {
+        say(&I->host, I->name, fmi2Error, "rocketfmu: fmi2DeSerializeFMUstate: these %lu bytes are not a state "
+            "serialized by this FMU (fmi2SerializeFMUstate)", (unsigned long)size);
+        LEAVE(fmi2Error);
+    }
+    State* S = NULL;
+    if (*s != NULL && (S = state_of(I, *s)) == NULL) LEAVE(fmi2Error);
     PyObject* f = py.GetAttrString(I->cls, "_fmu_state_from_bytes");
     PyObject* args = py.TupleNew(1);
-    PyObject* b = py.BytesFromStringAndSize(in, (Py_ssize_t_)size);
+    PyObject* b = py.BytesFromStringAndSize(in + STATE_HEAD_BYTES, (Py_ssize_t_)(size - STATE_HEAD_BYTES));
     PyObject* r = NULL;
     if (f && args && b) {
         py.TupleSetItem(args, 0, b);
@@ -1141,8 +1340,15 @@ EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte in[], 
         report_exception(I, "rocketfmu: deserializing the FMU state");
         LEAVE(fmi2Error);
     }
-    if (*s != NULL) decref((PyObject*)*s);
-    *s = r;
+    if (S == NULL) {
+        S = (State*)calloc(1, sizeof(State));
+        if (S == NULL) { decref(r); say(&I->host, I->name, fmi2Error, "rocketfmu: out of memory"); LEAVE(fmi2Error); }
+        S->magic = STATE_MAGIC;
+        *s = S;
+    }
+    decref(S->obj);
+    S->obj = r;
+    memcpy(&S->time, in + 8, 8);
     LEAVE(fmi2OK);
 }
 
@@ -1168,10 +1374,48 @@ EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueR
     return fmi2Error; /* maxOutputDerivativeOrder is 0 */
 }
 
+/* The tolerance (s) of fmi2DoStep's time checks at time x (s): 1e-9 * max(1, |x|) + 1e-12.  A host
+ * that counts its time as t0 + n h rather than t += h differs from the instance's sum by rounding
+ * only (n ulps, far below this); fmpy steps up to a stop time within math.isclose's 1e-9. */
+static double time_tolerance(double x)
+{
+    double a = x < 0.0 ? -x : x;
+    return 1e-9 * (a > 1.0 ? a : 1.0) + 1e-12;
+}
+#define TIME_TOLERANCE_TEXT "1e-9 * max(1, |t|) + 1e-12 s"
+
+/* fmi2DoStep refuses, with fmi2Error and one logged line naming the values, before the model sees it:
+ *  - a communicationStepSize that is not finite or <= 0 (FMI 2.0 section 4.2.2: it must be > 0);
+ *  - a currentCommunicationPoint that is not the instance's time (the startTime of fmi2SetupExperiment,
+ *    0 without one, then t + h of each accepted step; fmi2SetFMUstate restores the state's time)
+ *    beyond time_tolerance of it;
+ *  - a step ending (t + h) past the stopTime of fmi2SetupExperiment (when defined) beyond
+ *    time_tolerance of it.
+ * A refused step changes nothing.  FMI 2.0 (section 2.1.3, fmi2Error) lets a host go on after fmi2Error
+ * only by fmi2SetFMUstate to a state saved before, fmi2Reset or fmi2FreeInstance; this instance accepts
+ * those, and also a correct doStep from its time (it is not put in an error state). */
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noPrior)
 {
     (void)noPrior;
     ENTER(c);
+    if (!isfinite(h) || h <= 0.0) {
+        say(&I->host, I->name, fmi2Error, "rocketfmu: fmi2DoStep refused: communicationStepSize = %.16g s at "
+            "currentCommunicationPoint = %.16g s; it must be finite and > 0", h, t);
+        LEAVE(fmi2Error);
+    }
+    double now = I->last_time, off = t - now;
+    if (!((off < 0.0 ? -off : off) <= time_tolerance(now))) { /* also refuses a NaN t */
+        say(&I->host, I->name, fmi2Error, "rocketfmu: fmi2DoStep refused: currentCommunicationPoint = %.16g s is "
+            "not this instance's time %.16g s (the startTime, then the end of each accepted step; tolerance "
+            TIME_TOLERANCE_TEXT ")", t, now);
+        LEAVE(fmi2Error);
+    }
+    if (I->stop_defined && t + h - I->stop_time > time_tolerance(I->stop_time)) {
+        say(&I->host, I->name, fmi2Error, "rocketfmu: fmi2DoStep refused: the step of %.16g s from %.16g s ends at "
+            "%.16g s, past the stopTime %.16g s of fmi2SetupExperiment (tolerance " TIME_TOLERANCE_TEXT ")", h, t,
+            t + h, I->stop_time);
+        LEAVE(fmi2Error);
+    }
     PyObject* a[2] = {py.FloatFromDouble(t), py.FloatFromDouble(h)};
     PyObject* r = invoke(I, M_STEP, 2, a);
     if (r == NULL) LEAVE(fmi2Error);

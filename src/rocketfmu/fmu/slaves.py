@@ -187,7 +187,8 @@ class RocketOutputs(NamedTuple):
     x, vx: along the launch heading (downrange); east, north, v_east, v_north, v_up: the pad's
     east-north-up axes; specific_force: what an axial accelerometer reads (core.stepper.Outputs).
     Once landed every velocity and acceleration is 0 (at rest); landing_speed keeps the
-    ground-relative speed at impact (m/s, -1 before).
+    ground-relative speed at impact (m/s, -1 before).  pressure (Pa) and temperature (K): the static
+    air at the rocket, what a barometer reads (core.model.air_at).
     """
 
     x: float = 0.0
@@ -216,6 +217,9 @@ class RocketOutputs(NamedTuple):
     v_up: float = 0.0
     specific_force: float = 0.0
     landing_speed: float = -1.0
+    # The static air at the rocket (core.model.air_at), appended likewise.
+    pressure: float = 0.0  # Pa
+    temperature: float = 0.0  # K
 
 
 class RocketModel:
@@ -270,7 +274,8 @@ class RocketModel:
         return tuple.__new__(RocketOutputs, (o[1], o[2], o[3], o[4], o[5], o[6] * _DEG, o[12], o[7], o[8], o[9],
                                              o[10], o[11], o[13], int(o[14]), self.state.landed,
                                              self.state.max_altitude_m, self.apogee_time, self.landing_time,
-                                             o[17], o[18], o[19], o[20], o[21], o[22], self.landing_speed))
+                                             o[17], o[18], o[19], o[20], o[21], o[22], self.landing_speed,
+                                             o[23], o[24]))
 
     def get_state(self):
         return (self.state, self.inputs, self.apogee_time, self.landing_time, self.landing_speed)
