@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml src/rocketfmu/core/_kernel.c src/rocketfmu/core/native/
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	@sh scripts/system-deps.sh
-	$(PY) -m pip install -q -e ".[fmu,importers,viz,ray,weather,test]"
+	$(PY) -m pip install -q -e ".[fmu,importers,viz,ray,weather,test,native]"
 	@touch $(STAMP)
 
 venv: $(STAMP)
