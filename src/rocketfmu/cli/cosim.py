@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..fmu.master import DEFAULT_FMU_DIR, ensure_fmus, recovery_from_config, run_coupled
+from ..fmu.master import (DEFAULT_FMU_DIR, DEFAULT_NATIVE_FMU_DIR, ensure_fmus, native_fmus_for, recovery_from_config,
+                          run_coupled)
 from ..rocket import preset_path
 from ..core.errors import ConfigError
 from .options import add_environment_options, add_rocket_options, environment_overrides, load_config
@@ -25,8 +26,11 @@ def add_parser(sub) -> None:
     p.add_argument("--frame", choices=("xy", "pp"), default="pp", help="RocketFMU frame (default pp)")
     p.add_argument("--method", choices=("euler", "rk4", "rk45"), default="rk4", help="RocketFMU method (default rk4)")
     p.add_argument("--dt", type=float, default=0.01, metavar="S", help="RocketFMU internal step (default 0.01 s)")
-    p.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR,
-                   help=f"where the FMUs are (built there if missing; default {DEFAULT_FMU_DIR})")
+    p.add_argument("--fmu-dir", type=Path,
+                   help=f"where the FMUs are (built there if missing; default {DEFAULT_FMU_DIR}, with --native "
+                        f"{DEFAULT_NATIVE_FMU_DIR})")
+    p.add_argument("--native", action="store_true",
+                   help="fly the compiled native FMUs (no Python inside; built for this rocket and its options)")
     p.add_argument("--scheme", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
                    help="coupling: gauss-seidel (default: a deployment acts in the step it is decided) or jacobi "
                         "(both FMUs on each other's last outputs, as parallel masters)")
@@ -81,11 +85,14 @@ def run(args) -> int:
         why = "has no [recovery] table" if cfg.recovery is None else "has no parachute with a drag area > 0"
         print(f"rocketfmu: warning: rocket {cfg.name!r} {why} and no --drogue-cd-area/--main-cd-area was given: "
               f"this is a ballistic flight (no parachutes)", file=sys.stderr)
-    rocket_fmu, recovery_fmu = ensure_fmus(args.fmu_dir)
-    source = str(Path(args.rocket).resolve()) if args.rocket else str(preset_path(args.preset or args.default_preset))
-    params = {"rocket_file": source, "frame": {"xy": 1, "pp": 2}[args.frame],
-              "method": {"euler": 1, "rk4": 2, "rk45": 3}[args.method], "dt": args.dt}
+    params = {"frame": {"xy": 1, "pp": 2}[args.frame], "method": {"euler": 1, "rk4": 2, "rk45": 3}[args.method],
+              "dt": args.dt}
     env = environment_overrides(args)
+    if args.native:
+        return _report(args, cfg, recovery, ballistic, cfg.with_environment(**env), params, native=True)
+    rocket_fmu, recovery_fmu = ensure_fmus(args.fmu_dir or DEFAULT_FMU_DIR)
+    source = str(Path(args.rocket).resolve()) if args.rocket else str(preset_path(args.preset or args.default_preset))
+    params["rocket_file"] = source
     if env["ground_temperature_k"] is not None or env["ground_pressure_pa"] is not None:
         raise ConfigError("--ground-temperature/--ground-pressure: RocketFMU has no such parameters; give them in "
                           "the rocket file's [launch] (ground_temperature_k, ground_pressure_pa)")
@@ -98,8 +105,18 @@ def run(args) -> int:
     if env["atmosphere_file"] is not None:
         params["atmosphere_file"] = str(Path(env["atmosphere_file"]).resolve())
     flown = cfg.with_environment(**env)  # what the FMU flies: the rocket file's [launch] under the options
-    inputs = wind_inputs(cfg, flown)
-    result = run_coupled(rocket_fmu, recovery_fmu, params, recovery, step_s=args.step, scheme=args.scheme,
+    return _report(args, cfg, recovery, ballistic, flown, params, fmus=(rocket_fmu, recovery_fmu))
+
+
+def _report(args, cfg, recovery, ballistic, flown, params, fmus=None, native=False) -> int:
+    """Fly the coupled pair and report it.  native: the compiled FMUs of the flown configuration
+    (its launch, day and weather embedded, so only frame, method and step are parameters)."""
+    if native:
+        fmus = native_fmus_for(flown, args.fmu_dir or DEFAULT_NATIVE_FMU_DIR)
+        inputs = (0.0, 0.0, 0.0)  # the flown wind is the embedded rocket's own
+    else:
+        inputs = wind_inputs(cfg, flown)
+    result = run_coupled(fmus[0], fmus[1], params, recovery, step_s=args.step, scheme=args.scheme,
                          wind_speed_m_s=inputs[0], wind_east_m_s=inputs[1], wind_north_m_s=inputs[2])
     s = result.summary
     environment = flown_environment(flown)
@@ -107,11 +124,13 @@ def run(args) -> int:
         from ..telemetry import write_coupled
         write_coupled(result, args.out, config={"rocket": cfg.name, "recovery": recovery.__dict__, **environment})
     if args.json:
-        print(json.dumps({"rocket": cfg.name, **s.as_dict(), "step_s": args.step, **environment,
+        print(json.dumps({"rocket": cfg.name, "fmu": "native" if native else "python", **s.as_dict(),
+                          "step_s": args.step, **environment,
                           "ballistic": ballistic,
                           **{f"recovery_{k}": v for k, v in recovery.__dict__.items()}}))
         return 0
-    print(f"{cfg.name}: coupled flight (RocketFMU + Recovery, fmpy, step {args.step} s)")
+    kind = "native " if native else ""
+    print(f"{cfg.name}: coupled flight ({kind}RocketFMU + Recovery, fmpy, step {args.step} s)")
     wind_from = (f"from {environment['wind_direction_deg']:g} deg" if environment["wind_direction_deg"] is not None
                  else "along the launch heading")
     print(f"  wind     {environment['wind_speed_m_s']:10.2f} m/s {wind_from} (added to the atmosphere's)")

@@ -1,10 +1,10 @@
-"""``rocketfmu fmu build``: build RocketFMU.fmu and Recovery.fmu (pythonfmu)."""
+"""``rocketfmu fmu build``: build RocketFMU.fmu and Recovery.fmu (pythonfmu, or compiled C with --native)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from ..fmu.master import DEFAULT_FMU_DIR, build_fmus
+from ..fmu.master import DEFAULT_FMU_DIR, DEFAULT_NATIVE_FMU_DIR, build_fmus
 
 
 def add_parser(sub) -> None:
@@ -15,7 +15,14 @@ def add_parser(sub) -> None:
                         description="Build RocketFMU.fmu and Recovery.fmu with pythonfmu; with --rocket, a "
                                     "self-contained FMU of that rocket file (its TOML, motor and drag files inside) "
                                     "and NAMERecovery.fmu, the Recovery FMU with that file's [recovery] parachutes.")
-    b.add_argument("--out", type=Path, default=DEFAULT_FMU_DIR, help=f"output folder (default {DEFAULT_FMU_DIR})")
+    b.add_argument("--out", type=Path, help=f"output folder (default {DEFAULT_FMU_DIR}, with --native "
+                                            f"{DEFAULT_NATIVE_FMU_DIR})")
+    b.add_argument("--native", action="store_true",
+                   help="compiled C FMUs that need no Python on the host (Linux, Windows, macOS binaries; the "
+                        "rocket, its motor curves, drag and weather embedded)")
+    b.add_argument("--platform", action="append", metavar="NAME",
+                   help="with --native: build only these binaries (linux64, win64, darwin64; repeatable; default "
+                        "all three with zig, else linux64)")
     b.add_argument("--rocket", type=Path, metavar="FILE.toml",
                    help="build the FMUs of this rocket: NAME.fmu and NAMERecovery.fmu (its [recovery])")
     b.add_argument("--name", help="the FMU's model name and identifier (default from the rocket's name)")
@@ -23,6 +30,24 @@ def add_parser(sub) -> None:
 
 
 def run_build(args) -> int:
+    if args.platform and not args.native:
+        from ..core.errors import ConfigError
+        raise ConfigError("--platform goes with --native (the Python FMUs carry pythonfmu's binaries)")
+    if args.native:
+        from ..fmu.native.rocket_build import build_native_fmus, build_native_rocket_fmus, check_platforms
+        platforms = check_platforms(args.platform) if args.platform else None
+        out = args.out or DEFAULT_NATIVE_FMU_DIR
+        if args.rocket is not None:
+            made = build_native_rocket_fmus(args.rocket, out, args.name, platforms)
+        else:
+            if args.name:
+                from ..core.errors import ConfigError
+                raise ConfigError("--name goes with --rocket (the name of the FMU of that rocket)")
+            made = build_native_fmus(out, platforms)
+        for path in made:
+            print(path)
+        return 0
+    args.out = args.out or DEFAULT_FMU_DIR
     if args.rocket is not None:
         from ..fmu.master import build_rocket_fmu
         for path in build_rocket_fmu(args.rocket, args.out, args.name):

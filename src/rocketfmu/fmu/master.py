@@ -27,6 +27,8 @@ from ..rocket import RocketConfig
 #: (>= 0 once landed) spares a getBoolean call per step.
 ROCKET_OUTPUTS = ("x", "altitude", "vx", "vy", "speed", "mass", "thrust", "cd", "east", "north", "landing_time")
 DEFAULT_FMU_DIR = Path("out/fmu")
+#: Where ``rocketfmu fmu build --native`` and ``--native`` runs put the compiled FMUs.
+DEFAULT_NATIVE_FMU_DIR = Path("out/fmu-native")
 
 
 class FmuError(RocketfmuError):
@@ -72,6 +74,14 @@ def build_rocket_fmu(rocket: str | Path, out_dir: str | Path, name: str | None =
             print(f"rocketfmu: {line}", file=sys.stderr)
     rocket_path, recovery_path = r.stdout.strip().splitlines()[-2:]
     return Path(rocket_path), Path(recovery_path)
+
+
+def native_fmus_for(cfg: RocketConfig, fmu_dir: str | Path = DEFAULT_NATIVE_FMU_DIR) -> tuple[Path, Path]:
+    """The native FMUs of a rocket configuration, built into fmu_dir (its launch site, day and
+    weather embedded as given; the binaries come from the toolchain's cache after the first build)."""
+    from .native.rocket_build import build_native_rocket_fmus, host_platform
+
+    return build_native_rocket_fmus(cfg, fmu_dir, platforms=(host_platform(),))
 
 
 def ensure_fmus(fmu_dir: str | Path = DEFAULT_FMU_DIR, rebuild: bool = False) -> tuple[Path, Path]:

@@ -41,6 +41,15 @@ def default_platforms() -> tuple[str, ...]:
     return ("linux64",)
 
 
+def host_platform() -> str:
+    """The FMI 2.0 binary folder of this machine (what a run on it loads)."""
+    if sys.platform.startswith("win"):
+        return "win64"
+    if sys.platform == "darwin":
+        return "darwin64"
+    return "linux64"
+
+
 def identifier(text: str) -> str:
     """An FMI model identifier from a name: letters, digits and '_', starting with a letter."""
     parts = re.split(r"[^A-Za-z0-9]+", text)
@@ -111,14 +120,17 @@ def parameter_starts_default() -> str:
 
 
 def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms=None) -> tuple[Path, Path]:
-    """The native FMUs of one rocket file: (out_dir/<Name>.fmu, out_dir/<Name>Recovery.fmu), the
-    Recovery FMU's parameters starting at the file's [recovery] (zeros without one, with a warning)."""
+    """The native FMUs of one rocket: (out_dir/<Name>.fmu, out_dir/<Name>Recovery.fmu), the Recovery
+    FMU's parameters starting at its [recovery] (zeros without one, with a warning).
+
+    rocket: a rocket file, or a RocketConfig (a file under command-line options: its launch site,
+    day and weather are embedded as given)."""
     from ...flight.recovery import RecoverySettings
     from ...flight.simulate import Settings, simulate
     from ...rocket import build_model, load_rocket
 
     platforms = tuple(platforms or default_platforms())
-    cfg = load_rocket(rocket)
+    cfg = rocket if hasattr(rocket, "stages") else load_rocket(rocket)
     ident = identifier(name or cfg.name)
     rec = RecoverySettings(**cfg.recovery.__dict__) if cfg.recovery is not None else None
     flight = simulate(build_model(cfg), Settings(frame="pp", method="rk4", dt_s=0.01), recovery=rec)
@@ -152,4 +164,4 @@ def check_platforms(names) -> tuple[str, ...]:
 
 
 __all__ = ["build_native_fmus", "build_native_rocket_fmus", "identifier", "ALL_PLATFORMS", "ROCKET_SOURCES",
-           "default_platforms", "check_platforms"]
+           "default_platforms", "check_platforms", "host_platform"]
