@@ -124,6 +124,15 @@ class StudySpec:
     environment: tuple = ()
     #: Draw one time of the atmosphere file per case (Monte Carlo over the day's weather).
     draw_weather: bool = False
+    #: With fmu: the compiled native FMUs (the rocket, its launch day and weather embedded), built
+    #: once by run_study into fmu_dir; fmu_paths then names them for the workers.
+    native: bool = False
+    fmu_paths: tuple = ()
+
+
+#: Case keys the native RocketFMU has a parameter or input for (the rest is embedded at build time).
+NATIVE_CASE_KEYS = frozenset({"angle", "rail_length", "cd_scale", "thrust_scale", "heading", "wind_speed",
+                              "wind_direction"})
 
 
 _CACHE: dict = {}
@@ -233,10 +242,10 @@ def _run_library(spec: StudySpec, case: dict) -> dict:
 
 def _fmu_pair(spec: StudySpec):
     """This worker's FMU instances, loaded once and reset between runs."""
-    key = ("fmu", spec.fmu_dir)
+    key = ("fmu", spec.fmu_dir, spec.fmu_paths)
     if key not in _CACHE:
         from ..fmu.master import FmuInstance, ensure_fmus
-        rocket, recovery = ensure_fmus(spec.fmu_dir)
+        rocket, recovery = spec.fmu_paths or ensure_fmus(spec.fmu_dir)
         _CACHE[key] = (FmuInstance(rocket, f"rocket-{os.getpid()}"), FmuInstance(recovery, f"recovery-{os.getpid()}"))
     return _CACHE[key]
 
@@ -256,13 +265,17 @@ def _run_fmu(spec: StudySpec, case: dict) -> dict:
               "site_elevation": cfg.site_elevation_m, "cd_scale": case.get("cd_scale", 1.0),
               "thrust_scale": case.get("thrust_scale", 1.0), "dry_mass_scale": case.get("dry_mass_scale", 1.0),
               "heading": cfg.heading_deg}
-    if cfg.latitude_deg is not None:
+    if spec.native:
+        # the native FMU embeds the study's rocket, site, day and weather: the rest are its parameters
+        for k in ("rocket_file", "site_elevation", "dry_mass_scale"):
+            del params[k]
+    elif cfg.latitude_deg is not None:
         params.update(latitude=cfg.latitude_deg, longitude=cfg.longitude_deg)
-    if cfg.launch_time:
+    if cfg.launch_time and not spec.native:
         params["launch_time"] = cfg.launch_time
-    if cfg.atmosphere_file is not None:
+    if cfg.atmosphere_file is not None and not spec.native:
         params["atmosphere_file"] = str(Path(cfg.atmosphere_file).resolve())
-    if cfg.ground_temperature_k is not None or cfg.ground_pressure_pa is not None:
+    if (cfg.ground_temperature_k is not None or cfg.ground_pressure_pa is not None) and not spec.native:
         raise ConfigError("ground temperature/pressure are not RocketFMU parameters: fly --fmu with an atmosphere "
                           "file (e.g. 'rocketfmu weather' writes a CSV profile)")
     # The rocket file's constant wind is already in the FMU's model (it reads the same file);
@@ -355,7 +368,17 @@ def run_study(spec: StudySpec, cases: list[dict], out: str | Path | None = None,
     workers = workers or os.cpu_count() or 1
     if workers < 1:
         raise ConfigError(f"workers {workers!r} must be >= 1")
-    if spec.fmu:
+    if spec.fmu and spec.native:
+        from ..fmu.master import native_fmus_for
+
+        other = sorted({k for c in cases for k in c} - NATIVE_CASE_KEYS)
+        if other:
+            raise ConfigError(f"--native: the native RocketFMU embeds {', '.join(other)} at build time and cannot "
+                              f"vary it per flight; fly these studies without --native (the Python FMU), or "
+                              f"disperse only {', '.join(sorted(NATIVE_CASE_KEYS))}")
+        rocket, recovery = native_fmus_for(base_config(spec), spec.fmu_dir)  # once, before the workers start
+        spec = replace(spec, fmu_paths=(str(rocket), str(recovery)))
+    elif spec.fmu:
         from ..fmu.master import ensure_fmus
         ensure_fmus(spec.fmu_dir)  # build once, before the workers start
     # Chunks of cases per task: few enough round trips for sub-millisecond flights, enough chunks

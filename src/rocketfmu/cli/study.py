@@ -23,7 +23,10 @@ def _common(p) -> None:
     p.add_argument("--frame", choices=("xy", "pp"), help="frame (default: the rocket's, else pp)")
     add_method_options(p)
     p.add_argument("--fmu", action="store_true", help="fly each case through RocketFMU (and Recovery) in fmpy")
-    p.add_argument("--fmu-dir", type=Path, default=Path("out/fmu"), help="where the FMUs are (built if missing)")
+    p.add_argument("--fmu-dir", type=Path, help="where the FMUs are (built if missing; default out/fmu, with --native "
+                                                "out/fmu-native)")
+    p.add_argument("--native", action="store_true",
+                   help="with --fmu: the compiled native FMUs (built once for the study's rocket, site and weather)")
     p.add_argument("--workers", type=int, help="processes (default: all cores)")
     p.add_argument("--engine", choices=("local", "ray"), default="local", help="local processes or Ray tasks")
     p.add_argument("--address", help="Ray cluster address (default: start or join a local Ray)")
@@ -75,9 +78,12 @@ def _spec(args) -> StudySpec:
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers {args.workers}: must be >= 1")
     env = tuple((k, v) for k, v in environment_overrides(args).items() if v is not None)
+    if args.native and not args.fmu:
+        raise ConfigError("--native goes with --fmu (which FMUs fly the cases)")
+    fmu_dir = args.fmu_dir or Path("out/fmu-native" if args.native else "out/fmu")
     spec = StudySpec(rocket, args.frame, args.method, recovery=args.recovery, fmu=args.fmu,
-                     fmu_dir=str(args.fmu_dir), dt_s=args.dt, rtol=args.rtol, environment=env,
-                     draw_weather=bool(getattr(args, "draw_weather", False)))
+                     fmu_dir=str(fmu_dir), dt_s=args.dt, rtol=args.rtol, environment=env,
+                     draw_weather=bool(getattr(args, "draw_weather", False)), native=args.native)
     if args.recovery:
         from ..analysis.studies import base_config
         if base_config(spec).recovery is None:
