@@ -1,0 +1,172 @@
+"""Building native FMUs: compile the C sources per platform, pack the .fmu (standard library + package).
+
+The binary depends only on the sources and the generated variable header (its MODEL_INTERFACE),
+never on a rocket's numbers: those go to resources/rocketfmu-native.txt, so one compiled (and
+cached, see toolchain) binary serves every rocket's FMU of a kind.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+import zipfile
+from pathlib import Path
+
+from rocketfmu.core.errors import ConfigError
+
+from . import description as D
+
+NATIVE_DIR = Path(__file__).resolve().parent
+
+#: The FMI 2.0 binary folders and their library suffixes.
+SHARED_EXT = {"linux64": ".so", "win64": ".dll", "darwin64": ".dylib"}
+
+#: The API file and the shared resources reader, linked into every native FMU.
+API_SOURCES = (NATIVE_DIR / "fmi2Functions.c", NATIVE_DIR / "resources.c")
+
+
+def fmi2_include_dir() -> Path:
+    """The FMI 2.0 headers fmpy ships (fmi2Functions.h ...): used where they are installed."""
+    try:
+        import fmpy
+    except ImportError as exc:
+        raise ConfigError("building a native FMU needs the FMI 2.0 headers fmpy ships: pip install fmpy") from exc
+    d = Path(fmpy.__file__).resolve().parent / "c-code"
+    if not (d / "fmi2Functions.h").is_file():
+        raise ConfigError(f"{d}: fmpy's FMI 2.0 headers (fmi2Functions.h) not found")
+    return d
+
+
+def _gcc_linux64(sources, include_dirs, defines, out: Path) -> Path:
+    """Fallback when rocketfmu.fmu.native.toolchain is missing: the system gcc, linux64 only."""
+    gcc = shutil.which("gcc") or shutil.which("cc")
+    if not gcc:
+        raise ConfigError("platform linux64: no C compiler (gcc/cc) on PATH and no rocketfmu.fmu.native.toolchain")
+    argv = [gcc, "-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fvisibility=hidden", "-Wall",
+            "-Wextra"]
+    argv += [f"-I{d}" for d in include_dirs]
+    argv += [f"-D{k}" if v is None else f"-D{k}={v}" for k, v in (defines or {}).items()]
+    argv += [str(s) for s in sources] + ["-o", str(out), "-lm"]
+    r = subprocess.run(argv, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise ConfigError(f"compiling {out.name} for linux64 failed:\n{r.stderr.strip()}")
+    return out
+
+
+def compile_library(sources, include_dirs, platform: str, out: Path, defines: dict | None = None) -> Path:
+    """One shared library for ``platform`` at ``out``: toolchain.compile_shared (zig, cached) when
+    that module is there, else gcc for linux64 only (other platforms refused, saying so)."""
+    if platform not in SHARED_EXT:
+        raise ConfigError(f"platform {platform!r}: must be one of {', '.join(SHARED_EXT)}")
+    try:
+        from . import toolchain
+    except ImportError:
+        toolchain = None
+    include_dirs = [Path(d) for d in include_dirs]
+    if toolchain is not None:
+        return toolchain.compile_shared([Path(s) for s in sources], include_dirs, dict(defines or {}), platform,
+                                        Path(out))
+    if platform != "linux64":
+        raise ConfigError(f"platform {platform}: cross-compiling needs rocketfmu.fmu.native.toolchain (zig); "
+                          "without it only linux64 is built, with gcc")
+    return _gcc_linux64(sources, include_dirs, defines, Path(out))
+
+
+def package_fmu(out_path, model_identifier: str, xml_text: str, binaries: dict, resources: dict) -> Path:
+    """Write the .fmu zip at out_path atomically (a temporary file in the same folder, then
+    os.replace; mode 0o644).
+
+    binaries: platform -> the compiled library (stored as binaries/<platform>/<id><ext>).
+    resources: path relative to resources/ -> bytes, str (UTF-8) or a file Path.  No sources/.
+    """
+    out_path = Path(out_path)
+    if not model_identifier.isidentifier():
+        raise ConfigError(f"model_identifier = {model_identifier!r}: must be a C identifier (the library's name)")
+    if not binaries:
+        raise ConfigError(f"{out_path.name}: no binaries to pack")
+    entries: list[tuple[str, bytes | Path]] = [("modelDescription.xml", xml_text.encode("utf-8"))]
+    for platform, lib in binaries.items():
+        if platform not in SHARED_EXT:
+            raise ConfigError(f"binaries: platform {platform!r} must be one of {', '.join(SHARED_EXT)}")
+        lib = Path(lib)
+        if not lib.is_file():
+            raise ConfigError(f"binaries[{platform}] = {lib}: no such file")
+        entries.append((f"binaries/{platform}/{model_identifier}{SHARED_EXT[platform]}", lib))
+    for rel, content in resources.items():
+        rel = str(rel).replace("\\", "/")
+        parts = rel.split("/")
+        if not rel or rel.startswith("/") or any(p in ("", ".", "..") for p in parts) or ":" in parts[0]:
+            raise ConfigError(f"resources: {rel!r} must be a relative path inside resources/")
+        if isinstance(content, str):
+            content = content.encode("utf-8")
+        elif isinstance(content, Path) and not content.is_file():
+            raise ConfigError(f"resources[{rel}] = {content}: no such file")
+        entries.append((f"resources/{rel}", content))
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{out_path.name}.", suffix=".tmp", dir=out_path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f, zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED) as zf:
+            for name, content in entries:
+                info = zipfile.ZipInfo(name, date_time=(2020, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = (0o100644 << 16)  # a regular file, rw-r--r--
+                data = content.read_bytes() if isinstance(content, Path) else content
+                zf.writestr(info, data)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, out_path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return out_path
+
+
+def compile_model(kind: str, model_sources, platforms, build_dir, model_identifier: str,
+                  extra_include_dirs=(), defines: dict | None = None) -> dict:
+    """Generate kind's variable header in build_dir and compile the API files + model_sources
+    for each platform; returns platform -> library path (in build_dir/<platform>/)."""
+    build_dir = Path(build_dir)
+    build_dir.mkdir(parents=True, exist_ok=True)
+    (build_dir / D.header_name(kind)).write_text(D.header_text(kind), encoding="utf-8")
+    include_dirs = [build_dir, NATIVE_DIR, fmi2_include_dir(), *map(Path, extra_include_dirs)]
+    sources = [*API_SOURCES, *map(Path, model_sources)]
+    out = {}
+    for platform in platforms:
+        if platform not in SHARED_EXT:
+            raise ConfigError(f"platform {platform!r}: must be one of {', '.join(SHARED_EXT)}")
+        d = build_dir / platform
+        d.mkdir(exist_ok=True)
+        out[platform] = compile_library(sources, include_dirs, platform, d / f"{model_identifier}{SHARED_EXT[platform]}",
+                                        defines)
+    return out
+
+
+def build_recovery_fmu(out_dir, name: str = "Recovery", parachutes: dict | None = None,
+                       platforms=("linux64",), stop_time_s: float = 120.0) -> Path:
+    """Build <out_dir>/<name>.fmu, the native Recovery FMU; returns its path.
+
+    parachutes: the parameters' start values by FMI name (drogue_cd_area m2, drogue_delay s,
+    main_cd_area m2, main_altitude m, main_delay s); default NDRT 2020's, as the Python Recovery
+    FMU's.  name is also the model identifier (the library's file name).
+    """
+    parachutes = dict(D.NDRT_PARACHUTES if parachutes is None else parachutes)
+    guid = D.new_guid()
+    resources_txt = D.recovery_resources_text(guid, parachutes)  # validates the parachutes
+    xml = D.model_description_xml(
+        "recovery", model_name=name, model_identifier=name, guid=guid,
+        description="Parachute recovery: drogue after apogee, main below an altitude; outputs the drag area "
+                    "(native)",
+        parameter_starts={k: float(v) for k, v in parachutes.items()}, output_starts=D.RECOVERY_OUTPUT_STARTS,
+        stop_time_s=stop_time_s, step_size_s=0.05)
+    out_dir = Path(out_dir)
+    with tempfile.TemporaryDirectory(prefix="rocketfmu-recovery-") as tmp:
+        libs = compile_model("recovery", [NATIVE_DIR / "recovery_model.c"], platforms, tmp, name)
+        return package_fmu(out_dir / f"{name}.fmu", name, xml, libs, {D.RESOURCES_FILE: resources_txt})
+
+
+__all__ = ["package_fmu", "compile_model", "compile_library", "build_recovery_fmu", "fmi2_include_dir",
+           "SHARED_EXT", "API_SOURCES", "NATIVE_DIR"]

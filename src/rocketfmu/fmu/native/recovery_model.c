@@ -1,0 +1,379 @@
+/*
+ * The Recovery FMU's model over model.h: the C port, statement for statement, of
+ * rocketfmu.flight.recovery.update and deployed_cd_area (drogue after apogee, main below an
+ * altitude), with the Python Recovery FMU's doStep (fmu_build/rocketfmu_recovery.py,
+ * fmu/slaves.py RecoveryModel): the inputs at the step's start, stamped with the host's
+ * currentCommunicationPoint (host time, not time since startTime, as the Python FMU does).
+ * The parameters' start values come from resources/rocketfmu-native.txt (start.<name>, hex
+ * doubles): one binary serves every rocket's Recovery FMU.
+ */
+#if defined(__clang__)
+/* Exactness with the Python logic: no a + b*c fused into one rounding (clang fuses within an
+ * expression by default; gcc -std=c99 does not fuse). */
+#pragma STDC FP_CONTRACT OFF
+#endif
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model.h"
+#include "recovery_vars.h"
+#include "resources.h"
+
+const char *const model_interface = MODEL_INTERFACE;
+
+/* rocketfmu.flight.recovery.DUE_TOLERANCE_S: a deployment is due at a sample this close (s)
+ * before its time. */
+#define DUE_TOLERANCE_S 1e-12
+
+#define N_PAR 5
+/* Parameter index -> value reference, FMI name, RecoverySettings field (for its messages). */
+static const unsigned PAR_VR[N_PAR] = {VR_drogue_cd_area, VR_drogue_delay, VR_main_cd_area, VR_main_altitude,
+                                       VR_main_delay};
+static const char *const PAR_NAME[N_PAR] = {"drogue_cd_area", "drogue_delay", "main_cd_area", "main_altitude",
+                                            "main_delay"};
+static const char *const PAR_FIELD[N_PAR] = {"drogue_cd_area_m2", "drogue_delay_s", "main_cd_area_m2",
+                                             "main_altitude_m", "main_delay_s"};
+enum { P_DROGUE_CD_AREA, P_DROGUE_DELAY, P_MAIN_CD_AREA, P_MAIN_ALTITUDE, P_MAIN_DELAY };
+
+static const char *const NAMES[N_VARS] = {
+    [VR_drogue_cd_area] = "drogue_cd_area", [VR_drogue_delay] = "drogue_delay",
+    [VR_main_cd_area] = "main_cd_area",     [VR_main_altitude] = "main_altitude",
+    [VR_main_delay] = "main_delay",         [VR_altitude] = "altitude",
+    [VR_vertical_velocity] = "vertical_velocity", [VR_cd_area] = "cd_area",
+    [VR_drogue_deployed] = "drogue_deployed", [VR_main_deployed] = "main_deployed",
+    [VR_drogue_time] = "drogue_time",       [VR_main_time] = "main_time",
+    [VR_apogee_time] = "apogee_time",
+};
+
+/* An optional time (Python's float | None). */
+typedef struct {
+    double v;
+    int32_t set, pad_;
+} Opt;
+
+/* RecoveryState and the rest of the model's state: plain bytes (model_get_state copies it). */
+typedef struct {
+    double par[N_PAR]; /* m2, s, m2, m, s */
+    double altitude_m, vertical_velocity_m_s;
+    Opt t_prev, vy_prev, apogee_time_s, main_trigger_time_s, drogue_time_s, main_time_s;
+    int32_t initialized, pad_;
+    double start_time_s; /* fmi2SetupExperiment's; not used by the logic (host time is) */
+} State;
+
+typedef struct {
+    State s;
+    double start[N_PAR]; /* the resources file's start values */
+    const RkLogger *lg;
+} Recovery;
+
+#define LOG_ERR(r, ...) rk_logf((r)->lg, RK_ERROR, "logStatusError", __VA_ARGS__)
+
+static Opt some(double v) {
+    Opt o;
+    o.v = v;
+    o.set = 1;
+    o.pad_ = 0;
+    return o;
+}
+
+/* rocketfmu.flight.recovery.update: one sample at time t (s). */
+static void update(const double par[N_PAR], State *st, double t, double altitude_m, double vertical_velocity_m_s) {
+    Opt apogee = st->apogee_time_s, main_trigger = st->main_trigger_time_s, drogue = st->drogue_time_s,
+        main = st->main_time_s;
+    double vy = vertical_velocity_m_s;
+    if (!apogee.set && st->vy_prev.set && st->vy_prev.v > 0.0 && 0.0 >= vy) {
+        double frac, span, offset;
+        frac = (st->vy_prev.v != vy) ? st->vy_prev.v / (st->vy_prev.v - vy) : 1.0;
+        /* s.t_prev + frac * (t - s.t_prev), one rounding per operation as in Python */
+        span = t - st->t_prev.v;
+        offset = frac * span;
+        apogee = some(st->t_prev.v + offset);
+    }
+    if (apogee.set) {
+        if (!drogue.set && par[P_DROGUE_CD_AREA] > 0.0
+            && t >= apogee.v + par[P_DROGUE_DELAY] - DUE_TOLERANCE_S)
+            drogue = some(t);
+        if (!main_trigger.set && altitude_m < par[P_MAIN_ALTITUDE]) main_trigger = some(t);
+        if (!main.set && par[P_MAIN_CD_AREA] > 0.0 && main_trigger.set
+            && t >= main_trigger.v + par[P_MAIN_DELAY] - DUE_TOLERANCE_S)
+            main = some(t);
+    }
+    st->t_prev = some(t);
+    st->vy_prev = some(vy);
+    st->apogee_time_s = apogee;
+    st->main_trigger_time_s = main_trigger;
+    st->drogue_time_s = drogue;
+    st->main_time_s = main;
+}
+
+/* rocketfmu.flight.recovery.deployed_cd_area, m2. */
+static double deployed_cd_area(const double par[N_PAR], const State *st) {
+    double area = 0.0;
+    if (st->drogue_time_s.set) area += par[P_DROGUE_CD_AREA];
+    if (st->main_time_s.set) area += par[P_MAIN_CD_AREA];
+    return area;
+}
+
+static int par_index(unsigned vr) {
+    int i;
+    for (i = 0; i < N_PAR; i++)
+        if (PAR_VR[i] == vr) return i;
+    return -1;
+}
+
+/* RecoverySettings.problems' test: a finite number >= 0. */
+static int par_ok(double v) { return v >= 0.0 && v == v && v != INFINITY; }
+
+/* One RecoverySettings.problems line: "<field> = <repr> must be a finite number >= 0". */
+static void problem(char *buf, size_t n, int i, double v) {
+    char num[32];
+    rk_format_double(v, num, sizeof num);
+    snprintf(buf, n, "%s = %s must be a finite number >= 0", PAR_FIELD[i], num);
+}
+
+static void fresh(Recovery *r) {
+    memset(&r->s, 0, sizeof r->s);
+    memcpy(r->s.par, r->start, sizeof r->start);
+}
+
+void *model_new(const char *resources, const RkLogger *lg) {
+    RkRes *res = rk_res_load(resources, lg);
+    Recovery *r;
+    const char *model;
+    char key[64], line[160];
+    int i, bad = 0;
+    if (!res) return NULL;
+    model = rk_res_get(res, "model");
+    if (!model || strcmp(model, "Recovery") != 0) {
+        rk_logf(lg, RK_ERROR, "logStatusError", "%s/%s: model=%s, this binary is the Recovery model", resources,
+                RK_RESOURCES_FILE, model ? model : "(missing)");
+        rk_res_free(res);
+        return NULL;
+    }
+    r = (Recovery *)calloc(1, sizeof *r);
+    if (!r) {
+        rk_logf(lg, RK_ERROR, "logStatusError", "Recovery: out of memory");
+        rk_res_free(res);
+        return NULL;
+    }
+    r->lg = lg;
+    for (i = 0; i < N_PAR; i++) {
+        snprintf(key, sizeof key, "start.%s", PAR_NAME[i]);
+        if (rk_res_get_double(res, key, &r->start[i]) != RK_OK) {
+            bad = 1;
+        } else if (!par_ok(r->start[i])) {
+            problem(line, sizeof line, i, r->start[i]);
+            rk_logf(lg, RK_ERROR, "logStatusError", "%s/%s: %s: %s", resources, RK_RESOURCES_FILE, key, line);
+            bad = 1;
+        }
+    }
+    rk_res_free(res);
+    if (bad) {
+        free(r);
+        return NULL;
+    }
+    fresh(r);
+    return r;
+}
+
+void model_free(void *m) { free(m); }
+
+int model_reset(void *m) {
+    fresh((Recovery *)m);
+    return RK_OK;
+}
+
+int model_setup(void *m, double start_time_s) {
+    ((Recovery *)m)->s.start_time_s = start_time_s;
+    return RK_OK;
+}
+
+int model_exit_init(void *m) {
+    Recovery *r = (Recovery *)m;
+    char msg[1024], line[160];
+    size_t used;
+    int i, n = 0;
+    /* As the Python FMU reports a ConfigError: "Recovery: recovery: <problems joined by '; '>" */
+    used = (size_t)snprintf(msg, sizeof msg, "Recovery: recovery: ");
+    for (i = 0; i < N_PAR; i++) {
+        if (par_ok(r->s.par[i])) continue;
+        problem(line, sizeof line, i, r->s.par[i]);
+        if (used < sizeof msg) used += (size_t)snprintf(msg + used, sizeof msg - used, "%s%s", n ? "; " : "", line);
+        n++;
+    }
+    if (n) {
+        LOG_ERR(r, "%s", msg);
+        return RK_ERROR;
+    }
+    r->s.initialized = 1;
+    return RK_OK;
+}
+
+static void log_event(Recovery *r, const char *what, double t) {
+    char num[32];
+    rk_format_double(t, num, sizeof num);
+    rk_logf(r->lg, RK_OK, "logEvents", "Recovery: %s t = %s s", what, num);
+}
+
+int model_do_step(void *m, double t, double h) {
+    Recovery *r = (Recovery *)m;
+    State before;
+    (void)h; /* the logic samples at the step's start */
+    if (!r->s.initialized) {
+        LOG_ERR(r, "Recovery: doStep before a successful initialization");
+        return RK_ERROR;
+    }
+    before = r->s;
+    update(r->s.par, &r->s, t, r->s.altitude_m, r->s.vertical_velocity_m_s);
+    /* Events for a host that enabled logEvents (fmi2Functions.c filters by category). */
+    if (r->s.apogee_time_s.set && !before.apogee_time_s.set) log_event(r, "apogee detected at", r->s.apogee_time_s.v);
+    if (r->s.main_trigger_time_s.set && !before.main_trigger_time_s.set)
+        log_event(r, "below main_altitude at", r->s.main_trigger_time_s.v);
+    if (r->s.drogue_time_s.set && !before.drogue_time_s.set) log_event(r, "drogue deployed at", r->s.drogue_time_s.v);
+    if (r->s.main_time_s.set && !before.main_time_s.set) log_event(r, "main deployed at", r->s.main_time_s.v);
+    return RK_OK;
+}
+
+int model_terminated(void *m) {
+    (void)m;
+    return 0; /* the logic has no end: the host stops it */
+}
+
+static int known(unsigned vr) { return vr < N_VARS && NAMES[vr] != NULL; }
+
+static int is_real(unsigned vr) { return known(vr) && vr != VR_drogue_deployed && vr != VR_main_deployed; }
+
+static int is_boolean(unsigned vr) { return vr == VR_drogue_deployed || vr == VR_main_deployed; }
+
+static int is_output(unsigned vr) {
+    return vr == VR_cd_area || vr == VR_drogue_deployed || vr == VR_main_deployed || vr == VR_drogue_time
+           || vr == VR_main_time || vr == VR_apogee_time;
+}
+
+static int wrong_type(Recovery *r, unsigned vr, const char *type) {
+    if (!known(vr)) LOG_ERR(r, "Recovery: no variable has valueReference %u", vr);
+    else LOG_ERR(r, "Recovery: %s (valueReference %u) is not a %s", NAMES[vr], vr, type);
+    return RK_ERROR;
+}
+
+static double time_or_minus_one(Opt o) { return o.set ? o.v : -1.0; }
+
+int model_get_real(void *m, unsigned vr, double *value) {
+    Recovery *r = (Recovery *)m;
+    int i = par_index(vr);
+    if (!is_real(vr)) return wrong_type(r, vr, "Real");
+    if (i >= 0) *value = r->s.par[i];
+    else if (vr == VR_altitude) *value = r->s.altitude_m;
+    else if (vr == VR_vertical_velocity) *value = r->s.vertical_velocity_m_s;
+    else if (vr == VR_cd_area) *value = deployed_cd_area(r->s.par, &r->s);
+    else if (vr == VR_drogue_time) *value = time_or_minus_one(r->s.drogue_time_s);
+    else if (vr == VR_main_time) *value = time_or_minus_one(r->s.main_time_s);
+    else *value = time_or_minus_one(r->s.apogee_time_s); /* VR_apogee_time */
+    return RK_OK;
+}
+
+int model_get_boolean(void *m, unsigned vr, int *value) {
+    Recovery *r = (Recovery *)m;
+    if (!is_boolean(vr)) return wrong_type(r, vr, "Boolean");
+    *value = vr == VR_drogue_deployed ? r->s.drogue_time_s.set : r->s.main_time_s.set;
+    return RK_OK;
+}
+
+int model_get_integer(void *m, unsigned vr, int *value) {
+    (void)value;
+    return wrong_type((Recovery *)m, vr, "Integer");
+}
+
+int model_get_string(void *m, unsigned vr, const char **value) {
+    (void)value;
+    return wrong_type((Recovery *)m, vr, "String");
+}
+
+int model_set_real(void *m, unsigned vr, double value, int initialized) {
+    Recovery *r = (Recovery *)m;
+    int i = par_index(vr);
+    char num[32], line[160];
+    if (!is_real(vr)) return wrong_type(r, vr, "Real");
+    if (is_output(vr)) {
+        LOG_ERR(r, "Recovery: %s is an output; it cannot be set", NAMES[vr]);
+        return RK_ERROR;
+    }
+    rk_format_double(value, num, sizeof num);
+    if (i >= 0) {
+        if (initialized) {
+            LOG_ERR(r, "Recovery: %s = %s refused: a fixed parameter cannot be set after initialization", NAMES[vr],
+                    num);
+            return RK_ERROR;
+        }
+        if (!par_ok(value)) {
+            problem(line, sizeof line, i, value);
+            LOG_ERR(r, "Recovery: recovery: %s (parameter %s, valueReference %u)", line, NAMES[vr], vr);
+            return RK_ERROR;
+        }
+        r->s.par[i] = value;
+        return RK_OK;
+    }
+    if (!isfinite(value)) {
+        LOG_ERR(r, "Recovery: %s = %s refused: an input must be finite", NAMES[vr], num);
+        return RK_ERROR;
+    }
+    if (vr == VR_altitude) r->s.altitude_m = value;
+    else r->s.vertical_velocity_m_s = value;
+    return RK_OK;
+}
+
+int model_set_boolean(void *m, unsigned vr, int value, int initialized) {
+    Recovery *r = (Recovery *)m;
+    (void)value;
+    (void)initialized;
+    if (!is_boolean(vr)) return wrong_type(r, vr, "Boolean");
+    LOG_ERR(r, "Recovery: %s is an output; it cannot be set", NAMES[vr]);
+    return RK_ERROR;
+}
+
+int model_set_integer(void *m, unsigned vr, int value, int initialized) {
+    (void)value;
+    (void)initialized;
+    return wrong_type((Recovery *)m, vr, "Integer");
+}
+
+int model_set_string(void *m, unsigned vr, const char *value, int initialized) {
+    (void)value;
+    (void)initialized;
+    return wrong_type((Recovery *)m, vr, "String");
+}
+
+size_t model_state_size(void *m) {
+    (void)m;
+    return sizeof(State);
+}
+
+int model_get_state(void *m, void *buffer) {
+    memcpy(buffer, &((Recovery *)m)->s, sizeof(State));
+    return RK_OK;
+}
+
+static int opt_ok(Opt o) { return (o.set == 0 || o.set == 1) && (!o.set || isfinite(o.v)); }
+
+/* A Recovery state is complete (parameters included): it is restored whole.  Bytes that no
+ * state of this model can hold are refused. */
+int model_set_state(void *m, const void *buffer) {
+    Recovery *r = (Recovery *)m;
+    State s;
+    int i, ok = 1;
+    memcpy(&s, buffer, sizeof s);
+    for (i = 0; i < N_PAR; i++) ok = ok && par_ok(s.par[i]);
+    ok = ok && isfinite(s.altitude_m) && isfinite(s.vertical_velocity_m_s) && opt_ok(s.t_prev) && opt_ok(s.vy_prev)
+         && opt_ok(s.apogee_time_s) && opt_ok(s.main_trigger_time_s) && opt_ok(s.drogue_time_s)
+         && opt_ok(s.main_time_s) && (s.initialized == 0 || s.initialized == 1) && isfinite(s.start_time_s);
+    if (!ok) {
+        LOG_ERR(r, "Recovery: the FMU state's bytes are not a Recovery state (a parameter, input or time out of "
+                   "range)");
+        return RK_ERROR;
+    }
+    r->s = s;
+    return RK_OK;
+}
