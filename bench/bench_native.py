@@ -57,24 +57,28 @@ def run(quick: bool = False):
     repeat = 3 if quick else 7
 
     # 1. per communication step in a C host; enterprise is in flight for 60 s (no landing inside)
-    def host_step():
+    def host_step(frame):
+        # frame 1 = xy: the reference's equations (rk4_ref.c flies the planar x-y state); pp adds the
+        # velocity angles' sines and cosines to every derivative
         return native_run.measure(host, tree, "RocketFMU", guid, stop_s=50.0, step_s=0.01, outputs=outs,
-                                  repeat=repeat, extra=["--int", f"{vr['method']}=2", "--real", f"{vr['dt']}=0.01"])
+                                  repeat=repeat, extra=["--int", f"{vr['method']}=2", "--int", f"{vr['frame']}={frame}",
+                                                        "--real", f"{vr['dt']}=0.01"])
 
     import statistics
 
-    steps, refs = [], []
+    steps, steps_pp, refs = [], [], []
     for _ in range(3):  # interleaved: host, reference, host, ...
-        steps.append(host_step())
+        steps.append(host_step(1))
         refs.append(native_run.rk4_step_seconds(work=tmp / "rk4"))
-    step, ref = statistics.median(steps), statistics.median(refs)
+        steps_pp.append(host_step(2))
+    step, ref, step_pp = statistics.median(steps), statistics.median(refs), statistics.median(steps_pp)
     null_tree = null_fmu.build_tree(tmp / "NullFMU", ("linux64",))
     floor = native_run.measure(host, null_tree, null_fmu.MODEL_IDENTIFIER, null_fmu.GUID, stop_s=50.0, step_s=0.01,
                                repeat=repeat)
     rows.append({"name": "native FMU comm step in a C host / compiled RK4 step", "value": step / ref, "unit": "x",
                  "target": "<= 5", "pass": step / ref <= 5.0,
-                 "note": f"{step * 1e6:.2f} us per doStep+8 outputs, RK4 reference {ref * 1e6:.3f} us, host floor "
-                         f"(NullFMU) {floor * 1e9:.0f} ns"})
+                 "note": f"{step * 1e6:.2f} us per doStep+8 outputs (xy; pp {step_pp * 1e6:.2f} us), RK4 reference "
+                         f"{ref * 1e6:.3f} us, host floor (NullFMU) {floor * 1e9:.0f} ns"})
 
     # 2. fmpy's simulate_fmu against the library, NDRT (no parachutes: the FMU alone)
     cfg = load_preset("ndrt-2020")

@@ -706,16 +706,17 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     int s;
     (void)noSetFMUStatePriorToCurrentPoint; /* states are plain copies: nothing to release */
     BEGIN("fmi2DoStep", M_DO_STEP);
-    fmt_d(h, a);
+    /* the messages' numbers are formatted only when a check fails: formatting costs more than a step */
     if (!(isfinite(h) && h > 0.0)) {
+        fmt_d(h, a);
         LOG_ERR(c, "fmi2DoStep: communicationStepSize = %s must be finite and > 0", a);
         return finish(c, RK_ERROR);
     }
-    fmt_d(t, a);
-    fmt_d(c->time_s, b);
     tol = time_tolerance(c->time_s);
-    fmt_d(tol, d);
     if (!isfinite(t) || fabs(t - c->time_s) > tol) {
+        fmt_d(t, a);
+        fmt_d(c->time_s, b);
+        fmt_d(tol, d);
         fmt_d(t - c->time_s, e);
         LOG_ERR(c, "fmi2DoStep: currentCommunicationPoint = %s differs from the FMU's time %s by %s, more than "
                    "the tolerance %s s (1e-9 * max(1, |time|))", a, b, e, d);
