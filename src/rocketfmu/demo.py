@@ -1,8 +1,9 @@
 """``make demo``: the main job on built-in defaults, printing where its outputs are.
 
 Flies the thesis preset ``enterprise`` (85 deg, pp frame, rk45), writes its summary
-(JSON), time series (CSV) and plot (PNG); builds RocketFMU.fmu and Recovery.fmu and flies
-ndrt-2020 with its parachutes through them in fmpy.
+(JSON), time series (CSV) and plot (PNG); builds RocketFMU.fmu and Recovery.fmu (Python inside) and
+their native twins (compiled C, for this machine's platform) and flies ndrt-2020 with its
+parachutes through each pair in fmpy.
 """
 
 from __future__ import annotations
@@ -62,7 +63,17 @@ def _fmu_demo(out: Path) -> list[Path]:
     path = out / "ndrt-2020-cosim.json"
     with atomic_open(path) as fh:
         json.dump({"rocket": "ndrt-2020", **s.as_dict()}, fh, indent=2)
-    return [rocket_fmu, recovery_fmu, path]
+    from .fmu.native.rocket_build import build_native_fmus, host_platform
+
+    native_rocket, native_recovery = build_native_fmus(out / "fmu-native", platforms=(host_platform(),))
+    n = run_coupled(native_rocket, native_recovery, {"preset": "ndrt-2020"}, rec, step_s=0.01).summary
+    gap = max(abs(n.apogee_m - s.apogee_m), abs(n.landing_time_s - s.landing_time_s))
+    print(f"ndrt-2020 coupled flight, native FMUs (compiled C, no Python): apogee {n.apogee_m:.1f} m, landing at "
+          f"{n.landing_time_s:.2f} s; largest difference from the Python FMUs {gap:.1e} (m, s)")
+    native_path = out / "ndrt-2020-cosim-native.json"
+    with atomic_open(native_path) as fh:
+        json.dump({"rocket": "ndrt-2020", "fmu": "native", **n.as_dict()}, fh, indent=2)
+    return [rocket_fmu, recovery_fmu, path, native_rocket, native_recovery, native_path]
 
 
 if __name__ == "__main__":
