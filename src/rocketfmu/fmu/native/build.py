@@ -19,9 +19,14 @@ from rocketfmu.core.errors import ConfigError
 from . import description as D
 
 NATIVE_DIR = Path(__file__).resolve().parent
+#: The plain-C physics, stepper and recovery logic (shared with the library's compiled kernel).
+CORE_DIR = NATIVE_DIR.parent.parent / "core" / "native"
 
 #: The FMI 2.0 binary folders and their library suffixes.
 SHARED_EXT = {"linux64": ".so", "win64": ".dll", "darwin64": ".dylib"}
+
+#: The Recovery FMU's sources beside the API files: its model and the recovery logic.
+RECOVERY_SOURCES = (NATIVE_DIR / "recovery_model.c", CORE_DIR / "rkrecovery.c")
 
 #: The API file and the shared resources reader, linked into every native FMU.
 API_SOURCES = (NATIVE_DIR / "fmi2Functions.c", NATIVE_DIR / "resources.c")
@@ -164,9 +169,9 @@ def build_recovery_fmu(out_dir, name: str = "Recovery", parachutes: dict | None 
         stop_time_s=stop_time_s, step_size_s=0.05)
     out_dir = Path(out_dir)
     with tempfile.TemporaryDirectory(prefix="rocketfmu-recovery-") as tmp:
-        libs = compile_model("recovery", [NATIVE_DIR / "recovery_model.c"], platforms, tmp, name)
+        libs = compile_model("recovery", RECOVERY_SOURCES, platforms, tmp, name, extra_include_dirs=[CORE_DIR])
         return package_fmu(out_dir / f"{name}.fmu", name, xml, libs, {D.RESOURCES_FILE: resources_txt})
 
 
 __all__ = ["package_fmu", "compile_model", "compile_library", "build_recovery_fmu", "fmi2_include_dir",
-           "SHARED_EXT", "API_SOURCES", "NATIVE_DIR"]
+           "SHARED_EXT", "API_SOURCES", "NATIVE_DIR", "CORE_DIR", "RECOVERY_SOURCES"]

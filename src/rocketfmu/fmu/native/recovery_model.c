@@ -20,13 +20,10 @@
 
 #include "model.h"
 #include "recovery_vars.h"
+#include "rkrecovery.h"
 #include "resources.h"
 
 const char *const model_interface = MODEL_INTERFACE;
-
-/* rocketfmu.flight.recovery.DUE_TOLERANCE_S: a deployment is due at a sample this close (s)
- * before its time. */
-#define DUE_TOLERANCE_S 1e-12
 
 #define N_PAR 5
 /* Parameter index -> value reference, FMI name, RecoverySettings field (for its messages). */
@@ -36,7 +33,6 @@ static const char *const PAR_NAME[N_PAR] = {"drogue_cd_area", "drogue_delay", "m
                                             "main_delay"};
 static const char *const PAR_FIELD[N_PAR] = {"drogue_cd_area_m2", "drogue_delay_s", "main_cd_area_m2",
                                              "main_altitude_m", "main_delay_s"};
-enum { P_DROGUE_CD_AREA, P_DROGUE_DELAY, P_MAIN_CD_AREA, P_MAIN_ALTITUDE, P_MAIN_DELAY };
 
 static const char *const NAMES[N_VARS] = {
     [VR_drogue_cd_area] = "drogue_cd_area", [VR_drogue_delay] = "drogue_delay",
@@ -48,17 +44,11 @@ static const char *const NAMES[N_VARS] = {
     [VR_apogee_time] = "apogee_time",
 };
 
-/* An optional time (Python's float | None). */
-typedef struct {
-    double v;
-    int32_t set, pad_;
-} Opt;
-
 /* RecoveryState and the rest of the model's state: plain bytes (model_get_state copies it). */
 typedef struct {
     double par[N_PAR]; /* m2, s, m2, m, s */
     double altitude_m, vertical_velocity_m_s;
-    Opt t_prev, vy_prev, apogee_time_s, main_trigger_time_s, drogue_time_s, main_time_s;
+    RkRecoveryState rs; /* core/native/rkrecovery.h */
     int32_t initialized, pad_;
     double start_time_s; /* fmi2SetupExperiment's; not used by the logic (host time is) */
 } State;
@@ -70,52 +60,6 @@ typedef struct {
 } Recovery;
 
 #define LOG_ERR(r, ...) rk_logf((r)->lg, RK_ERROR, "logStatusError", __VA_ARGS__)
-
-static Opt some(double v) {
-    Opt o;
-    o.v = v;
-    o.set = 1;
-    o.pad_ = 0;
-    return o;
-}
-
-/* rocketfmu.flight.recovery.update: one sample at time t (s). */
-static void update(const double par[N_PAR], State *st, double t, double altitude_m, double vertical_velocity_m_s) {
-    Opt apogee = st->apogee_time_s, main_trigger = st->main_trigger_time_s, drogue = st->drogue_time_s,
-        main = st->main_time_s;
-    double vy = vertical_velocity_m_s;
-    if (!apogee.set && st->vy_prev.set && st->vy_prev.v > 0.0 && 0.0 >= vy) {
-        double frac, span, offset;
-        frac = (st->vy_prev.v != vy) ? st->vy_prev.v / (st->vy_prev.v - vy) : 1.0;
-        /* s.t_prev + frac * (t - s.t_prev), one rounding per operation as in Python */
-        span = t - st->t_prev.v;
-        offset = frac * span;
-        apogee = some(st->t_prev.v + offset);
-    }
-    if (apogee.set) {
-        if (!drogue.set && par[P_DROGUE_CD_AREA] > 0.0
-            && t >= apogee.v + par[P_DROGUE_DELAY] - DUE_TOLERANCE_S)
-            drogue = some(t);
-        if (!main_trigger.set && altitude_m < par[P_MAIN_ALTITUDE]) main_trigger = some(t);
-        if (!main.set && par[P_MAIN_CD_AREA] > 0.0 && main_trigger.set
-            && t >= main_trigger.v + par[P_MAIN_DELAY] - DUE_TOLERANCE_S)
-            main = some(t);
-    }
-    st->t_prev = some(t);
-    st->vy_prev = some(vy);
-    st->apogee_time_s = apogee;
-    st->main_trigger_time_s = main_trigger;
-    st->drogue_time_s = drogue;
-    st->main_time_s = main;
-}
-
-/* rocketfmu.flight.recovery.deployed_cd_area, m2. */
-static double deployed_cd_area(const double par[N_PAR], const State *st) {
-    double area = 0.0;
-    if (st->drogue_time_s.set) area += par[P_DROGUE_CD_AREA];
-    if (st->main_time_s.set) area += par[P_MAIN_CD_AREA];
-    return area;
-}
 
 static int par_index(unsigned vr) {
     int i;
@@ -227,13 +171,13 @@ int model_do_step(void *m, double t, double h) {
         return RK_ERROR;
     }
     before = r->s;
-    update(r->s.par, &r->s, t, r->s.altitude_m, r->s.vertical_velocity_m_s);
+    rk_recovery_update(r->s.par, &r->s.rs, t, r->s.altitude_m, r->s.vertical_velocity_m_s);
     /* Events for a host that enabled logEvents (fmi2Functions.c filters by category). */
-    if (r->s.apogee_time_s.set && !before.apogee_time_s.set) log_event(r, "apogee detected at", r->s.apogee_time_s.v);
-    if (r->s.main_trigger_time_s.set && !before.main_trigger_time_s.set)
-        log_event(r, "below main_altitude at", r->s.main_trigger_time_s.v);
-    if (r->s.drogue_time_s.set && !before.drogue_time_s.set) log_event(r, "drogue deployed at", r->s.drogue_time_s.v);
-    if (r->s.main_time_s.set && !before.main_time_s.set) log_event(r, "main deployed at", r->s.main_time_s.v);
+    if (r->s.rs.apogee_time_s.set && !before.rs.apogee_time_s.set) log_event(r, "apogee detected at", r->s.rs.apogee_time_s.v);
+    if (r->s.rs.main_trigger_time_s.set && !before.rs.main_trigger_time_s.set)
+        log_event(r, "below main_altitude at", r->s.rs.main_trigger_time_s.v);
+    if (r->s.rs.drogue_time_s.set && !before.rs.drogue_time_s.set) log_event(r, "drogue deployed at", r->s.rs.drogue_time_s.v);
+    if (r->s.rs.main_time_s.set && !before.rs.main_time_s.set) log_event(r, "main deployed at", r->s.rs.main_time_s.v);
     return RK_OK;
 }
 
@@ -259,7 +203,7 @@ static int wrong_type(Recovery *r, unsigned vr, const char *type) {
     return RK_ERROR;
 }
 
-static double time_or_minus_one(Opt o) { return o.set ? o.v : -1.0; }
+static double time_or_minus_one(RkOpt o) { return o.set ? o.v : -1.0; }
 
 int model_get_real(void *m, unsigned vr, double *value) {
     Recovery *r = (Recovery *)m;
@@ -268,17 +212,17 @@ int model_get_real(void *m, unsigned vr, double *value) {
     if (i >= 0) *value = r->s.par[i];
     else if (vr == VR_altitude) *value = r->s.altitude_m;
     else if (vr == VR_vertical_velocity) *value = r->s.vertical_velocity_m_s;
-    else if (vr == VR_cd_area) *value = deployed_cd_area(r->s.par, &r->s);
-    else if (vr == VR_drogue_time) *value = time_or_minus_one(r->s.drogue_time_s);
-    else if (vr == VR_main_time) *value = time_or_minus_one(r->s.main_time_s);
-    else *value = time_or_minus_one(r->s.apogee_time_s); /* VR_apogee_time */
+    else if (vr == VR_cd_area) *value = rk_recovery_cd_area(r->s.par, &r->s.rs);
+    else if (vr == VR_drogue_time) *value = time_or_minus_one(r->s.rs.drogue_time_s);
+    else if (vr == VR_main_time) *value = time_or_minus_one(r->s.rs.main_time_s);
+    else *value = time_or_minus_one(r->s.rs.apogee_time_s); /* VR_apogee_time */
     return RK_OK;
 }
 
 int model_get_boolean(void *m, unsigned vr, int *value) {
     Recovery *r = (Recovery *)m;
     if (!is_boolean(vr)) return wrong_type(r, vr, "Boolean");
-    *value = vr == VR_drogue_deployed ? r->s.drogue_time_s.set : r->s.main_time_s.set;
+    *value = vr == VR_drogue_deployed ? r->s.rs.drogue_time_s.set : r->s.rs.main_time_s.set;
     return RK_OK;
 }
 
@@ -356,7 +300,7 @@ int model_get_state(void *m, void *buffer) {
     return RK_OK;
 }
 
-static int opt_ok(Opt o) { return (o.set == 0 || o.set == 1) && (!o.set || isfinite(o.v)); }
+static int opt_ok(RkOpt o) { return (o.set == 0 || o.set == 1) && (!o.set || isfinite(o.v)); }
 
 /* A Recovery state is complete (parameters included): it is restored whole.  Bytes that no
  * state of this model can hold are refused. */
@@ -366,9 +310,9 @@ int model_set_state(void *m, const void *buffer) {
     int i, ok = 1;
     memcpy(&s, buffer, sizeof s);
     for (i = 0; i < N_PAR; i++) ok = ok && par_ok(s.par[i]);
-    ok = ok && isfinite(s.altitude_m) && isfinite(s.vertical_velocity_m_s) && opt_ok(s.t_prev) && opt_ok(s.vy_prev)
-         && opt_ok(s.apogee_time_s) && opt_ok(s.main_trigger_time_s) && opt_ok(s.drogue_time_s)
-         && opt_ok(s.main_time_s) && (s.initialized == 0 || s.initialized == 1) && isfinite(s.start_time_s);
+    ok = ok && isfinite(s.altitude_m) && isfinite(s.vertical_velocity_m_s) && opt_ok(s.rs.t_prev) && opt_ok(s.rs.vy_prev)
+         && opt_ok(s.rs.apogee_time_s) && opt_ok(s.rs.main_trigger_time_s) && opt_ok(s.rs.drogue_time_s)
+         && opt_ok(s.rs.main_time_s) && (s.initialized == 0 || s.initialized == 1) && isfinite(s.start_time_s);
     if (!ok) {
         LOG_ERR(r, "Recovery: the FMU state's bytes are not a Recovery state (a parameter, input or time out of "
                    "range)");

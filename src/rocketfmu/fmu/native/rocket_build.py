@@ -18,10 +18,9 @@ from xml.sax.saxutils import quoteattr
 
 from ...core.errors import ConfigError
 from . import description as D
-from .build import NATIVE_DIR, build_recovery_fmu, compile_model, package_fmu
+from .build import CORE_DIR, NATIVE_DIR, build_recovery_fmu, compile_model, package_fmu
 from .rocketdata import encode_config
 
-CORE_DIR = NATIVE_DIR.parent.parent / "core" / "native"
 #: The RocketFMU's sources beside the FMI API files: its model, the rocket reader, the physics.
 ROCKET_SOURCES = (NATIVE_DIR / "rocket_model.c", NATIVE_DIR / "rocket_data.c", CORE_DIR / "rkcore.c",
                   CORE_DIR / "rkflight.c")
