@@ -12,7 +12,7 @@ OUT := out/demo
 
 .PHONY: demo test bench docs venv clean
 
-$(STAMP): pyproject.toml src/rocketfmu/core/_kernel.c src/rocketfmu/core/native/rkcore.c
+$(STAMP): pyproject.toml src/rocketfmu/core/_kernel.c $(wildcard src/rocketfmu/core/native/*.c src/rocketfmu/core/native/*.h)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	@sh scripts/system-deps.sh

@@ -40,7 +40,8 @@ def harness(tmp_path_factory):
         pytest.skip("no C compiler")
     out = tmp_path_factory.mktemp("harness") / "harness.so"
     sources = [ROOT / "tests/fmu/native_harness/harness.c", SRC / "core/native/rkcore.c",
-               SRC / "core/native/rkflight.c", SRC / "fmu/native/rocket_data.c", SRC / "fmu/native/resources.c"]
+               SRC / "core/native/rkflight.c", SRC / "core/native/rkrecovery.c", SRC / "core/native/rkdata.c",
+               SRC / "fmu/native/rocket_data.c", SRC / "fmu/native/resources.c"]
     subprocess.run([cc, "-std=c99", "-O2", "-ffp-contract=off", "-shared", "-fPIC", f"-I{SRC / 'core/native'}",
                     f"-I{SRC / 'fmu/native'}", *map(str, sources), "-lm", "-o", str(out)], check=True)
     lib = ctypes.CDLL(str(out))

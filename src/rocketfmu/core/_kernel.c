@@ -12,6 +12,9 @@
 #include <Python.h>
 #include <math.h>
 #include "native/rkcore.h"
+#include "native/rkdata.h"
+#include "native/rkflight.h"
+#include "native/rkrecovery.h"
 
 /* constants and tableaux from core/atmosphere.py, core/model.py, core/integrators.py (configure(),
  * set_tableau()): one block for the process, read by every kernel */
@@ -292,6 +295,7 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
     A.method = method; A.frame = frame; A.moved = moved; A.past = past; A.seg_i = seg_i; A.n_max = n_max;
     A.nk = nk; A.knots = knots; A.seg_end = seg_end; A.t_limit = t_limit; A.t_stop = t_stop; A.dt = dt;
     A.rtol = rtol; A.atol = atol; A.watch = watch; A.rail_len = rail_len; A.ls = ls; A.rows = rows;
+    A.stats = NULL;
     S.t = t; S.max_alt = max_alt; S.h_next = h_next;
     for (j = 0; j < NS; j++) { S.y[j] = y[j]; S.k1[j] = k1[j]; }
     for (j = 0; j < 8; j++) S.fr[j] = fr[j];
@@ -331,6 +335,117 @@ static PyTypeObject KernelType = {
     .tp_dealloc = (destructor)Kernel_dealloc,
     .tp_methods = Kernel_methods,
     .tp_doc = "Compiled forces/derivatives/steps for one Params",
+};
+
+
+/* ---- Model: a whole flight model (core/blob.py's block) flown without a trajectory ---- */
+typedef struct {
+    PyObject_HEAD
+    RkRocketData *d;
+    double *aw;
+} ModelObj;
+
+static void Model_dealloc(ModelObj *self)
+{
+    rk_data_free(self->d);
+    PyMem_Free(self->aw);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+/* Model(blob): blob is core.blob.encode(model, ...) */
+static int Model_init(ModelObj *self, PyObject *args, PyObject *kwds)
+{
+    Py_buffer buf;
+    char err[512];
+    int n;
+    if (!PyArg_ParseTuple(args, "y*", &buf)) return -1;
+    rk_data_free(self->d);
+    self->d = rk_data_parse(buf.buf, (size_t)buf.len, "the model block", err, sizeof err);
+    PyBuffer_Release(&buf);
+    if (!self->d) { PyErr_SetString(PyExc_ValueError, err); return -1; }
+    n = self->d->model.has_air ? self->d->model.air.n : 1;
+    PyMem_Free(self->aw);
+    self->aw = PyMem_Malloc(sizeof(double) * 2 * (size_t)n);
+    if (!self->aw) { PyErr_NoMemory(); return -1; }
+    return 0;
+}
+
+static PyObject *event_tuple(const RkEvent *e)
+{
+    return Py_BuildValue("(iidddddddddd)", e->kind, e->stage, e->t, e->x, e->h, e->vx, e->vy, e->m, e->c, e->vc,
+                         e->east, e->north);
+}
+
+/* simulate(frame, method, dt, rtol, atol, launch_angle_rad, heading_rad, rail_length_m, cd_scale,
+ *          thrust_scale, recovery, wind_speed, wind_east, wind_north, t_max)
+ *   -> (events, (max_speed, max_mach, max_q, max_alt, acc_before, acc_after, rows_after, rows), (landed, lifted_off))
+ * flight.simulate.simulate without its trajectory (rkflight.c rk_simulate); recovery: None or the
+ * five RecoverySettings numbers; events: (kind, stage, t, x, h, vx, vy, m, c, vc, east, north). */
+static PyObject *Model_simulate(ModelObj *self, PyObject *args)
+{
+    int frame, method, i, rc;
+    double dt, rtol, atol, angle, heading, rail, cds, ths, t_max, par[RK_N_RECOVERY];
+    PyObject *rec, *events, *res;
+    RkInputs wind;
+    RkFlight f;
+    RkSimResult *r;
+    if (!PyArg_ParseTuple(args, "iiddddddddOdddd", &frame, &method, &dt, &rtol, &atol, &angle, &heading, &rail,
+                          &cds, &ths, &rec, &wind.wind, &wind.east, &wind.north, &t_max))
+        return NULL;
+    if (frame < 0 || frame > 1 || method < 0 || method > 2) {
+        PyErr_SetString(PyExc_ValueError, "frame 0..1, method 0..2");
+        return NULL;
+    }
+    if (rec != Py_None && !PyArg_ParseTuple(rec, "ddddd", &par[0], &par[1], &par[2], &par[3], &par[4])) return NULL;
+    wind.cda = 0.0;
+    f.awx = self->aw;
+    f.awc = self->aw + (self->d->model.has_air ? self->d->model.air.n : 1);
+    rk_flight_setup(&f, &self->d->model, frame, method, dt, rtol, atol, angle, heading, rail, cds, ths);
+    r = PyMem_Malloc(sizeof *r);
+    if (!r) return PyErr_NoMemory();
+    Py_BEGIN_ALLOW_THREADS
+    rc = rk_simulate(&f, rec == Py_None ? NULL : par, &wind, t_max, r);
+    Py_END_ALLOW_THREADS
+    if (rc < 0) {
+        PyErr_Format(PyExc_ArithmeticError, "rk45 step size underflow at t = %.17g s", r->last.t);
+        PyMem_Free(r);
+        return NULL;
+    }
+    if (r->n_events > RK_SIM_MAX_EVENTS) {
+        PyErr_Format(PyExc_RuntimeError, "%d events: more than the %d a summary flight keeps", r->n_events,
+                     RK_SIM_MAX_EVENTS);
+        PyMem_Free(r);
+        return NULL;
+    }
+    events = PyTuple_New(r->n_events);
+    if (!events) { PyMem_Free(r); return NULL; }
+    for (i = 0; i < r->n_events; i++) {
+        PyObject *e = event_tuple(&r->events[i]);
+        if (!e) { Py_DECREF(events); PyMem_Free(r); return NULL; }
+        PyTuple_SET_ITEM(events, i, e);
+    }
+    res = Py_BuildValue("(N(ddddddll)(ii))", events, r->stats.max_speed, r->stats.max_mach, r->stats.max_q,
+                        r->stats.max_alt, r->stats.acc_before, r->stats.acc_after, r->stats.n_after, r->stats.n_rows,
+                        r->last.landed, r->last.lifted_off);
+    PyMem_Free(r);
+    return res;
+}
+
+static PyMethodDef Model_methods[] = {
+    {"simulate", (PyCFunction)Model_simulate, METH_VARARGS, "the flight's events and maxima, no trajectory"},
+    {NULL}
+};
+
+static PyTypeObject ModelType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "rocketfmu.core._kernel.Model",
+    .tp_basicsize = sizeof(ModelObj),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Model_init,
+    .tp_dealloc = (destructor)Model_dealloc,
+    .tp_methods = Model_methods,
+    .tp_doc = "A whole flight model (core.blob), flown by the C stepper without a trajectory",
 };
 
 /* configure(G0, RE, R0, T0, INV_T0, P0_RHO, A_K, TROPO_EXP, G_OVER_R, RHO_K, V_HOLD, layers) */
@@ -391,6 +506,7 @@ static PyObject *set_tableau(PyObject *mod, PyObject *args)
         TAB[id].has_e = 1;
     }
     TAB[id].fsal = fsal;
+    rk_tableau_prepare(&TAB[id]);
     TAB[id].set = 1;
     Py_RETURN_NONE;
 }
@@ -409,12 +525,18 @@ static struct PyModuleDef moduledef = {
 PyMODINIT_FUNC PyInit__kernel(void)
 {
     PyObject *m;
-    if (PyType_Ready(&KernelType) < 0) return NULL;
+    if (PyType_Ready(&KernelType) < 0 || PyType_Ready(&ModelType) < 0) return NULL;
     m = PyModule_Create(&moduledef);
     if (!m) return NULL;
     Py_INCREF(&KernelType);
     if (PyModule_AddObject(m, "Kernel", (PyObject *)&KernelType) < 0) {
         Py_DECREF(&KernelType);
+        Py_DECREF(m);
+        return NULL;
+    }
+    Py_INCREF(&ModelType);
+    if (PyModule_AddObject(m, "Model", (PyObject *)&ModelType) < 0) {
+        Py_DECREF(&ModelType);
         Py_DECREF(m);
         return NULL;
     }

@@ -43,3 +43,33 @@ AVAILABLE = _configure()
 def kernel(params):
     """A compiled Kernel for one Params (None when the kernel is not available)."""
     return _kernel.Kernel(params) if AVAILABLE else None
+
+
+def flight_model(model):
+    """The compiled kernel's whole-flight Model of a FlightModel (core.blob's block), cached with the
+    model; None without the kernel."""
+    if not AVAILABLE:
+        return None
+    import weakref
+
+    from . import blob
+
+    hit = _MODELS.get(id(model))
+    if hit is not None and hit[0]() is model:
+        return hit[1]
+    kern = _kernel.Model(blob.encode(model, angle_deg=0.0, heading_deg=0.0, rod_radius_m=None, rod_modulus_pa=0.0,
+                                     name=""))
+    key = id(model)
+
+    def gone(ref, key=key):
+        if _MODELS.get(key, (None,))[0] is ref:
+            del _MODELS[key]
+
+    try:
+        _MODELS[key] = (weakref.ref(model, gone), kern)
+    except TypeError:
+        pass
+    return kern
+
+
+_MODELS: dict = {}

@@ -334,6 +334,27 @@ def _axial_specific_force(model, altitude, ax, ay, ac, vx, vy, vc, speed, on_rai
 
 
 def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summary:
+    """The summary of a flight's arrays and events (its maxima from the arrays)."""
+    acc, t = a["acceleration"], a["t"]
+    opened = [e.time_s for e in events if e.kind is EventKind.DROGUE or e.kind is EventKind.MAIN]
+    shock = None
+    boost_max = float(acc.max())
+    if opened:
+        # The row at the opening instant still holds the state before it (the drag area changes
+        # for the steps after): the boost's maximum is up to and including that row.
+        before = t <= min(opened)
+        boost_max = float(acc[before].max())
+        shock = float(acc[~before].max()) if (~before).any() else None
+    return _summary_of(events, stepper.model, last.lifted_off, last.landed, float(a["speed"].max()),
+                       float(a["mach"].max()), float(a["dynamic_pressure"].max()), float(a["altitude"].max()),
+                       boost_max, shock)
+
+
+def _summary_of(events, model: FlightModel, lifted_off: bool, landed: bool, max_speed: float, max_mach: float,
+                max_q: float, max_altitude: float, boost_max: float, shock: float | None) -> Summary:
+    """Summary from a flight's events and its trajectory's maxima (speed m/s, Mach, dynamic pressure
+    Pa, altitude m AGL, acceleration m/s^2 up to the first opening and after it): one rule for the
+    full flight (simulate) and the trajectory-free one (simulate_summary)."""
     def first(kind):
         return next((e for e in events if e.kind is kind), None)
 
@@ -343,16 +364,6 @@ def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summ
     hold = first(EventKind.HOLD_END)
     drogue = first(EventKind.DROGUE)
     main = first(EventKind.MAIN)
-    acc, t = a["acceleration"], a["t"]
-    opened = [e.time_s for e in (drogue, main) if e is not None]
-    shock = None
-    boost_max = float(acc.max())
-    if opened:
-        # The row at the opening instant still holds the state before it (the drag area changes
-        # for the steps after): the boost's maximum is up to and including that row.
-        before = t <= min(opened)
-        boost_max = float(acc[before].max())
-        shock = float(acc[~before].max()) if (~before).any() else None
     rate_drogue = rate_main = None
     if drogue is not None:
         end = main if main is not None and main.time_s >= drogue.time_s else land
@@ -360,19 +371,19 @@ def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summ
     if main is not None and land is not None:
         rate_main = -land.vy_m_s
     return Summary(
-        apogee_m=float(apo.altitude_m) if apo else float(a["altitude"].max()),
+        apogee_m=float(apo.altitude_m) if apo else max_altitude,
         apogee_time_s=apo.time_s if apo else None,
         landing_distance_m=land.x_m if land else None,
         landing_time_s=land.time_s if land else None,
-        max_speed_m_s=float(a["speed"].max()),
-        max_mach=float(a["mach"].max()),
+        max_speed_m_s=max_speed,
+        max_mach=max_mach,
         max_acceleration_m_s2=boost_max,
-        max_dynamic_pressure_pa=float(a["dynamic_pressure"].max()),
+        max_dynamic_pressure_pa=max_q,
         rail_exit_speed_m_s=rail.speed_m_s if rail else None,
         rail_exit_time_s=rail.time_s if rail else None,
-        launch_angle_deg=math.degrees(stepper.model.launch_angle_rad),
-        lifted_off=last.lifted_off,
-        landed=last.landed and last.lifted_off,
+        launch_angle_deg=math.degrees(model.launch_angle_rad),
+        lifted_off=lifted_off,
+        landed=landed and lifted_off,
         drogue_time_s=drogue.time_s if drogue else None,
         main_time_s=main.time_s if main else None,
         descent_rate_drogue_m_s=rate_drogue,
@@ -389,5 +400,43 @@ def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summ
     )
 
 
-__all__ = ["Settings", "Summary", "SimulationResult", "simulate", "settings_for", "SERIES_UNITS", "Phase",
+_EVENT_KINDS = tuple(EventKind)  # the C stepper's event numbers (core/native/rkflight.h) in this order
+
+
+def simulate_summary(model: FlightModel, settings: Settings = Settings(), *, recovery=None,
+                     wind_speed_m_s: float = 0.0, wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0
+                     ) -> tuple[Summary, tuple]:
+    """``simulate(...).summary`` and its events without the trajectory: the compiled kernel flies the
+    whole flight, parachutes included, in one call (core/native/rkflight.c rk_simulate, the same
+    steps as simulate's; equal to its summary to rounding, tests/unit/test_simulate_summary.py).
+    Without the compiled kernel, simulate() itself.  recovery: RecoverySettings or None; winds m/s
+    as simulate's.  Returns (summary, events)."""
+    from ..core import accel
+
+    kern = accel.flight_model(model) if accel.AVAILABLE else None
+    if kern is None:
+        r = simulate(model, settings, recovery=recovery, wind_speed_m_s=wind_speed_m_s, wind_east_m_s=wind_east_m_s,
+                     wind_north_m_s=wind_north_m_s)
+        return r.summary, r.events
+    if not settings.max_time_s > 0:
+        raise ConfigError(f"max_time_s {settings.max_time_s!r} must be > 0")
+    stepper = FlightStepper(model, settings.frame, settings.method, settings.dt_s, settings.rtol, settings.atol)
+    rec = None
+    if recovery is not None:
+        rs = recovery.validated()
+        rec = (rs.drogue_cd_area_m2, rs.drogue_delay_s, rs.main_cd_area_m2, rs.main_altitude_m, rs.main_delay_s)
+    raw, stats, (landed, lifted_off) = kern.simulate(
+        accel.FRAME_IDS[stepper.frame], accel.METHOD_IDS[settings.method], settings.dt_s or 0.0, stepper.rtol,
+        stepper.atol, model.launch_angle_rad, model.heading_rad, model.rail_length_m, model.cd_scale,
+        model.thrust_scale, rec, wind_speed_m_s, wind_east_m_s, wind_north_m_s, settings.max_time_s)
+    events = tuple(FlightEvent(_EVENT_KINDS[k], t, stage, x, h, vx, vy, m, c, vc, east, north)
+                   for k, stage, t, x, h, vx, vy, m, c, vc, east, north in raw)
+    max_speed, max_mach, max_q, max_alt, acc_before, acc_after, n_after, _ = stats
+    opened = any(e.kind is EventKind.DROGUE or e.kind is EventKind.MAIN for e in events)
+    shock = acc_after if opened and n_after else None
+    return _summary_of(events, model, bool(lifted_off), bool(landed), max_speed, max_mach, max_q, max_alt,
+                       acc_before, shock), events
+
+
+__all__ = ["Settings", "Summary", "SimulationResult", "simulate", "simulate_summary", "settings_for", "SERIES_UNITS", "Phase",
            "DEFAULT_METHOD", "DEFAULT_RTOL", "DEFAULT_MAX_STEP_S", "DEFAULT_FIXED_STEP_S"]

@@ -198,33 +198,55 @@ void rk_deriv(const RkParams *k, int frame, double t, const double *y, double *d
 /* One Runge-Kutta step of tableau tb from (t, y) with k[0] = k1 filled in: yn, the stages in k
  * (k[s] the derivative at yn for FSAL methods, with its forces in fr) and, for embedded methods,
  * err (the error estimate, NS components).  core/integrators.py step(), statement for statement. */
+void rk_tableau_prepare(RkTableau *tb)
+{
+    int i, l, ns = tb->s + (tb->fsal ? 1 : 0);
+    for (i = 0; i < tb->s; i++) {
+        tb->na[i] = 0;
+        for (l = 0; l < i; l++) if (tb->a[i][l] != 0.0) tb->ai[i][tb->na[i]++] = l;
+    }
+    tb->nb = 0;
+    for (l = 0; l < tb->s; l++) if (tb->b[l] != 0.0) tb->bi[tb->nb++] = l;
+    tb->ne = 0;
+    if (tb->has_e) for (l = 0; l < ns; l++) if (tb->e[l] != 0.0) tb->ei[tb->ne++] = l;
+}
+
 void rk_step(const RkParams *self, const RkTableau *tb, int frame, double t, const double *y, double h,
                     double k[RK_MAXS + 1][RK_NS], double *yn, double *fr, double *err)
 {
-    double yi[RK_NS];
-    int i, j, l;
+    double yi[RK_NS], acc[RK_NS];
+    int i, j, q;
+    /* core/integrators.py's compiled step skips zero coefficients: sums over the nonzero ones, each
+     * component's terms in the full sum's order (the loop over components inside vectorizes) */
     for (i = 1; i < tb->s; i++) {
-        for (j = 0; j < RK_NS; j++) {
-            double acc = 0.0;
-            int any = 0;
-            for (l = 0; l < i; l++) if (tb->a[i][l] != 0.0) { acc += tb->a[i][l] * k[l][j]; any = 1; }
-            yi[j] = any ? y[j] + h * acc : y[j];
+        const int n = tb->na[i], *ix = tb->ai[i];
+        const double *ar = tb->a[i];
+        if (!n) {
+            for (j = 0; j < RK_NS; j++) yi[j] = y[j];
+        } else {
+            for (j = 0; j < RK_NS; j++) acc[j] = 0.0;
+            for (q = 0; q < n; q++) {
+                const double a = ar[ix[q]], *kl = k[ix[q]];
+                for (j = 0; j < RK_NS; j++) acc[j] += a * kl[j];
+            }
+            for (j = 0; j < RK_NS; j++) yi[j] = y[j] + h * acc[j];
         }
         rk_deriv(self, frame, t + tb->c[i] * h, yi, k[i], fr);
     }
-    for (j = 0; j < RK_NS; j++) {
-        double acc = 0.0;
-        for (l = 0; l < tb->s; l++) if (tb->b[l] != 0.0) acc += tb->b[l] * k[l][j];
-        yn[j] = y[j] + h * acc;
+    for (j = 0; j < RK_NS; j++) acc[j] = 0.0;
+    for (q = 0; q < tb->nb; q++) {
+        const double b = tb->b[tb->bi[q]], *kl = k[tb->bi[q]];
+        for (j = 0; j < RK_NS; j++) acc[j] += b * kl[j];
     }
+    for (j = 0; j < RK_NS; j++) yn[j] = y[j] + h * acc[j];
     if (tb->fsal) rk_deriv(self, frame, t + h, yn, k[tb->s], fr);
     if (tb->has_e) {
-        int ns = tb->s + (tb->fsal ? 1 : 0);
-        for (j = 0; j < RK_NS; j++) {
-            double acc = 0.0;
-            for (l = 0; l < ns; l++) if (tb->e[l] != 0.0) acc += tb->e[l] * k[l][j];
-            err[j] = h * acc;
+        for (j = 0; j < RK_NS; j++) acc[j] = 0.0;
+        for (q = 0; q < tb->ne; q++) {
+            const double e = tb->e[tb->ei[q]], *kl = k[tb->ei[q]];
+            for (j = 0; j < RK_NS; j++) acc[j] += e * kl[j];
         }
+        for (j = 0; j < RK_NS; j++) err[j] = h * acc[j];
     }
 }
 
@@ -483,6 +505,7 @@ int rk_run(const RkParams *self, const RkRunArgs *A, RkRunState *S)
         h_next = hn;
         for (j = 0; j < RK_NS; j++) { y[j] = yn[j]; k[0][j] = k[RK_MAXS][j]; }
         for (j = 0; j < 8; j++) fr[j] = frn[j];
+        if (A->stats) rk_row_stats(A->stats, frame, t, y, fr);
         if (A->rows) {
             double *r = A->rows + RK_ROW * (size_t)count;
             r[0] = t;
@@ -498,4 +521,37 @@ int rk_run(const RkParams *self, const RkRunArgs *A, RkRunState *S)
         for (j = 0; j < 8; j++) S->fr[j] = fr[j];
     }
     return count;
+}
+
+void rk_row_stats_init(RkRowStats *s)
+{
+    s->open_t = NAN;
+    s->max_speed = s->max_mach = s->max_q = s->max_alt = s->acc_before = s->acc_after = -INFINITY;
+    s->n_rows = s->n_after = 0;
+}
+
+/* flight/simulate.py _pack and _summary, per row: the speed from the frame's state, the
+ * acceleration magnitude split at the first opening (rows at or before its time count before) */
+void rk_row_stats(RkRowStats *s, int frame, double t, const double *y, const double *fr)
+{
+    double vx, vy, vc, speed, acc;
+    if (frame == 0) {
+        vx = y[0]; vy = y[1]; vc = y[5];
+    } else {
+        double vh = y[0] * cos(y[1]);
+        vx = vh * cos(y[5]); vy = y[0] * sin(y[1]); vc = vh * sin(y[5]);
+    }
+    speed = sqrt(vx * vx + vy * vy + vc * vc);
+    acc = sqrt(fr[0] * fr[0] + fr[1] * fr[1] + fr[7] * fr[7]);
+    if (speed > s->max_speed) s->max_speed = speed;
+    if (fr[5] > s->max_mach) s->max_mach = fr[5];
+    if (fr[6] > s->max_q) s->max_q = fr[6];
+    if (y[3] > s->max_alt) s->max_alt = y[3];
+    if (isnan(s->open_t) || t <= s->open_t) {
+        if (acc > s->acc_before) s->acc_before = acc;
+    } else {
+        if (acc > s->acc_after) s->acc_after = acc;
+        s->n_after++;
+    }
+    s->n_rows++;
 }

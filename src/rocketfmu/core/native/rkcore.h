@@ -19,7 +19,13 @@
 typedef struct {
     int s, fsal, has_e, set;
     double a[RK_MAXS][RK_MAXS], b[RK_MAXS], c[RK_MAXS], e[RK_MAXS + 1];
+    /* the nonzero coefficients' indices, ascending (rk_tableau_prepare): the step sums over them
+     * alone, in the order of the full sums, so the results are the same to the bit */
+    int na[RK_MAXS], ai[RK_MAXS][RK_MAXS], nb, bi[RK_MAXS], ne, ei[RK_MAXS + 1];
 } RkTableau;
+
+/* Fill a tableau's index lists once its coefficients are set (every front calls it). */
+void rk_tableau_prepare(RkTableau *tb);
 
 /* Constants of core/atmosphere.py and core/model.py, the US 1976 layers, the four tableaux
  * (core/integrators.py: 0 euler, 1 rk4, 2 rk45). */
@@ -77,12 +83,25 @@ double rk_locate(const RkParams *p, const RkTableau *tb, const RkEventSpec *ev, 
                  const double *y, double h, const double *k1, double g0, double g1, const double *yn,
                  const double *kn, double *yb);
 
+/* Running maxima over trajectory rows, as simulate()'s summary takes them from its arrays:
+ * speed (m/s), Mach, dynamic pressure (Pa), altitude (m AGL), and the acceleration magnitude
+ * (m/s^2) up to and including the first parachute's opening (open_t, NaN before it) and after. */
+typedef struct {
+    double open_t, max_speed, max_mach, max_q, max_alt, acc_before, acc_after;
+    long n_rows, n_after;
+} RkRowStats;
+
+void rk_row_stats_init(RkRowStats *s);
+/* one trajectory row: time t (s), state y of the frame (0 xy, 1 pp), its forces fr */
+void rk_row_stats(RkRowStats *s, int frame, double t, const double *y, const double *fr);
+
 /* The input and output of rk_run (FlightStepper.run_plain): see rkcore.c. */
 typedef struct {
     int method, frame, moved, past, seg_i, n_max, nk;
     double seg_end, t_limit, t_stop, dt, rtol, atol, watch, rail_len, ls;
     const double *knots;
     double *rows;   /* NULL, or room for n_max rows of RK_ROW numbers */
+    RkRowStats *stats; /* NULL, or the maxima each step's row updates */
 } RkRunArgs;
 
 #define RK_ROW 22

@@ -2,6 +2,7 @@
 #include <math.h>
 #include <string.h>
 #include "rkflight.h"
+#include "rkrecovery.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -462,7 +463,8 @@ static int step(const RkFlight *f, RkState *st, double t_limit, const RkInputs *
 }
 
 /* FlightStepper.run_plain (the compiled kernel's loop) */
-static int run_plain(const RkFlight *f, RkState *st, double t_limit, const RkInputs *in, double watch)
+static int run_plain(const RkFlight *f, RkState *st, double t_limit, const RkInputs *in, double watch,
+                     double t_stop, RkRowStats *stats)
 {
     const RkSegment *sg;
     RkParams p;
@@ -474,9 +476,9 @@ static int run_plain(const RkFlight *f, RkState *st, double t_limit, const RkInp
     make_params(f, st->segment, st->on_rail, in, &p);
     a.method = f->method; a.frame = f->frame; a.moved = st->moved; a.past = st->past_apogee;
     a.seg_i = st->segment; a.n_max = 1 << 30; a.nk = sg->nk; a.knots = sg->knots;
-    a.seg_end = sg->t_end; a.t_limit = t_limit; a.t_stop = t_limit; a.dt = f->dt > 0.0 ? f->dt : 0.0;
+    a.seg_end = sg->t_end; a.t_limit = t_limit; a.t_stop = t_stop; a.dt = f->dt > 0.0 ? f->dt : 0.0;
     a.rtol = f->rtol; a.atol = f->atol; a.watch = watch; a.rail_len = f->rail_len;
-    a.ls = f->m->structure_length_m; a.rows = NULL;
+    a.ls = f->m->structure_length_m; a.rows = NULL; a.stats = stats;
     s.t = st->t; s.max_alt = st->max_alt; s.h_next = st->h_next;
     memcpy(s.y, st->y, sizeof s.y);
     memcpy(s.k1, st->k1, sizeof s.k1);
@@ -501,10 +503,128 @@ int rk_advance(const RkFlight *f, RkState *st, double t_target, const RkInputs *
     while (!st->landed) {
         int triggered = 0;
         if (st->t >= t_target && st->t < m->seg[st->segment].t_end) break;
-        if (run_plain(f, st, t_target, in, watch)) continue;
+        if (run_plain(f, st, t_target, in, watch, t_target, NULL)) continue;
         if (step(f, st, t_target, in, watch, ev, cap, nev, &triggered) < 0) return -1;
         if (triggered) break;
     }
+    return 0;
+}
+
+/* simulate()'s record(): one trajectory row of a state (its cached forces, else forces_at) */
+static void record(const RkFlight *f, const RkState *st, const RkInputs *in, RkRowStats *stats)
+{
+    double fr[8];
+    if (st->cached && same_inputs(&st->cache_in, in)) {
+        memcpy(fr, st->fr, sizeof fr);
+    } else {
+        RkParams p;
+        double dy[RK_NS];
+        make_params(f, st->segment, st->on_rail, in, &p);
+        rk_deriv(&p, f->frame, st->t, st->y, dy, fr);
+    }
+    rk_row_stats(stats, f->frame, st->t, st->y, fr);
+}
+
+/* RecoveryController.next_time: the earliest pending deployment (NaN: none) */
+static double next_due(const double *par, const RkRecoveryState *rs)
+{
+    double due = NAN;
+    if (par[RK_DROGUE_CD_AREA] > 0 && rs->apogee_time_s.set && !rs->drogue_time_s.set)
+        due = rs->apogee_time_s.v + par[RK_DROGUE_DELAY];
+    if (par[RK_MAIN_CD_AREA] > 0 && rs->main_trigger_time_s.set && !rs->main_time_s.set) {
+        double d = rs->main_trigger_time_s.v + par[RK_MAIN_DELAY];
+        if (isnan(due) || d < due) due = d;
+    }
+    return due;
+}
+
+/* RecoveryController.watch_altitude_m (NaN: none) */
+static double watch_altitude(const double *par, const RkRecoveryState *rs)
+{
+    if (par[RK_MAIN_CD_AREA] > 0 && rs->apogee_time_s.set && !rs->main_trigger_time_s.set)
+        return par[RK_MAIN_ALTITUDE];
+    return NAN;
+}
+
+static void keep_event(RkSimResult *r, const RkEvent *e)
+{
+    if (e->kind == RK_EV_ALTITUDE_TRIGGER) return; /* the controller's business, not recorded */
+    if (r->n_events < RK_SIM_MAX_EVENTS) r->events[r->n_events] = *e;
+    r->n_events++;
+}
+
+int rk_simulate(const RkFlight *f, const double *recovery, const RkInputs *wind, double t_max, RkSimResult *r)
+{
+    RkState *st = &r->last;
+    RkInputs in = *wind;
+    RkEvent ev[64];
+    int nev = 0, i, n;
+    const RkModel *m = f->m;
+    memset(r, 0, sizeof *r);
+    rk_row_stats_init(&r->stats);
+    in.cda = 0.0;
+    n = rk_start(f, st, ev);
+    for (i = 0; i < n; i++) keep_event(r, &ev[i]);
+    record(f, st, &in, &r->stats);
+    if (!recovery) {
+        while (!st->landed && st->t < t_max) {
+            if (run_plain(f, st, t_max, &in, NAN, t_max, &r->stats)) continue;
+            nev = 0;
+            if (step(f, st, t_max, &in, NAN, ev, 64, &nev, &i) < 0) return -1;
+            record(f, st, &in, &r->stats);
+            for (i = 0; i < nev && i < 64; i++) keep_event(r, &ev[i]);
+        }
+        return 0;
+    }
+    {
+        RkRecoveryState rs;
+        memset(&rs, 0, sizeof rs);
+        while (!st->landed && st->t < t_max) {
+            double t_due = next_due(recovery, &rs), limit, watch = watch_altitude(recovery, &rs), area;
+            int trig = 0, drogue_before, main_before;
+            RkRecoveryState before;
+            limit = (isnan(t_due) || t_due <= st->t) ? t_max : (t_max < t_due ? t_max : t_due);
+            nev = 0;
+            n = run_plain(f, st, limit, &in, watch, limit < t_max ? limit - RK_DUE_TOLERANCE_S : limit, &r->stats);
+            if (!n) {
+                if (step(f, st, limit, &in, watch, ev, 64, &nev, &trig) < 0) return -1;
+                record(f, st, &in, &r->stats);
+            }
+            for (i = 0; i < nev && i < 64; i++) keep_event(r, &ev[i]);
+            /* RecoveryController.sample: the step's events, then one sample of the state */
+            before = rs;
+            for (i = 0; i < nev && i < 64; i++) {
+                if (ev[i].kind == RK_EV_APOGEE && !rs.apogee_time_s.set) {
+                    rs.apogee_time_s.v = ev[i].t; rs.apogee_time_s.set = 1;
+                    rs.vy_prev.v = 0.0; rs.vy_prev.set = 1;
+                    rs.t_prev.v = ev[i].t; rs.t_prev.set = 1;
+                    if (ev[i].h <= recovery[RK_MAIN_ALTITUDE]) {
+                        rs.main_trigger_time_s.v = ev[i].t; rs.main_trigger_time_s.set = 1;
+                    }
+                } else if (ev[i].kind == RK_EV_ALTITUDE_TRIGGER && !rs.main_trigger_time_s.set) {
+                    rs.main_trigger_time_s.v = ev[i].t; rs.main_trigger_time_s.set = 1;
+                }
+            }
+            drogue_before = before.drogue_time_s.set;
+            main_before = before.main_time_s.set;
+            rk_recovery_update(recovery, &rs, st->t, st->y[3], st->k1[3]);
+            if (rs.drogue_time_s.set && !drogue_before) {
+                RkEvent e;
+                make_event(f, RK_EV_DROGUE, st, &e);
+                keep_event(r, &e);
+                if (isnan(r->stats.open_t)) r->stats.open_t = st->t;
+            }
+            if (rs.main_time_s.set && !main_before) {
+                RkEvent e;
+                make_event(f, RK_EV_MAIN, st, &e);
+                keep_event(r, &e);
+                if (isnan(r->stats.open_t)) r->stats.open_t = st->t;
+            }
+            area = rk_recovery_cd_area(recovery, &rs);
+            if (area != in.cda) in.cda = area;
+        }
+    }
+    (void)m;
     return 0;
 }
 

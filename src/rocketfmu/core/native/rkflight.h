@@ -119,6 +119,21 @@ int rk_advance(const RkFlight *f, RkState *st, double t_target, const RkInputs *
 /* FlightStepper.outputs with the air at the rocket (core.model.air_at) */
 void rk_outputs(const RkFlight *f, const RkState *st, const RkInputs *in, RkOutputs *o);
 
+/* simulate()'s flight without a trajectory: the events it records and the running maxima its
+ * summary takes from the arrays (rkcore.h RkRowStats), and the last state */
+#define RK_SIM_MAX_EVENTS 64
+typedef struct {
+    int n_events;
+    RkEvent events[RK_SIM_MAX_EVENTS];
+    RkRowStats stats;
+    RkState last;
+} RkSimResult;
+
+/* simulate(model, settings, recovery=..., wind...).  recovery: NULL (no parachutes) or the five
+ * RecoverySettings numbers (rkrecovery.h order); wind: the constant wind inputs (cda ignored);
+ * t_max: settings.max_time_s.  0, or -1 on an rk45 step-size underflow. */
+int rk_simulate(const RkFlight *f, const double *recovery, const RkInputs *wind, double t_max, RkSimResult *r);
+
 /* the speed of an event's state, m/s (FlightEvent.speed_m_s) */
 double rk_event_speed(const RkEvent *e);
 

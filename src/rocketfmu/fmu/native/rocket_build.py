@@ -22,8 +22,8 @@ from .build import CORE_DIR, NATIVE_DIR, build_recovery_fmu, compile_model, pack
 from .rocketdata import encode_config
 
 #: The RocketFMU's sources beside the FMI API files: its model, the rocket reader, the physics.
-ROCKET_SOURCES = (NATIVE_DIR / "rocket_model.c", NATIVE_DIR / "rocket_data.c", CORE_DIR / "rkcore.c",
-                  CORE_DIR / "rkflight.c")
+ROCKET_SOURCES = (NATIVE_DIR / "rocket_model.c", NATIVE_DIR / "rocket_data.c", CORE_DIR / "rkdata.c",
+                  CORE_DIR / "rkcore.c", CORE_DIR / "rkflight.c", CORE_DIR / "rkrecovery.c")
 ALL_PLATFORMS = ("linux64", "win64", "darwin64")
 #: The generic RocketFMU's default experiment (s), as the Python RocketFMU's.
 STOP_TIME_S = 120.0
