@@ -228,15 +228,50 @@ def _configured(spec: StudySpec, case: dict):
     return cfg.with_overrides(**ch) if ch else cfg
 
 
+#: Case keys that leave the flight model as it is but for its launch values (flight.simulate.Launch):
+#: their flights share one compiled model of the study's rocket.
+LAUNCH_CASE_KEYS = NATIVE_CASE_KEYS
+
+
+def _base_model(spec: StudySpec):
+    key = ("model", spec.rocket, spec.environment)
+    if key not in _CACHE:
+        from ..rocket import build_model
+        _CACHE[key] = build_model(base_config(spec))
+    return _CACHE[key]
+
+
+def _launch_of(cfg, model):
+    """The Launch values build_model gives cfg (rocket.config.build_model's rules), for a cfg that
+    differs from the model's own only in them."""
+    from ..core.model import constant_wind, deflected_launch_angle_deg
+    from ..flight.simulate import Launch
+
+    angle = cfg.angle_deg
+    if cfg.deflection:
+        total = sum(s.structure_mass_kg + s.propellant_mass_kg for s in model.stages)
+        angle = deflected_launch_angle_deg(cfg.angle_deg, total, cfg.rail_length_m, cfg.rod_radius_m,
+                                           cfg.rod_modulus_pa)
+    along, east, north = constant_wind(cfg.wind_speed_m_s, cfg.wind_direction_deg)
+    return Launch(math.radians(angle), math.radians(cfg.heading_deg % 360.0), cfg.rail_length_m, cfg.drag.scale,
+                  cfg.thrust_scale, along, east, north)
+
+
 def _run_library(spec: StudySpec, case: dict) -> dict:
+    """One case through the library, without a trajectory (flight.simulate.simulate_summary: the
+    compiled kernel flies the whole flight in one call; simulate() itself without the kernel)."""
     from ..flight.recovery import RecoverySettings
-    from ..rocket import build_model
-    from ..flight.simulate import settings_for, simulate
+    from ..flight.simulate import settings_for, simulate_summary
 
     cfg = _configured(spec, case)
     rec = RecoverySettings(**cfg.recovery.__dict__) if spec.recovery is not False and cfg.recovery is not None \
         else None
-    s = simulate(build_model(cfg), settings_for(cfg), name=cfg.name, recovery=rec).summary
+    if case.keys() <= LAUNCH_CASE_KEYS:
+        model = _base_model(spec)
+        s, _ = simulate_summary(model, settings_for(cfg), recovery=rec, launch=_launch_of(cfg, model))
+    else:
+        from ..rocket import build_model
+        s, _ = simulate_summary(build_model(cfg), settings_for(cfg), recovery=rec)
     return {k: getattr(s, k) for k in OUTPUTS}
 
 

@@ -377,20 +377,21 @@ static PyObject *event_tuple(const RkEvent *e)
 }
 
 /* simulate(frame, method, dt, rtol, atol, launch_angle_rad, heading_rad, rail_length_m, cd_scale,
- *          thrust_scale, recovery, wind_speed, wind_east, wind_north, t_max)
+ *          thrust_scale, recovery, wind_speed, wind_east, wind_north, t_max[, wind_along, wind_east, wind_north])
+ * (the optional three: the flight's constant wind, m/s, instead of the model's)
  *   -> (events, (max_speed, max_mach, max_q, max_alt, acc_before, acc_after, rows_after, rows), (landed, lifted_off))
  * flight.simulate.simulate without its trajectory (rkflight.c rk_simulate); recovery: None or the
  * five RecoverySettings numbers; events: (kind, stage, t, x, h, vx, vy, m, c, vc, east, north). */
 static PyObject *Model_simulate(ModelObj *self, PyObject *args)
 {
     int frame, method, i, rc;
-    double dt, rtol, atol, angle, heading, rail, cds, ths, t_max, par[RK_N_RECOVERY];
+    double dt, rtol, atol, angle, heading, rail, cds, ths, t_max, par[RK_N_RECOVERY], wa = NAN, we = NAN, wn = NAN;
     PyObject *rec, *events, *res;
     RkInputs wind;
     RkFlight f;
     RkSimResult *r;
-    if (!PyArg_ParseTuple(args, "iiddddddddOdddd", &frame, &method, &dt, &rtol, &atol, &angle, &heading, &rail,
-                          &cds, &ths, &rec, &wind.wind, &wind.east, &wind.north, &t_max))
+    if (!PyArg_ParseTuple(args, "iiddddddddOdddd|ddd", &frame, &method, &dt, &rtol, &atol, &angle, &heading, &rail,
+                          &cds, &ths, &rec, &wind.wind, &wind.east, &wind.north, &t_max, &wa, &we, &wn))
         return NULL;
     if (frame < 0 || frame > 1 || method < 0 || method > 2) {
         PyErr_SetString(PyExc_ValueError, "frame 0..1, method 0..2");
@@ -401,6 +402,7 @@ static PyObject *Model_simulate(ModelObj *self, PyObject *args)
     f.awx = self->aw;
     f.awc = self->aw + (self->d->model.has_air ? self->d->model.air.n : 1);
     rk_flight_setup(&f, &self->d->model, frame, method, dt, rtol, atol, angle, heading, rail, cds, ths);
+    if (!isnan(wa)) { f.wind_along = wa; f.wind_east = we; f.wind_north = wn; }
     r = PyMem_Malloc(sizeof *r);
     if (!r) return PyErr_NoMemory();
     Py_BEGIN_ALLOW_THREADS

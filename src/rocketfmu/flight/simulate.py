@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from array import array
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -345,12 +345,12 @@ def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summ
         before = t <= min(opened)
         boost_max = float(acc[before].max())
         shock = float(acc[~before].max()) if (~before).any() else None
-    return _summary_of(events, stepper.model, last.lifted_off, last.landed, float(a["speed"].max()),
+    return _summary_of(events, stepper.model.launch_angle_rad, last.lifted_off, last.landed, float(a["speed"].max()),
                        float(a["mach"].max()), float(a["dynamic_pressure"].max()), float(a["altitude"].max()),
                        boost_max, shock)
 
 
-def _summary_of(events, model: FlightModel, lifted_off: bool, landed: bool, max_speed: float, max_mach: float,
+def _summary_of(events, launch_angle_rad: float, lifted_off: bool, landed: bool, max_speed: float, max_mach: float,
                 max_q: float, max_altitude: float, boost_max: float, shock: float | None) -> Summary:
     """Summary from a flight's events and its trajectory's maxima (speed m/s, Mach, dynamic pressure
     Pa, altitude m AGL, acceleration m/s^2 up to the first opening and after it): one rule for the
@@ -381,7 +381,7 @@ def _summary_of(events, model: FlightModel, lifted_off: bool, landed: bool, max_
         max_dynamic_pressure_pa=max_q,
         rail_exit_speed_m_s=rail.speed_m_s if rail else None,
         rail_exit_time_s=rail.time_s if rail else None,
-        launch_angle_deg=math.degrees(model.launch_angle_rad),
+        launch_angle_deg=math.degrees(launch_angle_rad),
         lifted_off=lifted_off,
         landed=landed and lifted_off,
         drogue_time_s=drogue.time_s if drogue else None,
@@ -403,40 +403,69 @@ def _summary_of(events, model: FlightModel, lifted_off: bool, landed: bool, max_
 _EVENT_KINDS = tuple(EventKind)  # the C stepper's event numbers (core/native/rkflight.h) in this order
 
 
+@dataclass(frozen=True)
+class Launch:
+    """A flight's launch values that the kernel's whole-flight model takes per flight, as
+    FlightModel holds them (rad, m, scale factors, m/s): one compiled model serves flights that
+    differ only in these (a study's dispersed angle, heading, rail, Cd and thrust scales, wind)."""
+
+    launch_angle_rad: float
+    heading_rad: float
+    rail_length_m: float
+    cd_scale: float
+    thrust_scale: float
+    wind_along_m_s: float
+    wind_east_m_s: float
+    wind_north_m_s: float
+
+    @classmethod
+    def of(cls, model: FlightModel) -> "Launch":
+        return cls(model.launch_angle_rad, model.heading_rad, model.rail_length_m, model.cd_scale, model.thrust_scale,
+                   model.wind_along_m_s, model.wind_east_m_s, model.wind_north_m_s)
+
+
 def simulate_summary(model: FlightModel, settings: Settings = Settings(), *, recovery=None,
-                     wind_speed_m_s: float = 0.0, wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0
-                     ) -> tuple[Summary, tuple]:
+                     wind_speed_m_s: float = 0.0, wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0,
+                     launch: Launch | None = None) -> tuple[Summary, tuple]:
     """``simulate(...).summary`` and its events without the trajectory: the compiled kernel flies the
     whole flight, parachutes included, in one call (core/native/rkflight.c rk_simulate, the same
     steps as simulate's; equal to its summary to rounding, tests/unit/test_simulate_summary.py).
     Without the compiled kernel, simulate() itself.  recovery: RecoverySettings or None; winds m/s
-    as simulate's.  Returns (summary, events)."""
+    as simulate's.  launch: the model with these launch values instead (FlightModel's fields, the
+    rest unchanged; dataclasses.replace of the model flies the same).  Returns (summary, events)."""
     from ..core import accel
 
     kern = accel.flight_model(model) if accel.AVAILABLE else None
     if kern is None:
+        if launch is not None:
+            model = replace(model, launch_angle_rad=launch.launch_angle_rad, heading_rad=launch.heading_rad,
+                            rail_length_m=launch.rail_length_m, cd_scale=launch.cd_scale,
+                            thrust_scale=launch.thrust_scale, wind_along_m_s=launch.wind_along_m_s,
+                            wind_east_m_s=launch.wind_east_m_s, wind_north_m_s=launch.wind_north_m_s)
         r = simulate(model, settings, recovery=recovery, wind_speed_m_s=wind_speed_m_s, wind_east_m_s=wind_east_m_s,
                      wind_north_m_s=wind_north_m_s)
         return r.summary, r.events
     if not settings.max_time_s > 0:
         raise ConfigError(f"max_time_s {settings.max_time_s!r} must be > 0")
     stepper = FlightStepper(model, settings.frame, settings.method, settings.dt_s, settings.rtol, settings.atol)
+    la = launch or Launch.of(model)
     rec = None
     if recovery is not None:
         rs = recovery.validated()
         rec = (rs.drogue_cd_area_m2, rs.drogue_delay_s, rs.main_cd_area_m2, rs.main_altitude_m, rs.main_delay_s)
     raw, stats, (landed, lifted_off) = kern.simulate(
         accel.FRAME_IDS[stepper.frame], accel.METHOD_IDS[settings.method], settings.dt_s or 0.0, stepper.rtol,
-        stepper.atol, model.launch_angle_rad, model.heading_rad, model.rail_length_m, model.cd_scale,
-        model.thrust_scale, rec, wind_speed_m_s, wind_east_m_s, wind_north_m_s, settings.max_time_s)
+        stepper.atol, la.launch_angle_rad, la.heading_rad, la.rail_length_m, la.cd_scale, la.thrust_scale, rec,
+        wind_speed_m_s, wind_east_m_s, wind_north_m_s, settings.max_time_s, la.wind_along_m_s, la.wind_east_m_s,
+        la.wind_north_m_s)
     events = tuple(FlightEvent(_EVENT_KINDS[k], t, stage, x, h, vx, vy, m, c, vc, east, north)
                    for k, stage, t, x, h, vx, vy, m, c, vc, east, north in raw)
     max_speed, max_mach, max_q, max_alt, acc_before, acc_after, n_after, _ = stats
     opened = any(e.kind is EventKind.DROGUE or e.kind is EventKind.MAIN for e in events)
     shock = acc_after if opened and n_after else None
-    return _summary_of(events, model, bool(lifted_off), bool(landed), max_speed, max_mach, max_q, max_alt,
-                       acc_before, shock), events
+    return _summary_of(events, la.launch_angle_rad, bool(lifted_off), bool(landed), max_speed, max_mach, max_q,
+                       max_alt, acc_before, shock), events
 
 
-__all__ = ["Settings", "Summary", "SimulationResult", "simulate", "simulate_summary", "settings_for", "SERIES_UNITS", "Phase",
+__all__ = ["Settings", "Summary", "SimulationResult", "simulate", "simulate_summary", "Launch", "settings_for", "SERIES_UNITS", "Phase",
            "DEFAULT_METHOD", "DEFAULT_RTOL", "DEFAULT_MAX_STEP_S", "DEFAULT_FIXED_STEP_S"]

@@ -43,6 +43,9 @@ void rk_flight_setup(RkFlight *f, const RkModel *m, int frame, int method, doubl
     f->rail_len = rail_len;
     f->cd_scale = cd_scale;
     f->thrust_scale = thrust_scale;
+    f->wind_along = m->wind_along;
+    f->wind_east = m->wind_east;
+    f->wind_north = m->wind_north;
     f->c0 = cos(launch_angle_rad);
     f->s0 = sin(launch_angle_rad);
     f->hs = sin(heading_rad);
@@ -63,8 +66,8 @@ static void make_params(const RkFlight *f, int seg_i, int on_rail, const RkInput
     const RkModel *m = f->m;
     const RkSegment *sg = &m->seg[seg_i];
     const RkDragTable *d = &m->drag[sg->drag];
-    double along = in->wind + m->wind_along, cross = 0.0;
-    double east = in->east + m->wind_east, north = in->north + m->wind_north;
+    double along = in->wind + f->wind_along, cross = 0.0;
+    double east = in->east + f->wind_east, north = in->north + f->wind_north;
     if (east != 0.0 || north != 0.0) {
         double sa = sin(f->heading_rad), ca = cos(f->heading_rad);
         double a = east * sa + north * ca, c = east * ca - north * sa;

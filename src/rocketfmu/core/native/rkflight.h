@@ -71,6 +71,7 @@ typedef struct {
     int frame, method;
     double dt, rtol, atol; /* dt <= 0: none (rk45 unbounded) */
     double launch_angle_rad, heading_rad, rail_len, cd_scale, thrust_scale;
+    double wind_along, wind_east, wind_north; /* the constant wind, m/s: the model's unless changed */
     double c0, s0, hs, hc;
     double *awx, *awc;
 } RkFlight;
