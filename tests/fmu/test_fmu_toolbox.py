@@ -76,3 +76,22 @@ def test_container_agrees_with_our_master(rocket_fmu, recovery_fmu, tmp_path, mo
     ours = fresh(MASTER, rocket_fmu, recovery_fmu, scheme)
     assert box["apogee"] == pytest.approx(ours["apogee"], rel=1e-9)
     assert box["landing_time"] == pytest.approx(ours["landing_time"], rel=5e-4)
+
+
+from native_host.native_fixtures import native_fmus  # noqa: E402,F401  (the session's native FMUs)
+
+
+@pytest.mark.parametrize("mode, scheme", [(["-sequential"], "gauss-seidel"), ([], "jacobi")])
+def test_container_of_the_native_fmus(native_fmus, tmp_path, mode, scheme):
+    """The container of the native RocketFMU and Recovery (compiled C, no Python) against our master
+    with the same native pair: the same NDRT flight as with the Python FMUs above."""
+    for f in native_fmus:
+        shutil.copy(f, tmp_path)
+    (tmp_path / "ndrt.csv").write_text(CONTAINER)
+    r = subprocess.run([os.path.join(BIN, "fmucontainer"), "-container", "ndrt.csv:0.01", "-fmu-directory",
+                        str(tmp_path), *mode], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert (tmp_path / "ndrt.fmu").is_file(), r.stdout + r.stderr
+    box = fresh(RUN, tmp_path / "ndrt.fmu")
+    ours = fresh(MASTER, *native_fmus, scheme)
+    assert box["apogee"] == pytest.approx(ours["apogee"], rel=1e-9)
+    assert box["landing_time"] == pytest.approx(ours["landing_time"], rel=5e-4)
