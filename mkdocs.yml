@@ -19,6 +19,7 @@ nav:
   - Your rocket:
       - Rocket files, motors, drag: rocket.md
       - The rocket file, field by field: rocket-format.md
+      - Motors by name, ThrustCurve.org: motors.md
       - Drag, stability and OpenRocket import: aerodynamics.md
   - Flying:
       - simulate: flying.md

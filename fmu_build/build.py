@@ -136,6 +136,8 @@ def pack_rocket(toml: Path, dest: Path) -> Path:
         if sc.motor_file is not None:
             shutil.copy(sc.motor_file, folder / Path(sc.motor_file).name)
             st["motor_file"] = Path(sc.motor_file).name
+            if "motor" in st:  # a library name, resolved to that file: the FMU carries the file
+                del st["motor"]
     drag = doc.get("drag")
     for table, dc in ((drag, cfg.drag), (drag.get("power_off") if drag else None, cfg.drag),
                       (drag.get("power_on") if drag else None, cfg.drag_power_on)):

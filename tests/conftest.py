@@ -51,3 +51,13 @@ def psas_rocket_file(tmp_path_factory, psas_export) -> Path:
                  "--motor", str(d / "or_thrust.csv"), "--propellant-mass", str(prop),
                  "--motor-dry-mass", f"{casing:.6f}"]) == 0
     return d / "lv2.toml"
+
+
+@pytest.fixture(autouse=True)
+def _private_motor_library(tmp_path_factory, monkeypatch):
+    """Every test sees an empty motor library of its own (rocket/library.py), never the developer's:
+    'import ork' without --motor looks motors up there.  (XDG_CACHE_HOME stays: zig's compiler cache
+    lives under it, and a fresh one per test would rebuild its C libraries.)"""
+    root = tmp_path_factory.mktemp("xdg")
+    monkeypatch.setenv("XDG_DATA_HOME", str(root / "data"))
+    monkeypatch.delenv("ROCKETFMU_MOTOR_PATH", raising=False)

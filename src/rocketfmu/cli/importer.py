@@ -46,7 +46,7 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from ..files import refuse_overwriting_inputs
     from ..core.errors import warn
-    from ..rocket.openrocket import find_motor_file, import_ork, write_rocket_toml, write_thrust_csv
+    from ..rocket.openrocket import find_motor_file, import_ork, missing_motor_hint, write_rocket_toml, write_thrust_csv
     from ..rocket.motors import read_motor
     from ..rocket import load_rocket
 
@@ -81,7 +81,8 @@ def run(args) -> int:
                               f"bottom stage first)")
     files = []
     for k, st in enumerate(imp.stages):
-        f = motors[k] if k < len(motors) else find_motor_file(args.design, st.motor.get("designation"))
+        f = motors[k] if k < len(motors) else find_motor_file(args.design, st.motor.get("designation"),
+                                                               st.motor.get("manufacturer") or None)
         if f is None and n == 1 and imp.stored is not None and imp.stored.thrust_curve()[0]:
             # No thrust curve at hand: the one OpenRocket flew in the design's stored simulation.
             f = write_thrust_csv(imp.stored, args.out.with_name(args.out.stem + "_thrust.csv"))
@@ -103,8 +104,10 @@ def run(args) -> int:
         if f is None:
             which = f"stage {k + 1} ({st.name!r}, bottom first)" if n > 1 else "its motor"
             raise ConfigError(f"{args.design.name}: no motor file of {which} {st.motor.get('designation') or '(none)'} "
-                              f"next to the design; give --motor FILE.eng (a thrust curve)"
-                              + (", once per stage, bottom first" if n > 1 else ""))
+                              f"next to the design or in the motor library; give --motor FILE.eng (a thrust curve)"
+                              + (", once per stage, bottom first" if n > 1 else "")
+                              + missing_motor_hint(args.design, st.motor.get("designation"),
+                                                   st.motor.get("manufacturer") or None))
         files.append(f)
     for k, f in enumerate(files):
         # A curve without masses (a CSV) flies only with --propellant-mass: say so now, not at simulate.

@@ -155,7 +155,7 @@ _LAUNCH = {"angle_deg", "rail_length_m", "site_elevation_m", "rod_radius_m", "ro
            "ground_pressure_pa", "wind_speed_m_s", "wind_direction_deg"}
 _SIM = {"frame", "method", "dt_s", "rtol", "thrust_direction"}
 _STAGE = {"diameter_m", "structure_mass_kg", "propellant_mass_kg", "average_thrust_n", "burn_time_s",
-          "motor_file", "separation_delay_s", "ignition_delay_s", "motor_dry_mass_kg", "geometry_length_m"}
+          "motor_file", "motor", "separation_delay_s", "ignition_delay_s", "motor_dry_mass_kg", "geometry_length_m"}
 _DRAG = {"profile", "cd", "mach", "file", "scale", "power_on", "power_off"}
 _RECOVERY = {"drogue_cd_area_m2", "drogue_delay_s", "main_cd_area_m2", "main_altitude_m", "main_delay_s"}
 _SCALES = {"thrust_scale", "dry_mass_scale"}
@@ -321,10 +321,23 @@ def _parse_stages(problems: list, raw_stages, base_dir: Path) -> list[StageConfi
                 motor_file = _resolve(base_dir, motor_file)
                 if not motor_file.is_file():
                     problems.append(f"{where}motor_file {str(motor_file)!r} not found")
+        motor_name = st.get("motor")
+        if motor_name is not None:  # a motor of the library by name (rocket/library.py, docs/motors.md)
+            if not isinstance(motor_name, str) or not motor_name.strip():
+                problems.append(f"{where}motor = {motor_name!r} must be a motor's name, e.g. \"AeroTech L1940X\"")
+            elif motor_file is not None:
+                problems.append(f"{where}motor = {motor_name!r} and motor_file both given: choose one")
+            else:
+                from .library import resolve_motor_name
+
+                try:
+                    motor_file = resolve_motor_name(motor_name)
+                except RocketfmuError as exc:
+                    problems.append(f"{where}{exc}")
         avg = _num(problems, where, "average_thrust_n", st.get("average_thrust_n"), positive=True, allow_none=True)
         tb = _num(problems, where, "burn_time_s", st.get("burn_time_s"), positive=True, allow_none=True)
-        if motor_file is None and (avg is None or tb is None):
-            problems.append(f"{where}needs motor_file, or average_thrust_n and burn_time_s")
+        if motor_file is None and motor_name is None and (avg is None or tb is None):
+            problems.append(f"{where}needs motor (a motor library name), motor_file, or average_thrust_n and burn_time_s")
         if motor_file is not None and avg is not None:
             problems.append(f"{where}average_thrust_n = {avg:g} and motor_file both given: choose one")
         stages.append(StageConfig(

@@ -22,8 +22,9 @@ What becomes what:
   ignition events;
 - each stage's motor in the chosen configuration (default: the design's default; chosen by id,
   unique id prefix, name or motor designation) by designation and delay; its thrust curve from
-  ``--motor`` (one per stage) or a .eng/.rse file of that designation next to the design; the
-  first motor's position and length for the CG;
+  ``--motor`` (one per stage), a .eng/.rse file of that designation next to the design, or the
+  motor library's file of its manufacturer and designation (written as ``motor = "..."``;
+  docs/motors.md); the first motor's position and length for the CG;
 - recovery: parachutes' CdA = Cd pi D^2 / 4 (Cd "auto" is OpenRocket's 0.8), the first at apogee
   (+ delay) as the drogue, one deployed at an altitude as the main;
 - launch conditions of the chosen simulation (default: the first using that configuration): rod
@@ -952,8 +953,11 @@ def write_thrust_csv(flight: StoredFlight, out: Path) -> Path:
     return out
 
 
-def find_motor_file(design: Path, designation: str | None) -> Path | None:
-    """A .eng/.rse file next to the design whose name or header holds the designation."""
+def find_motor_file(design: Path, designation: str | None, manufacturer: str | None = None) -> Path | None:
+    """The thrust curve of the design's motor: a .eng/.rse file next to the design whose name or
+    header holds the designation, else the motor library's file of that manufacturer and
+    designation (rocket/library.py; the manufacturer, when not given, is the one the design names
+    for that designation).  None when neither has it (missing_motor_hint says how to get it)."""
     if not designation:
         return None
     key = designation.lower().replace("-", "")
@@ -967,6 +971,68 @@ def find_motor_file(design: Path, designation: str | None) -> Path | None:
                 continue
             if key in head:
                 return f
+    from .library import MotorLibrary
+
+    if manufacturer is None:
+        manufacturer = design_manufacturer(design, designation)
+    name = f"{manufacturer} {designation}" if manufacturer else designation
+    lib = MotorLibrary.default()
+    if not lib.search(name):
+        return None
+    try:
+        return lib.resolve(name, what=f"{design.name}'s motor").path
+    except ConfigError as exc:  # several motors of that name: say which; the import then asks for --motor
+        warn(str(exc))
+        return None
+
+
+def missing_motor_hint(design: Path, designation: str | None, manufacturer: str | None = None) -> str:
+    """The end of import ork's error for a motor neither next to the design nor in the motor
+    library: how to get it ('; or get it into the motor library: rocketfmu motors get "..."')."""
+    if not designation:
+        return ""
+    from .library import MotorLibrary
+
+    if manufacturer is None:
+        manufacturer = design_manufacturer(design, designation)
+    name = f"{manufacturer} {designation}" if manufacturer else designation
+    return (f"; or put it in the motor library ({MotorLibrary.default().describe()}): rocketfmu motors get "
+            f"\"{name}\" (offline: rocketfmu motors add FILE.eng)")
+
+
+def design_manufacturer(design: Path, designation: str) -> str | None:
+    """The manufacturer the design names for a motor designation (its first <motor> of it)."""
+    try:
+        root = read_ork_xml(design)
+    except (OSError, DataFileError):
+        return None
+    for mo in root.iter("motor"):
+        if _t(mo, "designation") == designation and _t(mo, "manufacturer"):
+            return _t(mo, "manufacturer")
+    return None
+
+
+def library_motor_name(f: Path) -> str | None:
+    """The name under which the motor library flies file f (motor = "..."), or None when f is not
+    the library's choice for its name (another file of that motor wins, or f is not in it)."""
+    from .library import MotorLibrary
+
+    lib = MotorLibrary.default()
+    try:
+        target = Path(f).resolve()
+    except OSError:
+        return None
+    for e in lib.entries():
+        if e.path.resolve() == target:
+            try:
+                import warnings
+
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    chosen = lib.resolve(e.name)
+            except ConfigError:
+                return None
+            return e.name if chosen.path.resolve() == target else None
     return None
 
 
@@ -1019,11 +1085,14 @@ def write_rocket_toml(imp: Imported, design: Path, out: Path, motor_files, prope
                                            "without the motor: the design's component masses and overrides")
         f = motor_files[k] if k < len(motor_files) else None
         if f is not None:
-            stage["motor_file"] = os.path.relpath(f, out.parent)
+            named = library_motor_name(f)
+            key = "motor" if named else "motor_file"
+            stage[key] = named or os.path.relpath(f, out.parent)
             designation = st.motor.get("designation")
             if designation:
-                stage["motor_file"].comment(f"the design's motor: {designation}"
-                                            + (f", delay {st.motor.get('delay')}" if st.motor.get("delay") else ""))
+                stage[key].comment(f"the design's motor: {designation}"
+                                   + (f", delay {st.motor.get('delay')}" if st.motor.get("delay") else "")
+                                   + (" (from the motor library: rocketfmu motors show)" if named else ""))
         if k < len(props) and props[k] is not None:
             stage["propellant_mass_kg"] = float(props[k])
         if k < len(drys) and drys[k] is not None:
