@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml src/rocketfmu/core/_kernel.c $(wildcard src/rocketfmu/c
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	@sh scripts/system-deps.sh
-	$(PY) -m pip install -q -e ".[fmu,importers,viz,ray,weather,test,native]"
+	$(PY) -m pip install -q -e ".[fmu,importers,viz,ray,weather,test,native,sensitivity,motors]"
 	@touch $(STAMP)
 
 venv: $(STAMP)

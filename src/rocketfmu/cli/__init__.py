@@ -28,9 +28,11 @@ SUBCOMMANDS = {
     "calibrate": "calibrate",
     "sweep": "study",
     "montecarlo": "study",
+    "sensitivity": "sensitivity",
     "weather": "weather",
     "aero": "aero",
     "import": "importer",
+    "motors": "motors",
 }
 
 EXIT_USAGE = 2

@@ -198,3 +198,53 @@ def plot_dispersion(rows: list[dict], path: str | Path) -> Path:
         fig.savefig(tmp, dpi=110, format=image_format(path))
     plt.close(fig)
     return Path(path)
+
+
+#: Bar colours of the sensitivity chart: first-order S1 and total ST.
+SENSITIVITY_COLORS = {"S1": PREDICTED_COLORS[0], "ST": RECORDED_COLORS[0]}
+
+
+def plot_sensitivity(indices: list[dict], path: str | Path, title: str | None = None, moments: dict | None = None) -> Path:
+    """Sobol indices as grouped bars, one panel per output: per input its first-order S1 and
+    total ST, each with its confidence half-width as an error bar (rows of
+    analysis.sensitivity.INDEX_COLUMNS; moments: each output's mean and std for the titles)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    outputs = list(dict.fromkeys(r["output"] for r in indices))
+    inputs = list(dict.fromkeys(r["input"] for r in indices))
+    ncols = min(2, len(outputs))
+    nrows = math.ceil(len(outputs) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(max(4.0, 1.2 * len(inputs) + 1.5) * ncols, 3.8 * nrows + 0.4),
+                             constrained_layout=True, squeeze=False)
+    for ax in axes.flat[len(outputs):]:
+        ax.set_visible(False)
+    x = np.arange(len(inputs))
+    for ax, out in zip(axes.flat, outputs):
+        rows = {r["input"]: r for r in indices if r["output"] == out}
+        top = 1.0
+        for off, key in ((-0.2, "S1"), (0.2, "ST")):
+            v = np.array([rows[i][key] for i in inputs], dtype=float)
+            e = np.array([rows[i][f"{key}_conf"] for i in inputs], dtype=float)
+            ax.bar(x + off, np.nan_to_num(v), 0.4, yerr=np.nan_to_num(e), capsize=3, color=SENSITIVITY_COLORS[key],
+                   label={"S1": "first order S1", "ST": "total ST"}[key])
+            if np.isfinite(v + e).any():
+                top = max(top, float(np.nanmax(v + e)))
+        ax.axhline(0.0, color="0.3", lw=0.8)
+        ax.set_xticks(x, inputs, rotation=20 if len(inputs) > 3 else 0)
+        ax.set_ylim(min(0.0, min((r["S1"] - r["S1_conf"] for r in rows.values() if math.isfinite(r["S1"])),
+                                 default=0.0)) - 0.02, top * 1.05)
+        sub = ""
+        if moments and out in moments:
+            sub = f"\nstd {moments[out]['std']:.3g}"
+        ax.set(ylabel="share of the output's variance", title=f"{out}{sub}")
+        ax.grid(axis="y", alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right")
+    if title:
+        fig.suptitle(title)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format=image_format(path))
+    plt.close(fig)
+    return Path(path)

@@ -448,3 +448,156 @@ def write_dispersion_rrd(rows: list[dict], path: str | Path, site: tuple | None,
         rec.flush()
         rec.disconnect()
     return path
+
+
+# -- Sensitivity beside the landing zone ------------------------------------------------------
+
+def landing_rings(pts: np.ndarray) -> list[tuple[float, np.ndarray]]:
+    """The 1/2/3-sigma ellipses of landing points (m east, m north) as closed rings of points."""
+    from ..analysis.studies import sigma_ellipse
+
+    rings = []
+    if len(pts) >= 3:
+        for k in (1.0, 2.0, 3.0):
+            c, (a, b), ang = sigma_ellipse(pts, k)
+            u = np.linspace(0.0, 2.0 * np.pi, 121)
+            ex = c[0] + a * np.cos(u) * np.cos(ang) - b * np.sin(u) * np.sin(ang)
+            ey = c[1] + a * np.cos(u) * np.sin(ang) + b * np.sin(u) * np.cos(ang)
+            rings.append((k, np.column_stack([ex, ey])))
+    return rings
+
+
+def log_landing_zone(rec, pts: np.ndarray, rings, site: tuple | None) -> None:
+    """Landing points, the pad and the ellipse rings under /dispersion (as write_dispersion_rrd
+    logs them): in metres about the pad, and on the map with a site."""
+    import rerun as rr
+
+    from .plots import PREDICTED_COLORS, RECORDED_COLORS
+
+    point_rgb = _rgb(PREDICTED_COLORS[1])
+    ring_rgb = [_rgb(c) for c in (PREDICTED_COLORS[0], PREDICTED_COLORS[4], PREDICTED_COLORS[2])]
+    pad_rgb = _rgb(RECORDED_COLORS[0])
+    # 2-D views draw y downward: north is up when y = -north.
+    rec.log("/dispersion/ground/landings", rr.Points2D(pts * [1.0, -1.0], colors=[point_rgb], radii=[-2.0]),
+            static=True)
+    rec.log("/dispersion/ground/pad", rr.Points2D([[0.0, 0.0]], colors=[pad_rgb], radii=[-6.0], labels=["pad"]),
+            static=True)
+    for (k, ring), rgb in zip(rings, ring_rgb):
+        rec.log(f"/dispersion/ground/sigma{int(k)}", rr.LineStrips2D([ring * [1.0, -1.0]], colors=[rgb],
+                                                                    labels=[f"{int(k)} sigma"]), static=True)
+    if site is not None and len(pts):
+        from ..environment.geodesy import Site, to_geodetic
+
+        pad = Site(*site)
+        lat, lon, _ = to_geodetic(pad, pts[:, 0], pts[:, 1])
+        rec.log("/dispersion/geo/landings", rr.GeoPoints(lat_lon=np.column_stack([lat, lon]), colors=[point_rgb],
+                                                         radii=[-2.0]), static=True)
+        rec.log("/dispersion/geo/pad", rr.GeoPoints(lat_lon=[site[:2]], colors=[pad_rgb], radii=[-6.0]), static=True)
+        for (k, ring), rgb in zip(rings, ring_rgb):
+            la, lo, _ = to_geodetic(pad, ring[:, 0], ring[:, 1])
+            rec.log(f"/dispersion/geo/sigma{int(k)}", rr.GeoLineStrings(lat_lon=[np.column_stack([la, lo])],
+                                                                        colors=[rgb], radii=[-2.0]), static=True)
+
+
+def _landing_view(pts: np.ndarray, rings, site: tuple | None):
+    """(zoom, bounds) of the landing-zone views: the points, the ellipses and the pad, with a margin."""
+    zoom, bounds = 14.0, None
+    if len(pts):
+        ext = np.vstack([pts, [[0.0, 0.0]]] + [r for _, r in rings]) * [1.0, -1.0]
+        lo, hi = ext.min(axis=0), ext.max(axis=0)
+        pad_m = 0.08 * max(float(np.max(hi - lo)), 10.0)
+        bounds = ([float(lo[0] - pad_m), float(hi[0] + pad_m)], [float(lo[1] - pad_m), float(hi[1] + pad_m)])
+        if site is not None:
+            from ..environment.geodesy import Site, to_geodetic
+
+            extent = np.vstack([pts, [[0.0, 0.0]]] + [r for _, r in rings])
+            la, lo_, _ = to_geodetic(Site(*site), extent[:, 0], extent[:, 1])
+            zoom = map_zoom([(la, lo_)])
+    return zoom, bounds
+
+
+def sensitivity_blueprint(has_site: bool, outputs: list[str], zoom: float = 14.0, bounds=None):
+    """The landing-zone layout of dispersion_blueprint with a column of bar charts at the right,
+    one view per output (its S1 and ST bars per input)."""
+    import rerun.blueprint as rrb
+
+    kw = {}
+    if bounds is not None:
+        kw["visual_bounds"] = rrb.VisualBounds2D(x_range=bounds[0], y_range=bounds[1])
+    ground = rrb.Spatial2DView(name="Landing points: m east (right), north (up) of the pad", origin="/dispersion/ground",
+                               **kw)
+    summary = rrb.TextDocumentView(name="Summary", origin="/dispersion/summary")
+    bars = rrb.Vertical(*[rrb.BarChartView(name=f"Sobol indices of {o}: S1 (blue), ST (orange)",
+                                           origin=f"/sensitivity/{o}") for o in outputs])
+    if has_site:
+        views = [rrb.MapView(name="Landing zone", origin="/dispersion/geo", zoom=zoom), summary, ground, bars]
+        shares = [3, 2, 3, 3]
+    else:
+        views, shares = [summary, ground, bars], [2, 3, 3]
+    return rrb.Blueprint(rrb.Horizontal(*views, column_shares=shares), collapse_panels=True)
+
+
+def log_sensitivity(rec, indices: list[dict]) -> None:
+    """Each output's Sobol indices as bar charts under /sensitivity/<output>: per input (in the
+    order of the table, abscissa 0, 1, ...) S1 left of the input and ST right of it."""
+    import rerun as rr
+
+    from .plots import SENSITIVITY_COLORS
+
+    outputs = list(dict.fromkeys(r["output"] for r in indices))
+    for out in outputs:
+        rows = [r for r in indices if r["output"] == out]
+        x = np.arange(len(rows), dtype=float)
+        for off, key in ((-0.2, "S1"), (0.2, "ST")):
+            v = np.nan_to_num(np.array([r[key] for r in rows], dtype=float))
+            rec.log(f"/sensitivity/{out}/{key}", rr.BarChart(v, abscissa=x + off, widths=[0.4] * len(rows),
+                                                             color=_rgb(SENSITIVITY_COLORS[key])), static=True)
+
+
+def sensitivity_markdown(indices: list[dict], moments: dict | None = None) -> str:
+    """The index table as markdown, one table per output (bar i of the charts is the i-th input)."""
+    lines = []
+    for out in dict.fromkeys(r["output"] for r in indices):
+        std = f" (std {moments[out]['std']:.3g})" if moments and out in moments else ""
+        lines += ["", f"**{out}**{std}", "", "| bar | input | S1 | ST |", "|---|---|---|---|"]
+        for i, r in enumerate(x for x in indices if x["output"] == out):
+            lines.append(f"| {i} | {r['input']} | {r['S1']:.3f} ± {r['S1_conf']:.3f} | {r['ST']:.3f} ± "
+                         f"{r['ST_conf']:.3f} |")
+    return "\n".join(lines)
+
+
+def write_sensitivity_rrd(rows: list[dict], indices: list[dict], path: str | Path, site: tuple | None,
+                          title: str = "Sensitivity", moments: dict | None = None,
+                          application_id: str = "rocketfmu") -> Path:
+    """A sensitivity study in Rerun: the landing zone of its flights (points, 1/2/3-sigma
+    ellipses, on the map with a site) and beside it each output's Sobol indices as bar charts,
+    with the index table in the summary (atomically)."""
+    import rerun as rr
+
+    ok = [r for r in rows if r.get("error") is None and np.isfinite(r.get("landing_east_m", np.nan))]
+    pts = np.array([[r["landing_east_m"], r["landing_north_m"]] for r in ok], dtype=float).reshape(-1, 2)
+    rings = landing_rings(pts)
+    outputs = list(dict.fromkeys(r["output"] for r in indices))
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        rec = rr.RecordingStream(application_id)
+        zoom, bounds = _landing_view(pts, rings, site)
+        rec.save(tmp, default_blueprint=sensitivity_blueprint(site is not None, outputs, zoom, bounds))
+        log_landing_zone(rec, pts, rings, site)
+        log_sensitivity(rec, indices)
+        lines = [f"# {title}", "", f"{len(ok)} landing points; ellipses 1, 2, 3 sigma."]
+        if rings:
+            from ..analysis.studies import sigma_ellipse
+
+            c, (a, b), ang = sigma_ellipse(pts, 1.0)
+            lines.append(f"\nCentre {c[0]:.0f} m east, {c[1]:.0f} m north of the pad; 1-sigma semi-axes "
+                         f"{a:.0f} m and {b:.0f} m.")
+        lines += ["", "Sobol indices: S1 the share of an output's variance an input explains alone, ST with its "
+                      "interactions (95 % bootstrap half-widths).", sensitivity_markdown(indices, moments)]
+        if site is None:
+            lines.append("\n**No launch site**: give the rocket's [launch] latitude_deg and longitude_deg (or "
+                         "--latitude/--longitude) to see the landing zone on the map.")
+        rec.log("/dispersion/summary", rr.TextDocument("\n".join(lines), media_type="text/markdown"), static=True)
+        rec.flush()
+        rec.disconnect()
+    return path
