@@ -260,8 +260,12 @@ def test_rocket_model_description_validates(tmp_path):
     assert validate_fmu(str(tmp_path)) == []
     md = read_model_description(str(tmp_path))
     calculated = [v.name for v in md.modelVariables if v.causality == "output" and v.initial == "calculated"]
-    assert [u.variable.name for u in md.initialUnknowns] == calculated and "landed" not in calculated
-    assert {u.name for u in md.unitDefinitions} == {u for _, _, u, _ in ROCKET_OUTPUTS if u} | {"m/s", "m2", "deg"}
+    # FMI 2.0: the Model Exchange states and their derivatives are initial unknowns too (in order)
+    states = [f"state_{i}" for i in range(1, 8)] + [f"der_state_{i}" for i in range(1, 8)]
+    unknowns = [u.variable.name for u in md.initialUnknowns]
+    assert sorted(unknowns) == sorted(calculated + states) and "landed" not in calculated
+    assert {u.name for u in md.unitDefinitions} == {u for _, _, u, _ in ROCKET_OUTPUTS if u} | {"m/s", "m2", "deg",
+                                                                                                  "kg/s"}
     deg = next(u for u in md.unitDefinitions if u.name == "deg")
     assert deg.baseUnit.rad == 1 and deg.baseUnit.factor == math.pi / 180
 
@@ -558,8 +562,9 @@ def test_wrong_guid_refused(unpacked):
     instantiate_fails(unpacked, ["fmuGUID '{not-this}' differs", "different builds"], guid="{not-this}")
 
 
-def test_model_exchange_refused(unpacked):
-    instantiate_fails(unpacked, "Co-Simulation only", fmu_type=fmi2ModelExchange)
+def test_unknown_fmu_type_refused(unpacked):
+    """Model Exchange and Co-Simulation are both this FMU's (tests/fmu/test_native_me.py); another type is not."""
+    instantiate_fails(unpacked, "fmuType = 7 refused", fmu_type=7)
 
 
 @pytest.mark.parametrize("name", ["", None])
@@ -776,7 +781,8 @@ def test_model_exchange_functions_refused(unpacked):
         f = h.slave.dll.fmi2SetTime
         f.argtypes, f.restype = [c_void_p, c_double], c_int
         assert f(h.c, 1.0) == fmi2Error
-        assert "fmi2SetTime: not a Model Exchange FMU" in h.text()
+        assert "fmi2SetTime: a Model Exchange function; this instance was instantiated as fmi2CoSimulation" \
+            in h.text()
     finally:
         h.free()
 

@@ -473,7 +473,7 @@ def _instantiate(u: Inst, guid, location, kind=fmi2CoSimulation):
 
 
 @pytest.mark.parametrize("case", ["wrong_guid", "null_guid", "null_location", "http_location", "other_host",
-                                  "missing_folder", "model_exchange"])
+                                  "missing_folder", "unknown_type"])
 def test_instantiate_refuses_a_wrong_guid_or_resource_location(rocket, case, tmp_path):
     u = Inst(rocket, instantiate=False)
     md = u.md
@@ -485,7 +485,7 @@ def test_instantiate_refuses_a_wrong_guid_or_resource_location(rocket, case, tmp
         "http_location": (md.guid.encode(), b"http://example.org/resources", fmi2CoSimulation),
         "other_host": (md.guid.encode(), b"file://elsewhere/tmp/resources", fmi2CoSimulation),
         "missing_folder": (md.guid.encode(), (tmp_path / "gone").as_uri().encode(), fmi2CoSimulation),
-        "model_exchange": (md.guid.encode(), good, fmi2ModelExchange),
+        "unknown_type": (md.guid.encode(), good, 7),  # neither fmi2ModelExchange nor fmi2CoSimulation
     }[case]
     before = len(u.logs)
     try:

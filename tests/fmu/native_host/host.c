@@ -681,7 +681,9 @@ static void fuzz_call(const Fmi *f, const Args *a, Inst *in)
     }
     case 25: st = note(F_CancelStep, f->CancelStep(c)); break;
     default: {
-        /* A well-formed start, so later calls reach step mode often. */
+        /* A well-formed start, so later calls reach step mode often: half the time from a reset,
+         * which an FMU accepts in any state but fatal (strict FMUs stay in error after a refusal). */
+        if (chance(50)) note(F_Reset, f->Reset(c));
         st = note(F_SetupExperiment, f->SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
         if (st <= fmi2Warning) st = note(F_EnterInitializationMode, f->EnterInitializationMode(c));
         if (st <= fmi2Warning) st = note(F_ExitInitializationMode, f->ExitInitializationMode(c));

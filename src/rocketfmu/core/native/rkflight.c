@@ -715,3 +715,19 @@ void rk_outputs(const RkFlight *f, const RkState *st, const RkInputs *in, RkOutp
         else o->phase = thrust > 0.0 ? RK_PHASE_POWERED : RK_PHASE_COAST;
     }
 }
+
+/* ---- Model Exchange's access to the stepper's pieces (rkflight.h) ---- */
+void rk_flight_params(const RkFlight *f, int seg_i, int on_rail, const RkInputs *in, RkParams *p)
+{
+    make_params(f, seg_i, on_rail, in, p);
+}
+
+void rk_next_segment(const RkFlight *f, RkState *st, const RkInputs *in, RkEvent *ev, int cap, int *nev)
+{
+    transition(f, st, in, ev, cap, nev);
+}
+
+void rk_state_event(const RkFlight *f, int kind, const RkState *st, RkEvent *e)
+{
+    make_event(f, kind, st, e);
+}

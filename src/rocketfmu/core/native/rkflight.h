@@ -138,4 +138,19 @@ int rk_simulate(const RkFlight *f, const double *recovery, const RkInputs *wind,
 /* the speed of an event's state, m/s (FlightEvent.speed_m_s) */
 double rk_event_speed(const RkEvent *e);
 
+/* ---- For a Model Exchange model (fmu/native/rocket_model.c): the stepper's own pieces, so a host's
+ * integrator sees the same equations, parameters, mass jumps and events.  Wrappers only: the
+ * functions above do not use them. ---- */
+
+/* core/model.py make_params: the equations' parameters of segment seg_i, on the rail or not */
+void rk_flight_params(const RkFlight *f, int seg_i, int on_rail, const RkInputs *in, RkParams *p);
+
+/* FlightStepper._transition: to the next segment (the mass jumps to its mass_start), its start
+ * events, NO_LIFTOFF (landed, not lifted off) when a burn ends with the rocket still on the pad.
+ * Call only when st->segment + 1 < f->m->nseg. */
+void rk_next_segment(const RkFlight *f, RkState *st, const RkInputs *in, RkEvent *ev, int cap, int *nev);
+
+/* FlightStepper._event: an event of kind at the state */
+void rk_state_event(const RkFlight *f, int kind, const RkState *st, RkEvent *e);
+
 #endif

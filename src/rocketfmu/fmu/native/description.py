@@ -34,6 +34,7 @@ UNITS = {
     "N": ({"kg": 1, "m": 1, "s": -2}, None),
     "m/s": ({"m": 1, "s": -1}, None),
     "m/s2": ({"m": 1, "s": -2}, None),
+    "kg/s": ({"kg": 1, "s": -1}, None),
     "m2": ({"m": 2}, None),
     "deg": ({"rad": 1}, math.pi / 180.0),
 }
@@ -56,6 +57,31 @@ NDRT_PARACHUTES = {"drogue_cd_area": 0.438, "drogue_delay": 1.0, "main_cd_area":
                    "main_delay": 1.0}
 
 _TYPE_ELEMENT = {"r": "Real", "i": "Integer", "b": "Boolean", "s": "String"}
+
+#: The RocketFMU's continuous states (Model Exchange), state_1 .. state_7: the stepper's state
+#: vector in the frame the parameter ``frame`` selects (core/model.py, rkcore.h), so one name
+#: means one component of either frame: (xy meaning, pp meaning, unit when both frames share it,
+#: the derivative's unit).  Causality local; each der_state_<i> has derivative="<state_i's index>".
+ROCKET_STATES = [
+    ("vx: ground velocity along the launch heading (m/s)", "speed: ground speed (m/s)", "m/s", "m/s2"),
+    ("vy: vertical ground velocity, + up (m/s)", "flight-path angle above the horizontal (rad)", None, None),
+    ("x: position along the launch heading (m)", "x: position along the launch heading (m)", "m", "m/s"),
+    ("altitude above the pad (m)", "altitude above the pad (m)", "m", "m/s"),
+    ("mass (kg)", "mass (kg)", "kg", "kg/s"),
+    ("vcross: ground velocity to the right of the heading (m/s)",
+     "heading angle of the ground velocity from the launch heading, + to the right (rad)", None, None),
+    ("cross: position to the right of the heading (m)", "cross: position to the right of the heading (m)", "m",
+     "m/s"),
+]
+
+#: numberOfEventIndicators of each kind (rocket_model.c: liftoff, rail exit, the hold's end, apogee,
+#: landing; recovery_model.c: the vertical velocity (apogee), altitude - main_altitude).
+N_EVENT_INDICATORS = {"rocket": 5, "recovery": 2}
+
+#: The RocketFMU outputs that depend directly on the inputs (the winds, the drag area) besides the
+#: states: those of the forces.  Outputs of events or of the segment only: OUTPUTS_DISCRETE.
+OUTPUTS_ON_INPUTS = ("acceleration", "cd", "mach", "dynamic_pressure", "specific_force")
+OUTPUTS_DISCRETE = ("thrust", "stage", "landed", "apogee_time", "landing_time", "landing_speed")
 
 
 @dataclass(frozen=True)
@@ -83,6 +109,10 @@ def variables(kind: str) -> list[Var]:
         rows += [(n, t, "parameter", u, d) for n, t, u, d in V.ROCKET_PARAMETERS if n in V.NATIVE_ROCKET_PARAMETERS]
         rows += [(n, "r", "input", u, d) for n, u, d in V.ROCKET_INPUTS]
         rows += [(n, t, "output", u, d) for n, t, u, d in V.ROCKET_OUTPUTS]
+        rows += [(f"state_{i}", "r", "local", u, f"Continuous state {i} (Model Exchange): frame xy {xy}; frame pp {pp}")
+                 for i, (xy, pp, u, _) in enumerate(ROCKET_STATES, start=1)]
+        rows += [(f"der_state_{i}", "r", "local", du, f"Time derivative of state_{i}")
+                 for i, (_, _, _, du) in enumerate(ROCKET_STATES, start=1)]
     else:
         rows += [(n, "r", "parameter", u, d) for n, u, d, _ in V.RECOVERY_PARAMETERS]
         rows += [(n, "r", "input", u, d) for n, u, d in V.RECOVERY_INPUTS]
@@ -155,13 +185,16 @@ def _start_text(v: Var, value) -> str:
 def model_description_xml(kind: str, *, model_name: str, model_identifier: str, guid: str, description: str,
                           parameter_starts: dict, output_starts: dict | None = None, stop_time_s: float = 120.0,
                           step_size_s: float = 0.05) -> str:
-    """modelDescription.xml (FMI 2.0 Co-Simulation) of a native FMU.
+    """modelDescription.xml (FMI 2.0 Co-Simulation and Model Exchange, one modelIdentifier) of a native FMU.
 
     parameter_starts: every parameter's start value (fixed, initial="exact").  output_starts:
     outputs whose value after initialization is known at build time (initial="exact" with that
-    start); the others are initial="calculated" and listed in InitialUnknowns.  Inputs start at
-    0.  No output depends directly on an input (dependencies=""): outputs come from the state
-    after the last step.
+    start); the others are initial="calculated" and listed in InitialUnknowns, with the states and
+    their derivatives (local, initial="calculated").  Inputs start at 0.  Output dependencies:
+    in Co-Simulation no output depends directly on an input (outputs come from the state after the
+    last step); in Model Exchange the RocketFMU's outputs depend on its states, those of the forces
+    (OUTPUTS_ON_INPUTS) on the inputs too; event outputs (OUTPUTS_DISCRETE) and the Recovery
+    FMU's (they change only in event mode) on none.
     """
     from rocketfmu import __version__
 
@@ -184,7 +217,12 @@ def model_description_xml(kind: str, *, model_name: str, model_identifier: str, 
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
              f'<fmiModelDescription fmiVersion="2.0" modelName={q(model_name)} guid={q(guid)}'
              f' description={q(description)} generationTool={q("rocketfmu " + __version__)}'
-             f' version={q(__version__)} variableNamingConvention="flat" numberOfEventIndicators="0">',
+             f' version={q(__version__)} variableNamingConvention="flat"'
+             f' numberOfEventIndicators="{N_EVENT_INDICATORS[kind]}">',
+             f'  <ModelExchange modelIdentifier={q(model_identifier)} needsExecutionTool="false"'
+             ' completedIntegratorStepNotNeeded="false" canBeInstantiatedOnlyOncePerProcess="false"'
+             ' canNotUseMemoryManagementFunctions="false" canGetAndSetFMUstate="true" canSerializeFMUstate="true"'
+             ' providesDirectionalDerivative="false"/>',
              f'  <CoSimulation modelIdentifier={q(model_identifier)} canHandleVariableCommunicationStepSize="true"'
              ' canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"'
              ' canInterpolateInputs="false" canBeInstantiatedOnlyOncePerProcess="false"'
@@ -209,13 +247,21 @@ def model_description_xml(kind: str, *, model_name: str, model_identifier: str, 
     lines.append(f'  <DefaultExperiment startTime="0.0" stopTime="{float(stop_time_s)!r}"'
                  f' stepSize="{float(step_size_s)!r}"/>')
     lines.append("  <ModelVariables>")
-    output_index, initial_unknowns = [], []
+    output_index, initial_unknowns, derivative_index = [], [], []
+    index = {v.name: i for i, v in enumerate(vs, start=1)}
     for i, v in enumerate(vs, start=1):
         attrs = f"name={q(v.name)} valueReference=\"{v.vr}\" description={q(v.description)} causality=\"{v.causality}\""
         unit = f" unit={q(v.unit)}" if v.unit and v.type == "r" else ""
         if v.causality == "parameter":
             attrs += ' variability="fixed" initial="exact"'
             start = f" start={q(_start_text(v, parameter_starts[v.name]))}"
+        elif v.causality == "local":  # a continuous state or its derivative (Model Exchange)
+            attrs += ' variability="continuous" initial="calculated"'
+            start = ""
+            initial_unknowns.append(i)
+            if v.name.startswith("der_"):
+                start = f' derivative="{index[v.name[4:]]}"'
+                derivative_index.append(i)
         elif v.causality == "input":
             attrs += ' variability="continuous"' if v.type == "r" else ' variability="discrete"'
             start = f" start={q(_start_text(v, {'r': 0.0, 'i': 0, 'b': False, 's': ''}[v.type]))}"
@@ -236,8 +282,14 @@ def model_description_xml(kind: str, *, model_name: str, model_identifier: str, 
     lines.append("  <ModelStructure>")
     if output_index:
         lines.append("    <Outputs>")
-        lines += [f'      <Unknown index="{i}" dependencies=""/>' for i in output_index]
+        lines += [f'      <Unknown index="{i}" dependencies="{_output_dependencies(kind, vs[i - 1].name, vs)}"/>'
+                  for i in output_index]
         lines.append("    </Outputs>")
+    if derivative_index:
+        # no dependencies attribute: a derivative may depend on every state and input
+        lines.append("    <Derivatives>")
+        lines += [f'      <Unknown index="{i}"/>' for i in derivative_index]
+        lines.append("    </Derivatives>")
     if initial_unknowns:
         # No dependencies attribute: an initial value may depend on every known (the parameters).
         lines.append("    <InitialUnknowns>")
@@ -246,6 +298,16 @@ def model_description_xml(kind: str, *, model_name: str, model_identifier: str, 
     lines.append("  </ModelStructure>")
     lines.append("</fmiModelDescription>")
     return "\n".join(lines) + "\n"
+
+
+def _output_dependencies(kind: str, name: str, vs: list[Var]) -> str:
+    """The indices an output depends on directly in Model Exchange (see model_description_xml)."""
+    if kind != "rocket" or name in OUTPUTS_DISCRETE:
+        return ""
+    deps = [i for i, v in enumerate(vs, start=1) if v.causality == "local" and not v.name.startswith("der_")]
+    if name in OUTPUTS_ON_INPUTS:
+        deps += [i for i, v in enumerate(vs, start=1) if v.causality == "input"]
+    return " ".join(map(str, sorted(deps)))
 
 
 def resources_text(kind: str, guid: str, extra: dict | None = None) -> str:
@@ -299,4 +361,5 @@ def recovery_resources_text(guid: str, parachutes: dict) -> str:
 
 __all__ = ["Var", "variables", "interface_hash", "header_name", "header_text", "new_guid", "hex_double",
            "model_description_xml", "resources_text", "recovery_resources_text", "KINDS", "RESOURCES_FILE",
-           "RECOVERY_OUTPUT_STARTS", "NDRT_PARACHUTES", "UNITS", "LOG_CATEGORIES"]
+           "RECOVERY_OUTPUT_STARTS", "NDRT_PARACHUTES", "UNITS", "LOG_CATEGORIES", "ROCKET_STATES",
+           "N_EVENT_INDICATORS"]

@@ -1,7 +1,8 @@
 /*
- * The FMI 2.0 Co-Simulation API over model.h: the state machine, argument checks, logging, FMU
- * states and their serialization.  One file serves every native FMU (RocketFMU, Recovery): the
- * model file linked with it supplies the physics.  Plain C99, no global mutable state.
+ * The FMI 2.0 Co-Simulation and Model Exchange API over model.h: the state machines, argument
+ * checks, logging, FMU states and their serialization.  One file serves every native FMU
+ * (RocketFMU, Recovery): the model file linked with it supplies the physics.  Plain C99, no global
+ * mutable state.
  *
  * State machine (FMI 2.0.4, section 4.2.4): instantiated -> initializationMode -> stepComplete
  * <-> (doStep) -> stepFailed (doStep returned fmi2Discard) / terminated (fmi2Terminate); error
@@ -10,6 +11,12 @@
  * fmi2SetFMUstate (back to a saved state), fmi2FreeInstance, getters to inspect.  doStep is
  * synchronous: stepInProgress and stepCanceled never occur (fmi2CancelStep is refused).
  * fmi2FreeInstance is accepted in every state (also fatal): freeing can do no harm.
+ *
+ * Model Exchange (FMI 2.0.4, section 3.2.3): instantiated -> initializationMode -> eventMode
+ * (fmi2ExitInitializationMode) <-> continuousTimeMode (fmi2EnterContinuousTimeMode,
+ * fmi2EnterEventMode) -> terminated; error and fatal as above.  An instance is of the type it was
+ * instantiated as: the other type's calls are refused (their states never occur in it), and an FMU
+ * state of the other type is not restored into it.
  */
 #include <math.h>
 #include <stdarg.h>
@@ -30,26 +37,38 @@ typedef enum {
     S_STEP_FAILED = 1 << 3,
     S_TERMINATED = 1 << 4,
     S_ERROR = 1 << 5,
-    S_FATAL = 1 << 6
+    S_FATAL = 1 << 6,
+    S_EVENT = 1 << 7, /* Model Exchange's eventMode */
+    S_CONT = 1 << 8   /* Model Exchange's continuousTimeMode */
 } FmiState;
 
 static const char *const STATE_NAMES[] = {"instantiated", "initializationMode", "stepComplete", "stepFailed",
-                                          "terminated", "error", "fatal"};
-#define N_STATES 7
+                                          "terminated", "error", "fatal", "eventMode", "continuousTimeMode"};
+#define N_STATES 9
 
-/* Where each call is allowed (the standard's table; no stepInProgress/stepCanceled here). */
-#define M_NOT_FATAL (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED | S_ERROR)
+/* Where each call is allowed (the standards' tables; no stepInProgress/stepCanceled here).  The
+ * common calls' masks hold both types' states: an instance only ever is in its own type's. */
+#define M_NOT_FATAL (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED | S_ERROR | S_EVENT | S_CONT)
 #define M_DEBUG_LOGGING M_NOT_FATAL
 #define M_RESET M_NOT_FATAL
 #define M_FMU_STATE M_NOT_FATAL
 #define M_SETUP S_INSTANTIATED
 #define M_ENTER_INIT S_INSTANTIATED
 #define M_EXIT_INIT S_INIT
-#define M_TERMINATE (S_STEP_COMPLETE | S_STEP_FAILED)
-#define M_GET (S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED | S_ERROR)
-#define M_SET (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE)
+#define M_TERMINATE (S_STEP_COMPLETE | S_STEP_FAILED | S_EVENT | S_CONT)
+#define M_GET (S_INIT | S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED | S_ERROR | S_EVENT | S_CONT)
+#define M_SET (S_INSTANTIATED | S_INIT | S_STEP_COMPLETE | S_EVENT | S_CONT)
 #define M_DO_STEP S_STEP_COMPLETE
 #define M_STATUS (S_STEP_COMPLETE | S_STEP_FAILED | S_TERMINATED)
+/* Model Exchange */
+#define M_ENTER_EVENT (S_EVENT | S_CONT)
+#define M_NEW_DISCRETE S_EVENT
+#define M_ENTER_CONT S_EVENT
+#define M_COMPLETED S_CONT
+#define M_SET_TIME (S_EVENT | S_CONT)
+#define M_SET_STATES S_CONT
+#define M_GET_ME (S_EVENT | S_CONT | S_TERMINATED | S_ERROR)
+#define M_NOMINALS (S_INSTANTIATED | S_EVENT | S_CONT | S_TERMINATED | S_ERROR)
 
 /* ---- log categories (modelDescription.xml's LogCategories) ---- */
 static const char *const CATEGORIES[] = {"logEvents", "logStatusWarning", "logStatusError", "logAll"};
@@ -65,6 +84,7 @@ typedef struct {
     void *model;
     unsigned categories, categories_at_instantiation;
     FmiState state;
+    int me; /* 1: instantiated as fmi2ModelExchange */
     int initialized;
     double time_s, start_time_s, stop_time_s, tolerance;
     int stop_defined, tolerance_defined;
@@ -233,10 +253,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                 instanceName ? "empty" : "NULL");
         return NULL;
     }
-    if (fmuType != fmi2CoSimulation) {
-        LOG_ERR(&tmp, "fmi2Instantiate: fmuType = %d (%s) refused: this FMU is Co-Simulation only "
-                      "(fmi2CoSimulation = %d)", (int)fmuType,
-                fmuType == fmi2ModelExchange ? "fmi2ModelExchange" : "unknown", (int)fmi2CoSimulation);
+    if (fmuType != fmi2CoSimulation && fmuType != fmi2ModelExchange) {
+        LOG_ERR(&tmp, "fmi2Instantiate: fmuType = %d refused: must be fmi2ModelExchange (%d) or fmi2CoSimulation (%d)",
+                (int)fmuType, (int)fmi2ModelExchange, (int)fmi2CoSimulation);
         return NULL;
     }
     if (!fmuGUID) {
@@ -295,6 +314,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     c->lg.ctx = c;
     c->categories = c->categories_at_instantiation = loggingOn ? CAT_EVERY : 0u;
     c->state = S_INSTANTIATED;
+    c->me = fmuType == fmi2ModelExchange;
     c->model = model_new(path, &c->lg);
     if (!c->model) {
         LOG_ERR(c, "fmi2Instantiate: the model could not be made from '%s'", path);
@@ -349,8 +369,12 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     int s;
     BEGIN("fmi2ExitInitializationMode", M_EXIT_INIT);
     s = model_exit_init(c->model);
+    if (s <= RK_WARNING && c->me) {
+        int s2 = model_me_begin(c->model);
+        if (s2 > s) s = s2;
+    }
     if (s <= RK_WARNING) {
-        c->state = S_STEP_COMPLETE;
+        c->state = c->me ? S_EVENT : S_STEP_COMPLETE;
         c->initialized = 1;
         return (fmi2Status)s;
     }
@@ -495,7 +519,12 @@ static void iface_bytes(char out[SER_IFACE_LEN]) {
 
 static int valid_fmi_state(int32_t s) {
     return s == S_INSTANTIATED || s == S_INIT || s == S_STEP_COMPLETE || s == S_STEP_FAILED || s == S_TERMINATED
-           || s == S_ERROR;
+           || s == S_ERROR || s == S_EVENT || s == S_CONT;
+}
+
+/* A state of the other interface type (saved by a CS instance into an ME one, or back) */
+static int other_type_state(const Inst *c, int32_t s) {
+    return c->me ? (s == S_STEP_COMPLETE || s == S_STEP_FAILED) : (s == S_EVENT || s == S_CONT);
 }
 
 /* *slot reused when it holds a Snap of the same size, else a new one. */
@@ -560,6 +589,12 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate FMUstate) {
     int st;
     BEGIN("fmi2SetFMUstate", M_FMU_STATE);
     if (!check_snap(c, s, "fmi2SetFMUstate")) return finish(c, RK_ERROR);
+    if (other_type_state(c, s->api.fmi_state)) {
+        LOG_ERR(c, "fmi2SetFMUstate: the state was saved in state %s of a %s instance; this instance is %s",
+                state_name((FmiState)s->api.fmi_state), c->me ? "Co-Simulation" : "Model Exchange",
+                c->me ? "Model Exchange" : "Co-Simulation");
+        return finish(c, RK_ERROR);
+    }
     if (s->model_size != model_state_size(c->model)) {
         LOG_ERR(c, "fmi2SetFMUstate: the state holds %lu model bytes, this model has %lu",
                 (unsigned long)s->model_size, (unsigned long)model_state_size(c->model));
@@ -834,55 +869,101 @@ fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2S
     return no_such_status(c, "fmi2GetStringStatus", s);
 }
 
-/* ---- Model Exchange: not this FMU ---- */
-static fmi2Status not_me(fmi2Component comp, const char *fn) {
-    Inst *c = (Inst *)comp;
-    if (!c) return fmi2Error;
-    LOG_ERR(c, "%s: not a Model Exchange FMU (Co-Simulation only)", fn);
-    return finish(c, RK_ERROR);
+/* ---- Model Exchange ---- */
+
+/* An ME call on a Co-Simulation instance: refused, saying so (its states would say only "wrong state"). */
+#define BEGIN_ME(fn, mask)                                                                            \
+    Inst *c = (Inst *)comp;                                                                           \
+    if (!c) return fmi2Error;                                                                         \
+    if (!c->me) {                                                                                     \
+        LOG_ERR(c, "%s: a Model Exchange function; this instance was instantiated as fmi2CoSimulation", fn); \
+        if (c->state != S_FATAL) c->state = S_ERROR;                                                  \
+        return fmi2Error;                                                                             \
+    }                                                                                                 \
+    if (!(c->state & (mask))) return refuse_state(c, fn, (mask))
+
+static int check_count(Inst *c, const char *fn, const char *what, size_t n, size_t want) {
+    if (n == want) return 1;
+    LOG_ERR(c, "%s: %s = %lu, this FMU has %lu", fn, what, (unsigned long)n, (unsigned long)want);
+    return 0;
 }
 
-fmi2Status fmi2EnterEventMode(fmi2Component c) { return not_me(c, "fmi2EnterEventMode"); }
-
-fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
-    (void)info;
-    return not_me(c, "fmi2NewDiscreteStates");
+fmi2Status fmi2EnterEventMode(fmi2Component comp) {
+    BEGIN_ME("fmi2EnterEventMode", M_ENTER_EVENT);
+    c->state = S_EVENT;
+    return fmi2OK;
 }
 
-fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { return not_me(c, "fmi2EnterContinuousTimeMode"); }
+fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info) {
+    RkEventInfo ei;
+    int s;
+    BEGIN_ME("fmi2NewDiscreteStates", M_NEW_DISCRETE);
+    if (!info) return refuse_null(c, "fmi2NewDiscreteStates", "fmi2eventInfo", 1);
+    s = model_me_event_update(c->model, &ei);
+    if (s >= RK_ERROR) return finish(c, s);
+    info->newDiscreteStatesNeeded = ei.new_discrete_states_needed ? fmi2True : fmi2False;
+    info->terminateSimulation = ei.terminate_simulation ? fmi2True : fmi2False;
+    info->nominalsOfContinuousStatesChanged = ei.nominals_changed ? fmi2True : fmi2False;
+    info->valuesOfContinuousStatesChanged = ei.values_changed ? fmi2True : fmi2False;
+    info->nextEventTimeDefined = ei.next_event_time_defined ? fmi2True : fmi2False;
+    info->nextEventTime = ei.next_event_time_defined ? ei.next_event_time : 0.0;
+    return (fmi2Status)s;
+}
 
-fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp) {
+    BEGIN_ME("fmi2EnterContinuousTimeMode", M_ENTER_CONT);
+    c->state = S_CONT;
+    return fmi2OK;
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation) {
-    (void)noSetFMUStatePriorToCurrentPoint; (void)enterEventMode; (void)terminateSimulation;
-    return not_me(c, "fmi2CompletedIntegratorStep");
+    int enter = 0, term = 0, s;
+    (void)noSetFMUStatePriorToCurrentPoint; /* states are plain copies: nothing to release */
+    BEGIN_ME("fmi2CompletedIntegratorStep", M_COMPLETED);
+    if (!enterEventMode) return refuse_null(c, "fmi2CompletedIntegratorStep", "enterEventMode", 1);
+    if (!terminateSimulation) return refuse_null(c, "fmi2CompletedIntegratorStep", "terminateSimulation", 1);
+    s = model_me_step_completed(c->model, &enter, &term);
+    if (s >= RK_ERROR) return finish(c, s);
+    *enterEventMode = enter ? fmi2True : fmi2False;
+    *terminateSimulation = term ? fmi2True : fmi2False;
+    return (fmi2Status)s;
 }
 
-fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
-    (void)time;
-    return not_me(c, "fmi2SetTime");
+fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real time) {
+    char a[32];
+    int s;
+    BEGIN_ME("fmi2SetTime", M_SET_TIME);
+    if (!isfinite(time)) {
+        fmt_d(time, a);
+        LOG_ERR(c, "fmi2SetTime: time = %s must be finite", a);
+        return finish(c, RK_ERROR);
+    }
+    s = model_me_set_time(c->model, time);
+    if (s >= RK_ERROR) return finish(c, s);
+    c->time_s = time;
+    return (fmi2Status)s;
 }
 
-fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
-    (void)x; (void)nx;
-    return not_me(c, "fmi2SetContinuousStates");
+fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx) {
+    BEGIN_ME("fmi2SetContinuousStates", M_SET_STATES);
+    if (!check_count(c, "fmi2SetContinuousStates", "nx", nx, model_n_states(c->model))) return finish(c, RK_ERROR);
+    if (nx == 0) return fmi2OK;
+    if (!x) return refuse_null(c, "fmi2SetContinuousStates", "x", nx);
+    return finish(c, model_me_set_states(c->model, x));
 }
 
-fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
-    (void)derivatives; (void)nx;
-    return not_me(c, "fmi2GetDerivatives");
-}
+/* The getters of arrays: derivatives, event indicators, states, nominals */
+#define ME_ARRAY(NAME, MASK, ARG, COUNT_NAME, COUNT_FN, MODEL_FN)                                  \
+    fmi2Status NAME(fmi2Component comp, fmi2Real ARG[], size_t n) {                               \
+        BEGIN_ME(#NAME, MASK);                                                                    \
+        if (!check_count(c, #NAME, COUNT_NAME, n, COUNT_FN(c->model))) return finish(c, RK_ERROR); \
+        if (n == 0) return fmi2OK;                                                                \
+        if (!ARG) return refuse_null(c, #NAME, #ARG, n);                                          \
+        return finish(c, MODEL_FN(c->model, ARG));                                                \
+    }
 
-fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
-    (void)eventIndicators; (void)ni;
-    return not_me(c, "fmi2GetEventIndicators");
-}
-
-fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
-    (void)x; (void)nx;
-    return not_me(c, "fmi2GetContinuousStates");
-}
-
-fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
-    (void)x_nominal; (void)nx;
-    return not_me(c, "fmi2GetNominalsOfContinuousStates");
-}
+ME_ARRAY(fmi2GetDerivatives, M_GET_ME, derivatives, "nx", model_n_states, model_me_derivatives)
+ME_ARRAY(fmi2GetEventIndicators, M_GET_ME, eventIndicators, "ni", model_n_indicators, model_me_indicators)
+ME_ARRAY(fmi2GetContinuousStates, M_GET_ME, x, "nx", model_n_states, model_me_get_states)
+ME_ARRAY(fmi2GetNominalsOfContinuousStates, M_NOMINALS, x_nominal, "nx", model_n_states, model_me_nominals)

@@ -88,4 +88,39 @@ int model_set_state(void *m, const void *buffer);
  * further steps change nothing (the rocket: landed), else 0.  Every model defines it. */
 int model_terminated(void *m);
 
+/* ---- Model Exchange (FMI 2.0 chapter 3; an FMI 3.0 API file calls the same functions) ----
+ * The API file checks the state machine, NULL pointers and the array sizes (n_states,
+ * n_indicators); a model checks values.  Times are host times, as model_do_step's.  Discrete
+ * changes (a segment's mass jump, a phase, a parachute) happen only in model_me_event_update. */
+
+/* Sizes, constant for a model kind (the model description's Derivatives and
+ * numberOfEventIndicators): callable from instantiation on. */
+size_t model_n_states(void *m);
+size_t model_n_indicators(void *m);
+
+/* After model_exit_init succeeded in a Model Exchange instance: inputs act at once from now on
+ * (no communication step holds them), time is the host's fmi2SetTime. */
+int model_me_begin(void *m);
+
+int model_me_set_time(void *m, double t);
+int model_me_get_states(void *m, double *x);
+int model_me_set_states(void *m, const double *x);
+int model_me_nominals(void *m, double *x);
+int model_me_derivatives(void *m, double *dx);
+int model_me_indicators(void *m, double *z);
+
+/* fmi2EventInfo as plain ints; next_event_time in host time */
+typedef struct {
+    int new_discrete_states_needed, terminate_simulation, nominals_changed, values_changed, next_event_time_defined;
+    double next_event_time;
+} RkEventInfo;
+
+/* fmi2NewDiscreteStates: the discrete changes at the current time and state, all of them (one call
+ * settles the instant: new_discrete_states_needed stays 0). */
+int model_me_event_update(void *m, RkEventInfo *info);
+
+/* fmi2CompletedIntegratorStep: *enter_event_mode = 1 when a discrete change is due that no event
+ * indicator announces (a step event), *terminate = 1 when the model has reached its end. */
+int model_me_step_completed(void *m, int *enter_event_mode, int *terminate);
+
 #endif

@@ -49,8 +49,10 @@ typedef struct {
     double par[N_PAR]; /* m2, s, m2, m, s */
     double altitude_m, vertical_velocity_m_s;
     RkRecoveryState rs; /* core/native/rkrecovery.h */
-    int32_t initialized, pad_;
+    int32_t initialized, me; /* me: a Model Exchange instance (model_me_begin) */
     double start_time_s; /* fmi2SetupExperiment's; not used by the logic (host time is) */
+    double time_s;       /* Model Exchange: the host time of fmi2SetTime */
+    int32_t rising, pad_; /* Model Exchange: a vertical velocity > 0 seen at an accepted step or event */
 } State;
 
 typedef struct {
@@ -312,12 +314,132 @@ int model_set_state(void *m, const void *buffer) {
     for (i = 0; i < N_PAR; i++) ok = ok && par_ok(s.par[i]);
     ok = ok && isfinite(s.altitude_m) && isfinite(s.vertical_velocity_m_s) && opt_ok(s.rs.t_prev) && opt_ok(s.rs.vy_prev)
          && opt_ok(s.rs.apogee_time_s) && opt_ok(s.rs.main_trigger_time_s) && opt_ok(s.rs.drogue_time_s)
-         && opt_ok(s.rs.main_time_s) && (s.initialized == 0 || s.initialized == 1) && isfinite(s.start_time_s);
+         && opt_ok(s.rs.main_time_s) && (s.initialized == 0 || s.initialized == 1) && isfinite(s.start_time_s) && (s.me == 0 || s.me == 1)
+         && (s.rising == 0 || s.rising == 1) && isfinite(s.time_s);
     if (!ok) {
         LOG_ERR(r, "Recovery: the FMU state's bytes are not a Recovery state (a parameter, input or time out of "
                    "range)");
         return RK_ERROR;
     }
     r->s = s;
+    return RK_OK;
+}
+
+/* ---- Model Exchange (model.h) ----
+ * No continuous states: the logic is discrete, its inputs (altitude, vertical_velocity) are set by
+ * the host, its outputs change only in event mode (model_me_event_update).
+ * Event indicators: 0 the vertical velocity until apogee is seen (apogee: from > 0 to <= 0);
+ * 1 altitude - main_altitude after apogee until the main's trigger (from > 0 to <= 0).
+ * Time events: apogee + drogue_delay (drogue), trigger + main_delay (main).
+ * apogee_time is the event instant: the host time of the event mode in which the vertical
+ * velocity is first seen <= 0 after a positive one (with a root-finding host: where the velocity
+ * crosses 0).  Co-Simulation interpolates it linearly between the two samples around the sign
+ * change instead (recovery.update), so the two differ by the host's root-location error (ME) or
+ * by the interpolation's error within one communication step (CS).  The main's trigger is the
+ * event instant where altitude <= main_altitude (CS: the first sample below it, strictly). */
+
+size_t model_n_states(void *m) { (void)m; return 0; }
+size_t model_n_indicators(void *m) { (void)m; return 2; }
+
+int model_me_begin(void *m) {
+    Recovery *r = (Recovery *)m;
+    r->s.me = 1;
+    r->s.time_s = r->s.start_time_s;
+    return RK_OK;
+}
+
+int model_me_set_time(void *m, double t) {
+    ((Recovery *)m)->s.time_s = t;
+    return RK_OK;
+}
+
+int model_me_get_states(void *m, double *x) { (void)m; (void)x; return RK_OK; }
+int model_me_set_states(void *m, const double *x) { (void)m; (void)x; return RK_OK; }
+int model_me_nominals(void *m, double *x) { (void)m; (void)x; return RK_OK; }
+int model_me_derivatives(void *m, double *dx) { (void)m; (void)dx; return RK_OK; }
+
+int model_me_indicators(void *m, double *z) {
+    const State *s = &((Recovery *)m)->s;
+    z[0] = s->rs.apogee_time_s.set ? -1.0 : s->vertical_velocity_m_s;
+    z[1] = (s->rs.apogee_time_s.set && !s->rs.main_trigger_time_s.set)
+               ? s->altitude_m - s->par[RK_MAIN_ALTITUDE]
+               : (s->rs.main_trigger_time_s.set ? -1.0 : 1.0);
+    return RK_OK;
+}
+
+/* A deployment due at or before t: within 1e-12 relative of it (a host's time sums) */
+static int due(double t, double at) { return t >= at - 1e-12 * (fabs(at) > 1.0 ? fabs(at) : 1.0); }
+
+static RkOpt opt(double v) {
+    RkOpt o;
+    o.v = v;
+    o.set = 1;
+    o.pad_ = 0;
+    return o;
+}
+
+/* The changes due at the current time; returns 1 when something changed.  log: 0 for a trial. */
+static int me_pass(Recovery *r, int log) {
+    State *s = &r->s;
+    RkRecoveryState *rs = &s->rs;
+    double t = s->time_s;
+    int changed = 0;
+    if (s->vertical_velocity_m_s > 0.0) s->rising = 1;
+    if (!rs->apogee_time_s.set && s->rising && s->vertical_velocity_m_s <= 0.0) {
+        rs->apogee_time_s = opt(t);
+        changed = 1;
+        if (log) log_event(r, "apogee detected at", t);
+    }
+    if (rs->apogee_time_s.set) {
+        if (!rs->main_trigger_time_s.set && s->altitude_m <= s->par[RK_MAIN_ALTITUDE]) {
+            rs->main_trigger_time_s = opt(t);
+            changed = 1;
+            if (log) log_event(r, "below main_altitude at", t);
+        }
+        if (!rs->drogue_time_s.set && s->par[RK_DROGUE_CD_AREA] > 0.0
+            && due(t, rs->apogee_time_s.v + s->par[RK_DROGUE_DELAY])) {
+            rs->drogue_time_s = opt(t);
+            changed = 1;
+            if (log) log_event(r, "drogue deployed at", t);
+        }
+        if (!rs->main_time_s.set && s->par[RK_MAIN_CD_AREA] > 0.0 && rs->main_trigger_time_s.set
+            && due(t, rs->main_trigger_time_s.v + s->par[RK_MAIN_DELAY])) {
+            rs->main_time_s = opt(t);
+            changed = 1;
+            if (log) log_event(r, "main deployed at", t);
+        }
+    }
+    return changed;
+}
+
+int model_me_event_update(void *m, RkEventInfo *info) {
+    Recovery *r = (Recovery *)m;
+    const State *s = &r->s;
+    double next = INFINITY;
+    int i;
+    memset(info, 0, sizeof *info);
+    for (i = 0; i < 8 && me_pass(r, 1); i++) {}
+    if (s->par[RK_DROGUE_CD_AREA] > 0.0 && s->rs.apogee_time_s.set && !s->rs.drogue_time_s.set)
+        next = s->rs.apogee_time_s.v + s->par[RK_DROGUE_DELAY];
+    if (s->par[RK_MAIN_CD_AREA] > 0.0 && s->rs.main_trigger_time_s.set && !s->rs.main_time_s.set) {
+        double d = s->rs.main_trigger_time_s.v + s->par[RK_MAIN_DELAY];
+        if (d < next) next = d;
+    }
+    if (isfinite(next)) {
+        info->next_event_time_defined = 1;
+        info->next_event_time = next;
+    }
+    return RK_OK;
+}
+
+int model_me_step_completed(void *m, int *enter_event_mode, int *terminate) {
+    Recovery *r = (Recovery *)m;
+    State keep = r->s;
+    /* a change due now that no indicator or time event announced (a host without root finding):
+     * a step event; found on a copy */
+    *enter_event_mode = me_pass(r, 0);
+    r->s = keep;
+    if (r->s.vertical_velocity_m_s > 0.0) r->s.rising = 1;
+    *terminate = 0;
     return RK_OK;
 }

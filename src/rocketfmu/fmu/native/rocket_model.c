@@ -45,6 +45,9 @@ typedef struct {
     RkInputs set_in;  /* the inputs as last set */
     double start_time, apogee_time, landing_time, landing_speed;
     int initialized;
+    /* Model Exchange: me = 1 in an ME instance (inputs act at once); rail_exited: the rail exit
+     * event has happened (on_rail stays 1 until the hold ends, as in the stepper) */
+    int me, rail_exited;
 } State;
 
 typedef struct {
@@ -346,6 +349,7 @@ int model_exit_init(void *m)
     rk_start(&r->f, &r->s.st, NULL);
     memset(&r->s.in, 0, sizeof r->s.in);
     r->s.apogee_time = r->s.landing_time = r->s.landing_speed = -1.0;
+    r->s.rail_exited = 0;
     r->s.initialized = 1;
     r->out_valid = 0;
     return RK_OK;
@@ -389,6 +393,8 @@ int model_terminated(void *m)
     return r->s.initialized && r->s.st.landed;
 }
 
+static void me_derivatives(Rocket *r, double *dx);
+
 static const RkOutputs *outputs(Rocket *r)
 {
     if (!r->out_valid) {
@@ -419,6 +425,17 @@ int model_get_real(void *m, unsigned vr, double *value)
     case VR_landing_time: *value = r->s.landing_time; return RK_OK;
     case VR_landing_speed: *value = r->s.landing_speed; return RK_OK;
     default: break;
+    }
+    if (vr >= VR_state_1 && vr <= VR_state_7) {
+        *value = r->s.initialized ? r->s.st.y[vr - VR_state_1] : 0.0;
+        return RK_OK;
+    }
+    if (vr >= VR_der_state_1 && vr <= VR_der_state_7) {
+        double dx[RK_NS];
+        if (!r->s.initialized) { *value = 0.0; return RK_OK; }
+        me_derivatives(r, dx);
+        *value = dx[vr - VR_der_state_1];
+        return RK_OK;
     }
     if (!r->s.initialized) {
         /* RocketOutputs() before initialization: zeros */
@@ -524,6 +541,10 @@ int model_set_real(void *m, unsigned vr, double value, int initialized)
         else if (vr == VR_chute_cd_area) r->s.set_in.cda = value;
         else if (vr == VR_wind_east) r->s.set_in.east = value;
         else r->s.set_in.north = value;
+        if (r->s.me && r->s.initialized) { /* Model Exchange: continuous inputs act at once */
+            r->s.in = r->s.set_in;
+            r->out_valid = 0;
+        }
         return RK_OK;
     }
     case VR_dt: dst = &p->dt; name = "dt"; break;
@@ -646,5 +667,337 @@ int model_set_state(void *m, const void *buffer)
     }
     r->s = s;
     r->out_valid = 0;
+    return RK_OK;
+}
+
+
+/* ---- Model Exchange (model.h) ----
+ * The continuous states are the stepper's state vector y (rkcore.h; frame xy: vx, vy, x, altitude,
+ * mass, vcross, cross; frame pp: speed, flight-path angle, x, altitude, mass, heading angle,
+ * cross), with rk_deriv of the current segment's params: the same equations as the CS stepper.
+ * The discrete state is RkState's segment, on_rail, moved, past_apogee, landed and rail_exited;
+ * it changes only in model_me_event_update:
+ *   pad (on_rail, !moved): the derivative moves only the mass; liftoff = RK_G_LIFTOFF >= 0;
+ *   rail (on_rail, moved): rail params (motion along the rail); the rail exit (RK_G_LEAVE >= 0,
+ *     an event only) and the hold's end (RK_G_RAIL >= 0: free flight from then on);
+ *   free flight: apogee (vertical speed <= 0: past_apogee), landing (altitude <= 0: altitude set
+ *     to 0, frozen, terminateSimulation);
+ *   time events: the segment's end (burnout, separation, ignition: the mass jumps) and the thrust
+ *     curve's interior knots (no discrete change: the host's integrator restarts at the kink, as
+ *     the CS stepper ends its steps there);
+ *   step event (pp frame): a heading to align (the stepper's _align_heading at a step's start). */
+
+#define N_IND 5
+enum { Z_LIFTOFF, Z_LEAVE, Z_RAIL, Z_APOGEE, Z_LANDING };
+
+size_t model_n_states(void *m) { (void)m; return RK_NS; }
+size_t model_n_indicators(void *m) { (void)m; return N_IND; }
+
+static double g_of(const Rocket *r, const RkParams *p, int kind)
+{
+    RkEventSpec ev;
+    ev.kind = kind; ev.frame = r->f.frame; ev.rail_len = r->f.rail_len; ev.ls = r->data->model.structure_length_m;
+    ev.watch = 0.0;
+    return rk_g_event(p, &ev, r->s.st.t, r->s.st.y);
+}
+
+static void me_params(const Rocket *r, RkParams *p)
+{
+    rk_flight_params(&r->f, r->s.st.segment, r->s.st.on_rail, &r->s.in, p);
+}
+
+/* the derivative at the current (t, y), forces cached for rk_outputs */
+static void me_derivatives(Rocket *r, double *dx)
+{
+    RkState *st = &r->s.st;
+    RkParams p;
+    double fr[8];
+    int j;
+    if (st->landed) {
+        for (j = 0; j < RK_NS; j++) dx[j] = 0.0;
+        return;
+    }
+    me_params(r, &p);
+    rk_deriv(&p, r->f.frame, st->t, st->y, dx, fr);
+    if (r->s.me) { /* a CS state's cache is the stepper's: left as it is */
+        memcpy(st->k1, dx, sizeof st->k1);
+        memcpy(st->fr, fr, sizeof st->fr);
+        st->cached = 1;
+        st->cache_in = r->s.in;
+    }
+    if (st->on_rail && !st->moved) { /* held on the pad: only propellant changes */
+        double dm = dx[4];
+        for (j = 0; j < RK_NS; j++) dx[j] = 0.0;
+        dx[4] = dm;
+    }
+}
+
+static int need_init(Rocket *r, const char *fn)
+{
+    if (r->s.initialized) return 0;
+    ERR(r, "RocketFMU: %s before a successful initialization", fn);
+    return 1;
+}
+
+int model_me_begin(void *m)
+{
+    Rocket *r = m;
+    RkEvent ev[8];
+    int n, i;
+    if (need_init(r, "Model Exchange start")) return RK_ERROR;
+    r->s.me = 1;
+    r->s.in = r->s.set_in;
+    n = rk_start(&r->f, &r->s.st, ev); /* the same state exit_init made, now with its events */
+    for (i = 0; i < n && i < 8; i++)
+        rk_logf(r->lg, RK_OK, "logEvents", "RocketFMU: %s at t = %.6f s", rk_event_names[ev[i].kind],
+                ev[i].t + r->s.start_time);
+    r->s.st.cached = 0;
+    r->out_valid = 0;
+    return RK_OK;
+}
+
+int model_me_set_time(void *m, double t)
+{
+    Rocket *r = m;
+    if (need_init(r, "fmi2SetTime")) return RK_ERROR;
+    r->s.st.t = t - r->s.start_time;
+    r->s.st.cached = 0;
+    r->out_valid = 0;
+    return RK_OK;
+}
+
+int model_me_get_states(void *m, double *x)
+{
+    Rocket *r = m;
+    if (!r->s.initialized) { /* before initialization: rk_start's state is not made yet */
+        memset(x, 0, RK_NS * sizeof *x);
+        return RK_OK;
+    }
+    memcpy(x, r->s.st.y, sizeof r->s.st.y);
+    return RK_OK;
+}
+
+int model_me_set_states(void *m, const double *x)
+{
+    Rocket *r = m;
+    int j;
+    if (need_init(r, "fmi2SetContinuousStates")) return RK_ERROR;
+    for (j = 0; j < RK_NS; j++) {
+        if (!isfinite(x[j])) {
+            ERR(r, "RocketFMU: fmi2SetContinuousStates: x[%d] = %.17g refused: states must be finite", j, x[j]);
+            return RK_ERROR;
+        }
+    }
+    if (x[4] <= 0.0) {
+        ERR(r, "RocketFMU: fmi2SetContinuousStates: mass x[4] = %.17g kg refused: must be > 0", x[4]);
+        return RK_ERROR;
+    }
+    memcpy(r->s.st.y, x, sizeof r->s.st.y);
+    r->s.st.cached = 0;
+    r->out_valid = 0;
+    return RK_OK;
+}
+
+int model_me_nominals(void *m, double *x)
+{
+    Rocket *r = m;
+    /* typical magnitudes: the host's absolute tolerance is its relative one times these */
+    double m0 = r->data && r->s.initialized ? r->data->model.seg[0].mass_start : 1.0;
+    if (r->s.par.frame == 2) { x[0] = 100.0; x[1] = 1.0; x[5] = 1.0; }
+    else { x[0] = 100.0; x[1] = 100.0; x[5] = 10.0; }
+    x[2] = 1000.0; x[3] = 1000.0; x[4] = m0 > 0.0 ? m0 : 1.0; x[6] = 100.0;
+    return RK_OK;
+}
+
+int model_me_derivatives(void *m, double *dx)
+{
+    Rocket *r = m;
+    if (need_init(r, "fmi2GetDerivatives")) return RK_ERROR;
+    me_derivatives(r, dx);
+    return RK_OK;
+}
+
+int model_me_indicators(void *m, double *z)
+{
+    Rocket *r = m;
+    const RkState *st = &r->s.st;
+    RkParams p;
+    if (need_init(r, "fmi2GetEventIndicators")) return RK_ERROR;
+    z[Z_LIFTOFF] = z[Z_LEAVE] = z[Z_RAIL] = 1.0;
+    z[Z_APOGEE] = -1.0;
+    z[Z_LANDING] = st->landed ? -1.0 : 1.0;
+    if (st->landed) return RK_OK;
+    me_params(r, &p);
+    if (st->on_rail && !st->moved) z[Z_LIFTOFF] = g_of(r, &p, RK_G_LIFTOFF);
+    else if (st->on_rail) {
+        if (!r->s.rail_exited) z[Z_LEAVE] = g_of(r, &p, RK_G_LEAVE);
+        z[Z_RAIL] = g_of(r, &p, RK_G_RAIL);
+    } else {
+        if (!st->past_apogee) z[Z_APOGEE] = g_of(r, &p, RK_G_APOGEE);
+        z[Z_LANDING] = st->y[3];
+    }
+    return RK_OK;
+}
+
+static void me_log(Rocket *r, const RkEvent *e)
+{
+    rk_logf(r->lg, RK_OK, "logEvents", "RocketFMU: %s at t = %.9f s, altitude %.3f m", rk_event_names[e->kind],
+            e->t + r->s.start_time, e->h);
+}
+
+static void me_event(Rocket *r, int kind)
+{
+    RkEvent e;
+    rk_state_event(&r->f, kind, &r->s.st, &e);
+    me_log(r, &e);
+}
+
+/* pp frame, free flight: the stepper's _align_heading condition and the aligned heading */
+static int heading_to_align(Rocket *r, double *psi)
+{
+    RkState *st = &r->s.st;
+    double dx[RK_NS], VH = r->data->model.k.V_HOLD, vh;
+    if (r->f.frame != 1 || st->on_rail || st->landed) return 0;
+    me_derivatives(r, dx);
+    vh = st->y[0] * cos(st->y[1]);
+    if (st->fr[7] != 0.0 && -VH < vh && vh < VH && (st->y[0] > VH || st->y[0] < -VH)) {
+        double ax = st->fr[0], ac = st->fr[7];
+        if (ac * cos(st->y[5]) - ax * sin(st->y[5]) != 0.0) { *psi = atan2(ac, ax); return *psi != st->y[5]; }
+    }
+    return 0;
+}
+
+static double seg_tol(double t) { return 1e-12 * (fabs(t) > 1.0 ? fabs(t) : 1.0); }
+
+/* One pass of the discrete changes due now; returns 1 when something changed.  *vals: the
+ * continuous states changed. */
+static int me_discrete_pass(Rocket *r, int *vals)
+{
+    RkState *st = &r->s.st;
+    const RkModel *md = &r->data->model;
+    RkParams p;
+    double psi;
+    if (st->landed) return 0;
+    if (st->segment + 1 < md->nseg && st->t >= md->seg[st->segment].t_end - seg_tol(st->t)) {
+        RkEvent ev[16];
+        int nev = 0, i;
+        rk_next_segment(&r->f, st, &r->s.in, ev, 16, &nev);
+        for (i = 0; i < nev && i < 16; i++) me_log(r, &ev[i]);
+        st->cached = 0;
+        *vals = 1;
+        return 1;
+    }
+    me_params(r, &p);
+    if (st->on_rail && !st->moved) {
+        if (g_of(r, &p, RK_G_LIFTOFF) >= 0.0) {
+            st->moved = 1;
+            me_event(r, RK_EV_LIFTOFF);
+            if (r->f.rail_len <= 0.0) { r->s.rail_exited = 1; me_event(r, RK_EV_RAIL_EXIT); }
+            return 1;
+        }
+        return 0;
+    }
+    if (st->on_rail) {
+        int changed = 0;
+        if (!r->s.rail_exited && g_of(r, &p, RK_G_LEAVE) >= 0.0) {
+            r->s.rail_exited = 1;
+            me_event(r, RK_EV_RAIL_EXIT);
+            changed = 1;
+        }
+        if (g_of(r, &p, RK_G_RAIL) >= 0.0) {
+            st->on_rail = 0;
+            st->cached = 0;
+            me_event(r, RK_EV_HOLD_END);
+            changed = 1;
+        }
+        return changed;
+    }
+    if (!st->past_apogee && g_of(r, &p, RK_G_APOGEE) <= 0.0) {
+        st->past_apogee = 1;
+        if (st->y[3] > st->max_alt) st->max_alt = st->y[3];
+        r->s.apogee_time = st->t + r->s.start_time;
+        me_event(r, RK_EV_APOGEE);
+        return 1;
+    }
+    if (st->y[3] <= 0.0 && g_of(r, &p, RK_G_APOGEE) <= 0.0) {
+        RkEvent e;
+        st->y[3] = 0.0; /* on the ground: the integrator's residual removed, as the stepper does */
+        st->landed = 1;
+        st->past_apogee = 1;
+        st->cached = 0;
+        rk_state_event(&r->f, RK_EV_LANDING, st, &e);
+        r->s.landing_time = st->t + r->s.start_time;
+        r->s.landing_speed = rk_event_speed(&e);
+        me_log(r, &e);
+        *vals = 1;
+        return 1;
+    }
+    if (heading_to_align(r, &psi)) {
+        st->y[5] = psi;
+        st->cached = 0;
+        *vals = 1;
+        return 1;
+    }
+    return 0;
+}
+
+/* the next time event (model time): the segment's end or the next interior thrust-curve knot */
+static int me_next_time(const Rocket *r, double *t_next)
+{
+    const RkState *st = &r->s.st;
+    const RkSegment *sg;
+    double t = st->t, best = INFINITY;
+    if (st->landed) return 0;
+    sg = &r->data->model.seg[st->segment];
+    if (st->segment + 1 < r->data->model.nseg && isfinite(sg->t_end)) best = sg->t_end;
+    if (sg->nk) {
+        int i = rk_bisect_right(sg->knots, sg->nk, t + seg_tol(t));
+        if (i < sg->nk && sg->knots[i] < best) best = sg->knots[i];
+    }
+    if (!isfinite(best)) return 0;
+    *t_next = best;
+    return 1;
+}
+
+int model_me_event_update(void *m, RkEventInfo *info)
+{
+    Rocket *r = m;
+    int i, vals = 0;
+    double tn;
+    if (need_init(r, "fmi2NewDiscreteStates")) return RK_ERROR;
+    memset(info, 0, sizeof *info);
+    if (r->s.st.y[3] > r->s.st.max_alt) r->s.st.max_alt = r->s.st.y[3];
+    for (i = 0; i < 64 && me_discrete_pass(r, &vals); i++) {}
+    r->out_valid = 0;
+    info->values_changed = vals;
+    info->terminate_simulation = r->s.st.landed;
+    if (me_next_time(r, &tn)) {
+        info->next_event_time_defined = 1;
+        info->next_event_time = tn + r->s.start_time;
+    }
+    return RK_OK;
+}
+
+int model_me_step_completed(void *m, int *enter_event_mode, int *terminate)
+{
+    Rocket *r = m;
+    RkState *st = &r->s.st;
+    State keep;
+    int vals = 0;
+    if (need_init(r, "fmi2CompletedIntegratorStep")) return RK_ERROR;
+    if (st->y[3] > st->max_alt) st->max_alt = st->y[3];
+    /* a change due that the host's root finding missed, or a heading to align: a step event.
+     * Found by a trial pass on a copy, without logging. */
+    keep = r->s;
+    {
+        const RkLogger *lg = r->lg;
+        RkLogger quiet = {NULL, NULL};
+        r->lg = &quiet;
+        *enter_event_mode = me_discrete_pass(r, &vals);
+        r->lg = lg;
+    }
+    r->s = keep;
+    r->out_valid = 0;
+    *terminate = st->landed;
     return RK_OK;
 }
