@@ -23,6 +23,9 @@ def add_parser(sub) -> None:
     b.add_argument("--platform", action="append", metavar="NAME",
                    help="with --native: build only these binaries (linux64, win64, darwin64; repeatable; default "
                         "all three with zig, else linux64)")
+    b.add_argument("--fmi", type=int, choices=(2, 3), default=2,
+                   help="with --native: the FMI version, 2 (default) or 3 (FMI 3.0: Co-Simulation with event mode and "
+                        "early return at apogee and the parachutes' times, and Model Exchange)")
     b.add_argument("--rocket", type=Path, metavar="FILE.toml",
                    help="build the FMUs of this rocket: NAME.fmu and NAMERecovery.fmu (its [recovery])")
     b.add_argument("--name", help="the FMU's model name and identifier (default from the rocket's name)")
@@ -33,17 +36,20 @@ def run_build(args) -> int:
     if args.platform and not args.native:
         from ..core.errors import ConfigError
         raise ConfigError("--platform goes with --native (the Python FMUs carry pythonfmu's binaries)")
+    if args.fmi != 2 and not args.native:
+        from ..core.errors import ConfigError
+        raise ConfigError(f"--fmi {args.fmi} goes with --native (the Python FMUs are FMI 2.0)")
     if args.native:
         from ..fmu.native.rocket_build import build_native_fmus, build_native_rocket_fmus, check_platforms
         platforms = check_platforms(args.platform) if args.platform else None
         out = args.out or DEFAULT_NATIVE_FMU_DIR
         if args.rocket is not None:
-            made = build_native_rocket_fmus(args.rocket, out, args.name, platforms)
+            made = build_native_rocket_fmus(args.rocket, out, args.name, platforms, fmi=args.fmi)
         else:
             if args.name:
                 from ..core.errors import ConfigError
                 raise ConfigError("--name goes with --rocket (the name of the FMU of that rocket)")
-            made = build_native_fmus(out, platforms)
+            made = build_native_fmus(out, platforms, fmi=args.fmi)
         for path in made:
             print(path)
         return 0

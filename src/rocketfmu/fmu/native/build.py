@@ -25,11 +25,40 @@ CORE_DIR = NATIVE_DIR.parent.parent / "core" / "native"
 #: The FMI 2.0 binary folders and their library suffixes.
 SHARED_EXT = {"linux64": ".so", "win64": ".dll", "darwin64": ".dylib"}
 
+#: FMI 3.0's binary folders (standard, section 2.5.1.4: <arch>-<os>, one per architecture), the
+#: toolchain target each is built for and the library suffix.  A --platform name (the FMI 2.0
+#: folders) stands for these: darwin64 for both macOS folders, each a thin library.
+FMI3_TARGETS = {"x86_64-linux": ("linux64", ".so"), "x86_64-windows": ("win64", ".dll"),
+                "x86_64-darwin": ("x86_64-macos.11.0", ".dylib"), "aarch64-darwin": ("aarch64-macos.11.0", ".dylib")}
+FMI3_OF_PLATFORM = {"linux64": ("x86_64-linux",), "win64": ("x86_64-windows",),
+                    "darwin64": ("x86_64-darwin", "aarch64-darwin")}
+
 #: The Recovery FMU's sources beside the API files: its model and the recovery logic.
 RECOVERY_SOURCES = (NATIVE_DIR / "recovery_model.c", CORE_DIR / "rkrecovery.c")
 
 #: The API file and the shared resources reader, linked into every native FMU.
 API_SOURCES = (NATIVE_DIR / "fmi2Functions.c", NATIVE_DIR / "resources.c")
+#: The FMI 3.0 API file, its version-free helpers and the resources reader.
+API3_SOURCES = (NATIVE_DIR / "fmi3Functions.c", NATIVE_DIR / "common.c", NATIVE_DIR / "resources.c")
+
+
+def check_fmi(fmi) -> int:
+    """The FMI version of a build: 2 or 3 (one clear error otherwise)."""
+    if isinstance(fmi, bool) or fmi not in (2, 3):
+        raise ConfigError(f"fmi = {fmi!r}: the native FMUs are built for FMI 2 or 3")
+    return int(fmi)
+
+
+def binary_folders(platforms, fmi: int = 2) -> tuple[str, ...]:
+    """The binaries/ folders of a build for these --platform names (linux64, win64, darwin64)."""
+    if check_fmi(fmi) == 2:
+        return tuple(platforms)
+    out = []
+    for p in platforms:
+        if p not in FMI3_OF_PLATFORM:
+            raise ConfigError(f"platform {p!r}: must be one of {', '.join(FMI3_OF_PLATFORM)}")
+        out += FMI3_OF_PLATFORM[p]
+    return tuple(dict.fromkeys(out))
 
 
 def fmi2_include_dir() -> Path:
@@ -93,12 +122,14 @@ def package_fmu(out_path, model_identifier: str, xml_text: str, binaries: dict, 
         raise ConfigError(f"{out_path.name}: no binaries to pack")
     entries: list[tuple[str, bytes | Path]] = [("modelDescription.xml", xml_text.encode("utf-8"))]
     for platform, lib in binaries.items():
-        if platform not in SHARED_EXT:
-            raise ConfigError(f"binaries: platform {platform!r} must be one of {', '.join(SHARED_EXT)}")
+        ext = SHARED_EXT.get(platform) or FMI3_TARGETS.get(platform, (None, None))[1]
+        if ext is None:
+            raise ConfigError(f"binaries: platform {platform!r} must be one of "
+                              f"{', '.join([*SHARED_EXT, *FMI3_TARGETS])}")
         lib = Path(lib)
         if not lib.is_file():
             raise ConfigError(f"binaries[{platform}] = {lib}: no such file")
-        entries.append((f"binaries/{platform}/{model_identifier}{SHARED_EXT[platform]}", lib))
+        entries.append((f"binaries/{platform}/{model_identifier}{ext}", lib))
     for rel, content in resources.items():
         rel = str(rel).replace("\\", "/")
         parts = rel.split("/")
@@ -131,13 +162,28 @@ def package_fmu(out_path, model_identifier: str, xml_text: str, binaries: dict, 
 
 
 def compile_model(kind: str, model_sources, platforms, build_dir, model_identifier: str,
-                  extra_include_dirs=(), defines: dict | None = None) -> dict:
+                  extra_include_dirs=(), defines: dict | None = None, fmi: int = 2) -> dict:
     """Generate kind's variable header in build_dir and compile the API files + model_sources
-    for each platform; returns platform -> library path (in build_dir/<platform>/)."""
+    for each platform; returns binary folder -> library path (in build_dir/<folder>/).
+
+    fmi 3: the FMI 3.0 API file; platforms (linux64, win64, darwin64) become FMI 3.0's folders
+    (binary_folders)."""
     build_dir = Path(build_dir)
     build_dir.mkdir(parents=True, exist_ok=True)
     (build_dir / D.header_name(kind)).write_text(D.header_text(kind), encoding="utf-8")
     include_dirs = [build_dir, NATIVE_DIR, fmi2_include_dir(), *map(Path, extra_include_dirs)]
+    if check_fmi(fmi) == 3:
+        sources = [*API3_SOURCES, *map(Path, model_sources)]
+        defines = {**(defines or {}), "RK_INDICATOR_VR0": f"{len(D.variables(kind))}u"}
+        out = {}
+        for folder in binary_folders(platforms, 3):
+            target, ext = FMI3_TARGETS[folder]
+            d = build_dir / folder
+            d.mkdir(exist_ok=True)
+            from . import toolchain
+            out[folder] = toolchain.compile_shared(sources, include_dirs, dict(defines), target,
+                                                   d / f"{model_identifier}{ext}")
+        return out
     sources = [*API_SOURCES, *map(Path, model_sources)]
     out = {}
     for platform in platforms:
@@ -151,27 +197,32 @@ def compile_model(kind: str, model_sources, platforms, build_dir, model_identifi
 
 
 def build_recovery_fmu(out_dir, name: str = "Recovery", parachutes: dict | None = None,
-                       platforms=("linux64",), stop_time_s: float = 120.0) -> Path:
+                       platforms=("linux64",), stop_time_s: float = 120.0, fmi: int = 2) -> Path:
     """Build <out_dir>/<name>.fmu, the native Recovery FMU; returns its path.
 
     parachutes: the parameters' start values by FMI name (drogue_cd_area m2, drogue_delay s,
     main_cd_area m2, main_altitude m, main_delay s); default NDRT 2020's, as the Python Recovery
-    FMU's.  name is also the model identifier (the library's file name).
+    FMU's.  name is also the model identifier (the library's file name).  fmi: 2 or 3 (the
+    FMI 3.0 description and API; the guid is the instantiationToken).
     """
+    fmi = check_fmi(fmi)
     parachutes = dict(D.NDRT_PARACHUTES if parachutes is None else parachutes)
     guid = D.new_guid()
     resources_txt = D.recovery_resources_text(guid, parachutes)  # validates the parachutes
-    xml = D.model_description_xml(
-        "recovery", model_name=name, model_identifier=name, guid=guid,
+    xml_fn = D.model_description_xml if fmi == 2 else D.model_description_xml3
+    token = {"guid": guid} if fmi == 2 else {"instantiation_token": guid}
+    xml = xml_fn(
+        "recovery", model_name=name, model_identifier=name, **token,
         description="Parachute recovery: drogue after apogee, main below an altitude; outputs the drag area "
                     "(native)",
         parameter_starts={k: float(v) for k, v in parachutes.items()}, output_starts=D.RECOVERY_OUTPUT_STARTS,
         stop_time_s=stop_time_s, step_size_s=0.05)
     out_dir = Path(out_dir)
     with tempfile.TemporaryDirectory(prefix="rocketfmu-recovery-") as tmp:
-        libs = compile_model("recovery", RECOVERY_SOURCES, platforms, tmp, name, extra_include_dirs=[CORE_DIR])
+        libs = compile_model("recovery", RECOVERY_SOURCES, platforms, tmp, name, extra_include_dirs=[CORE_DIR],
+                             fmi=fmi)
         return package_fmu(out_dir / f"{name}.fmu", name, xml, libs, {D.RESOURCES_FILE: resources_txt})
 
 
-__all__ = ["package_fmu", "compile_model", "compile_library", "build_recovery_fmu", "fmi2_include_dir",
+__all__ = ["check_fmi", "binary_folders", "FMI3_TARGETS", "FMI3_OF_PLATFORM", "API3_SOURCES", "package_fmu", "compile_model", "compile_library", "build_recovery_fmu", "fmi2_include_dir",
            "SHARED_EXT", "API_SOURCES", "NATIVE_DIR", "CORE_DIR", "RECOVERY_SOURCES"]

@@ -300,6 +300,127 @@ def model_description_xml(kind: str, *, model_name: str, model_identifier: str, 
     return "\n".join(lines) + "\n"
 
 
+_TYPE_ELEMENT3 = {"r": "Float64", "i": "Int32", "b": "Boolean", "s": "String"}
+
+
+def indicator_names(kind: str) -> list[str]:
+    """The FMI 3.0 event indicator variables (Float64, local): event_indicator_1 .. n, value
+    references from len(variables(kind)) on (the API file serves them: RK_INDICATOR_VR0)."""
+    return [f"event_indicator_{i}" for i in range(1, N_EVENT_INDICATORS[kind] + 1)]
+
+
+def model_description_xml3(kind: str, *, model_name: str, model_identifier: str, instantiation_token: str,
+                           description: str, parameter_starts: dict, output_starts: dict | None = None,
+                           stop_time_s: float = 120.0, step_size_s: float = 0.05) -> str:
+    """modelDescription.xml for FMI 3.0 (Co-Simulation and Model Exchange) of a native FMU.
+
+    The same variables, value references, start values and dependencies as model_description_xml
+    (FMI 2.0), as Float64/Int32/Boolean/String, plus the event indicators as Float64 locals
+    (indicator_names), and the independent variable time after them.  ModelStructure lists by value reference: Output, ContinuousStateDerivative,
+    InitialUnknown, EventIndicator.  Co-Simulation: hasEventMode and mightReturnEarlyFromDoStep
+    (the step ends at an event indicator's crossing, or at a time event of the Recovery logic, when
+    the host allows it); no intermediate update.
+    """
+    from rocketfmu import __version__
+
+    # the checks of the start values and the unit table: shared with the FMI 2.0 description
+    model_description_xml(kind, model_name=model_name, model_identifier=model_identifier, guid=instantiation_token,
+                          description=description, parameter_starts=parameter_starts, output_starts=output_starts,
+                          stop_time_s=stop_time_s, step_size_s=step_size_s)
+    vs = variables(kind)
+    output_starts = dict(output_starts or {})
+    q = quoteattr
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+             f'<fmiModelDescription fmiVersion="3.0" modelName={q(model_name)}'
+             f' instantiationToken={q(instantiation_token)} description={q(description)}'
+             f' generationTool={q("rocketfmu " + __version__)} version={q(__version__)}'
+             ' variableNamingConvention="flat">',
+             f'  <ModelExchange modelIdentifier={q(model_identifier)} needsExecutionTool="false"'
+             ' canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true"'
+             ' providesDirectionalDerivatives="false" providesAdjointDerivatives="false"'
+             ' needsCompletedIntegratorStep="true"/>',
+             f'  <CoSimulation modelIdentifier={q(model_identifier)} needsExecutionTool="false"'
+             ' canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true"'
+             ' providesDirectionalDerivatives="false" providesAdjointDerivatives="false"'
+             ' canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0"'
+             ' providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="true"'
+             ' canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true"/>']
+    used = sorted({v.unit for v in vs if v.unit})
+    if used:
+        lines.append("  <UnitDefinitions>")
+        for u in used:
+            exps, factor = UNITS[u]
+            attrs = " ".join(f'{k}="{e}"' for k, e in exps.items())
+            if factor is not None:
+                attrs += f' factor="{factor!r}"'
+            lines.append(f"    <Unit name={q(u)}><BaseUnit {attrs}/></Unit>")
+        lines.append("  </UnitDefinitions>")
+    lines.append("  <LogCategories>")
+    lines += [f"    <Category name={q(n)} description={q(d)}/>" for n, d in LOG_CATEGORIES]
+    lines.append("  </LogCategories>")
+    lines.append(f'  <DefaultExperiment startTime="0.0" stopTime="{float(stop_time_s)!r}"'
+                 f' stepSize="{float(step_size_s)!r}"/>')
+    lines.append("  <ModelVariables>")
+    outputs, derivatives, initial_unknowns = [], [], []
+    vr_of = {v.name: v.vr for v in vs}
+    for v in vs:
+        el = _TYPE_ELEMENT3[v.type]
+        attrs = f"name={q(v.name)} valueReference=\"{v.vr}\" description={q(v.description)} causality=\"{v.causality}\""
+        start = None
+        if v.causality == "parameter":
+            attrs += ' variability="fixed" initial="exact"'
+            start = _start_text(v, parameter_starts[v.name])
+        elif v.causality == "local":
+            attrs += ' variability="continuous" initial="calculated"'
+            initial_unknowns.append(v.vr)
+            if v.name.startswith("der_"):
+                attrs += f' derivative="{vr_of[v.name[4:]]}"'
+                derivatives.append(v.vr)
+        elif v.causality == "input":
+            attrs += ' variability="continuous"' if v.type == "r" else ' variability="discrete"'
+            start = _start_text(v, {'r': 0.0, 'i': 0, 'b': False, 's': ''}[v.type])
+        else:
+            attrs += ' variability="continuous"' if v.type == "r" else ' variability="discrete"'
+            outputs.append(v)
+            if v.name in output_starts:
+                attrs += ' initial="exact"'
+                start = _start_text(v, output_starts[v.name])
+            else:
+                attrs += ' initial="calculated"'
+                initial_unknowns.append(v.vr)
+        if v.unit and v.type == "r":
+            attrs += f" unit={q(v.unit)}"
+        if start is not None and v.type == "s":
+            lines.append(f"    <{el} {attrs}><Start value={q(start)}/></{el}>")
+        elif start is not None:
+            lines.append(f"    <{el} {attrs} start={q(start)}/>")
+        else:
+            lines.append(f"    <{el} {attrs}/>")
+    indicator_vrs = []
+    for i, name in enumerate(indicator_names(kind)):
+        vr = len(vs) + i
+        indicator_vrs.append(vr)
+        lines.append(f'    <Float64 name={q(name)} valueReference="{vr}" description='
+                     f'{q(f"Event indicator {i + 1} (a crossing of 0 is a state event)")} causality="local"'
+                     ' variability="continuous" initial="calculated"/>')
+    # FMI 3.0 names the independent variable: time (s), after the indicators
+    lines.append(f'    <Float64 name="time" valueReference="{len(vs) + len(indicator_vrs)}" description="Simulation time"'
+                 ' causality="independent" variability="continuous" unit="s"/>')
+    lines.append("  </ModelVariables>")
+    lines.append("  <ModelStructure>")
+    index_to_vr = {i: v.vr for i, v in enumerate(vs, start=1)}
+    for v in outputs:
+        deps = _output_dependencies(kind, v.name, vs)
+        deps_vr = " ".join(str(index_to_vr[int(i)]) for i in deps.split())
+        lines.append(f'    <Output valueReference="{v.vr}" dependencies="{deps_vr}"/>')
+    lines += [f'    <ContinuousStateDerivative valueReference="{vr}"/>' for vr in derivatives]
+    lines += [f'    <InitialUnknown valueReference="{vr}"/>' for vr in initial_unknowns]
+    lines += [f'    <EventIndicator valueReference="{vr}"/>' for vr in indicator_vrs]
+    lines.append("  </ModelStructure>")
+    lines.append("</fmiModelDescription>")
+    return "\n".join(lines) + "\n"
+
+
 def _output_dependencies(kind: str, name: str, vs: list[Var]) -> str:
     """The indices an output depends on directly in Model Exchange (see model_description_xml)."""
     if kind != "rocket" or name in OUTPUTS_DISCRETE:
@@ -360,6 +481,6 @@ def recovery_resources_text(guid: str, parachutes: dict) -> str:
 
 
 __all__ = ["Var", "variables", "interface_hash", "header_name", "header_text", "new_guid", "hex_double",
-           "model_description_xml", "resources_text", "recovery_resources_text", "KINDS", "RESOURCES_FILE",
+           "model_description_xml", "model_description_xml3", "indicator_names", "resources_text", "recovery_resources_text", "KINDS", "RESOURCES_FILE",
            "RECOVERY_OUTPUT_STARTS", "NDRT_PARACHUTES", "UNITS", "LOG_CATEGORIES", "ROCKET_STATES",
            "N_EVENT_INDICATORS"]

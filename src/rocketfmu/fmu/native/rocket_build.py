@@ -18,7 +18,7 @@ from xml.sax.saxutils import quoteattr
 
 from ...core.errors import ConfigError
 from . import description as D
-from .build import CORE_DIR, NATIVE_DIR, build_recovery_fmu, compile_model, package_fmu
+from .build import CORE_DIR, NATIVE_DIR, build_recovery_fmu, check_fmi, compile_model, package_fmu
 from .rocketdata import encode_config
 
 #: The RocketFMU's sources beside the FMI API files: its model, the rocket reader, the physics.
@@ -80,24 +80,31 @@ def _resources(embedded: dict[str, bytes], default: str, packed: bool, alias: st
 
 
 def _rocket_fmu(out: Path, ident: str, embedded: dict[str, bytes], default: str, packed: bool, alias: str,
-                description: str, preset_text: str, stop_time_s: float, platforms) -> Path:
+                description: str, preset_text: str, stop_time_s: float, platforms, fmi: int = 2) -> Path:
     guid = D.new_guid()
-    xml = D.model_description_xml("rocket", model_name=ident, model_identifier=ident, guid=guid,
-                                  description=description, parameter_starts=parameter_starts(default),
-                                  stop_time_s=stop_time_s, step_size_s=0.05)
+    if fmi == 2:
+        xml = D.model_description_xml("rocket", model_name=ident, model_identifier=ident, guid=guid,
+                                      description=description, parameter_starts=parameter_starts(default),
+                                      stop_time_s=stop_time_s, step_size_s=0.05)
+    else:
+        xml = D.model_description_xml3("rocket", model_name=ident, model_identifier=ident, instantiation_token=guid,
+                                       description=description, parameter_starts=parameter_starts(default),
+                                       stop_time_s=stop_time_s, step_size_s=0.05)
     # the preset parameter's description names what this FMU embeds
     xml = re.sub(r'(name="preset" valueReference="\d+" description=)"[^"]*"',
                  lambda m: m.group(1) + quoteattr(preset_text), xml, count=1)
     with tempfile.TemporaryDirectory(prefix="rocketfmu-native-") as tmp:
-        libs = compile_model("rocket", ROCKET_SOURCES, platforms, tmp, ident, extra_include_dirs=[CORE_DIR])
+        libs = compile_model("rocket", ROCKET_SOURCES, platforms, tmp, ident, extra_include_dirs=[CORE_DIR], fmi=fmi)
         return package_fmu(out / f"{ident}.fmu", ident, xml, libs, _resources(embedded, default, packed, alias, guid))
 
 
-def build_native_fmus(out_dir, platforms=None) -> tuple[Path, Path]:
+def build_native_fmus(out_dir, platforms=None, fmi: int = 2) -> tuple[Path, Path]:
     """out_dir/RocketFMU.fmu (every shipped preset embedded) and out_dir/Recovery.fmu (NDRT 2020's
-    parachutes, as the Python Recovery FMU)."""
+    parachutes, as the Python Recovery FMU).  fmi: 2 or 3 (FMI 3.0's description, API and binary
+    folders)."""
     from ...rocket import load_preset, preset_names
 
+    fmi = check_fmi(fmi)
     platforms = tuple(platforms or default_platforms())
     out = Path(out_dir)
     names = preset_names()
@@ -106,8 +113,8 @@ def build_native_fmus(out_dir, platforms=None) -> tuple[Path, Path]:
     text = "Shipped rocket (embedded): " + ", ".join(names)
     rocket = _rocket_fmu(out, "RocketFMU", embedded, default, False, "",
                          "Multistage point-mass rocket flight (thesis model, in 3-D with the day's wind), compiled: "
-                         "no Python needed", text, STOP_TIME_S, platforms)
-    recovery = build_recovery_fmu(out, "Recovery", None, platforms)
+                         "no Python needed", text, STOP_TIME_S, platforms, fmi)
+    recovery = build_recovery_fmu(out, "Recovery", None, platforms, fmi=fmi)
     return rocket, recovery
 
 
@@ -118,7 +125,8 @@ def parameter_starts_default() -> str:
     return RocketParameters().preset
 
 
-def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms=None) -> tuple[Path, Path]:
+def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms=None,
+                             fmi: int = 2) -> tuple[Path, Path]:
     """The native FMUs of one rocket: (out_dir/<Name>.fmu, out_dir/<Name>Recovery.fmu), the Recovery
     FMU's parameters starting at its [recovery] (zeros without one, with a warning).
 
@@ -128,6 +136,7 @@ def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms
     from ...flight.simulate import Settings, simulate
     from ...rocket import build_model, load_rocket
 
+    fmi = check_fmi(fmi)
     platforms = tuple(platforms or default_platforms())
     cfg = rocket if hasattr(rocket, "stages") else load_rocket(rocket)
     ident = identifier(name or cfg.name)
@@ -149,8 +158,8 @@ def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms
         f"{cfg.name}: multistage point-mass rocket flight (thesis model, in 3-D with the day's wind), compiled: no "
         f"Python needed; the rocket embedded{weather}",
         f"This FMU flies its embedded rocket {cfg.name} ({ident}); a preset other than its name is refused", stop,
-        platforms)
-    recovery_fmu = build_recovery_fmu(out, f"{ident}Recovery", parachutes, platforms, stop_time_s=stop)
+        platforms, fmi)
+    recovery_fmu = build_recovery_fmu(out, f"{ident}Recovery", parachutes, platforms, stop_time_s=stop, fmi=fmi)
     return rocket_fmu, recovery_fmu
 
 

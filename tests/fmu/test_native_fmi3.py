@@ -1,0 +1,137 @@
+"""The native FMUs for FMI 3.0 (``rocketfmu fmu build --native --fmi 3``): fmpy validates and runs
+both interface types; Co-Simulation gives the library's numbers (1e-9, as test_native_rocket checks
+for FMI 2.0), Model Exchange with CVode within 1e-4; the FMI 3.0 master (fmu/master3.py) with early
+return and event mode lands where the in-process library's coupled flight lands."""
+
+from __future__ import annotations
+
+import zipfile
+
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy import read_model_description, simulate_fmu  # noqa: E402
+from fmpy.validation import validate_fmu  # noqa: E402
+
+from rocketfmu.core.errors import ConfigError  # noqa: E402
+from rocketfmu.flight.recovery import RecoverySettings  # noqa: E402
+from rocketfmu.fmu.native import description as D  # noqa: E402
+from rocketfmu.fmu.slaves import RocketParameters  # noqa: E402
+
+from test_native_rocket import COMM, SUMMARY, library_flight  # noqa: E402
+
+NDRT = RecoverySettings(*(D.NDRT_PARACHUTES[k] for k in ("drogue_cd_area", "drogue_delay", "main_cd_area",
+                                                          "main_altitude", "main_delay")))
+
+
+@pytest.fixture(scope="module")
+def fmus3(tmp_path_factory):
+    from rocketfmu.fmu.native.rocket_build import build_native_fmus, default_platforms
+
+    return build_native_fmus(tmp_path_factory.mktemp("fmi3"), default_platforms(), fmi=3)
+
+
+def test_fmpy_validates_both(fmus3):
+    for f in fmus3:
+        assert validate_fmu(str(f)) == [], f
+
+
+def test_model_description_and_binary_folders(fmus3):
+    from rocketfmu.fmu.native.rocket_build import default_platforms
+    from rocketfmu.fmu.native.build import binary_folders
+
+    md = read_model_description(str(fmus3[0]))
+    assert md.fmiVersion == "3.0" and md.guid.startswith("{")
+    assert md.coSimulation.hasEventMode and md.coSimulation.canGetAndSetFMUstate
+    assert md.modelExchange is not None
+    assert len(md.derivatives) == len(D.ROCKET_STATES)
+    assert len(md.eventIndicators) == D.N_EVENT_INDICATORS["rocket"]
+    names = zipfile.ZipFile(fmus3[0]).namelist()
+    folders = {n.split("/")[1] for n in names if n.startswith("binaries/")}
+    assert folders == set(binary_folders(default_platforms(), 3))
+    assert "x86_64-linux" in folders
+
+
+def fmu_summary(fmu, fmi_type, start_values, **kw) -> dict:
+    r = simulate_fmu(str(fmu), fmi_type=fmi_type, stop_time=120.0, output_interval=COMM, start_values=start_values,
+                     output=list(SUMMARY), **kw)
+    assert r["landing_time"][-1] > 0, "no landing before the stop time"
+    return {k: float(r[k][-1]) for k in SUMMARY}
+
+
+@pytest.mark.parametrize("preset", ["enterprise", "ndrt-2020"])
+def test_cosimulation_gives_the_library_numbers(fmus3, preset):
+    want = library_flight(RocketParameters(preset=preset))
+    got = fmu_summary(fmus3[0], "CoSimulation", {"preset": preset})
+    bad = {k: (got[k], want[k]) for k in want if abs(got[k] - want[k]) > 1e-9 * max(1.0, abs(want[k]))}
+    assert not bad
+
+
+@pytest.mark.parametrize("preset", ["enterprise", "ndrt-2020"])
+def test_model_exchange_within_1e_4_of_the_library(fmus3, preset):
+    """fmpy's CVode at rtol 1e-8 against the library's rk45 at rtol = atol = 1e-9 (test_native_me's
+    reference); the outputs read from our instance after fmpy stops at terminateSimulation."""
+    from fmpy import extract
+    from fmpy.fmi3 import FMU3Model
+    from rocketfmu.flight.simulate import Settings, simulate
+    from rocketfmu.rocket import build_model, load_preset
+
+    s = simulate(build_model(load_preset(preset)), Settings(frame="pp", method="rk45", dt_s=None, rtol=1e-9,
+                                                            atol=1e-9)).summary
+    md = read_model_description(str(fmus3[0]))
+    inst = FMU3Model(guid=md.guid, unzipDirectory=extract(str(fmus3[0])),
+                     modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me3")
+    inst.instantiate()
+    try:
+        simulate_fmu(str(fmus3[0]), model_description=md, fmu_instance=inst, fmi_type="ModelExchange",
+                     solver="CVode", relative_tolerance=1e-8, output_interval=0.05, stop_time=400.0,
+                     start_values={"preset": preset}, output=["altitude"])
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        apogee, apogee_time, landing_time = inst.getFloat64([vr[n] for n in ("apogee", "apogee_time", "landing_time")])
+    finally:
+        inst.freeInstance()
+    assert abs(apogee - s.apogee_m) <= 1e-4 * s.apogee_m
+    assert abs(landing_time - s.landing_time_s) <= 1e-4 * s.landing_time_s
+    assert abs(apogee_time - s.apogee_time_s) <= 1e-3
+
+
+def test_master3_lands_at_the_in_process_landing_time(fmus3):
+    """The in-process coupled flight (simulate with recovery, rk45 at the FMU's rtol = atol = 1e-6)
+    locates apogee, apogee + delay and the main's altitude exactly; the FMI 3.0 master gets the
+    same landing time (measured: 3e-6 s apart of 90.84 s) and drogue time; without locating the
+    main's altitude it is 0.16 s off (the main triggers at the next 0.05 s communication point)."""
+    from rocketfmu.flight.simulate import Settings, simulate
+    from rocketfmu.fmu.master3 import run_coupled3
+    from rocketfmu.rocket import build_model, load_preset
+
+    lib = simulate(build_model(load_preset("ndrt-2020")), Settings(frame="pp", method="rk45", rtol=1e-6),
+                   recovery=NDRT).summary
+    got = run_coupled3(fmus3[0], fmus3[1], {"preset": "ndrt-2020"}, NDRT, step_s=0.05)
+    assert abs(got.landing_time_s - lib.landing_time_s) <= 1e-5 * lib.landing_time_s, (got, lib.landing_time_s)
+    assert abs(got.apogee_time_s - lib.apogee_time_s) <= 1e-8
+    assert abs(got.drogue_time_s - (lib.apogee_time_s + NDRT.drogue_delay_s)) <= 1e-8
+    assert got.early_returns >= 2  # at least the rail exit and apogee ended a step early
+    late = run_coupled3(fmus3[0], fmus3[1], {"preset": "ndrt-2020"}, NDRT, step_s=0.05, locate_main=False)
+    assert abs(late.landing_time_s - lib.landing_time_s) > 10 * abs(got.landing_time_s - lib.landing_time_s)
+
+
+def test_wrong_token_refused(fmus3):
+    from fmpy import extract
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(str(fmus3[1]))
+    d = extract(str(fmus3[1]))
+    logs = []
+    f = FMU3Slave(guid="{not-this-one}", unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="x")
+    with pytest.raises(Exception):
+        f.instantiate(logMessage=lambda env, status, cat, msg: logs.append(msg.decode()))
+    assert any("instantiationToken '{not-this-one}' differs" in m for m in logs), logs
+
+
+def test_fmi_option_values():
+    from rocketfmu.fmu.native.build import check_fmi
+
+    assert check_fmi(3) == 3
+    with pytest.raises(ConfigError, match="fmi = 4"):
+        check_fmi(4)
