@@ -7,7 +7,10 @@ Figures (issue 22), each measured side by side in this process:
   2. fmpy's simulate_fmu of the native RocketFMU against the library's in-process flight, with fmpy's
      floor (the do-nothing NullFMU) beside it;
   3. the coupled NDRT flight (native RocketFMU + Recovery) in our master against the in-process flight
-     with the same parachutes.
+     with the same parachutes;
+  4. the FMI 3.0 communication step (host3.c: fmi3DoStep + one fmi3GetFloat64 of the same 8 outputs,
+     no event mode, no early return) against the FMI 2.0 one of figure 1, same preset, rk4, dt, frame
+     (issue 25's target: at most 1.2 times).
 """
 
 from __future__ import annotations
@@ -75,10 +78,30 @@ def run(quick: bool = False):
     null_tree = null_fmu.build_tree(tmp / "NullFMU", ("linux64",))
     floor = native_run.measure(host, null_tree, null_fmu.MODEL_IDENTIFIER, null_fmu.GUID, stop_s=50.0, step_s=0.01,
                                repeat=repeat)
+    # 4. FMI 3.0's step beside FMI 2.0's, interleaved, the same flight (figure 1's setup)
+    rocket3, _ = build_native_fmus(tmp / "fmu3", platforms=("linux64",), fmi=3)
+    tree3 = tmp / "RocketFMU3"
+    zipfile.ZipFile(rocket3).extractall(tree3)
+    token3 = read_model_description(str(rocket3)).guid
+    host3 = host_build.build_host3("linux64", tmp / "host")
+    steps2, steps3 = [], []
+    for _ in range(3):
+        steps2.append(host_step(1))
+        steps3.append(native_run.measure(host3, tree3, "RocketFMU", token3, stop_s=50.0, step_s=0.01, outputs=outs,
+                                         repeat=repeat, extra=["--int", f"{vr['method']}=2", "--int",
+                                                               f"{vr['frame']}=1", "--real", f"{vr['dt']}=0.01"]))
+    s2, s3 = statistics.median(steps2), statistics.median(steps3)
+
     rows.append({"name": "native FMU comm step in a C host / compiled RK4 step", "value": step / ref, "unit": "x",
                  "target": "<= 5", "pass": step / ref <= 5.0,
                  "note": f"{step * 1e6:.2f} us per doStep+8 outputs (xy; pp {step_pp * 1e6:.2f} us), RK4 reference "
                          f"{ref * 1e6:.3f} us, host floor (NullFMU) {floor * 1e9:.0f} ns"})
+
+    rows.append({"name": "FMI 3.0 comm step (host3) / FMI 2.0 comm step (host), native RocketFMU", "value": s3 / s2,
+                 "unit": "x", "target": "<= 1.2", "pass": s3 / s2 <= 1.2,
+                 "note": f"FMI 3.0 {s3 * 1e6:.3f} us, FMI 2.0 {s2 * 1e6:.3f} us per step + 8 Float64 outputs "
+                         "(enterprise, rk4, dt 0.01 s, frame xy; median of 3 interleaved runs, each the fastest "
+                         f"of {repeat})"})
 
     # 2. fmpy's simulate_fmu against the library, NDRT (no parachutes: the FMU alone)
     cfg = load_preset("ndrt-2020")

@@ -28,8 +28,9 @@ def _seconds(text: str, key: str) -> float:
 
 def measure(host_exe: Path, fmu_dir: Path, model_identifier: str, guid: str, *, stop_s: float = 10.0,
             step_s: float = 0.01, outputs=tuple(range(8)), repeat: int = 5, extra=(), timeout: float = 600) -> float:
-    """Seconds per communication step (doStep + fmi2GetReal of `outputs`) of the fastest of
-    `repeat` simulations of an unzipped FMU in the C host (tests/fmu/native_host/host.c)."""
+    """Seconds per communication step (doStep + one get of the Real/Float64 `outputs`) of the fastest
+    of `repeat` simulations of an unzipped FMU in a C host: tests/fmu/native_host/host.c (FMI 2.0) or
+    host3.c (FMI 3.0, the same command line; the token in place of the guid)."""
     cmd = [str(host_exe), str(fmu_dir), model_identifier, guid, "--stop", repr(stop_s), "--step", repr(step_s),
            "--every", "0", "--repeat", str(max(2, repeat)), "--quiet", *extra]
     if outputs:

@@ -135,3 +135,112 @@ def test_fmi_option_values():
     assert check_fmi(3) == 3
     with pytest.raises(ConfigError, match="fmi = 4"):
         check_fmi(4)
+
+
+@pytest.mark.parametrize("platform", ["linux64", "win64"])
+def test_c_host3_flies_ndrt_to_the_library_numbers(fmus3, platform):
+    """tests/fmu/native_host/host3.c (fmi3InstantiateCoSimulation without event mode or early
+    return, fmi3DoStep at COMM, one fmi3GetFloat64 of the outputs) on Linux and, for win64, under
+    wine: NDRT's apogee and landing time equal the library's to 1e-9 (test_native_rocket's bound)."""
+    import subprocess
+
+    from native_host import fixtures as F
+    from native_host.native_fixtures import unzipped
+
+    from rocketfmu.fmu.native.build import binary_folders
+
+    if "x86_64-windows" not in binary_folders(default_platforms_(), 3) and platform == "win64":
+        pytest.skip("no win64 binary in this build (zig missing)")
+    env = None
+    exe = F._build.build_host3(platform, F._BUILD_DIR / platform)
+    cmd = [str(exe)]
+    if platform == "win64":
+        env = F.wine_env()
+        cmd = F.wine_command(exe)
+    md = read_model_description(str(fmus3[0]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    names = ["apogee", "landing_time"]
+    cmd += [str(unzipped(fmus3[0])), md.coSimulation.modelIdentifier, md.guid, "--stop", "120", "--step", repr(COMM),
+            "--every", "0", "--string", f"{vr['preset']}=ndrt-2020", "--out", ",".join(str(vr[n]) for n in names)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, r.stderr[-2000:]
+    _, rows = F.csv_rows(r.stdout.replace("\r\n", "\n"))
+    got = dict(zip(names, rows[-1][1:]))
+    want = library_flight(RocketParameters(preset="ndrt-2020"))
+    assert rows[-1][0] < 120.0  # the host stopped at terminateSimulation (landed), not at --stop
+    for n in names:
+        assert abs(got[n] - want[n]) <= 1e-9 * max(1.0, abs(want[n])), (n, got[n], want[n])
+
+
+def default_platforms_():
+    from rocketfmu.fmu.native.rocket_build import default_platforms
+
+    return default_platforms()
+
+
+def test_serialized_state_round_trip(fmus3):
+    """fmi3SerializeFMUState / fmi3DeserializeFMUState: a flight restored from the bytes of its
+    state at 2 s continues exactly (bit for bit) as it did; damaged bytes are refused."""
+    from fmpy import extract
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(str(fmus3[0]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outs = [vr[n] for n in ("altitude", "vx", "vy", "mass", "apogee")]
+    f = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(fmus3[0])),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="ser")
+    f.instantiate()
+    try:
+        f.setString([vr["preset"]], ["ndrt-2020"])
+        f.enterInitializationMode(startTime=0.0, stopTime=120.0)
+        f.exitInitializationMode()
+        t = 0.0
+        for _ in range(40):
+            f.doStep(t, COMM)
+            t += COMM
+        blob = f.serializeFMUState(f.getFMUState())
+        t_saved = t
+        for _ in range(60):
+            f.doStep(t, COMM)
+            t += COMM
+        first = f.getFloat64(outs)
+        f.setFMUState(f.deserializeFMUState(blob))
+        t = t_saved
+        for _ in range(60):
+            f.doStep(t, COMM)
+            t += COMM
+        assert f.getFloat64(outs) == first
+        bad = bytearray(blob)
+        bad[-1] ^= 0xFF
+        with pytest.raises(Exception):
+            f.deserializeFMUState(bytes(bad))
+    finally:
+        f.freeInstance()
+
+
+def test_file_uri_as_resource_path_refused(fmus3):
+    """FMI 3.0 passes resourcePath as a plain path; a file: URI (FMI 2.0's form) is refused, saying so."""
+    import ctypes
+    from pathlib import Path
+
+    from native_host.native_fixtures import unzipped
+
+    md = read_model_description(str(fmus3[1]))
+    d = unzipped(fmus3[1])
+    lib = ctypes.CDLL(str(d / "binaries" / "x86_64-linux" / f"{md.coSimulation.modelIdentifier}.so"))
+    LOG = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
+    logs = []
+    cb = LOG(lambda env, status, cat, msg: logs.append(msg.decode()))
+    inst = lib.fmi3InstantiateCoSimulation
+    inst.restype = ctypes.c_void_p
+    inst.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p, ctypes.c_bool, ctypes.c_bool, ctypes.c_bool,
+                     ctypes.c_bool, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p, LOG, ctypes.c_void_p]
+    uri = Path(d, "resources").as_uri().encode()
+    assert inst(b"x", md.guid.encode(), uri, False, False, False, False, None, 0, None, cb, None) is None
+    assert any("is a URI; FMI 3.0 passes a plain path" in m for m in logs), logs
+    # the same folder as a path is accepted (the refusal is about the form alone)
+    ok = inst(b"x", md.guid.encode(), (str(Path(d, "resources")) + "/").encode(), False, False, False, False, None, 0,
+              None, cb, None)
+    assert ok
+    lib.fmi3FreeInstance.argtypes = [ctypes.c_void_p]
+    lib.fmi3FreeInstance(ok)

@@ -21,38 +21,17 @@
  * the FMU could not check.  It prints the count of each returned status per function, exits 0, or
  * 3 when an FMU returned a value that is no fmi2Status.  A crash is what it looks for: run it under
  * valgrind or ASan and check the exit code. */
-#ifndef _WIN32
-#define _XOPEN_SOURCE 700 /* realpath, clock_gettime */
-#endif
-
-#include <float.h>
-#include <limits.h>
-#include <math.h>
-#include <stdarg.h>
-#include <stdint.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-
-#ifdef _WIN32
-#include <windows.h>
-#include <shellapi.h>
-#else
-#include <dlfcn.h>
-#include <time.h>
-#endif
+#define HOST_NAME "host"
+#include "host_common.h"
 
 #include "fmi2FunctionTypes.h"
 
 #if defined(_WIN32)
 #define PLATFORM_DIR "win64"
-#define LIB_EXT ".dll"
 #elif defined(__APPLE__)
 #define PLATFORM_DIR "darwin64"
-#define LIB_EXT ".dylib"
 #else
 #define PLATFORM_DIR "linux64"
-#define LIB_EXT ".so"
 #endif
 
 /* ------------------------------------------------------------------------------------------ */
@@ -67,87 +46,12 @@
     X(SetRealInputDerivatives) X(GetRealOutputDerivatives) X(DoStep) X(CancelStep) X(GetStatus) \
     X(GetRealStatus) X(GetIntegerStatus) X(GetBooleanStatus) X(GetStringStatus)
 
-typedef struct {
-#define FIELD(n) fmi2##n##TYPE *n;
-    FMI_FUNCTIONS(FIELD)
-#undef FIELD
-} Fmi;
-
-enum {
-#define INDEX(n) F_##n,
-    FMI_FUNCTIONS(INDEX)
-#undef INDEX
-    F_COUNT
-};
-
-static const char *const fn_names[] = {
-#define NAME(n) "fmi2" #n,
-    FMI_FUNCTIONS(NAME)
-#undef NAME
-};
-
-static int quiet = 0;
-
-#if defined(__GNUC__)
-__attribute__((noreturn, format(printf, 2, 3)))
-#endif
-static void die(int code, const char *fmt, ...);
-static void die(int code, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    fputs("host: ", stderr);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
-    va_end(ap);
-    exit(code);
-}
+#define HOST_FN_TYPE(n) fmi2##n##TYPE
+#define HOST_FN_PREFIX "fmi2"
+HOST_FUNCTION_TABLE();
 
 /* ------------------------------------------------------------------------------------------ */
-/* Paths, the library, the clock                                                               */
-
-#ifdef _WIN32
-static wchar_t *widen(const char *s)
-{
-    int n = MultiByteToWideChar(CP_UTF8, 0, s, -1, NULL, 0);
-    wchar_t *w = (wchar_t *)malloc(sizeof(wchar_t) * (size_t)(n > 0 ? n : 1));
-    if (!w) die(2, "out of memory");
-    if (n <= 0 || !MultiByteToWideChar(CP_UTF8, 0, s, -1, w, n)) w[0] = 0;
-    return w;
-}
-
-static char *narrow(const wchar_t *w)
-{
-    int n = WideCharToMultiByte(CP_UTF8, 0, w, -1, NULL, 0, NULL, NULL);
-    char *s = (char *)malloc((size_t)(n > 0 ? n : 1));
-    if (!s) die(2, "out of memory");
-    if (n <= 0 || !WideCharToMultiByte(CP_UTF8, 0, w, -1, s, n, NULL, NULL)) s[0] = 0;
-    return s;
-}
-#endif
-
-/* The absolute form of a path, UTF-8 (forward slashes on Windows); malloc'ed; NULL if missing. */
-static char *absolute(const char *path)
-{
-#ifdef _WIN32
-    wchar_t *w = widen(path);
-    DWORD n = GetFullPathNameW(w, 0, NULL, NULL);
-    wchar_t *full;
-    char *s, *p;
-    if (!n) { free(w); return NULL; }
-    full = (wchar_t *)malloc(sizeof(wchar_t) * n);
-    if (!full || !GetFullPathNameW(w, n, full, NULL)) die(2, "cannot resolve path %s", path);
-    free(w);
-    if (GetFileAttributesW(full) == INVALID_FILE_ATTRIBUTES) { free(full); return NULL; }
-    s = narrow(full);
-    free(full);
-    for (p = s; *p; p++) if (*p == '\\') *p = '/';
-    return s;
-#else
-    char *r = realpath(path, NULL);
-    return r;
-#endif
-}
+/* Paths, the library                                                                           */
 
 /* file:// URI of an absolute path (RFC 8089): every byte but unreserved ones, '/' and a drive
  * letter's ':' percent-encoded; Windows "C:/x" -> "file:///C:/x", "//server/share" -> "file://server/share". */
@@ -179,64 +83,16 @@ static char *file_uri(const char *abs)
     return u;
 }
 
-typedef struct {
-#ifdef _WIN32
-    HMODULE h;
-#else
-    void *h;
-#endif
-} Lib;
-
-static void *symbol(Lib *lib, const char *name)
-{
-#ifdef _WIN32
-    return (void *)GetProcAddress(lib->h, name);
-#else
-    return dlsym(lib->h, name);
-#endif
-}
 
 static void load(const char *dir, const char *id, Lib *lib, Fmi *f)
 {
     char *path = (char *)malloc(strlen(dir) + strlen(id) + 64);
-    void **slots = (void **)f;
-    int i;
     if (!path) die(2, "out of memory");
     sprintf(path, "%s/binaries/" PLATFORM_DIR "/%s" LIB_EXT, dir, id);
-#ifdef _WIN32
-    {
-        wchar_t *w = widen(path), *q;
-        for (q = w; *q; q++) if (*q == L'/') *q = L'\\';
-        /* Altered search path: DLLs the FMU needs are looked for beside it first. */
-        lib->h = LoadLibraryExW(w, NULL, LOAD_WITH_ALTERED_SEARCH_PATH);
-        free(w);
-        if (!lib->h) die(2, "cannot load %s (Windows error %lu)", path, (unsigned long)GetLastError());
-    }
-#else
-    lib->h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib->h) die(2, "cannot load %s: %s", path, dlerror());
-#endif
-    for (i = 0; i < F_COUNT; i++) {
-        /* Function pointers are stored through void* slots: POSIX dlsym's own convention. */
-        slots[i] = symbol(lib, fn_names[i]);
-        if (!slots[i]) die(2, "%s does not export %s", path, fn_names[i]);
-    }
+    load_functions(path, lib, (void **)f, fn_names, F_COUNT);
     free(path);
 }
 
-static double now_s(void)
-{
-#ifdef _WIN32
-    LARGE_INTEGER c, fq;
-    QueryPerformanceCounter(&c);
-    QueryPerformanceFrequency(&fq);
-    return (double)c.QuadPart / (double)fq.QuadPart;
-#else
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-#endif
-}
 
 /* ------------------------------------------------------------------------------------------ */
 /* Callbacks                                                                                    */
@@ -271,52 +127,10 @@ static void free_mem(void *p) { free(p); }
 static fmi2CallbackFunctions callbacks = {logger, alloc_mem, free_mem, NULL, NULL};
 
 /* ------------------------------------------------------------------------------------------ */
-/* Numbers: parsed and printed by hand where C runtimes differ (msvcrt has no "nan"/"inf").      */
-
-static int parse_double(const char *s, double *x)
-{
-    char *end;
-    const char *p = s;
-    int neg = 0;
-    if (*p == '-' || *p == '+') { neg = *p == '-'; p++; }
-    if (!strcmp(p, "nan") || !strcmp(p, "NaN")) { *x = neg ? -NAN : NAN; return 1; }
-    if (!strcmp(p, "inf") || !strcmp(p, "Inf") || !strcmp(p, "infinity")) { *x = neg ? -INFINITY : INFINITY; return 1; }
-    *x = strtod(s, &end);
-    return end != s && *end == 0;
-}
-
-/* long is 32 bits on Windows: value references (up to 2^32-1) need long long. */
-static int parse_long(const char *s, long long lo, long long hi, long long *v)
-{
-    char *end;
-    long long x = strtoll(s, &end, 10);
-    if (end == s || *end) return 0;
-    if (x < lo || x > hi) return 0;
-    *v = x;
-    return 1;
-}
-
-static void print_double(double x)
-{
-    if (isnan(x)) fputs("nan", stdout);
-    else if (isinf(x)) fputs(x > 0 ? "inf" : "-inf", stdout);
-    else printf("%.17g", x);
-}
 
 /* ------------------------------------------------------------------------------------------ */
 /* Simulation mode                                                                              */
 
-typedef struct { fmi2ValueReference vr; double x; long long i; const char *s; } Setting;
-
-typedef struct {
-    const char *dir, *id, *guid, *uri;
-    double start, stop, step;
-    Setting *reals, *ints, *bools, *strings;
-    int nreal, nint, nbool, nstring;
-    fmi2ValueReference *out;
-    int nout;
-    long long every, repeat;
-} Args;
 
 /* A failed call: log it, free what may be freed, exit 1 (fmi2Fatal: touch nothing more). */
 static void check(const Fmi *f, fmi2Component c, int fn, fmi2Status st)
@@ -350,20 +164,14 @@ static double run_once(const Fmi *f, const Args *a, int print)
     check(f, c, F_EnterInitializationMode, f->EnterInitializationMode(c));
     check(f, c, F_ExitInitializationMode, f->ExitInitializationMode(c));
 
-    if (print) {
-        fputs("time", stdout);
-        for (i = 0; i < a->nout; i++) printf(",r%u", a->out[i]);
-        fputc('\n', stdout);
-    }
-#define ROW() do { if (print) { print_double(t); for (i = 0; i < a->nout; i++) { fputc(',', stdout); print_double(y[i]); } fputc('\n', stdout); } } while (0)
+    if (print) print_header(a);
+#define ROW() do { if (print) print_row(a, t, y); } while (0)
     if (a->nout) check(f, c, F_GetReal, f->GetReal(c, a->out, (size_t)a->nout, y));
     ROW();
-    /* Communication points start + k*step (no accumulated rounding); the last step ends at stop. */
-    n = (long long)ceil((a->stop - a->start) / a->step - 1e-9);
+    n = step_count(a);
     t0 = now_s();
     for (k = 0; k < n && !done; k++) {
-        double tk = a->start + (double)k * a->step;
-        double tn = k + 1 == n ? a->stop : a->start + (double)(k + 1) * a->step;
+        double tk = a->start + (double)k * a->step, tn = step_end(a, k, n);
         fmi2Status st = f->DoStep(c, tk, tn - tk, fmi2True);
         if (st == fmi2Discard) {
             /* The FMU stopped early: where it got to, and whether it wants the simulation to end. */
@@ -743,24 +551,6 @@ static const char *usage =
     "            [--bool VR=0|1] [--string VR=TEXT] [--out VR,VR,...] [--every N] [--repeat K] [--quiet]\n"
     "       host DIR MODEL_IDENTIFIER GUID --fuzz SEED --fuzz-cases N --vr-range real:0-8,int:0,... [--quiet]";
 
-static Setting parse_setting(const char *opt, const char *s, int kind)
-{
-    Setting st;
-    const char *eq = strchr(s, '=');
-    long long v;
-    char vrbuf[32];
-    memset(&st, 0, sizeof st);
-    if (!eq || eq == s || (size_t)(eq - s) >= sizeof vrbuf) die(2, "%s %s: expected VR=VALUE", opt, s);
-    memcpy(vrbuf, s, (size_t)(eq - s));
-    vrbuf[eq - s] = 0;
-    if (!parse_long(vrbuf, 0, 0xFFFFFFFFLL, &v)) die(2, "%s %s: the value reference must be an unsigned integer", opt, s);
-    st.vr = (fmi2ValueReference)v;
-    if (kind == 'r' && !parse_double(eq + 1, &st.x)) die(2, "%s %s: VALUE must be a number (nan, inf allowed)", opt, s);
-    if (kind == 'i' && !parse_long(eq + 1, INT_MIN, INT_MAX, &st.i)) die(2, "%s %s: VALUE must be a 32-bit integer", opt, s);
-    if (kind == 'b' && !parse_long(eq + 1, 0, 1, &st.i)) die(2, "%s %s: VALUE must be 0 or 1", opt, s);
-    st.s = eq + 1;
-    return st;
-}
 
 static void parse_ranges(const char *spec)
 {
@@ -796,32 +586,7 @@ static void parse_ranges(const char *spec)
     free(buf);
 }
 
-static void parse_out(const char *spec, Args *a)
-{
-    const char *p = spec;
-    int cap = 8;
-    a->out = (fmi2ValueReference *)malloc(sizeof(fmi2ValueReference) * (size_t)cap);
-    if (!a->out) die(2, "out of memory");
-    while (*p) {
-        char *end;
-        long long v = strtoll(p, &end, 10);
-        if (end == p || v < 0 || v > 0xFFFFFFFFLL || (*end && *end != ',')) die(2, "--out %s: expected VR,VR,... (unsigned integers)", spec);
-        if (a->nout == cap) {
-            cap *= 2;
-            a->out = (fmi2ValueReference *)realloc(a->out, sizeof(fmi2ValueReference) * (size_t)cap);
-            if (!a->out) die(2, "out of memory");
-        }
-        a->out[a->nout++] = (fmi2ValueReference)v;
-        p = *end ? end + 1 : end;
-    }
-}
 
-static void push(Setting **arr, int *n, Setting s)
-{
-    *arr = (Setting *)realloc(*arr, sizeof(Setting) * (size_t)(*n + 1));
-    if (!*arr) die(2, "out of memory");
-    (*arr)[(*n)++] = s;
-}
 
 static int run_main(int argc, char **argv)
 {
@@ -832,10 +597,7 @@ static int run_main(int argc, char **argv)
     long long cases = 0;
     uint64_t seed = 0;
     char *absdir, *res, *resabs;
-    memset(&a, 0, sizeof a);
-    a.start = 0.0; a.stop = 1.0; a.step = 0.01; a.every = 1; a.repeat = 1;
-    if (argc < 4) die(2, "%s", usage);
-    a.dir = argv[1]; a.id = argv[2]; a.guid = argv[3];
+    args_init(&a, argc, argv, usage);
     for (i = 4; i < argc; i++) {
         const char *o = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -843,17 +605,8 @@ static int run_main(int argc, char **argv)
         if (!strcmp(o, "--quiet")) { quiet = 1; continue; }
         if (!v) die(2, "%s needs a value\n%s", o, usage);
         i++;
-        if (!strcmp(o, "--start")) { if (!parse_double(v, &a.start) || !isfinite(a.start)) die(2, "--start %s: a finite number of seconds", v); }
-        else if (!strcmp(o, "--stop")) { if (!parse_double(v, &a.stop) || !isfinite(a.stop)) die(2, "--stop %s: a finite number of seconds", v); }
-        else if (!strcmp(o, "--step")) { if (!parse_double(v, &a.step) || !(a.step > 0) || !isfinite(a.step)) die(2, "--step %s: seconds, finite and > 0", v); }
-        else if (!strcmp(o, "--real")) push(&a.reals, &a.nreal, parse_setting(o, v, 'r'));
-        else if (!strcmp(o, "--int")) push(&a.ints, &a.nint, parse_setting(o, v, 'i'));
-        else if (!strcmp(o, "--bool")) push(&a.bools, &a.nbool, parse_setting(o, v, 'b'));
-        else if (!strcmp(o, "--string")) push(&a.strings, &a.nstring, parse_setting(o, v, 's'));
-        else if (!strcmp(o, "--out")) parse_out(v, &a);
-        else if (!strcmp(o, "--every")) { if (!parse_long(v, 0, LLONG_MAX, &a.every)) die(2, "--every %s: an integer >= 0 (0: first and last row only)", v); }
-        else if (!strcmp(o, "--repeat")) { if (!parse_long(v, 1, LLONG_MAX, &a.repeat)) die(2, "--repeat %s: an integer >= 1", v); }
-        else if (!strcmp(o, "--fuzz")) {
+        if (sim_option(&a, o, v)) continue;
+        if (!strcmp(o, "--fuzz")) {
             char *end;
             unsigned long long s = strtoull(v, &end, 10);
             if (end == v || *end) die(2, "--fuzz %s: the seed is an unsigned integer", v);
@@ -883,35 +636,14 @@ static int run_main(int argc, char **argv)
             double s = run_once(&f, &a, r == 0);
             if (s < best) best = s;
         }
-        if (a.repeat > 1 || getenv("HOST_TIMING")) fprintf(stderr, "seconds_per_step=%.6e\n", best);
+        report_timing(&a, best);
     }
     fflush(stdout);
     /* Everything freed, the library too, so valgrind's leak report is about the FMU alone. */
-#ifdef _WIN32
-    FreeLibrary(lib.h);
-#else
-    dlclose(lib.h);
-#endif
+    close_library(&lib);
     free((char *)a.uri); free(res); free(resabs); free(absdir);
-    free(a.out); free(a.reals); free(a.ints); free(a.bools); free(a.strings);
+    args_free(&a);
     return rc;
 }
 
-#ifdef _WIN32
-int main(void)
-{
-    /* Arguments as UTF-8, whatever the console's code page. */
-    int argc, i;
-    wchar_t **wargv = CommandLineToArgvW(GetCommandLineW(), &argc);
-    char **argv;
-    if (!wargv) die(2, "cannot read the command line");
-    argv = (char **)malloc(sizeof(char *) * (size_t)(argc + 1));
-    if (!argv) die(2, "out of memory");
-    for (i = 0; i < argc; i++) argv[i] = narrow(wargv[i]);
-    argv[argc] = NULL;
-    LocalFree(wargv);
-    return run_main(argc, argv);
-}
-#else
-int main(int argc, char **argv) { return run_main(argc, argv); }
-#endif
+HOST_MAIN()

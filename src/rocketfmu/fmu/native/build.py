@@ -36,9 +36,9 @@ FMI3_OF_PLATFORM = {"linux64": ("x86_64-linux",), "win64": ("x86_64-windows",),
 #: The Recovery FMU's sources beside the API files: its model and the recovery logic.
 RECOVERY_SOURCES = (NATIVE_DIR / "recovery_model.c", CORE_DIR / "rkrecovery.c")
 
-#: The API file and the shared resources reader, linked into every native FMU.
-API_SOURCES = (NATIVE_DIR / "fmi2Functions.c", NATIVE_DIR / "resources.c")
-#: The FMI 3.0 API file, its version-free helpers and the resources reader.
+#: The FMI 2.0 API file, the version-free helpers both API files use and the resources reader.
+API_SOURCES = (NATIVE_DIR / "fmi2Functions.c", NATIVE_DIR / "common.c", NATIVE_DIR / "resources.c")
+#: The same for FMI 3.0.
 API3_SOURCES = (NATIVE_DIR / "fmi3Functions.c", NATIVE_DIR / "common.c", NATIVE_DIR / "resources.c")
 
 

@@ -182,6 +182,32 @@ def _start_text(v: Var, value) -> str:
     return value
 
 
+def _units_categories_experiment(kind: str, vs, stop_time_s: float, step_size_s: float) -> list[str]:
+    """The model description's UnitDefinitions (the units vs use), LogCategories and
+    DefaultExperiment lines: the same in FMI 2.0 and 3.0."""
+    q = quoteattr
+    used = sorted({v.unit for v in vs if v.unit})
+    bad = [u for u in used if u not in UNITS]
+    if bad:
+        raise ValueError(f"{kind}: unit(s) {', '.join(bad)} have no definition in UNITS")
+    lines = []
+    if used:
+        lines.append("  <UnitDefinitions>")
+        for u in used:
+            exps, factor = UNITS[u]
+            attrs = " ".join(f'{k}="{e}"' for k, e in exps.items())
+            if factor is not None:
+                attrs += f' factor="{factor!r}"'
+            lines.append(f"    <Unit name={q(u)}><BaseUnit {attrs}/></Unit>")
+        lines.append("  </UnitDefinitions>")
+    lines.append("  <LogCategories>")
+    lines += [f"    <Category name={q(n)} description={q(d)}/>" for n, d in LOG_CATEGORIES]
+    lines.append("  </LogCategories>")
+    lines.append(f'  <DefaultExperiment startTime="0.0" stopTime="{float(stop_time_s)!r}"'
+                 f' stepSize="{float(step_size_s)!r}"/>')
+    return lines
+
+
 def model_description_xml(kind: str, *, model_name: str, model_identifier: str, guid: str, description: str,
                           parameter_starts: dict, output_starts: dict | None = None, stop_time_s: float = 120.0,
                           step_size_s: float = 0.05) -> str:
@@ -228,24 +254,7 @@ def model_description_xml(kind: str, *, model_name: str, model_identifier: str, 
              ' canInterpolateInputs="false" canBeInstantiatedOnlyOncePerProcess="false"'
              ' canNotUseMemoryManagementFunctions="false" needsExecutionTool="false" maxOutputDerivativeOrder="0"'
              ' canRunAsynchronuously="false"/>']
-    used = sorted({v.unit for v in vs if v.unit})
-    bad = [u for u in used if u not in UNITS]
-    if bad:
-        raise ValueError(f"{kind}: unit(s) {', '.join(bad)} have no definition in UNITS")
-    if used:
-        lines.append("  <UnitDefinitions>")
-        for u in used:
-            exps, factor = UNITS[u]
-            attrs = " ".join(f'{k}="{e}"' for k, e in exps.items())
-            if factor is not None:
-                attrs += f' factor="{factor!r}"'
-            lines.append(f"    <Unit name={q(u)}><BaseUnit {attrs}/></Unit>")
-        lines.append("  </UnitDefinitions>")
-    lines.append("  <LogCategories>")
-    lines += [f"    <Category name={q(n)} description={q(d)}/>" for n, d in LOG_CATEGORIES]
-    lines.append("  </LogCategories>")
-    lines.append(f'  <DefaultExperiment startTime="0.0" stopTime="{float(stop_time_s)!r}"'
-                 f' stepSize="{float(step_size_s)!r}"/>')
+    lines += _units_categories_experiment(kind, vs, stop_time_s, step_size_s)
     lines.append("  <ModelVariables>")
     output_index, initial_unknowns, derivative_index = [], [], []
     index = {v.name: i for i, v in enumerate(vs, start=1)}
@@ -345,21 +354,7 @@ def model_description_xml3(kind: str, *, model_name: str, model_identifier: str,
              ' canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0"'
              ' providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="true"'
              ' canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="true"/>']
-    used = sorted({v.unit for v in vs if v.unit})
-    if used:
-        lines.append("  <UnitDefinitions>")
-        for u in used:
-            exps, factor = UNITS[u]
-            attrs = " ".join(f'{k}="{e}"' for k, e in exps.items())
-            if factor is not None:
-                attrs += f' factor="{factor!r}"'
-            lines.append(f"    <Unit name={q(u)}><BaseUnit {attrs}/></Unit>")
-        lines.append("  </UnitDefinitions>")
-    lines.append("  <LogCategories>")
-    lines += [f"    <Category name={q(n)} description={q(d)}/>" for n, d in LOG_CATEGORIES]
-    lines.append("  </LogCategories>")
-    lines.append(f'  <DefaultExperiment startTime="0.0" stopTime="{float(stop_time_s)!r}"'
-                 f' stepSize="{float(step_size_s)!r}"/>')
+    lines += _units_categories_experiment(kind, vs, stop_time_s, step_size_s)
     lines.append("  <ModelVariables>")
     outputs, derivatives, initial_unknowns = [], [], []
     vr_of = {v.name: v.vr for v in vs}

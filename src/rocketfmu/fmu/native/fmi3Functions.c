@@ -14,8 +14,8 @@
  * lastSuccessfulTime there; with eventModeUsed it also sets eventHandlingNeeded.  (Only for a model
  * with continuous states: without, an indicator changes at a step's start, where the model samples.)  A model without
  * continuous states (the Recovery logic) announces its time events (a parachute due at apogee +
- * delay) as fmi3UpdateDiscreteStates' nextEventTime, asked of model_me_event_update on a copy of
- * its state; its steps return early at that time.  A model with states runs its own time events
+ * delay) as fmi3UpdateDiscreteStates' nextEventTime, asked of model_cs_next_event_time; its steps
+ * return early at that time.  A model with states runs its own time events
  * inside the step (its kernel does) and announces none.
  *
  * Event indicators are also Float64 variables (modelDescription's EventIndicator elements):
@@ -57,10 +57,9 @@ static const char *const STATE_NAMES[] = {"instantiated", "initializationMode", 
 #define M_SET (S_INSTANTIATED | S_INIT | S_STEP | S_EVENT | S_CONT)
 #define M_TERMINATE (S_STEP | S_EVENT | S_CONT | S_ERROR)
 
-static const char *const CATEGORIES[] = {"logEvents", "logStatusWarning", "logStatusError", "logAll"};
-#define N_CATEGORIES 4
-#define CAT_ALL_BIT (1u << 3)
-#define CAT_EVERY ((1u << N_CATEGORIES) - 1u)
+/* the arrays go to common.c's loops as unsigned / int / bool */
+typedef char rk_vr_is_unsigned[sizeof(fmi3ValueReference) == sizeof(unsigned) ? 1 : -1];
+typedef char rk_int32_is_int[sizeof(fmi3Int32) == sizeof(int) && (fmi3Int32)-1 < 0 ? 1 : -1];
 
 typedef struct {
     fmi3LogMessageCallback log_cb;
@@ -69,44 +68,24 @@ typedef struct {
     RkLogger lg;
     void *model;
     unsigned categories, categories_at_instantiation;
-    int quiet; /* 1 while a trial runs on a copy: its messages are not the host's */
     FmiState state;
-    int me, event_mode_used, early_return_allowed, initialized;
-    double time_s, start_time_s, stop_time_s, tolerance;
-    int stop_defined, tolerance_defined;
+    int me, event_mode_used, early_return_allowed;
+    RkExperiment x;
     size_t nz, nx, state_size;
     double *z0, *z1;          /* indicator work arrays (nz) */
-    unsigned char *work, *work2; /* model state copies (state_size) */
-    int next_defined;         /* CS, a model without states: its next time event */
+    int have_z;               /* fmi3GetFloat64: z1 holds this call's indicators */
+    unsigned char *work;      /* the model state at a step's start (state_size) */
+    int next_defined;         /* CS: the model's next time event (model_cs_next_event_time) */
     double next_time_s;
 } Inst;
 
-static int category_index(const char *category) {
-    int i;
-    for (i = 0; category && i < N_CATEGORIES; i++)
-        if (strcmp(category, CATEGORIES[i]) == 0) return i;
-    return -1;
-}
-
 static void api_log(void *ctx, int status, const char *category, const char *message) {
     Inst *c = (Inst *)ctx;
-    int k;
-    if (!c || !c->log_cb || c->quiet) return;
-    if (status < RK_WARNING) { /* errors and warnings always; the rest by category */
-        k = category_index(category);
-        if (!(c->categories & CAT_ALL_BIT) && (k < 0 || !(c->categories & (1u << k)))) return;
-    }
+    if (!c || !c->log_cb || !rk_log_wanted(c->categories, status, category)) return;
     c->log_cb(c->env, (fmi3Status)status, category ? category : "logAll", message);
 }
 
 #define LOG_ERR(c, ...) rk_logf(&(c)->lg, RK_ERROR, "logStatusError", __VA_ARGS__)
-
-static const char *state_name(FmiState s) {
-    int i;
-    for (i = 0; i < N_STATES; i++)
-        if (s == (FmiState)(1 << i)) return STATE_NAMES[i];
-    return "unknown";
-}
 
 static fmi3Status finish(Inst *c, int status) {
     if (status >= RK_FATAL) {
@@ -121,24 +100,13 @@ static fmi3Status finish(Inst *c, int status) {
 }
 
 static fmi3Status refuse_state(Inst *c, const char *fn, unsigned mask) {
-    char allowed[200];
-    size_t used = 0;
-    int i;
-    allowed[0] = '\0';
-    for (i = 0; i < N_STATES; i++)
-        if (mask & (1u << i)) {
-            int w = snprintf(allowed + used, sizeof allowed - used, "%s%s", used ? ", " : "", STATE_NAMES[i]);
-            if (w < 0 || (size_t)w >= sizeof allowed - used) break;
-            used += (size_t)w;
-        }
-    LOG_ERR(c, "%s: not allowed in state %s (allowed in: %s)", fn, state_name(c->state), allowed);
+    rk_log_refused_state(&c->lg, fn, (unsigned)c->state, mask, STATE_NAMES, N_STATES);
     if (c->state != S_FATAL) c->state = S_ERROR;
     return fmi3Error;
 }
 
 static fmi3Status refuse_null(Inst *c, const char *fn, const char *arg, size_t n) {
-    LOG_ERR(c, "%s: %s is NULL with %lu values to transfer", fn, arg, (unsigned long)n);
-    return finish(c, RK_ERROR);
+    return finish(c, rk_null_arg(&c->lg, fn, arg, n));
 }
 
 #define BEGIN(fn, mask)                      \
@@ -164,23 +132,9 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
-    unsigned bits = 0;
-    size_t i;
     BEGIN("fmi3SetDebugLogging", M_ANY_BUT_FATAL);
-    if (nCategories > 0 && !categories) return refuse_null(c, "fmi3SetDebugLogging", "categories", nCategories);
-    for (i = 0; i < nCategories; i++) {
-        int k = category_index(categories[i]);
-        if (k < 0) {
-            LOG_ERR(c, "fmi3SetDebugLogging: unknown log category '%s' (known: logEvents, logStatusWarning, "
-                       "logStatusError, logAll)", categories[i] ? categories[i] : "(NULL)");
-            return finish(c, RK_ERROR);
-        }
-        bits |= 1u << k;
-    }
-    if (nCategories == 0) bits = CAT_EVERY;
-    if (loggingOn) c->categories = bits;
-    else c->categories &= ~bits;
-    return fmi3OK;
+    return finish(c, rk_debug_logging(&c->lg, "fmi3SetDebugLogging", loggingOn ? 1 : 0, nCategories, categories,
+                                      &c->categories));
 }
 
 static void free_inst(Inst *c) {
@@ -189,7 +143,6 @@ static void free_inst(Inst *c) {
     free(c->z0);
     free(c->z1);
     free(c->work);
-    free(c->work2);
     free(c->name);
     free(c);
 }
@@ -214,8 +167,12 @@ static Inst *instantiate(const char *fn, fmi3String instanceName, fmi3String tok
         LOG_ERR(&tmp, "%s: instantiationToken is NULL; it must be modelDescription.xml's instantiationToken", fn);
         return NULL;
     }
-    path = rk_check_resources(&tmp.lg, fn, resourcePath, token);
+    path = rk_resource_path(&tmp.lg, fn, resourcePath);
     if (!path) return NULL;
+    if (rk_check_resources(&tmp.lg, fn, path, "resourcePath", resourcePath, "instantiationToken", token) != RK_OK) {
+        free(path);
+        return NULL;
+    }
     c = (Inst *)calloc(1, sizeof(Inst));
     n = strlen(instanceName);
     if (!c || !(c->name = (char *)malloc(n + 1))) {
@@ -229,7 +186,7 @@ static Inst *instantiate(const char *fn, fmi3String instanceName, fmi3String tok
     c->env = env;
     c->lg.log = api_log;
     c->lg.ctx = c;
-    c->categories = c->categories_at_instantiation = loggingOn ? CAT_EVERY : 0u;
+    c->categories = c->categories_at_instantiation = loggingOn ? RK_CAT_EVERY : 0u;
     c->state = S_INSTANTIATED;
     c->me = me;
     c->model = model_new(path, &c->lg);
@@ -246,8 +203,7 @@ static Inst *instantiate(const char *fn, fmi3String instanceName, fmi3String tok
     c->z0 = (double *)calloc(c->nz + 1, sizeof(double));
     c->z1 = (double *)calloc(c->nz + 1, sizeof(double));
     c->work = (unsigned char *)malloc(c->state_size + 1);
-    c->work2 = (unsigned char *)malloc(c->state_size + 1);
-    if (!c->z0 || !c->z1 || !c->work || !c->work2) {
+    if (!c->z0 || !c->z1 || !c->work) {
         LOG_ERR(c, "%s: out of memory", fn);
         free_inst(c);
         return NULL;
@@ -307,46 +263,24 @@ void fmi3FreeInstance(fmi3Instance instance) { free_inst((Inst *)instance); }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
-    char a[32], b[32];
     BEGIN("fmi3EnterInitializationMode", S_INSTANTIATED);
-    if (!isfinite(startTime)) {
-        fmt_d(startTime, a);
-        LOG_ERR(c, "fmi3EnterInitializationMode: startTime = %s must be finite", a);
+    if (rk_experiment_setup(&c->x, &c->lg, "fmi3EnterInitializationMode", toleranceDefined, tolerance, startTime,
+                            stopTimeDefined, stopTime) != RK_OK)
         return finish(c, RK_ERROR);
-    }
-    if (stopTimeDefined && !(isfinite(stopTime) && stopTime >= startTime)) {
-        fmt_d(startTime, a);
-        fmt_d(stopTime, b);
-        LOG_ERR(c, "fmi3EnterInitializationMode: stopTime = %s must be finite and >= startTime = %s", b, a);
-        return finish(c, RK_ERROR);
-    }
-    c->tolerance_defined = toleranceDefined ? 1 : 0;
-    c->tolerance = tolerance; /* the models take their own steps: not used */
-    c->start_time_s = c->time_s = startTime;
-    c->stop_defined = stopTimeDefined ? 1 : 0;
-    c->stop_time_s = stopTimeDefined ? stopTime : 0.0;
     if (finish(c, model_setup(c->model, startTime)) >= fmi3Error) return fmi3Error;
     c->state = S_INIT;
     return fmi3OK;
 }
 
-/* The next time event of a model without continuous states, asked of model_me_event_update on a
- * copy of its state at the current time (the copy's changes and messages are dropped). */
+/* A Co-Simulation instance's next time event (model_cs_next_event_time, later than now): 1 and
+ * *t_next (host time, s), or 0. */
 static int query_next_event(Inst *c, double *t_next) {
-    RkEventInfo ei;
-    int s, ok = 0;
-    if (c->me || c->nx > 0 || !c->initialized) return 0;
-    if (model_get_state(c->model, c->work2) >= RK_ERROR) return 0;
-    c->quiet = 1;
-    s = model_me_set_time(c->model, c->time_s);
-    if (s < RK_ERROR) s = model_me_event_update(c->model, &ei);
-    c->quiet = 0;
-    if (s < RK_ERROR && ei.next_event_time_defined && ei.next_event_time > c->time_s) {
-        *t_next = ei.next_event_time;
-        ok = 1;
-    }
-    model_set_state(c->model, c->work2);
-    return ok;
+    double t;
+    if (c->me || !c->x.initialized) return 0;
+    t = model_cs_next_event_time(c->model);
+    if (!(t > c->x.time_s) || !isfinite(t)) return 0; /* NaN: none */
+    *t_next = t;
+    return 1;
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
@@ -359,7 +293,7 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     }
     if (s == RK_DISCARD) s = RK_ERROR; /* no retry exists for initialization */
     if (s >= RK_ERROR) return finish(c, s);
-    c->initialized = 1;
+    c->x.initialized = 1;
     c->state = (c->me || c->event_mode_used) ? S_EVENT : S_STEP;
     c->next_defined = query_next_event(c, &c->next_time_s);
     return (fmi3Status)s;
@@ -387,9 +321,8 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
     s = model_reset(c->model);
     if (s >= RK_ERROR) return finish(c, s);
     c->state = S_INSTANTIATED;
-    c->initialized = 0;
-    c->time_s = c->start_time_s = c->stop_time_s = c->tolerance = 0.0;
-    c->stop_defined = c->tolerance_defined = c->next_defined = 0;
+    memset(&c->x, 0, sizeof c->x);
+    c->next_defined = 0;
     c->categories = c->categories_at_instantiation;
     return (fmi3Status)s;
 }
@@ -411,150 +344,81 @@ static int check_n(Inst *c, const char *fn, size_t nvr, size_t nvalues) {
 
 static int is_indicator(unsigned vr) { return vr >= RK_INDICATOR_VR0; }
 
+/* A Float64 by value reference: the event indicators and time after the model's variables */
+static int get_float64(void *ctx, unsigned vr, double *value) {
+    Inst *c = (Inst *)ctx;
+    if (is_indicator(vr) && vr - RK_INDICATOR_VR0 < c->nz) {
+        if (!c->have_z) {
+            int s;
+            if (!c->x.initialized) {
+                LOG_ERR(c, "fmi3GetFloat64: the event indicators (valueReference %u) are known after "
+                           "fmi3ExitInitializationMode", vr);
+                return RK_ERROR;
+            }
+            s = model_me_indicators(c->model, c->z1);
+            if (s >= RK_ERROR) return s;
+            c->have_z = 1;
+        }
+        *value = c->z1[vr - RK_INDICATOR_VR0];
+        return RK_OK;
+    }
+    if (is_indicator(vr) && vr - RK_INDICATOR_VR0 == c->nz) {
+        *value = c->x.time_s;
+        return RK_OK;
+    }
+    return model_get_real(c->model, vr, value);
+}
+
+static int set_float64(void *ctx, unsigned vr, double value, int initialized) {
+    Inst *c = (Inst *)ctx;
+    if (is_indicator(vr) && vr - RK_INDICATOR_VR0 <= c->nz) {
+        LOG_ERR(c, "fmi3SetFloat64: valueReference %u is an event indicator or time: it cannot be set", vr);
+        return RK_ERROR;
+    }
+    return model_set_real(c->model, vr, value, initialized);
+}
+
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Float64 values[], size_t nValues) {
-    size_t i;
-    int worst = RK_OK, s, have_z = 0;
     BEGIN("fmi3GetFloat64", M_GET);
     ARGS_CHECK("fmi3GetFloat64");
-    for (i = 0; i < nValueReferences; i++) {
-        unsigned vr = valueReferences[i];
-        if (is_indicator(vr) && vr - RK_INDICATOR_VR0 < c->nz) {
-            if (!have_z) {
-                if (!c->initialized) {
-                    LOG_ERR(c, "fmi3GetFloat64: the event indicators (valueReference %u) are known after "
-                               "fmi3ExitInitializationMode", vr);
-                    return finish(c, RK_ERROR);
-                }
-                s = model_me_indicators(c->model, c->z1);
-                if (s >= RK_ERROR) return finish(c, s);
-                have_z = 1;
-            }
-            values[i] = c->z1[vr - RK_INDICATOR_VR0];
-            continue;
-        }
-        if (is_indicator(vr) && vr - RK_INDICATOR_VR0 == c->nz) {
-            values[i] = c->time_s;
-            continue;
-        }
-        s = model_get_real(c->model, vr, &values[i]);
-        if (s > worst) worst = s;
-        if (s >= RK_ERROR) break;
-    }
-    return finish(c, worst);
-}
-
-fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-                        fmi3Int32 values[], size_t nValues) {
-    size_t i;
-    int worst = RK_OK, s, v;
-    BEGIN("fmi3GetInt32", M_GET);
-    ARGS_CHECK("fmi3GetInt32");
-    for (i = 0; i < nValueReferences; i++) {
-        s = model_get_integer(c->model, valueReferences[i], &v);
-        values[i] = (fmi3Int32)v;
-        if (s > worst) worst = s;
-        if (s >= RK_ERROR) break;
-    }
-    return finish(c, worst);
-}
-
-fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-                          fmi3Boolean values[], size_t nValues) {
-    size_t i;
-    int worst = RK_OK, s, v = 0;
-    BEGIN("fmi3GetBoolean", M_GET);
-    ARGS_CHECK("fmi3GetBoolean");
-    for (i = 0; i < nValueReferences; i++) {
-        s = model_get_boolean(c->model, valueReferences[i], &v);
-        values[i] = v ? fmi3True : fmi3False;
-        if (s > worst) worst = s;
-        if (s >= RK_ERROR) break;
-    }
-    return finish(c, worst);
-}
-
-fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-                         fmi3String values[], size_t nValues) {
-    size_t i;
-    int worst = RK_OK, s;
-    BEGIN("fmi3GetString", M_GET);
-    ARGS_CHECK("fmi3GetString");
-    for (i = 0; i < nValueReferences; i++) {
-        const char *v = NULL;
-        s = model_get_string(c->model, valueReferences[i], &v);
-        values[i] = v;
-        if (s > worst) worst = s;
-        if (s >= RK_ERROR) break;
-    }
-    return finish(c, worst);
+    c->have_z = 0;
+    return finish(c, rk_get_values(c, valueReferences, nValueReferences, values, RK_V_DOUBLE, get_float64));
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Float64 values[], size_t nValues) {
-    size_t i;
-    int worst = RK_OK, s;
+    int s;
     BEGIN("fmi3SetFloat64", M_SET);
     ARGS_CHECK("fmi3SetFloat64");
-    for (i = 0; i < nValueReferences; i++) {
-        if (is_indicator(valueReferences[i]) && valueReferences[i] - RK_INDICATOR_VR0 <= c->nz) {
-            LOG_ERR(c, "fmi3SetFloat64: valueReference %u is an event indicator or time: it cannot be set",
-                    valueReferences[i]);
-            return finish(c, RK_ERROR);
-        }
-        s = model_set_real(c->model, valueReferences[i], values[i], c->initialized);
-        if (s > worst) worst = s;
-        if (s >= RK_ERROR) break;
-    }
-    if (worst < RK_ERROR && c->initialized) c->next_defined = query_next_event(c, &c->next_time_s);
-    return finish(c, worst);
+    s = rk_set_values(&c->lg, "fmi3SetFloat64", c, valueReferences, nValueReferences, values, RK_V_DOUBLE,
+                      c->x.initialized, set_float64);
+    if (s < RK_ERROR && c->x.initialized) c->next_defined = query_next_event(c, &c->next_time_s);
+    return finish(c, s);
 }
 
-fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-                        const fmi3Int32 values[], size_t nValues) {
-    size_t i;
-    int worst = RK_OK, s;
-    BEGIN("fmi3SetInt32", M_SET);
-    ARGS_CHECK("fmi3SetInt32");
-    for (i = 0; i < nValueReferences; i++) {
-        s = model_set_integer(c->model, valueReferences[i], (int)values[i], c->initialized);
-        if (s > worst) worst = s;
-        if (s >= RK_ERROR) break;
+#define GETTER(NAME, CTYPE, KIND)                                                                           \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
+                    CTYPE values[], size_t nValues) {                                                       \
+        BEGIN(#NAME, M_GET);                                                                                \
+        ARGS_CHECK(#NAME);                                                                                  \
+        return finish(c, rk_get_values(c->model, valueReferences, nValueReferences, (void *)values, KIND, NULL)); \
     }
-    return finish(c, worst);
-}
+#define SETTER(NAME, CTYPE, KIND)                                                                           \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
+                    const CTYPE values[], size_t nValues) {                                                 \
+        BEGIN(#NAME, M_SET);                                                                                \
+        ARGS_CHECK(#NAME);                                                                                  \
+        return finish(c, rk_set_values(&c->lg, #NAME, c->model, valueReferences, nValueReferences,           \
+                                       (const void *)values, KIND, c->x.initialized, NULL));                \
+    }
 
-fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-                          const fmi3Boolean values[], size_t nValues) {
-    size_t i;
-    int worst = RK_OK, s;
-    BEGIN("fmi3SetBoolean", M_SET);
-    ARGS_CHECK("fmi3SetBoolean");
-    for (i = 0; i < nValueReferences; i++) {
-        s = model_set_boolean(c->model, valueReferences[i], values[i] ? 1 : 0, c->initialized);
-        if (s > worst) worst = s;
-        if (s >= RK_ERROR) break;
-    }
-    return finish(c, worst);
-}
-
-fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-                         const fmi3String values[], size_t nValues) {
-    size_t i;
-    int worst = RK_OK, s;
-    BEGIN("fmi3SetString", M_SET);
-    ARGS_CHECK("fmi3SetString");
-    for (i = 0; i < nValueReferences; i++) {
-        if (!values[i]) {
-            LOG_ERR(c, "fmi3SetString: values[%lu] (valueReference %u) is NULL", (unsigned long)i, valueReferences[i]);
-            return finish(c, RK_ERROR);
-        }
-        s = model_set_string(c->model, valueReferences[i], values[i], c->initialized);
-        if (s > worst) worst = s;
-        if (s >= RK_ERROR) break;
-    }
-    return finish(c, worst);
-}
+GETTER(fmi3GetInt32, fmi3Int32, RK_V_INT)
+GETTER(fmi3GetBoolean, fmi3Boolean, RK_V_BOOL8)
+GETTER(fmi3GetString, fmi3String, RK_V_STRING)
+SETTER(fmi3SetInt32, fmi3Int32, RK_V_INT)
+SETTER(fmi3SetBoolean, fmi3Boolean, RK_V_BOOL8)
+SETTER(fmi3SetString, fmi3String, RK_V_STRING)
 
 /* The types this FMU has no variable of: any value reference is refused. */
 #define NO_SUCH_TYPE(NAME, CTYPE, CONST)                                                                     \
@@ -703,173 +567,110 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueRefere
     UNSUPPORTED("fmi3GetOutputDerivatives", "maxOutputDerivativeOrder = 0");
 }
 
-/* ---- FMU states: the API's data and the model's bytes; serialized behind common.c's header ---- */
-#define SNAP_MAGIC 0x524b534e41503033ull /* "RKSNAP03" */
+/* ---- FMU states: an RkSnap of ApiData and the model's bytes, serialized behind common.c's
+ * header (version 2: ApiData holds an RkExperiment) ---- */
 #define SER_MAGIC "RKFMI3S"
-#define SER_VERSION 1u
+#define SER_VERSION 2u
 
 typedef struct {
-    int32_t fmi_state, initialized, stop_defined, tolerance_defined, me, next_defined, pad0_, pad1_;
-    double time_s, start_time_s, stop_time_s, tolerance, next_time_s;
+    int32_t fmi_state, me, next_defined, pad_;
+    RkExperiment x;
+    double next_time_s;
 } ApiData; /* 72 bytes, no padding */
-
-typedef struct {
-    uint64_t magic;
-    ApiData api;
-    uint64_t model_size;
-    unsigned char model[];
-} Snap;
 
 static int valid_fmi_state(int32_t s) {
     return s == S_INSTANTIATED || s == S_INIT || s == S_STEP || s == S_EVENT || s == S_CONT || s == S_TERMINATED
            || s == S_ERROR;
 }
 
-static Snap *snap_for(Inst *c, fmi3FMUState *slot, const char *fn) {
-    Snap *s = (Snap *)*slot;
-    if (s) {
-        if (s->magic != SNAP_MAGIC) {
-            LOG_ERR(c, "%s: *FMUState is not NULL and not a state of this FMU", fn);
-            return NULL;
-        }
-        if (s->model_size == c->state_size) return s;
-        free(s);
-        *slot = NULL;
-    }
-    s = (Snap *)calloc(1, sizeof(Snap) + c->state_size);
-    if (!s) {
-        LOG_ERR(c, "%s: out of memory for a state of %lu bytes", fn, (unsigned long)(sizeof(Snap) + c->state_size));
-        return NULL;
-    }
-    s->magic = SNAP_MAGIC;
-    s->model_size = c->state_size;
-    *slot = s;
-    return s;
-}
-
-static int check_snap(Inst *c, const Snap *s, const char *fn) {
-    if (!s || s->magic != SNAP_MAGIC) {
-        LOG_ERR(c, "%s: FMUState is %s", fn, s ? "not a state of this FMU" : "NULL");
-        return 0;
-    }
-    if (s->model_size != c->state_size) {
-        LOG_ERR(c, "%s: the state holds %lu model bytes, this model has %lu", fn, (unsigned long)s->model_size,
-                (unsigned long)c->state_size);
-        return 0;
-    }
-    return 1;
+static int check_snap(Inst *c, const RkSnap *s, const char *fn) {
+    return rk_snap_check(&c->lg, fn, "FMUState", s, sizeof(ApiData), c->state_size) == RK_OK;
 }
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    Snap *s;
+    RkSnap *s;
+    ApiData api;
     int st;
     BEGIN("fmi3GetFMUState", M_ANY_BUT_FATAL);
     if (!FMUState) return refuse_null(c, "fmi3GetFMUState", "FMUState", 1);
-    s = snap_for(c, FMUState, "fmi3GetFMUState");
+    s = rk_snap_for(&c->lg, NULL, "fmi3GetFMUState", "FMUState", FMUState, sizeof(ApiData), c->state_size);
     if (!s) return finish(c, RK_ERROR);
-    st = model_get_state(c->model, s->model);
+    st = model_get_state(c->model, s->bytes + sizeof(ApiData));
     if (st >= RK_ERROR) return finish(c, st);
-    memset(&s->api, 0, sizeof s->api);
-    s->api.fmi_state = (int32_t)c->state;
-    s->api.initialized = c->initialized;
-    s->api.stop_defined = c->stop_defined;
-    s->api.tolerance_defined = c->tolerance_defined;
-    s->api.me = c->me;
-    s->api.next_defined = c->next_defined;
-    s->api.time_s = c->time_s;
-    s->api.start_time_s = c->start_time_s;
-    s->api.stop_time_s = c->stop_time_s;
-    s->api.tolerance = c->tolerance;
-    s->api.next_time_s = c->next_time_s;
+    memset(&api, 0, sizeof api);
+    api.fmi_state = (int32_t)c->state;
+    api.me = c->me;
+    api.next_defined = c->next_defined;
+    api.x = c->x;
+    api.next_time_s = c->next_time_s;
+    memcpy(s->bytes, &api, sizeof api);
     return (fmi3Status)st;
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
-    const Snap *s = (const Snap *)FMUState;
+    const RkSnap *s = (const RkSnap *)FMUState;
+    ApiData api;
     int st;
     BEGIN("fmi3SetFMUState", M_ANY_BUT_FATAL);
     if (!check_snap(c, s, "fmi3SetFMUState")) return finish(c, RK_ERROR);
-    if (s->api.me != c->me) {
+    memcpy(&api, s->bytes, sizeof api);
+    if (api.me != c->me) {
         LOG_ERR(c, "fmi3SetFMUState: the state was saved by a %s instance; this instance is %s",
-                s->api.me ? "Model Exchange" : "Co-Simulation", c->me ? "Model Exchange" : "Co-Simulation");
+                api.me ? "Model Exchange" : "Co-Simulation", c->me ? "Model Exchange" : "Co-Simulation");
         return finish(c, RK_ERROR);
     }
-    st = model_set_state(c->model, s->model);
+    st = model_set_state(c->model, s->bytes + sizeof(ApiData));
     if (st >= RK_ERROR) return finish(c, st);
-    c->state = (FmiState)s->api.fmi_state;
-    c->initialized = s->api.initialized;
-    c->stop_defined = s->api.stop_defined;
-    c->tolerance_defined = s->api.tolerance_defined;
-    c->next_defined = s->api.next_defined;
-    c->time_s = s->api.time_s;
-    c->start_time_s = s->api.start_time_s;
-    c->stop_time_s = s->api.stop_time_s;
-    c->tolerance = s->api.tolerance;
-    c->next_time_s = s->api.next_time_s;
+    c->state = (FmiState)api.fmi_state;
+    c->next_defined = api.next_defined;
+    c->x = api.x;
+    c->next_time_s = api.next_time_s;
     return (fmi3Status)st;
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     BEGIN("fmi3FreeFMUState", M_ANY_BUT_FATAL);
-    if (!FMUState || !*FMUState) return fmi3OK;
-    if (((Snap *)*FMUState)->magic != SNAP_MAGIC) {
-        LOG_ERR(c, "fmi3FreeFMUState: *FMUState is not a state of this FMU");
-        return finish(c, RK_ERROR);
-    }
-    ((Snap *)*FMUState)->magic = 0; /* a second free of the same pointer is refused, not a crash */
-    free(*FMUState);
-    *FMUState = NULL;
-    return fmi3OK;
+    return finish(c, rk_snap_free(&c->lg, NULL, "fmi3FreeFMUState", "FMUState", FMUState));
 }
-
-static size_t payload_size(const Inst *c) { return sizeof(ApiData) + c->state_size; }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
     BEGIN("fmi3SerializedFMUStateSize", M_ANY_BUT_FATAL);
     if (!size) return refuse_null(c, "fmi3SerializedFMUStateSize", "size", 1);
-    if (!check_snap(c, (const Snap *)FMUState, "fmi3SerializedFMUStateSize")) return finish(c, RK_ERROR);
-    *size = RK_SER_HEADER + payload_size(c);
+    if (!check_snap(c, (const RkSnap *)FMUState, "fmi3SerializedFMUStateSize")) return finish(c, RK_ERROR);
+    *size = rk_snap_serialized_size((const RkSnap *)FMUState);
     return fmi3OK;
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size) {
-    const Snap *s = (const Snap *)FMUState;
-    unsigned char *p = (unsigned char *)serializedState;
+    const RkSnap *s = (const RkSnap *)FMUState;
     BEGIN("fmi3SerializeFMUState", M_ANY_BUT_FATAL);
     if (!check_snap(c, s, "fmi3SerializeFMUState")) return finish(c, RK_ERROR);
-    if (!p) return refuse_null(c, "fmi3SerializeFMUState", "serializedState", size);
-    if (size < RK_SER_HEADER + payload_size(c)) {
-        LOG_ERR(c, "fmi3SerializeFMUState: size = %lu bytes, the state needs %lu (fmi3SerializedFMUStateSize)",
-                (unsigned long)size, (unsigned long)(RK_SER_HEADER + payload_size(c)));
-        return finish(c, RK_ERROR);
-    }
-    memcpy(p + RK_SER_HEADER, &s->api, sizeof(ApiData));
-    memcpy(p + RK_SER_HEADER + sizeof(ApiData), s->model, c->state_size);
-    rk_ser_write_header(p, SER_MAGIC, SER_VERSION, payload_size(c));
-    return fmi3OK;
+    if (!serializedState) return refuse_null(c, "fmi3SerializeFMUState", "serializedState", size);
+    return finish(c, rk_snap_serialize(&c->lg, "fmi3SerializeFMUState", "fmi3SerializedFMUStateSize", s,
+                                       (unsigned char *)serializedState, size, SER_MAGIC, SER_VERSION));
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
-    const unsigned char *p = (const unsigned char *)serializedState;
+    const unsigned char *payload;
     const char *fn = "fmi3DeserializeFMUState";
     ApiData api;
-    Snap *s;
+    RkSnap *s;
     BEGIN("fmi3DeserializeFMUState", M_ANY_BUT_FATAL);
     if (!FMUState) return refuse_null(c, fn, "FMUState", 1);
-    if (!p) return refuse_null(c, fn, "serializedState", size);
-    if (rk_ser_check_header(&c->lg, fn, p, size, SER_MAGIC, SER_VERSION, payload_size(c)) != RK_OK)
-        return finish(c, RK_ERROR);
-    memcpy(&api, p + RK_SER_HEADER, sizeof api);
+    if (!serializedState) return refuse_null(c, fn, "serializedState", size);
+    payload = rk_ser_payload(&c->lg, fn, (const unsigned char *)serializedState, size, SER_MAGIC, SER_VERSION,
+                             sizeof(ApiData), c->state_size);
+    if (!payload) return finish(c, RK_ERROR);
+    memcpy(&api, payload, sizeof api);
     if (!valid_fmi_state(api.fmi_state)) {
         LOG_ERR(c, "%s: the state holds an invalid FMI state %ld", fn, (long)api.fmi_state);
         return finish(c, RK_ERROR);
     }
-    s = snap_for(c, FMUState, fn);
+    s = rk_snap_for(&c->lg, NULL, fn, "FMUState", FMUState, sizeof(ApiData), c->state_size);
     if (!s) return finish(c, RK_ERROR);
-    s->api = api;
-    memcpy(s->model, p + RK_SER_HEADER + sizeof(ApiData), c->state_size);
+    memcpy(s->bytes, payload, sizeof(ApiData) + c->state_size);
     return fmi3OK;
 }
 
@@ -939,7 +740,7 @@ fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
     }
     s = model_me_set_time(c->model, time);
     if (s >= RK_ERROR) return finish(c, s);
-    c->time_s = time;
+    c->x.time_s = time;
     return (fmi3Status)s;
 }
 
@@ -1006,8 +807,7 @@ static int restep(Inst *c, double t, double dt) {
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
                       fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
-    double t = currentCommunicationPoint, h = communicationStepSize, end, tol;
-    char a[32], b[32], d[32], e[32];
+    double t = currentCommunicationPoint, h = communicationStepSize, end;
     int s, early = 0, event = 0, saved = 0;
     (void)noSetFMUStatePriorToCurrentPoint;
     BEGIN_TYPE("fmi3DoStep", S_STEP, 0);
@@ -1015,31 +815,10 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
         return refuse_null(c, "fmi3DoStep", "an output argument (eventHandlingNeeded, terminateSimulation, "
                            "earlyReturn or lastSuccessfulTime)", 1);
     *eventHandlingNeeded = *terminateSimulation = *earlyReturn = fmi3False;
-    *lastSuccessfulTime = c->time_s;
-    if (!(isfinite(h) && h > 0.0)) {
-        fmt_d(h, a);
-        LOG_ERR(c, "fmi3DoStep: communicationStepSize = %s must be finite and > 0", a);
+    *lastSuccessfulTime = c->x.time_s;
+    if (rk_check_step(&c->x, &c->lg, "fmi3DoStep", "fmi3EnterInitializationMode", t, h) != RK_OK)
         return finish(c, RK_ERROR);
-    }
-    tol = rk_time_tolerance(c->time_s);
-    if (!isfinite(t) || fabs(t - c->time_s) > tol) {
-        fmt_d(t, a);
-        fmt_d(c->time_s, b);
-        fmt_d(tol, d);
-        fmt_d(t - c->time_s, e);
-        LOG_ERR(c, "fmi3DoStep: currentCommunicationPoint = %s differs from the FMU's time %s by %s, more than "
-                   "the tolerance %s s (1e-9 * max(1, |time|))", a, b, e, d);
-        return finish(c, RK_ERROR);
-    }
     end = t + h;
-    if (c->stop_defined && end > c->stop_time_s + rk_time_tolerance(c->stop_time_s)) {
-        fmt_d(end, a);
-        fmt_d(c->stop_time_s, b);
-        fmt_d(rk_time_tolerance(c->stop_time_s), d);
-        LOG_ERR(c, "fmi3DoStep: the step would end at %s, past stopTime = %s (fmi3EnterInitializationMode) by more "
-                   "than the tolerance %s s (1e-9 * max(1, |stopTime|))", a, b, d);
-        return finish(c, RK_ERROR);
-    }
     if (!c->early_return_allowed) {
         s = model_do_step(c->model, t, h);
     } else {
@@ -1075,7 +854,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
         }
     }
     if (s <= RK_WARNING) {
-        c->time_s = end;
+        c->x.time_s = end;
         if (c->early_return_allowed) {
             double tn;
             int nd = query_next_event(c, &tn);

@@ -1,6 +1,6 @@
 /*
- * The callbacks of one native FMU's model, called by the FMI API files (fmi2Functions.c; an FMI 3.0
- * API will sit beside it).  The layout follows Reference-FMUs: one model source per FMU
+ * The callbacks of one native FMU's model, called by the FMI API files (fmi2Functions.c,
+ * fmi3Functions.c, over common.c).  The layout follows Reference-FMUs: one model source per FMU
  * (rocket_model.c, recovery_model.c) behind this interface, the FMI state machine, argument checks
  * and logging in the API file.  Plain C99, no global state: everything lives in the model's own
  * block, so several instances share a process.
@@ -36,7 +36,7 @@ typedef struct {
     void *ctx;
 } RkLogger;
 
-/* printf-style helper every model uses (fmi2Functions.c defines it). */
+/* printf-style helper every model uses (common.c defines it). */
 void rk_logf(const RkLogger *lg, int status, const char *category, const char *fmt, ...);
 
 /* The model's interface hash: the binary refuses resources written for another interface.  Each
@@ -87,6 +87,13 @@ int model_set_state(void *m, const void *buffer);
 /* Added for fmi2GetBooleanStatus(fmi2Terminated): 1 when the model has reached its end and
  * further steps change nothing (the rocket: landed), else 0.  Every model defines it. */
 int model_terminated(void *m);
+
+/* Co-Simulation time events (FMI 3.0's fmi3UpdateDiscreteStates nextEventTime; early return):
+ * the host time (s) of the next discrete change the model will make at a communication point, as
+ * its state stands now, or NaN when none is pending.  Asked by the API file after initialization,
+ * after each step and after inputs are set; it changes nothing.  A model with continuous states
+ * may answer NaN: its kernel meets its own time events inside a step. */
+double model_cs_next_event_time(void *m);
 
 /* ---- Model Exchange (FMI 2.0 chapter 3; an FMI 3.0 API file calls the same functions) ----
  * The API file checks the state machine, NULL pointers and the array sizes (n_states,

@@ -183,6 +183,23 @@ int model_do_step(void *m, double t, double h) {
     return RK_OK;
 }
 
+/* The earliest pending deployment, as model_me_event_update announces it: apogee + drogue_delay
+ * before the drogue, the main's trigger + main_delay before the main (host time).  A trigger the
+ * next step will record (rk_recovery_update samples at a step's start) is not anticipated: its
+ * deployment is announced after that step, one step ahead whenever main_delay >= the step. */
+double model_cs_next_event_time(void *m) {
+    const State *s = &((Recovery *)m)->s;
+    double next = NAN;
+    if (!s->initialized || s->me) return NAN;
+    if (s->par[RK_DROGUE_CD_AREA] > 0.0 && s->rs.apogee_time_s.set && !s->rs.drogue_time_s.set)
+        next = s->rs.apogee_time_s.v + s->par[RK_DROGUE_DELAY];
+    if (s->par[RK_MAIN_CD_AREA] > 0.0 && s->rs.main_trigger_time_s.set && !s->rs.main_time_s.set) {
+        double d = s->rs.main_trigger_time_s.v + s->par[RK_MAIN_DELAY];
+        if (!(d >= next)) next = d; /* also when next is NaN */
+    }
+    return next;
+}
+
 int model_terminated(void *m) {
     (void)m;
     return 0; /* the logic has no end: the host stops it */

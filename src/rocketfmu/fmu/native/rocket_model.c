@@ -387,6 +387,14 @@ int model_do_step(void *m, double t, double h)
     return RK_OK;
 }
 
+/* The kernel meets its own time events (the stage schedule, the thrust knots) inside a step: none
+ * for the API file to end a step at. */
+double model_cs_next_event_time(void *m)
+{
+    (void)m;
+    return NAN;
+}
+
 int model_terminated(void *m)
 {
     Rocket *r = m;
