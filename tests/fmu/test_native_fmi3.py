@@ -1,10 +1,14 @@
 """The native FMUs for FMI 3.0 (``rocketfmu fmu build --native --fmi 3``): fmpy validates and runs
-both interface types; Co-Simulation gives the library's numbers (1e-9, as test_native_rocket checks
-for FMI 2.0), Model Exchange with CVode within 1e-4; the FMI 3.0 master (fmu/master3.py) with early
-return and event mode lands where the in-process library's coupled flight lands."""
+both interface types for every preset in both frames; Co-Simulation gives the library's numbers
+(1e-9, as test_native_rocket checks for FMI 2.0), Model Exchange with CVode meets test_native_me's
+bounds; the C host (native_host/host3.c) flies NDRT in Co-Simulation and, with its own RK4, in Model
+Exchange, on Linux and under wine; the FMI 3.0 master (fmu/master3.py) with early return and event
+mode lands where the in-process library's coupled flight lands."""
 
 from __future__ import annotations
 
+import math
+import re
 import zipfile
 
 import pytest
@@ -17,7 +21,9 @@ from rocketfmu.core.errors import ConfigError  # noqa: E402
 from rocketfmu.flight.recovery import RecoverySettings  # noqa: E402
 from rocketfmu.fmu.native import description as D  # noqa: E402
 from rocketfmu.fmu.slaves import RocketParameters  # noqa: E402
+from rocketfmu.rocket import preset_names  # noqa: E402
 
+from test_native_me import REL as ME_REL, T_EVENT as ME_T_EVENT, library as me_library  # noqa: E402
 from test_native_rocket import COMM, SUMMARY, library_flight  # noqa: E402
 
 NDRT = RecoverySettings(*(D.NDRT_PARACHUTES[k] for k in ("drogue_cd_area", "drogue_delay", "main_cd_area",
@@ -59,40 +65,67 @@ def fmu_summary(fmu, fmi_type, start_values, **kw) -> dict:
     return {k: float(r[k][-1]) for k in SUMMARY}
 
 
-@pytest.mark.parametrize("preset", ["enterprise", "ndrt-2020"])
-def test_cosimulation_gives_the_library_numbers(fmus3, preset):
-    want = library_flight(RocketParameters(preset=preset))
-    got = fmu_summary(fmus3[0], "CoSimulation", {"preset": preset})
+@pytest.mark.parametrize("preset", preset_names())
+@pytest.mark.parametrize("frame", [1, 2])
+def test_cosimulation_gives_the_library_numbers(fmus3, preset, frame):
+    """fmpy's CoSimulation at COMM against rocketfmu.fmu.slaves.RocketModel stepped at the same
+    points (test_native_rocket's reference and its 1e-9 bound)."""
+    want = library_flight(RocketParameters(preset=preset, frame=frame))
+    got = fmu_summary(fmus3[0], "CoSimulation", {"preset": preset, "frame": frame})
     bad = {k: (got[k], want[k]) for k in want if abs(got[k] - want[k]) > 1e-9 * max(1.0, abs(want[k]))}
     assert not bad
 
 
-@pytest.mark.parametrize("preset", ["enterprise", "ndrt-2020"])
-def test_model_exchange_within_1e_4_of_the_library(fmus3, preset):
-    """fmpy's CVode at rtol 1e-8 against the library's rk45 at rtol = atol = 1e-9 (test_native_me's
-    reference); the outputs read from our instance after fmpy stops at terminateSimulation."""
+def me3_flight(fmu, start_values: dict, stop=400.0) -> dict:
+    """test_native_me.me_flight for FMI 3.0: fmpy's ModelExchange with CVode at rtol 1e-8 on an
+    instance of ours (the outputs after landing read from it: fmpy's recorder stops at
+    terminateSimulation); the rail exit's time from the FMU's logEvents line."""
     from fmpy import extract
     from fmpy.fmi3 import FMU3Model
-    from rocketfmu.flight.simulate import Settings, simulate
-    from rocketfmu.rocket import build_model, load_preset
 
-    s = simulate(build_model(load_preset(preset)), Settings(frame="pp", method="rk45", dt_s=None, rtol=1e-9,
-                                                            atol=1e-9)).summary
-    md = read_model_description(str(fmus3[0]))
-    inst = FMU3Model(guid=md.guid, unzipDirectory=extract(str(fmus3[0])),
-                     modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me3")
-    inst.instantiate()
+    md = read_model_description(str(fmu))
+    logs: list[str] = []
+    inst = FMU3Model(guid=md.guid, unzipDirectory=extract(str(fmu)), modelIdentifier=md.modelExchange.modelIdentifier,
+                     instanceName="me3")
+    inst.instantiate(loggingOn=True, logMessage=lambda env, status, cat, msg: logs.append(msg.decode()))
     try:
-        simulate_fmu(str(fmus3[0]), model_description=md, fmu_instance=inst, fmi_type="ModelExchange",
-                     solver="CVode", relative_tolerance=1e-8, output_interval=0.05, stop_time=400.0,
-                     start_values={"preset": preset}, output=["altitude"])
+        simulate_fmu(str(fmu), model_description=md, fmu_instance=inst, fmi_type="ModelExchange", solver="CVode",
+                     relative_tolerance=1e-8, output_interval=0.05, stop_time=stop, start_values=start_values,
+                     output=["altitude"])
         vr = {v.name: v.valueReference for v in md.modelVariables}
-        apogee, apogee_time, landing_time = inst.getFloat64([vr[n] for n in ("apogee", "apogee_time", "landing_time")])
+        names = ("apogee", "apogee_time", "landing_time", "x", "east", "north")
+        out = dict(zip(names, inst.getFloat64([vr[n] for n in names])))
+        out["landed"] = inst.getBoolean([vr["landed"]])[0]
     finally:
         inst.freeInstance()
-    assert abs(apogee - s.apogee_m) <= 1e-4 * s.apogee_m
-    assert abs(landing_time - s.landing_time_s) <= 1e-4 * s.landing_time_s
-    assert abs(apogee_time - s.apogee_time_s) <= 1e-3
+    rail = [float(m.group(1)) for line in logs if (m := re.search(r"rail_exit at t = ([0-9.eE+-]+) s", line))]
+    assert len(rail) == 1, logs
+    out["rail_exit"] = rail[0]
+    return out
+
+
+@pytest.mark.parametrize("preset", preset_names())
+@pytest.mark.parametrize("frame", [1, 2])
+def test_model_exchange_every_preset_matches_the_library(fmus3, preset, frame):
+    """fmpy's CVode at rtol 1e-8 against the library's rk45 at rtol = atol = 1e-9
+    (test_native_me.library) with test_native_me's bounds: 1e-4 relative for apogee and landing
+    time, 1e-4 of max(1 m, landing distance) for the landing place, 1 ms for the apogee and
+    rail-exit times."""
+    want = me_library(preset, "xy" if frame == 1 else "pp")
+    got = me3_flight(fmus3[0], {"preset": preset, "frame": frame})
+    assert got["landed"]
+    scale = max(1.0, math.hypot(want["x"], math.hypot(want["east"], want["north"])))
+    bad = {}
+    for k in ("apogee", "landing_time"):
+        if abs(got[k] - want[k]) > ME_REL * abs(want[k]):
+            bad[k] = (got[k], want[k])
+    for k in ("x", "east", "north"):
+        if abs(got[k] - want[k]) > ME_REL * scale:
+            bad[k] = (got[k], want[k])
+    for k in ("apogee_time", "rail_exit"):
+        if abs(got[k] - want[k]) > ME_T_EVENT:
+            bad[k] = (got[k], want[k])
+    assert not bad, bad
 
 
 def test_master3_lands_at_the_in_process_landing_time(fmus3):
@@ -137,11 +170,9 @@ def test_fmi_option_values():
         check_fmi(4)
 
 
-@pytest.mark.parametrize("platform", ["linux64", "win64"])
-def test_c_host3_flies_ndrt_to_the_library_numbers(fmus3, platform):
-    """tests/fmu/native_host/host3.c (fmi3InstantiateCoSimulation without event mode or early
-    return, fmi3DoStep at COMM, one fmi3GetFloat64 of the outputs) on Linux and, for win64, under
-    wine: NDRT's apogee and landing time equal the library's to 1e-9 (test_native_rocket's bound)."""
+def run_host3(platform: str, fmu, *args: str):
+    """tests/fmu/native_host/host3.c built for platform (win64: run under wine) on the unzipped fmu
+    with args after DIR ID TOKEN: (CSV header, rows); skips without a win64 binary or wine."""
     import subprocess
 
     from native_host import fixtures as F
@@ -157,19 +188,70 @@ def test_c_host3_flies_ndrt_to_the_library_numbers(fmus3, platform):
     if platform == "win64":
         env = F.wine_env()
         cmd = F.wine_command(exe)
-    md = read_model_description(str(fmus3[0]))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    names = ["apogee", "landing_time"]
-    cmd += [str(unzipped(fmus3[0])), md.coSimulation.modelIdentifier, md.guid, "--stop", "120", "--step", repr(COMM),
-            "--every", "0", "--string", f"{vr['preset']}=ndrt-2020", "--out", ",".join(str(vr[n]) for n in names)]
+    md = read_model_description(str(fmu))
+    cmd += [str(unzipped(fmu)), md.coSimulation.modelIdentifier, md.guid, *args]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
     assert r.returncode == 0, r.stderr[-2000:]
-    _, rows = F.csv_rows(r.stdout.replace("\r\n", "\n"))
+    return F.csv_rows(r.stdout.replace("\r\n", "\n"))
+
+
+@pytest.mark.parametrize("platform", ["linux64", "win64"])
+def test_c_host3_flies_ndrt_to_the_library_numbers(fmus3, platform):
+    """tests/fmu/native_host/host3.c (fmi3InstantiateCoSimulation without event mode or early
+    return, fmi3DoStep at COMM, one fmi3GetFloat64 of the outputs) on Linux and, for win64, under
+    wine: NDRT's apogee and landing time equal the library's to 1e-9 (test_native_rocket's bound)."""
+    vr = {v.name: v.valueReference for v in read_model_description(str(fmus3[0])).modelVariables}
+    names = ["apogee", "landing_time"]
+    _, rows = run_host3(platform, fmus3[0], "--stop", "120", "--step", repr(COMM), "--every", "0", "--string",
+                        f"{vr['preset']}=ndrt-2020", "--out", ",".join(str(vr[n]) for n in names))
     got = dict(zip(names, rows[-1][1:]))
     want = library_flight(RocketParameters(preset="ndrt-2020"))
     assert rows[-1][0] < 120.0  # the host stopped at terminateSimulation (landed), not at --stop
     for n in names:
         assert abs(got[n] - want[n]) <= 1e-9 * max(1.0, abs(want[n])), (n, got[n], want[n])
+
+
+@pytest.mark.parametrize("platform", ["linux64", "win64"])
+def test_c_host3_model_exchange_rk4_lands_with_the_library(fmus3, platform):
+    """host3 --me: fmi3InstantiateModelExchange integrated by the host's own fixed-step RK4 at
+    h = 1e-3 s, state events bisected to 1e-10 s, time events ending the step, event iteration
+    by fmi3UpdateDiscreteStates.  Against the library's rk45 at rtol = atol = 1e-9
+    (test_native_me.library): apogee and landing time within 1e-4 relative (the ME bound), and
+    the apogee and landing times within 1e-6 s, which only the located events meet (measured on
+    Linux: 1.1e-9 s and 1.5e-9 s; with the step ending at the first grid point past the crossing,
+    no bisection: 6.8e-4 s and 3.0e-5 s)."""
+    vr = {v.name: v.valueReference for v in read_model_description(str(fmus3[0])).modelVariables}
+    names = ["apogee", "apogee_time", "landing_time"]
+    _, rows = run_host3(platform, fmus3[0], "--me", "--stop", "400", "--step", "1e-3", "--every", "0", "--string",
+                        f"{vr['preset']}=ndrt-2020", "--out", ",".join(str(vr[n]) for n in names))
+    got = dict(zip(names, rows[-1][1:]))
+    want = me_library("ndrt-2020", "pp")
+    assert rows[-1][0] < 400.0  # stopped at terminateSimulation (landed), not at --stop
+    assert rows[-1][0] == got["landing_time"]  # and there: the landing is the last event handled
+    for n in ("apogee", "landing_time"):
+        assert abs(got[n] - want[n]) <= ME_REL * abs(want[n]), (n, got[n], want[n])
+    for n in ("apogee_time", "landing_time"):
+        assert abs(got[n] - want[n]) <= 1e-6, (n, got[n], want[n])
+
+
+@pytest.mark.parametrize("preset", preset_names())
+@pytest.mark.parametrize("frame", [1, 2])
+def test_c_host3_model_exchange_every_preset(fmus3, preset, frame):
+    """host3 --me (Linux, h = 1e-3 s) for every preset in both frames within test_native_me's
+    bounds of the library's rk45 at 1e-9: 1e-4 relative for apogee and landing time, 1 ms for the
+    apogee time (measured worst: 2.4e-7 relative, landing 1.6e-5 s off, jot-at in pp)."""
+    vr = {v.name: v.valueReference for v in read_model_description(str(fmus3[0])).modelVariables}
+    names = ["apogee", "apogee_time", "landing_time"]
+    _, rows = run_host3("linux64", fmus3[0], "--me", "--stop", "400", "--step", "1e-3", "--every", "0",
+                        "--string", f"{vr['preset']}={preset}", "--int", f"{vr['frame']}={frame}",
+                        "--out", ",".join(str(vr[n]) for n in names))
+    got = dict(zip(names, rows[-1][1:]))
+    want = me_library(preset, "xy" if frame == 1 else "pp")
+    assert rows[-1][0] < 400.0
+    bad = {n: (got[n], want[n]) for n in ("apogee", "landing_time") if abs(got[n] - want[n]) > ME_REL * abs(want[n])}
+    if abs(got["apogee_time"] - want["apogee_time"]) > ME_T_EVENT:
+        bad["apogee_time"] = (got["apogee_time"], want["apogee_time"])
+    assert not bad, bad
 
 
 def default_platforms_():
