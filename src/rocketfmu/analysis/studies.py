@@ -98,12 +98,84 @@ def grid_cases(params: dict[str, list[float]]) -> list[dict]:
     return cases
 
 
-def monte_carlo_cases(dists: dict[str, Distribution], n: int, seed: int | None) -> list[dict]:
+class Cases:
+    """A study's cases as columns, made into dicts a chunk at a time (a million flights' cases are
+    never a list of a million dicts).
+
+    ``numbers``: name -> float64 array, 8 bytes per case and input; ``text``: name -> (labels,
+    codes), the codes an integer array indexing the labels (the drawn weather times).  A case's
+    keys are in ``names`` order (numbers, then text), as the rows' and the table's columns."""
+
+    def __init__(self, numbers: dict[str, np.ndarray], text: dict[str, tuple] | None = None, n: int | None = None):
+        self.numbers = {k: np.asarray(v, dtype=float) for k, v in numbers.items()}
+        self.text = {k: (tuple(labels), np.asarray(codes)) for k, (labels, codes) in (text or {}).items()}
+        lengths = {len(v) for v in self.numbers.values()} | {len(c) for _, c in self.text.values()}
+        if n is not None:
+            lengths.add(n)
+        if len(lengths) > 1:
+            raise ValueError(f"Cases: columns of different lengths {sorted(lengths)}")
+        self.n = lengths.pop() if lengths else 0  # cases (n without columns: that many {} cases)
+        self.names = tuple(self.numbers) + tuple(self.text)
+
+    def __len__(self) -> int:
+        return self.n
+
+    def with_text(self, name: str, labels, codes) -> "Cases":
+        """These cases with one more text input (codes index labels)."""
+        return Cases(self.numbers, {**self.text, name: (labels, codes)}, self.n)
+
+    def chunk(self, start: int, stop: int) -> "Cases":
+        """Cases start..stop-1 (views: pickled, only their own values travel)."""
+        return Cases({k: v[start:stop] for k, v in self.numbers.items()},
+                     {k: (labels, c[start:stop]) for k, (labels, c) in self.text.items()}, len(range(self.n)[start:stop]))
+
+    def columns(self) -> dict[str, list]:
+        """Python values (float, or the text), per input."""
+        cols = {k: v.tolist() for k, v in self.numbers.items()}
+        for k, (labels, codes) in self.text.items():
+            cols[k] = [labels[i] for i in codes.tolist()]
+        return cols
+
+    def __iter__(self):
+        cols = self.columns()
+        names = self.names
+        if not names:
+            yield from ({} for _ in range(self.n))
+            return
+        for values in zip(*(cols[k] for k in names)):
+            yield dict(zip(names, values))
+
+
+def grid_columns(params: dict[str, list[float]]) -> Cases:
+    """grid_cases' grid as columns (the same cases in the same order, last parameter fastest)."""
+    sizes = [len(v) for v in params.values()]
+    n = math.prod(sizes)
+    cols, inner = {}, n
+    for (name, values), size in zip(params.items(), sizes):
+        inner //= size
+        cols[name] = np.tile(np.repeat(np.asarray(values, dtype=float), inner), n // (size * inner))
+    return Cases(cols, n=n)
+
+
+def monte_carlo_columns(dists: dict[str, Distribution], n: int, seed: int | None) -> Cases:
+    """n cases drawn with numpy's default_rng(seed): each distribution's n values in turn, in
+    the order given (so the same seed gives the same cases in any version that keeps it)."""
     if not isinstance(n, int) or n < 1:
         raise ConfigError(f"-n {n!r}: the number of flights must be >= 1")
     rng = np.random.default_rng(seed)
-    draws = {name: d.draw(rng, n) for name, d in dists.items()}
-    return [{name: float(draws[name][i]) for name in dists} for i in range(n)]
+    return Cases({name: d.draw(rng, n) for name, d in dists.items()}, n=n)
+
+
+def monte_carlo_cases(dists: dict[str, Distribution], n: int, seed: int | None) -> list[dict]:
+    """monte_carlo_columns' cases as a list of dicts (small studies)."""
+    return list(monte_carlo_columns(dists, n, seed))
+
+
+def with_weather_times(cases: Cases, times: list[str], seed: int | None) -> Cases:
+    """One of the reanalysis file's times per case, drawn with default_rng(seed + 1)."""
+    rng = np.random.default_rng(None if seed is None else seed + 1)
+    codes = rng.integers(0, len(times), len(cases))
+    return cases.with_text("weather_time", times, codes.astype(np.min_scalar_type(max(len(times) - 1, 0))))
 
 
 # ------------------------------------------------------------------ running one case
@@ -365,28 +437,89 @@ def _run_fmu(spec: StudySpec, case: dict) -> dict:
             "landing_north_m": vals[10], "apogee_east_m": math.nan, "apogee_north_m": math.nan}
 
 
-def _run_chunk(args):
-    spec, chunk = args
-    return [(i, {"case": i, **run_case(spec, c)}) for i, c in chunk]
-
-
 # ------------------------------------------------------------------ engines
 
+#: Cases per task at most: few round trips for sub-millisecond flights, yet a study writes as it
+#: goes and the load balances (at least 4 tasks per worker).
+MAX_CHUNK = 250
+
+#: This worker process's study (set once by the pool's initializer: the tasks carry only cases).
+_WORKER_SPEC: StudySpec | None = None
+
+
+def _init_worker(spec: StudySpec) -> None:
+    global _WORKER_SPEC
+    _WORKER_SPEC = spec
+
+
+def _run_chunk(task):
+    """Fly a chunk of cases: task = (spec, or None for the worker's; start, the first case's
+    index; cases, a list of dicts or a Cases).  Returns (start, outputs, errors): outputs a
+    float64 array (len(OUTPUTS), cases), errors [(offset in the chunk, text)] of the failed
+    cases.  Compact: the inputs stay with the caller, which has them."""
+    spec, start, cases = task
+    spec = _WORKER_SPEC if spec is None else spec
+    outputs = np.empty((len(OUTPUTS), len(cases)))
+    errors = []
+    for j, case in enumerate(cases):
+        row = run_case(spec, case)
+        outputs[:, j] = [math.nan if row.get(k) is None else row[k] for k in OUTPUTS]
+        if row.get("error") is not None:
+            errors.append((j, row["error"]))
+    return start, outputs, errors
+
+
+def _run_chunk_ray(spec, start, cases):
+    return _run_chunk((spec, start, cases))
+
+
+def _rows_of(start: int, cases, outputs: np.ndarray, errors: list) -> list[dict]:
+    """run_case's rows of a chunk's result, with their case index first."""
+    err = dict(errors)
+    return [{"case": start + j, **case, **dict(zip(OUTPUTS, out)), "error": err.get(j)}
+            for j, (case, out) in enumerate(zip(cases, outputs.T.tolist()))]
+
+
+def _columns_of(start: int, cases, outputs: np.ndarray, errors: list) -> dict:
+    """A chunk's result as table columns (case, the inputs, OUTPUTS, error)."""
+    n = outputs.shape[1]
+    cols = {"case": np.arange(start, start + n, dtype=np.int64)}
+    if isinstance(cases, Cases):
+        cols.update(cases.numbers)
+        cols.update({k: v for k, v in cases.columns().items() if k in cases.text})
+    else:
+        for k in dict.fromkeys(k for c in cases for k in c):
+            cols[k] = [c.get(k) for c in cases]
+    cols.update(zip(OUTPUTS, outputs))
+    err = [None] * n
+    for j, e in errors:
+        err[j] = e
+    cols["error"] = err
+    return cols
+
+
 class Progress:
-    """A one-line progress bar on stderr, shown once a study has run for a second (TTY only)."""
+    """A one-line progress bar on stderr, shown once a study has run for a second (TTY only):
+    flights done, flights per second since the start and the time left at that rate."""
 
     def __init__(self, total: int, stream=None):
         self.total, self.done, self.t0 = total, 0, time.perf_counter()
         self.stream = stream or sys.stderr
         self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.width = 0  # of the last line drawn: a shorter one is padded over it
 
     def update(self, n: int) -> None:
         self.done += n
         elapsed = time.perf_counter() - self.t0
         if self.enabled and elapsed > 1.0:
-            frac = self.done / self.total
+            frac = self.done / self.total if self.total else 1.0
+            rate = self.done / elapsed  # flights/s
+            left = (self.total - self.done) / rate if rate > 0 else math.inf  # s
             bar = "#" * int(30 * frac)
-            self.stream.write(f"\r[{bar:<30}] {self.done}/{self.total} flights, {elapsed:.1f} s")
+            line = (f"[{bar:<30}] {self.done}/{self.total} flights, {elapsed:.1f} s, "
+                    f"{rate:.0f} flights/s, {duration_text(left)} left")
+            self.stream.write("\r" + line.ljust(self.width))
+            self.width = len(line)
             self.stream.flush()
 
     def close(self) -> None:
@@ -394,70 +527,161 @@ class Progress:
             self.stream.write("\n")
 
 
-def run_study(spec: StudySpec, cases: list[dict], out: str | Path | None = None, workers: int | None = None,
+def duration_text(seconds: float) -> str:
+    """'42 s', '3 min 05 s', '2 h 07 min' (seconds in, rounded to the shown unit)."""
+    if not math.isfinite(seconds):
+        return "? s"
+    s = int(round(seconds))
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60:02d} s"
+    return f"{s // 3600} h {s // 60 % 60:02d} min"
+
+
+def run_study(spec: StudySpec, cases, out: str | Path | None = None, workers: int | None = None,
               engine: str = "local", address: str | None = None, progress: bool = True) -> list[dict]:
-    """Fly every case; rows in case order.  workers: processes for the local engine (default: all
-    cores); engine 'ray' runs the same chunks as Ray tasks (address: an existing cluster)."""
+    """Fly every case; rows in case order (each run_case's row with its index as 'case').
+
+    cases: a list of dicts, or a Cases.  workers: processes for the local engine (default: all
+    cores); engine 'ray' runs the same chunks as Ray tasks (address: an existing cluster).  out:
+    also write the table (Parquet or CSV by the extension), as :func:`stream_study`.  The rows
+    are all kept: for large studies, stream_study and summarize_table."""
+    rows: list = [None] * len(cases)
+
+    def keep(start, part, outputs, errors):
+        rows[start:start + outputs.shape[1]] = _rows_of(start, part, outputs, errors)
+
+    _drive(spec, cases, out, workers, engine, address, progress, keep)
+    return rows
+
+
+def stream_study(spec: StudySpec, cases, out: str | Path, workers: int | None = None, engine: str = "local",
+                 address: str | None = None, progress: bool = True) -> int:
+    """Fly every case into the table out (Parquet or CSV), keeping no rows: the memory it takes
+    does not grow with the number of flights, but for the cases themselves (a Cases: 8 bytes a
+    flight and input).  The table is written in case order as chunks finish (a chunk that
+    finishes early waits, within a bounded window, for those before it), into a .part file
+    that becomes out at the end, also when the study is interrupted (with the rows finished).
+    Returns the number of flights."""
+    if out is None:
+        raise ConfigError("stream_study: give the table to write (out)")
+    return _drive(spec, cases, out, workers, engine, address, progress, None)
+
+
+def _prepared(spec: StudySpec, names: set) -> StudySpec:
+    """The spec the workers get: with FMUs, built once here, before the workers start."""
+    if spec.fmu and spec.native:
+        from ..fmu.master import native_fmus_for
+
+        other = sorted(names - NATIVE_CASE_KEYS)
+        if other:
+            raise ConfigError(f"--native: the native RocketFMU embeds {', '.join(other)} at build time and cannot "
+                              f"vary it per flight; fly these studies without --native (the Python FMU), or "
+                              f"disperse only {', '.join(sorted(NATIVE_CASE_KEYS))}")
+        rocket, recovery = native_fmus_for(base_config(spec), spec.fmu_dir)
+        return replace(spec, fmu_paths=(str(rocket), str(recovery)))
+    if spec.fmu:
+        from ..fmu.master import ensure_fmus
+        ensure_fmus(spec.fmu_dir)
+    return spec
+
+
+def _drive(spec, cases, out, workers, engine, address, progress, on_rows) -> int:
     if engine not in ("local", "ray"):
         raise ConfigError(f"--engine {engine!r}: allowed are local and ray")
     workers = workers or os.cpu_count() or 1
     if workers < 1:
         raise ConfigError(f"workers {workers!r} must be >= 1")
-    if spec.fmu and spec.native:
-        from ..fmu.master import native_fmus_for
+    columnar = isinstance(cases, Cases)
+    spec = _prepared(spec, set(cases.names) if columnar else {k for c in cases for k in c})
+    n = len(cases)
+    chunk = max(1, min(MAX_CHUNK, n // (4 * workers) or 1))
 
-        other = sorted({k for c in cases for k in c} - NATIVE_CASE_KEYS)
-        if other:
-            raise ConfigError(f"--native: the native RocketFMU embeds {', '.join(other)} at build time and cannot "
-                              f"vary it per flight; fly these studies without --native (the Python FMU), or "
-                              f"disperse only {', '.join(sorted(NATIVE_CASE_KEYS))}")
-        rocket, recovery = native_fmus_for(base_config(spec), spec.fmu_dir)  # once, before the workers start
-        spec = replace(spec, fmu_paths=(str(rocket), str(recovery)))
-    elif spec.fmu:
-        from ..fmu.master import ensure_fmus
-        ensure_fmus(spec.fmu_dir)  # build once, before the workers start
-    # Chunks of cases per task: few enough round trips for sub-millisecond flights, enough chunks
-    # (4 per worker) to balance the load and to write results as they come.
-    chunk = max(1, min(250, len(cases) // (4 * workers) or 1))
-    indexed = list(enumerate(cases))
-    chunks = [indexed[i:i + chunk] for i in range(0, len(indexed), chunk)]
-    bar = Progress(len(cases)) if progress else None
-    rows: list = [None] * len(cases)
+    def part(start):
+        return cases.chunk(start, min(n, start + chunk)) if columnar else cases[start:start + chunk]
+
+    bar = Progress(n) if progress else None
     sink = open_sink(out) if out is not None else None
+    finished: dict = {}  # start -> (outputs, errors) of chunks finished before an earlier one
+    head = 0  # the first case not yet handed on
+
+    def emit(start, outputs, errors):
+        p = part(start)
+        if sink is not None:
+            sink.write_columns(_columns_of(start, p, outputs, errors))
+        if on_rows is not None:
+            on_rows(start, p, outputs, errors)
+
+    complete = False
     try:
-        for part in _iter_results(spec, chunks, workers, engine, address):
-            for i, row in part:
-                rows[i] = row
-            if sink is not None:
-                sink.write([r for _, r in part])
+        for start, outputs, errors in _iter_results(spec, ((s, part(s)) for s in range(0, n, chunk)), workers,
+                                                    engine, address):
             if bar:
-                bar.update(len(part))
+                bar.update(outputs.shape[1])
+            finished[start] = (outputs, errors)
+            while head in finished:
+                emit(head, *finished.pop(head))
+                head += chunk
+        complete = True
     finally:
+        try:
+            if not complete and sink is not None:
+                # interrupted: the chunks finished out of order are finished rows too
+                for start in sorted(finished):
+                    sink.write_columns(_columns_of(start, part(start), *finished[start]))
+        except Exception:  # noqa: BLE001 - the interruption, not this, is the study's error
+            pass
         if bar:
             bar.close()
         if sink is not None:
             sink.close()
-    return rows
+    return n
 
 
-def _iter_results(spec, chunks, workers, engine, address):
+def _windowed(tasks, submit, wait, window: int):
+    """Run tasks through submit(k, task) and wait() -> (k, result), yielding results as they
+    finish, with task k submitted only once every task before k - window has finished: what
+    waits (queued tasks, results held for their turn) stays bounded whatever the study's size."""
+    tasks = iter(tasks)
+    k_next = head = running = 0
+    done: set = set()
+    exhausted = False
+    while True:
+        while not exhausted and k_next < head + window:
+            task = next(tasks, None)
+            if task is None:
+                exhausted = True
+                break
+            submit(k_next, task)
+            k_next += 1
+            running += 1
+        if not running:
+            return
+        k, result = wait()
+        running -= 1
+        done.add(k)
+        while head in done:
+            done.discard(head)
+            head += 1
+        yield result
+
+
+#: Chunks in flight or waiting for their turn, per worker (a chunk's result is ~22 kB).
+WINDOW_PER_WORKER = 16
+
+
+def _iter_results(spec, tasks, workers, engine, address):
+    """Each chunk's (start, outputs, errors) as it finishes; tasks: (start, cases) pairs."""
     if engine == "ray":
-        import ray
-
-        if not ray.is_initialized():
-            ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
-        remote = ray.remote(_run_chunk)
-        pending = [remote.remote((spec, c)) for c in chunks]
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            for ref in done:
-                yield ray.get(ref)
+        yield from _ray_results(spec, tasks, address)
         return
     if workers == 1:
-        for c in chunks:
-            yield _run_chunk((spec, c))
+        for start, cases in tasks:
+            yield _run_chunk((spec, start, cases))
         return
     import multiprocessing as mp
+    import queue
 
     # forkserver, not fork: workers forked from a process that has threads (pyarrow's pools after a
     # log was read, Rerun's) can deadlock; the fork server is a clean, single-threaded parent.
@@ -466,8 +690,39 @@ def _iter_results(spec, chunks, workers, engine, address):
         # The fork server imports the flight code once; each worker then starts with it loaded
         # (importing it in every worker took longer than 1,000 flights).
         ctx.set_forkserver_preload([__name__])
-    with ctx.Pool(workers) as pool:
-        yield from pool.imap_unordered(_run_chunk, [(spec, c) for c in chunks])
+    finished = queue.SimpleQueue()
+    with ctx.Pool(workers, initializer=_init_worker, initargs=(spec,)) as pool:
+        def submit(k, task):
+            pool.apply_async(_run_chunk, ((None, *task),), callback=lambda r: finished.put((k, r, None)),
+                             error_callback=lambda e: finished.put((k, None, e)))
+
+        def wait():
+            k, result, exc = finished.get()
+            if exc is not None:
+                raise exc
+            return k, result
+
+        yield from _windowed(tasks, submit, wait, WINDOW_PER_WORKER * workers)
+
+
+def _ray_results(spec, tasks, address):
+    import ray
+
+    if not ray.is_initialized():
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
+    remote = ray.remote(_run_chunk_ray)
+    spec_ref = ray.put(spec)  # once, not with every task
+    refs: dict = {}
+
+    def submit(k, task):
+        refs[remote.remote(spec_ref, *task)] = k
+
+    def wait():
+        (ref,), _ = ray.wait(list(refs), num_returns=1)
+        return refs.pop(ref), ray.get(ref)
+
+    yield from _windowed(tasks, submit, wait, min(4096, WINDOW_PER_WORKER * cpus))
 
 
 #: Result-table formats by file extension.
@@ -483,10 +738,23 @@ def open_sink(path: str | Path):
     return CsvSink(path) if table_format(path) == "csv" else ParquetSink(path)
 
 
+def _rows_to_columns(rows: list[dict]) -> dict:
+    names = dict.fromkeys(k for r in rows for k in r)
+    return {k: [r.get(k) for r in rows] for k in names}
+
+
+#: Rows per Parquet row group: what the writer holds (some 2 MB with its encoders for a study of 3
+#: inputs) before it writes them; the first batch goes out at once (the .part file then shows
+#: the study has started).
+ROW_GROUP_ROWS = 16384
+
+
 class ParquetSink:
-    """Rows to Parquet as they come (a row group per batch) into a .part file that becomes the
-    target on close, also when the study is interrupted: finished rows are kept (with none, the
-    .part file is removed and an earlier file of the target's name is left alone)."""
+    """Rows to Parquet as they come (row groups of up to ROW_GROUP_ROWS rows) into a .part file
+    that becomes the target on close, also when the study is interrupted: finished rows are
+    kept (with none, the .part file is removed and an earlier file of the target's name is
+    left alone).  The columns' types come from the first batch: 'case' int64, text (error,
+    weather_time, or any column holding text) string, the rest float64."""
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
@@ -494,63 +762,96 @@ class ParquetSink:
         self.writer = None
         self.schema = None
         self.written = 0  # rows in the file
+        self.buffer: list = []  # Arrow tables not yet written
+        self.buffered = 0
 
     def write(self, rows: list[dict]) -> None:
+        if rows:
+            self.write_columns(_rows_to_columns(rows))
+
+    def write_columns(self, cols: dict) -> None:
+        """One batch: column name -> numpy array or list of values, all of one length."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        if not rows:
+        n = len(next(iter(cols.values()), ()))
+        if not n:
             return
         if self.schema is None:
             fields = []
-            for k in rows[0]:
-                text = k in TEXT_COLUMNS or any(isinstance(r.get(k), str) for r in rows)
-                kind = pa.string() if text else (pa.int64() if k == "case" else pa.float64())
-                fields.append(pa.field(k, kind))
+            for k, v in cols.items():
+                text = k in TEXT_COLUMNS or (not isinstance(v, np.ndarray) and any(isinstance(x, str) for x in v))
+                fields.append(pa.field(k, pa.string() if text else (pa.int64() if k == "case" else pa.float64())))
             self.schema = pa.schema(fields)
-            self.writer = pq.ParquetWriter(self.part, self.schema)
-        cols = {f.name: [r.get(f.name) for r in rows] for f in self.schema}
-        self.writer.write_table(pa.table(cols, schema=self.schema))
-        self.written += len(rows)
+            # dictionaries for the text only: drawn numbers are all different
+            self.writer = pq.ParquetWriter(self.part, self.schema,
+                                           use_dictionary=[f.name for f in fields if f.type == pa.string()])
+        arrays = [pa.array(cols[f.name] if f.name in cols else [None] * n, type=f.type) for f in self.schema]
+        self.buffer.append(pa.Table.from_arrays(arrays, schema=self.schema))
+        self.buffered += n
+        if self.buffered >= ROW_GROUP_ROWS or self.written == 0:
+            self.flush()
+
+    def flush(self) -> None:
+        import pyarrow as pa
+
+        if self.buffer:
+            table = pa.concat_tables(self.buffer)
+            self.buffer, self.buffered = [], 0
+            self.writer.write_table(table, row_group_size=len(table))
+            self.written += len(table)
 
     def close(self) -> None:
-        if self.writer is not None:
-            self.writer.close()
-            if not self.written:
-                # A signal between write_table and the count: the file may hold rows all the same.
-                import pyarrow.parquet as pq
-                try:
-                    self.written = pq.read_metadata(self.part).num_rows
-                except (OSError, ValueError):
-                    pass
-        if self.written:
-            publish(self.part, self.path)
-        elif os.path.exists(self.part):  # nothing finished: an earlier file of that name stays
-            os.unlink(self.part)
+        try:
+            if self.buffer:
+                self.flush()
+        finally:
+            if self.writer is not None:
+                self.writer.close()
+                if not self.written:
+                    # A signal between write_table and the count: the file may hold rows all the same.
+                    import pyarrow.parquet as pq
+                    try:
+                        self.written = pq.read_metadata(self.part).num_rows
+                    except (OSError, ValueError):
+                        pass
+            if self.written:
+                publish(self.part, self.path)
+            elif os.path.exists(self.part):  # nothing finished: an earlier file of that name stays
+                os.unlink(self.part)
 
 
 class CsvSink:
     """Rows to CSV (a header line of column names, units in the names), for spreadsheets;
-    written to a .part file that becomes the target on close, as ParquetSink."""
+    written to a .part file that becomes the target on close, as ParquetSink.  The columns are
+    the first batch's; numbers as Python writes them (they read back to the same bits)."""
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self.part = part_path(self.path)
         self.fh = open(self.part, "w", newline="", encoding="utf-8")
         self.writer = None
+        self.names = None
         self.written = 0  # rows in the file
 
     def write(self, rows: list[dict]) -> None:
+        if rows:
+            self.write_columns(_rows_to_columns(rows))
+
+    def write_columns(self, cols: dict) -> None:
         import csv
 
-        if not rows:
+        n = len(next(iter(cols.values()), ()))
+        if not n:
             return
         if self.writer is None:
-            self.writer = csv.DictWriter(self.fh, fieldnames=list(rows[0]), extrasaction="ignore")
-            self.writer.writeheader()
-        for r in rows:
-            self.writer.writerow({k: ("" if v is None else v) for k, v in r.items()})
-            self.written += 1
+            self.names = list(cols)
+            self.writer = csv.writer(self.fh)
+            self.writer.writerow(self.names)
+        values = [(cols[k].tolist() if isinstance(cols[k], np.ndarray) else cols[k]) if k in cols else [None] * n
+                  for k in self.names]
+        self.writer.writerows(zip(*values))  # None is written as an empty field
+        self.written += n
 
     def close(self) -> None:
         self.fh.close()
@@ -565,8 +866,8 @@ TEXT_COLUMNS = ("error", "weather_time")
 
 
 def read_rows(path: str | Path) -> list[dict]:
-    """The rows of a study file (Parquet or CSV), in case order (the file holds them in the order
-    they finished)."""
+    """The rows of a study file (Parquet or CSV), in case order (the file holds them in case
+    order, but for an interrupted study's rows that finished out of turn and older files')."""
     if table_format(path) == "csv":
         import csv
 
@@ -589,8 +890,10 @@ def sigma_ellipse(points: np.ndarray, k: float):
     (the points at Mahalanobis distance k from the mean)."""
     pts = np.asarray(points, dtype=float)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
-    center = pts.mean(axis=0)
-    cov = np.cov(pts.T)
+    return _ellipse_of(pts.mean(axis=0), np.cov(pts.T), k)
+
+
+def _ellipse_of(center, cov, k: float):
     w, v = np.linalg.eigh(cov)
     order = np.argsort(w)[::-1]
     w, v = w[order], v[:, order]
@@ -598,15 +901,209 @@ def sigma_ellipse(points: np.ndarray, k: float):
     return center, axes, float(math.atan2(v[1, 0], v[0, 0]))
 
 
-def summarize(rows: list[dict]) -> dict:
-    ok = [r for r in rows if r["error"] is None]
-    out = {"flights": len(rows), "failed": len(rows) - len(ok)}
-    for r in ok:  # distance of the landing point from the pad, m
-        r.setdefault("landing_radius_m", math.hypot(r.get("landing_east_m", math.nan), r.get("landing_north_m", math.nan)))
-    for k in ("apogee_m", "landing_radius_m", "landing_time_s"):
-        v = np.array([r[k] for r in ok], dtype=float)
-        v = v[np.isfinite(v)]
-        if len(v):
-            out[k] = {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1 else 0.0,
-                      **{f"p{p}": float(np.percentile(v, p)) for p in (1, 5, 50, 95, 99)}}
+def _column_types(names) -> dict:
+    import pyarrow as pa
+    return {k: pa.string() if k in TEXT_COLUMNS else pa.int64() if k == "case" else pa.float64() for k in names}
+
+
+def _table_names(path: str | Path) -> list[str]:
+    if table_format(path) == "csv":
+        import csv
+        with open(path, newline="", encoding="utf-8") as fh:
+            return next(csv.reader(fh), [])
+    import pyarrow.parquet as pq
+    return pq.read_schema(path).names
+
+
+def _csv_options(names):
+    import pyarrow.csv as pcsv
+    # "nan" (Python's NaN) reads as a null, and a null float as NaN: the same bits either way
+    return pcsv.ConvertOptions(include_columns=list(names), column_types=_column_types(names),
+                               strings_can_be_null=True)
+
+
+class _Table:
+    """A study table read one column at a time, in case order (8 bytes a flight per column
+    held; the table is in case order but for an interrupted study's rows that finished out of
+    turn and older files: those are put in order, at 16 bytes a flight more)."""
+
+    def __init__(self, path: str | Path):
+        self.path = path
+        self.csv = table_format(path) == "csv"
+        self.names = _table_names(path)
+        case = self.column("case", ordered=False)
+        self.n = len(case)
+        self.order = np.argsort(case, kind="stable") if self.n > 1 and np.any(case[1:] < case[:-1]) else None
+
+    def _arrow(self, name):
+        if self.csv:
+            import pyarrow.csv as pcsv
+            return pcsv.read_csv(self.path, convert_options=_csv_options([name])).column(name)
+        import pyarrow.parquet as pq
+        return pq.ParquetFile(self.path).read(columns=[name], use_threads=False).column(name)
+
+    def column(self, name: str, ordered: bool = True) -> np.ndarray | None:
+        """'case' int64 or a number column float64 (None when the table has no such column)."""
+        if name not in self.names:
+            return None
+        import pyarrow as pa
+
+        col = self._arrow(name)
+        v = col.to_numpy()  # a null float (CSV's nan) is NaN; row groups joined into numpy's memory
+        del col
+        pa.default_memory_pool().release_unused()  # Arrow's copy of the column: back to the system
+        return v if not ordered or self.order is None else v[self.order]
+
+    def text(self, name: str):
+        """(present: bool array, the column as Arrow, in case order), or None."""
+        if name not in self.names:
+            return None
+        col = self._arrow(name)
+        if self.order is not None:
+            col = col.take(self.order)
+        return col.is_valid().to_numpy(zero_copy_only=False), col
+
+
+def read_columns(path: str | Path, names) -> dict[str, np.ndarray]:
+    """Columns of a study table, in case order, as numpy arrays ('case' int64, numbers float64,
+    text an object array with None), reading only those (absent names are left out)."""
+    table = _Table(path)
+    out = {}
+    for k in dict.fromkeys(["case", *names]):
+        if k in TEXT_COLUMNS:
+            t = table.text(k)
+            if t is not None:
+                out[k] = np.array(t[1].to_pylist(), dtype=object)
+        elif (v := table.column(k)) is not None:
+            out[k] = v
     return out
+
+
+#: The columns the dispersion plot and map read of each flight.
+PLOT_COLUMNS = ("case", "error", "apogee_m", "landing_east_m", "landing_north_m")
+
+
+def first_rows(path: str | Path, first: int, columns=PLOT_COLUMNS) -> list[dict]:
+    """The rows of cases 0..first-1 of a study table with these columns, in case order, read in
+    batches (the memory they take grows with first, not with the table)."""
+    import pyarrow.compute as pc
+    import pyarrow.csv as pcsv
+    import pyarrow.parquet as pq
+
+    names = [k for k in dict.fromkeys(["case", *columns]) if k in set(_table_names(path))]
+    if table_format(path) == "csv":
+        batches = pcsv.open_csv(path, convert_options=_csv_options(names))
+    else:
+        batches = pq.ParquetFile(path).iter_batches(columns=names, batch_size=ROW_GROUP_ROWS)
+    rows = []
+    for batch in batches:
+        kept = batch.filter(pc.less(batch.column("case"), first))
+        rows += kept.to_pylist()
+    for r in rows:  # a null float (CSV's nan) is NaN, as read_rows gives it
+        for k, v in r.items():
+            if v is None and k not in TEXT_COLUMNS:
+                r[k] = math.nan
+    return sorted(rows, key=lambda r: r["case"])
+
+
+#: Percentiles of the summary.
+PERCENTILES = (1, 5, 50, 95, 99)
+
+
+def _stats(v) -> dict | None:
+    """Mean, sample standard deviation and PERCENTILES of the finite values (None: none)."""
+    v = np.asarray(v, dtype=float)
+    if not np.all(np.isfinite(v)):
+        v = v[np.isfinite(v)]
+    if not len(v):
+        return None
+    pct = np.percentile(v, PERCENTILES)  # one selection for all (each is numpy's, as one by one)
+    return {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if len(v) > 1 else 0.0,
+            **{f"p{p}": float(x) for p, x in zip(PERCENTILES, pct)}}
+
+
+def _ellipses(east: np.ndarray, north: np.ndarray) -> list[dict] | None:
+    """The 1-, 2- and 3-sigma ellipses of the finite landing points (east, north; m): as
+    sigma_ellipse's (to rounding), with the covariance from the two columns, so that a million
+    points take 32 bytes each, not sigma_ellipse's copies of them."""
+    finite = np.isfinite(east) & np.isfinite(north)
+    if not finite.all():
+        east, north = east[finite], north[finite]
+    m = len(east)
+    if m < 3:
+        return None
+    center = np.array([east.mean(), north.mean()])
+    de, dn = east - center[0], north - center[1]
+    cen = float(np.dot(de, dn)) / (m - 1)
+    cov = np.array([[float(np.dot(de, de)) / (m - 1), cen], [cen, float(np.dot(dn, dn)) / (m - 1)]])
+    del de, dn
+    out = []
+    for k in (1, 2, 3):
+        c, (a, b), ang = _ellipse_of(center, cov, k)
+        # the major axis as a bearing, deg clockwise from north (an axis: 0 to 180)
+        out.append({"sigma": k, "center_east_m": float(c[0]), "center_north_m": float(c[1]),
+                    "semi_major_m": float(a), "semi_minor_m": float(b),
+                    "major_axis_bearing_deg": float((90.0 - math.degrees(ang)) % 180.0)})
+    return out
+
+
+def _summary(flights: int, failed: int, parts) -> dict:
+    """{'flights', 'failed', then each (key, value) of parts that is not None}; parts may be a
+    generator, so that each statistic's arrays go before the next one's are read."""
+    out = {"flights": int(flights), "failed": int(failed)}
+    for k, v in parts:
+        if v is not None:
+            out[k] = v
+    return out
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Flights, failures, the apogee's, landing radius' (m from the pad) and landing time's mean,
+    standard deviation and percentiles, and the 1-, 2- and 3-sigma ellipses of the landing
+    points (east/north covariance, m) over the flights that did not fail."""
+    ok = [r for r in rows if r["error"] is None]
+    col = {k: np.array([r.get(k, math.nan) for r in ok], dtype=float)
+           for k in ("apogee_m", "landing_east_m", "landing_north_m", "landing_time_s")}
+    for r, v in zip(ok, np.hypot(col["landing_east_m"], col["landing_north_m"]).tolist()):
+        r.setdefault("landing_radius_m", v)  # distance of the landing point from the pad, m
+    radius = np.array([r["landing_radius_m"] for r in ok], dtype=float)
+    return _summary(len(rows), len(rows) - len(ok), [
+        ("apogee_m", _stats(col["apogee_m"])), ("landing_radius_m", _stats(radius)),
+        ("landing_time_s", _stats(col["landing_time_s"])),
+        ("landing_ellipses", _ellipses(col["landing_east_m"], col["landing_north_m"]))])
+
+
+def summarize_table(path: str | Path, show_errors: int = 3) -> tuple[dict, list[dict]]:
+    """summarize's summary of a study table, read back one column at a time (a study streamed
+    to its table keeps no rows), and the first show_errors failed cases ({'case', 'error'},
+    in case order).  Memory: some 32 bytes a flight at most (two columns and two temporaries),
+    beyond what reading a Parquet file costs once."""
+    table = _Table(path)
+    n = table.n
+    err = table.text("error")
+    failed = err[0] if err is not None else np.zeros(n, dtype=bool)
+    ok = None if not failed.any() else ~failed
+    errors = []
+    if err is not None:
+        cases = table.column("case")
+        errors = [{"case": int(cases[i]), "error": err[1][int(i)].as_py()} for i in np.flatnonzero(failed)[:show_errors]]
+        del cases, err
+        import pyarrow as pa
+        pa.default_memory_pool().release_unused()
+
+    def column(k):
+        v = table.column(k)
+        v = np.full(n, math.nan) if v is None else v
+        return v if ok is None else v[ok]
+
+    def radius():
+        r = np.hypot(column("landing_east_m"), column("landing_north_m"))
+        return _stats(r)
+
+    def ellipses():
+        return _ellipses(column("landing_east_m"), column("landing_north_m"))
+
+    summary = _summary(n, int(failed.sum()), ((k, f()) for k, f in (
+        ("apogee_m", lambda: _stats(column("apogee_m"))), ("landing_radius_m", radius),
+        ("landing_time_s", lambda: _stats(column("landing_time_s"))), ("landing_ellipses", ellipses))))
+    return summary, errors

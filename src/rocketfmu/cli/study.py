@@ -6,10 +6,9 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from ..analysis.studies import (PARAMS, StudySpec, grid_cases, monte_carlo_cases, parse_distribution, parse_range,
-                                run_study, summarize, table_format, weather_times)
+from ..analysis.studies import (PARAMS, StudySpec, first_rows, grid_columns, monte_carlo_columns, parse_distribution,
+                                parse_range, stream_study, summarize_table, table_format, weather_times,
+                                with_weather_times)
 from ..core.errors import ConfigError
 from ..files import refuse_overwriting_inputs
 from ..outputs.plots import image_format, plot_dispersion
@@ -94,33 +93,39 @@ def _spec(args) -> StudySpec:
 #: How many failed cases' errors are printed.
 SHOW_ERRORS = 3
 
+#: Flights drawn in the dispersion plot and the Rerun map at most (the first, in case order: the
+#: cases are independent draws, so a random sample of the study): the summary covers them all.
+PLOT_FLIGHTS = 10_000
 
-def _report(args, rows, extra: dict, spec=None) -> int:
+
+def _report(args, summary: dict, errors: list[dict], extra: dict, spec=None) -> int:
     from ..analysis.studies import base_config
 
-    summary = summarize(rows)
     summary.update(extra)
     if spec is not None:
         summary["environment"] = environment_summary(base_config(spec))  # the base case's, before dispersion
-    failed = [r for r in rows if r["error"] is not None]
+    n, failed = summary["flights"], summary["failed"]
     code = 1 if failed and not args.allow_failures else 0
     if failed:
-        summary["first_errors"] = [{"case": r["case"], "error": r["error"]} for r in failed[:SHOW_ERRORS]]
-        print(f"rocketfmu: {'warning' if args.allow_failures else 'error'}: {len(failed)} of {len(rows)} flights "
-              f"failed; the statistics cover the {len(rows) - len(failed)} that did not. First errors:",
-              file=sys.stderr)
-        for r in failed[:SHOW_ERRORS]:
+        summary["first_errors"] = errors[:SHOW_ERRORS]
+        print(f"rocketfmu: {'warning' if args.allow_failures else 'error'}: {failed} of {n} flights "
+              f"failed; the statistics cover the {n - failed} that did not. First errors:", file=sys.stderr)
+        for r in errors[:SHOW_ERRORS]:
             print(f"  case {r['case']}: {r['error']}", file=sys.stderr)
         if not args.allow_failures:
             print("  (the failed rows are in the table with their error; --allow-failures exits 0)", file=sys.stderr)
     if args.json:
         print(json.dumps(summary))
         return code
-    print(f"{summary['flights']} flights ({summary['failed']} failed) -> {args.out}")
+    print(f"{n} flights ({failed} failed) -> {args.out}")
     for k in ("apogee_m", "landing_radius_m"):
         if k in summary:
             s = summary[k]
             print(f"  {k:20s} mean {s['mean']:10.2f}  std {s['std']:8.2f}  p5 {s['p5']:10.2f}  p95 {s['p95']:10.2f}")
+    for e in summary.get("landing_ellipses", []):
+        print(f"  landing {e['sigma']}-sigma ellipse: centre {e['center_east_m']:.1f} m E {e['center_north_m']:.1f} m N, "
+              f"semi-axes {e['semi_major_m']:.1f} x {e['semi_minor_m']:.1f} m, major axis at "
+              f"{e['major_axis_bearing_deg']:.1f} deg")
     for k, v in extra.items():
         print(f"  {k}: {v}")
     return code
@@ -134,30 +139,36 @@ def run_sweep(args) -> int:
     for p in args.param:
         name = p.partition("=")[0]
         params[name] = parse_range(p)
-    rows = run_study(spec, grid_cases(params), args.out, args.workers, args.engine, args.address)
-    return _report(args, rows, {}, spec)
+    stream_study(spec, grid_columns(params), args.out, args.workers, args.engine, args.address)
+    summary, errors = summarize_table(args.out, SHOW_ERRORS)  # from the table: no rows kept in memory
+    return _report(args, summary, errors, {}, spec)
 
 
 def run_montecarlo(args) -> int:
     spec = _spec(args)
     dists = dict(parse_distribution(d) for d in args.disperse)
-    cases = monte_carlo_cases(dists, args.n, args.seed)
+    cases = monte_carlo_columns(dists, args.n, args.seed)
     if spec.draw_weather:
-        times = weather_times(spec)
-        rng = np.random.default_rng(None if args.seed is None else args.seed + 1)
-        for c, i in zip(cases, rng.integers(0, len(times), len(cases))):
-            c["weather_time"] = times[int(i)]
-    rows = run_study(spec, cases, args.out, args.workers, args.engine, args.address)
+        cases = with_weather_times(cases, weather_times(spec), args.seed)
+    stream_study(spec, cases, args.out, args.workers, args.engine, args.address)
+    del cases  # the draws (8 bytes a flight and input): the summary reads the table
+    summary, errors = summarize_table(args.out, SHOW_ERRORS)
+    rows = first_rows(args.out, PLOT_FLIGHTS)
+    sampled = len(rows) < summary["flights"]
+    sample = f" (the first {len(rows)} of {summary['flights']} flights)" if sampled else ""
     png = plot_dispersion(rows, args.plot or args.out.with_suffix(".png"))
     extra = {"plot": str(png)}
+    if sampled:
+        extra["plot_flights"] = len(rows)
     if args.rrd is not None:
         from ..analysis.compare import site_of
         from ..outputs.rerun import write_dispersion_rrd
         from ..analysis.studies import base_config
 
         cfg = base_config(spec)
-        extra["rrd"] = str(write_dispersion_rrd(rows, args.rrd, site_of(cfg), title=f"{cfg.name}: {len(rows)} flights"))
+        extra["rrd"] = str(write_dispersion_rrd(rows, args.rrd, site_of(cfg),
+                                                title=f"{cfg.name}: {summary['flights']} flights{sample}"))
         if site_of(cfg) is None:
             print(f"rocketfmu: warning: rocket {cfg.name!r} has no launch site ([launch] latitude_deg/longitude_deg): "
                   "the recording shows the landing points in metres only, not on the map", file=sys.stderr)
-    return _report(args, rows, extra, spec)
+    return _report(args, summary, errors, extra, spec)
