@@ -383,59 +383,17 @@ def write_dispersion_rrd(rows: list[dict], path: str | Path, site: tuple | None,
     site: latitude, longitude, elevation) and in metres about the pad, with a summary."""
     import rerun as rr
 
-    from .plots import PREDICTED_COLORS, RECORDED_COLORS
     from ..analysis.studies import sigma_ellipse
 
     ok = [r for r in rows if r.get("error") is None and np.isfinite(r.get("landing_east_m", np.nan))]
     pts = np.array([[r["landing_east_m"], r["landing_north_m"]] for r in ok], dtype=float).reshape(-1, 2)
-    point_rgb = _rgb(PREDICTED_COLORS[1])
-    ring_rgb = [_rgb(c) for c in (PREDICTED_COLORS[0], PREDICTED_COLORS[4], PREDICTED_COLORS[2])]
-    pad_rgb = _rgb(RECORDED_COLORS[0])
-    rings = []
-    if len(pts) >= 3:
-        for k in (1.0, 2.0, 3.0):
-            c, (a, b), ang = sigma_ellipse(pts, k)
-            u = np.linspace(0.0, 2.0 * np.pi, 121)
-            ex = c[0] + a * np.cos(u) * np.cos(ang) - b * np.sin(u) * np.sin(ang)
-            ey = c[1] + a * np.cos(u) * np.sin(ang) + b * np.sin(u) * np.cos(ang)
-            rings.append((k, np.column_stack([ex, ey])))
+    rings = landing_rings(pts)
     path = Path(path)
     with atomic_path(path) as tmp:
         rec = rr.RecordingStream(application_id)
-        zoom, bounds = 14.0, None
-        if len(pts):
-            ext = np.vstack([pts, [[0.0, 0.0]]] + [r for _, r in rings]) * [1.0, -1.0]
-            lo, hi = ext.min(axis=0), ext.max(axis=0)
-            pad_m = 0.08 * max(float(np.max(hi - lo)), 10.0)
-            bounds = ([float(lo[0] - pad_m), float(hi[0] + pad_m)], [float(lo[1] - pad_m), float(hi[1] + pad_m)])
-        if site is not None and len(pts):
-            from ..environment.geodesy import Site, to_geodetic
-
-            extent = np.vstack([pts, [[0.0, 0.0]]] + [r for _, r in rings])
-            la, lo, _ = to_geodetic(Site(*site), extent[:, 0], extent[:, 1])
-            zoom = map_zoom([(la, lo)])
+        zoom, bounds = _landing_view(pts, rings, site)
         rec.save(tmp, default_blueprint=dispersion_blueprint(site is not None, zoom, bounds))
-        # 2-D views draw y downward: north is up when y = -north.
-        rec.log("/dispersion/ground/landings", rr.Points2D(pts * [1.0, -1.0], colors=[point_rgb], radii=[-2.0]),
-                static=True)
-        rec.log("/dispersion/ground/pad", rr.Points2D([[0.0, 0.0]], colors=[pad_rgb], radii=[-6.0], labels=["pad"]),
-                static=True)
-        for (k, ring), rgb in zip(rings, ring_rgb):
-            rec.log(f"/dispersion/ground/sigma{int(k)}", rr.LineStrips2D([ring * [1.0, -1.0]], colors=[rgb],
-                                                                        labels=[f"{int(k)} sigma"]), static=True)
-        if site is not None:
-            from ..environment.geodesy import Site, to_geodetic
-
-            pad = Site(*site)
-            lat, lon, _ = to_geodetic(pad, pts[:, 0], pts[:, 1])
-            rec.log("/dispersion/geo/landings", rr.GeoPoints(lat_lon=np.column_stack([lat, lon]), colors=[point_rgb],
-                                                             radii=[-2.0]), static=True)
-            rec.log("/dispersion/geo/pad", rr.GeoPoints(lat_lon=[site[:2]], colors=[pad_rgb], radii=[-6.0]),
-                    static=True)
-            for (k, ring), rgb in zip(rings, ring_rgb):
-                la, lo, _ = to_geodetic(pad, ring[:, 0], ring[:, 1])
-                rec.log(f"/dispersion/geo/sigma{int(k)}", rr.GeoLineStrings(lat_lon=[np.column_stack([la, lo])],
-                                                                            colors=[rgb], radii=[-2.0]), static=True)
+        log_landing_zone(rec, pts, rings, site)
         lines = [f"# {title}", "", f"{len(ok)} landing points of {len(rows)} flights; ellipses 1, 2, 3 sigma."]
         if rings:
             c, (a, b), ang = sigma_ellipse(pts, 1.0)
