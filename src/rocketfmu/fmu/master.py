@@ -121,22 +121,34 @@ def _capturing_callbacks(sink: list):
 class FmuInstance:
     """One co-simulation instance of an FMU through fmpy, addressed by variable names."""
 
+    #: The fmpy class of the instance and its log setting (fmu.me_master's MeInstance: Model Exchange).
+    _LOGGING = True
+
     def __init__(self, path: str | Path, instance_name: str, unzip_dir: str | None = None):
         from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave
 
         self.path = Path(path)
         if not self.path.is_file():
             raise FmuError(f"FMU {str(self.path)!r} not found (build it with 'rocketfmu fmu build')")
         self.md = read_model_description(str(self.path))
+        self._check_kind()
         self._own_unzip = unzip_dir is None
         self.unzip_dir = unzip_dir or extract(str(self.path))
         self.vars = {v.name: v for v in self.md.modelVariables}
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip_dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance_name)
+        self.fmu = self._make(instance_name)
         self.logs: list[str] = []
         self._callbacks = _capturing_callbacks(self.logs)  # kept referenced while the FMU lives
-        self.fmu.instantiate(loggingOn=True, callbacks=self._callbacks)
+        self.fmu.instantiate(loggingOn=self._LOGGING, callbacks=self._callbacks)
+
+    def _check_kind(self) -> None:
+        if self.md.coSimulation is None:
+            raise FmuError(f"{self.path.name} is not a Co-Simulation FMU (no <CoSimulation> element)")
+
+    def _make(self, instance_name: str):
+        from fmpy.fmi2 import FMU2Slave
+
+        return FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip_dir,
+                         modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance_name)
 
     def vr(self, name: str) -> int:
         try:

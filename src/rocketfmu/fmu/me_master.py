@@ -22,64 +22,33 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import ConfigError
-from .master import CoupledSummary, FmuError, _capturing_callbacks
+from .master import CoupledSummary, FmuError, FmuInstance
 
 __all__ = ["run_coupled_me", "MeInstance"]
 
 
-class MeInstance:
+class MeInstance(FmuInstance):
     """One Model Exchange instance of an FMU through fmpy's FMU2Model, addressed by names."""
 
-    def __init__(self, path: str | Path, instance_name: str):
-        from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Model
+    _LOGGING = False
 
-        self.path = Path(path)
-        if not self.path.is_file():
-            raise FmuError(f"FMU {str(self.path)!r} not found")
-        self.md = read_model_description(str(self.path))
-        if self.md.modelExchange is None:
-            raise FmuError(f"{self.path.name} is not a Model Exchange FMU (no <ModelExchange> element)")
-        self.unzip_dir = extract(str(self.path))
-        self.vars = {v.name: v for v in self.md.modelVariables}
+    def __init__(self, path: str | Path, instance_name: str):
+        super().__init__(path, instance_name)
         self.nx = self.md.numberOfContinuousStates
         self.nz = self.md.numberOfEventIndicators
-        self.fmu = FMU2Model(guid=self.md.guid, unzipDirectory=self.unzip_dir,
-                             modelIdentifier=self.md.modelExchange.modelIdentifier, instanceName=instance_name)
-        self.logs: list[str] = []
-        self._callbacks = _capturing_callbacks(self.logs)
-        self.fmu.instantiate(loggingOn=False, callbacks=self._callbacks)
 
-    def vr(self, name: str) -> int:
-        try:
-            return self.vars[name].valueReference
-        except KeyError:
-            raise FmuError(f"{self.path.name} has no variable {name!r}") from None
+    def _check_kind(self) -> None:
+        if self.md.modelExchange is None:
+            raise FmuError(f"{self.path.name} is not a Model Exchange FMU (no <ModelExchange> element)")
 
-    def set(self, values: dict) -> None:
-        for name, value in values.items():
-            ref, kind = [self.vr(name)], self.vars[name].type
-            if kind == "Real":
-                self.fmu.setReal(ref, [float(value)])
-            elif kind == "Integer":
-                self.fmu.setInteger(ref, [int(value)])
-            elif kind == "Boolean":
-                self.fmu.setBoolean(ref, [bool(value)])
-            else:
-                self.fmu.setString(ref, [str(value)])
+    def _make(self, instance_name: str):
+        from fmpy.fmi2 import FMU2Model
+
+        return FMU2Model(guid=self.md.guid, unzipDirectory=self.unzip_dir,
+                         modelIdentifier=self.md.modelExchange.modelIdentifier, instanceName=instance_name)
 
     def get(self, name: str) -> float:
         return self.fmu.getReal([self.vr(name)])[0]
-
-    def initialize(self, start_time: float, params: dict) -> None:
-        self.fmu.setupExperiment(startTime=start_time)
-        self.fmu.enterInitializationMode()
-        self.set(params)
-        try:
-            self.fmu.exitInitializationMode()
-        except Exception as exc:
-            why = next((m for m in reversed(self.logs) if m.startswith("error")), str(exc))
-            raise FmuError(f"{self.path.name} rejected its parameters: {why.split(': ', 2)[-1]}") from None
 
     def close(self) -> None:
         try:
