@@ -112,14 +112,10 @@ def record_guid(fmu: Path) -> None:
 
 
 def model_name(text: str) -> str:
-    """An FMI model identifier from a name: letters, digits and '_', starting with a letter."""
-    import re
+    """An FMI model identifier from a name (rocketfmu.fmu.master.model_identifier)."""
+    from rocketfmu.fmu.master import model_identifier
 
-    parts = re.split(r"[^A-Za-z0-9]+", text)
-    name = "".join(p[:1].upper() + p[1:] for p in parts if p)
-    if not name or not name[0].isalpha():
-        name = "Rocket" + name
-    return name
+    return model_identifier(text)
 
 
 def pack_rocket(toml: Path, dest: Path) -> Path:
@@ -160,27 +156,18 @@ def build_rocket_fmu(toml: Path, name: str | None, out: Path) -> tuple[Path, Pat
     <Name>Recovery.fmu is the Recovery FMU whose parameters start at the rocket's [recovery]
     (zero drag areas, no parachute, without one: a warning says so), so the pair flies the rocket
     file's parachutes without the host setting them; a host may still set other values."""
-    import math
     import re
 
     from rocketfmu.fmu.loader import compile_loader
-    from rocketfmu.flight.recovery import RecoverySettings
-    from rocketfmu.rocket import build_model, load_rocket
-    from rocketfmu.flight.simulate import Settings, simulate
+    from rocketfmu.fmu.master import rocket_fmu_defaults
+    from rocketfmu.rocket import load_rocket
 
     cfg = load_rocket(toml)
     ident = model_name(name or cfg.name)
-    rec = RecoverySettings(**cfg.recovery.__dict__) if cfg.recovery is not None else None
-    flight = simulate(build_model(cfg), Settings(frame="pp", method="rk4", dt_s=0.01), recovery=rec)
-    land = flight.summary.landing_time_s or flight.t[-1]
-    stop = float(math.ceil(land * 1.1 + 5.0))
-    if rec is None:
+    stop, parachutes, has_recovery = rocket_fmu_defaults(cfg)
+    if not has_recovery:
         print(f"warning: rocket {cfg.name!r} has no [recovery] table: {ident}Recovery.fmu opens no parachute "
               "(drag areas 0) unless its host sets them", file=sys.stderr)
-    chutes = rec or RecoverySettings()
-    parachutes = {"drogue_cd_area": chutes.drogue_cd_area_m2, "drogue_delay": chutes.drogue_delay_s,
-                  "main_cd_area": chutes.main_cd_area_m2, "main_altitude": chutes.main_altitude_m,
-                  "main_delay": chutes.main_delay_s}
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="rocketfmu_fmu_") as tmp:
         tmp = Path(tmp)

@@ -76,6 +76,35 @@ def build_rocket_fmu(rocket: str | Path, out_dir: str | Path, name: str | None =
     return Path(rocket_path), Path(recovery_path)
 
 
+def model_identifier(text: str) -> str:
+    """An FMI model identifier from a name: letters, digits and '_', starting with a letter."""
+    import re
+
+    parts = re.split(r"[^A-Za-z0-9]+", text)
+    name = "".join(p[:1].upper() + p[1:] for p in parts if p)
+    if not name or not name[0].isalpha():
+        name = "Rocket" + name
+    return name
+
+
+def rocket_fmu_defaults(cfg: RocketConfig) -> tuple[float, dict, bool]:
+    """What the FMUs of one rocket start with (both kinds, Python and native): the default
+    experiment's stop time (s, past the predicted landing with its parachutes), the Recovery FMU's
+    parameter start values by FMI name (m2, s, m; zeros without a [recovery] table) and whether the
+    rocket has that table."""
+    from ..flight.simulate import Settings, simulate
+    from ..rocket import build_model
+
+    rec = RecoverySettings(**cfg.recovery.__dict__) if cfg.recovery is not None else None
+    flight = simulate(build_model(cfg), Settings(frame="pp", method="rk4", dt_s=0.01), recovery=rec)
+    land = flight.summary.landing_time_s or flight.t[-1]
+    chutes = rec or RecoverySettings()
+    parachutes = {"drogue_cd_area": chutes.drogue_cd_area_m2, "drogue_delay": chutes.drogue_delay_s,
+                  "main_cd_area": chutes.main_cd_area_m2, "main_altitude": chutes.main_altitude_m,
+                  "main_delay": chutes.main_delay_s}
+    return float(math.ceil(land * 1.1 + 5.0)), parachutes, rec is not None
+
+
 def native_fmus_for(cfg: RocketConfig, fmu_dir: str | Path = DEFAULT_NATIVE_FMU_DIR) -> tuple[Path, Path]:
     """The native FMUs of a rocket configuration, built into fmu_dir (its launch site, day and
     weather embedded as given; the binaries come from the toolchain's cache after the first build)."""

@@ -9,7 +9,6 @@ of another rocket only writes new resources.
 
 from __future__ import annotations
 
-import math
 import re
 import sys
 import tempfile
@@ -47,15 +46,6 @@ def host_platform() -> str:
     if sys.platform == "darwin":
         return "darwin64"
     return "linux64"
-
-
-def identifier(text: str) -> str:
-    """An FMI model identifier from a name: letters, digits and '_', starting with a letter."""
-    parts = re.split(r"[^A-Za-z0-9]+", text)
-    name = "".join(p[:1].upper() + p[1:] for p in parts if p)
-    if not name or not name[0].isalpha():
-        name = "Rocket" + name
-    return name
 
 
 def parameter_starts(preset: str) -> dict:
@@ -132,25 +122,17 @@ def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms
 
     rocket: a rocket file, or a RocketConfig (a file under command-line options: its launch site,
     day and weather are embedded as given)."""
-    from ...flight.recovery import RecoverySettings
-    from ...flight.simulate import Settings, simulate
-    from ...rocket import build_model, load_rocket
+    from ...rocket import load_rocket
+    from ..master import model_identifier, rocket_fmu_defaults
 
     fmi = check_fmi(fmi)
     platforms = tuple(platforms or default_platforms())
     cfg = rocket if hasattr(rocket, "stages") else load_rocket(rocket)
-    ident = identifier(name or cfg.name)
-    rec = RecoverySettings(**cfg.recovery.__dict__) if cfg.recovery is not None else None
-    flight = simulate(build_model(cfg), Settings(frame="pp", method="rk4", dt_s=0.01), recovery=rec)
-    land = flight.summary.landing_time_s or flight.t[-1]
-    stop = float(math.ceil(land * 1.1 + 5.0))
-    if rec is None:
+    ident = model_identifier(name or cfg.name)
+    stop, parachutes, has_recovery = rocket_fmu_defaults(cfg)
+    if not has_recovery:
         print(f"rocketfmu: warning: rocket {cfg.name!r} has no [recovery] table: {ident}Recovery.fmu opens no "
               "parachute (drag areas 0) unless its host sets them", file=sys.stderr)
-    chutes = rec or RecoverySettings()
-    parachutes = {"drogue_cd_area": chutes.drogue_cd_area_m2, "drogue_delay": chutes.drogue_delay_s,
-                  "main_cd_area": chutes.main_cd_area_m2, "main_altitude": chutes.main_altitude_m,
-                  "main_delay": chutes.main_delay_s}
     out = Path(out_dir)
     weather = f", the day's air from {Path(cfg.atmosphere_file).name}" if cfg.atmosphere_file else ""
     rocket_fmu = _rocket_fmu(
@@ -171,5 +153,5 @@ def check_platforms(names) -> tuple[str, ...]:
     return tuple(dict.fromkeys(names))
 
 
-__all__ = ["build_native_fmus", "build_native_rocket_fmus", "identifier", "ALL_PLATFORMS", "ROCKET_SOURCES",
+__all__ = ["build_native_fmus", "build_native_rocket_fmus", "ALL_PLATFORMS", "ROCKET_SOURCES",
            "default_platforms", "check_platforms", "host_platform"]
