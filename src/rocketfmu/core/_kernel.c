@@ -20,27 +20,28 @@
  * set_tableau()): one block for the process, read by every kernel */
 static RkConst CONST;
 #define TAB CONST.tab
-#define NS RK_NS
+#define NSA RK_NSA
 #define MAXS RK_MAXS
 
 typedef struct {
     PyObject_HEAD
     RkParams p;
     /* the arrays p borrows, owned here */
-    double *mt, *mf, *dm, *dc, *dz, *arho, *aa, *awx, *awc;
+    double *mt, *mf, *dm, *dc, *dz, *arho, *aa, *awx, *awc, *amach, *as0, *as1, *as2;
 } Kernel;
 
-static int readns(PyObject *seq, double *out)
+/* a state (or a derivative) of n components */
+static int readns(PyObject *seq, double *out, int n)
 {
-    PyObject *fast = PySequence_Fast(seq, "state must be a sequence of 7 floats");
+    PyObject *fast = PySequence_Fast(seq, "state must be a sequence of floats");
     Py_ssize_t i;
     if (!fast) return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != NS) {
+    if (PySequence_Fast_GET_SIZE(fast) != n) {
         Py_DECREF(fast);
-        PyErr_SetString(PyExc_ValueError, "state must have 7 components");
+        PyErr_Format(PyExc_ValueError, "state must have %d components, not %zd", n, PySequence_Fast_GET_SIZE(fast));
         return -1;
     }
-    for (i = 0; i < NS; i++) {
+    for (i = 0; i < n; i++) {
         out[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(fast, i));
         if (out[i] == -1.0 && PyErr_Occurred()) { Py_DECREF(fast); return -1; }
     }
@@ -82,22 +83,33 @@ static void Kernel_dealloc(Kernel *self)
 {
     PyMem_Free(self->mt); PyMem_Free(self->mf); PyMem_Free(self->dm); PyMem_Free(self->dc); PyMem_Free(self->dz);
     PyMem_Free(self->arho); PyMem_Free(self->aa); PyMem_Free(self->awx); PyMem_Free(self->awc);
+    PyMem_Free(self->amach); PyMem_Free(self->as0); PyMem_Free(self->as1); PyMem_Free(self->as2);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
-/* Kernel(params): params is core.model.Params (22 fields, in its order; the last, inputs, unused) */
+/* Kernel(params[, ns]): params is core.model.Params (22 or 23 fields, in its order; inputs, the 22nd,
+ * unused); ns: the state's length, 7 (the point mass: att unused) or 13 (with attitude: the 23rd field,
+ * att, None while the axis is held, else Attitude.params()) */
 static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
 {
     PyObject *p, *fast;
-    int nf;
-    if (!PyArg_ParseTuple(args, "O", &p)) return -1;
-    fast = PySequence_Fast(p, "params must be a sequence");
-    if (!fast) return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != 22) {
-        Py_DECREF(fast);
-        PyErr_SetString(PyExc_ValueError, "params must have 22 fields");
+    int nf, ns = RK_NS;
+    Py_ssize_t nfields;
+    if (!PyArg_ParseTuple(args, "O|i", &p, &ns)) return -1;
+    if (ns != RK_NS && ns != RK_NSA) {
+        PyErr_Format(PyExc_ValueError, "state length %d: 7 (point mass) or 13 (with attitude)", ns);
         return -1;
     }
+    fast = PySequence_Fast(p, "params must be a sequence");
+    if (!fast) return -1;
+    nfields = PySequence_Fast_GET_SIZE(fast);
+    if (nfields != 22 && nfields != 23) {
+        Py_DECREF(fast);
+        PyErr_SetString(PyExc_ValueError, "params must have 22 or 23 fields");
+        return -1;
+    }
+    self->p.ns = ns;
+    self->p.has_att = 0;
 #define ITEM(i) PySequence_Fast_GET_ITEM(fast, i)
 #define DBL(i, dst) do { dst = PyFloat_AsDouble(ITEM(i)); if (dst == -1.0 && PyErr_Occurred()) goto fail; } while (0)
     self->p.on_rail = PyObject_IsTrue(ITEM(0));
@@ -142,6 +154,33 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
         }
         self->p.na = n1;
     }
+    if (ns == RK_NSA && nfields == 23 && ITEM(22) != Py_None) {
+        /* Attitude.params(): (mach, S0, S1, S2, A_ref, m_dry, m_dry x_dry, J_dry, x_prop, k_prop + x_prop^2) */
+        PyObject *att = ITEM(22);
+        int n1, n2, n3, n4;
+        double v[6];
+        Py_ssize_t i;
+        if (!PyTuple_Check(att) || PyTuple_GET_SIZE(att) != 10) {
+            PyErr_SetString(PyExc_ValueError, "attitude params must be a 10-tuple");
+            goto fail;
+        }
+        if (read_array(PyTuple_GET_ITEM(att, 0), &self->amach, &n1) < 0 ||
+            read_array(PyTuple_GET_ITEM(att, 1), &self->as0, &n2) < 0 ||
+            read_array(PyTuple_GET_ITEM(att, 2), &self->as1, &n3) < 0 ||
+            read_array(PyTuple_GET_ITEM(att, 3), &self->as2, &n4) < 0) goto fail;
+        if (n1 < 1 || n1 != n2 || n1 != n3 || n1 != n4) {
+            PyErr_SetString(PyExc_ValueError, "attitude tables malformed");
+            goto fail;
+        }
+        for (i = 0; i < 6; i++) {
+            v[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(att, 4 + i));
+            if (v[i] == -1.0 && PyErr_Occurred()) goto fail;
+        }
+        self->p.att_n = n1;
+        self->p.att_aref = v[0]; self->p.att_md = v[1]; self->p.att_m1d = v[2]; self->p.att_jd = v[3];
+        self->p.att_xp = v[4]; self->p.att_kp = v[5];
+        self->p.has_att = 1;
+    }
 #undef DBL
 #undef ITEM
     Py_DECREF(fast);
@@ -149,23 +188,25 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
     self->p.mt = self->mt; self->p.mf = self->mf; self->p.dm = self->dm; self->p.dc = self->dc;
     self->p.dz = self->dz; self->p.arho = self->arho; self->p.aa = self->aa; self->p.awx = self->awx;
     self->p.awc = self->awc;
+    self->p.att_mach = self->amach; self->p.att_s0 = self->as0; self->p.att_s1 = self->as1;
+    self->p.att_s2 = self->as2;
     return 0;
 fail:
     Py_DECREF(fast);
     return -1;
 }
 
-/* deriv(frame, t, y) -> (dy, forces) */
+/* deriv(frame, t, y) -> (dy, forces): ns components, 8 forces (10 with attitude) */
 static PyObject *Kernel_deriv(Kernel *self, PyObject *args)
 {
-    int frame;
-    double t, y[NS], dy[NS], fr[8];
+    int frame, ns = self->p.ns;
+    double t, y[NSA], dy[NSA], fr[RK_NF];
     PyObject *ys, *a, *b, *res;
     if (!PyArg_ParseTuple(args, "idO", &frame, &t, &ys)) return NULL;
-    if (readns(ys, y) < 0) return NULL;
+    if (readns(ys, y, ns) < 0) return NULL;
     rk_deriv(&self->p, frame, t, y, dy, fr);
-    a = tuple_n(dy, NS);
-    b = tuple_n(fr, 8);
+    a = tuple_n(dy, ns);
+    b = tuple_n(fr, RK_NF_OF(ns));
     if (!a || !b) { Py_XDECREF(a); Py_XDECREF(b); return NULL; }
     res = PyTuple_Pack(2, a, b);
     Py_DECREF(a); Py_DECREF(b);
@@ -177,8 +218,8 @@ static PyObject *Kernel_deriv(Kernel *self, PyObject *args)
  * error norm of stepper._error_norm (error_norm above). */
 static PyObject *Kernel_step(Kernel *self, PyObject *args)
 {
-    int method, frame;
-    double t, h, y[NS], k[MAXS + 1][NS], yn[NS], fr[8], err[NS], rtol = -1.0, atol = -1.0;
+    int method, frame, ns = self->p.ns;
+    double t, h, y[NSA], k[MAXS + 1][NSA], yn[NSA], fr[RK_NF], err[NSA], rtol = -1.0, atol = -1.0;
     PyObject *ys, *k1s, *a = NULL, *b = NULL, *c = NULL, *res;
     const RkTableau *tb;
     if (!PyArg_ParseTuple(args, "iidOdO|dd", &method, &frame, &t, &ys, &h, &k1s, &rtol, &atol)) return NULL;
@@ -187,24 +228,24 @@ static PyObject *Kernel_step(Kernel *self, PyObject *args)
         return NULL;
     }
     tb = &TAB[method];
-    if (readns(ys, y) < 0 || readns(k1s, k[0]) < 0) return NULL;
+    if (readns(ys, y, ns) < 0 || readns(k1s, k[0], ns) < 0) return NULL;
     rk_step(&self->p, tb, frame, t, y, h, k, yn, fr, err);
-    a = tuple_n(yn, NS);
+    a = tuple_n(yn, ns);
     if (!a) return NULL;
     if (tb->fsal) {
-        b = tuple_n(k[tb->s], NS);
+        b = tuple_n(k[tb->s], ns);
     } else {
         b = Py_None; Py_INCREF(b);
     }
     if (tb->has_e) {
-        c = rtol >= 0.0 ? PyFloat_FromDouble(rk_error_norm(frame, y, yn, err, rtol, atol)) : tuple_n(err, NS);
+        c = rtol >= 0.0 ? PyFloat_FromDouble(rk_error_norm(frame, ns, y, yn, err, rtol, atol)) : tuple_n(err, ns);
     } else {
         c = Py_None; Py_INCREF(c);
     }
     if (!b || !c) { Py_DECREF(a); Py_XDECREF(b); Py_XDECREF(c); return NULL; }
     if (tb->fsal && rtol >= 0.0) {
         /* the forces at the new state come free with the FSAL stage: hand them out too */
-        PyObject *d = tuple_n(fr, 8);
+        PyObject *d = tuple_n(fr, RK_NF_OF(ns));
         if (!d) { Py_DECREF(a); Py_DECREF(b); Py_DECREF(c); return NULL; }
         res = PyTuple_Pack(4, a, b, c, d);
         Py_DECREF(d);
@@ -219,8 +260,8 @@ static PyObject *Kernel_step(Kernel *self, PyObject *args)
  * -> (step length, state there): stepper._locate, statement for statement. */
 static PyObject *Kernel_locate(Kernel *self, PyObject *args)
 {
-    int method, frame;
-    double t, h, g0, g1, y[NS], k1[NS], yn[NS], kn[NS], yb[NS], res;
+    int method, frame, ns = self->p.ns;
+    double t, h, g0, g1, y[NSA], k1[NSA], yn[NSA], kn[NSA], yb[NSA], res;
     PyObject *ys, *k1s, *yns, *kns;
     RkEventSpec ev;
     if (!PyArg_ParseTuple(args, "iiidOdOddOOddd", &ev.kind, &method, &frame, &t, &ys, &h, &k1s, &g0, &g1, &yns,
@@ -230,10 +271,11 @@ static PyObject *Kernel_locate(Kernel *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "unknown method or event kind");
         return NULL;
     }
-    if (readns(ys, y) < 0 || readns(k1s, k1) < 0 || readns(yns, yn) < 0 || readns(kns, kn) < 0) return NULL;
+    if (readns(ys, y, ns) < 0 || readns(k1s, k1, ns) < 0 || readns(yns, yn, ns) < 0 || readns(kns, kn, ns) < 0)
+        return NULL;
     ev.frame = frame;
     res = rk_locate(&self->p, &TAB[method], &ev, frame, t, y, h, k1, g0, g1, yn, kn, yb);
-    return Py_BuildValue("(dN)", res, tuple_n(yb, NS));
+    return Py_BuildValue("(dN)", res, tuple_n(yb, ns));
 }
 
 /* run(method, frame, t, y, k1, forces, h_next, seg_end, t_limit, t_stop, knots, dt, rtol, atol, moved,
@@ -248,12 +290,14 @@ static PyObject *Kernel_locate(Kernel *self, PyObject *args)
  * a heading to align, a step-size underflow, a zero rk45 step proposal) and after a step reaching
  * the segment's end or t_stop (<= t_limit): the caller takes that step with step().  dt: the fixed step
  * (euler, rk4) or rk45's largest step (<= 0: none); watch: NaN for none.  record: None or an
- * array.array('d') that gets, per step, the 22 numbers t, y (7), forces (8), segment, on_rail,
- * moved, past_apogee, landed, lifted_off (simulate's trajectory rows). */
+ * array.array('d') that gets, per step, the numbers t, y (ns: 7, or 13 with attitude), forces (8, or
+ * 10 with attitude), segment, on_rail, moved, past_apogee, landed, lifted_off (simulate's trajectory
+ * rows, stepper.ROW_FIELDS or ROW_FIELDS_ATTITUDE: 22 or 30 numbers). */
 static PyObject *Kernel_run(Kernel *self, PyObject *args)
 {
-    int method, frame, moved, past, n_max, nk = 0, count, seg_i, j;
-    double t, y[NS], k1[NS], fr[8], h_next, seg_end, t_limit, t_stop, dt, rtol, atol, watch, max_alt, rail_len, ls;
+    int method, frame, moved, past, n_max, nk = 0, count, seg_i, j, ns = self->p.ns, nf = RK_NF_OF(ns);
+    int row = RK_ROW_LEN(ns);
+    double t, y[NSA], k1[NSA], fr[RK_NF], h_next, seg_end, t_limit, t_stop, dt, rtol, atol, watch, max_alt, rail_len, ls;
     double *knots = NULL, *rows = NULL;
     PyObject *ys, *k1s, *frs, *ks, *rec, *last;
     RkRunArgs A;
@@ -270,16 +314,16 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "a fixed-step method needs dt > 0");
         return NULL;
     }
-    if (readns(ys, y) < 0 || readns(k1s, k1) < 0) return NULL;
+    if (readns(ys, y, ns) < 0 || readns(k1s, k1, ns) < 0) return NULL;
     {
-        PyObject *fast = PySequence_Fast(frs, "forces must be a sequence of 8 floats");
+        PyObject *fast = PySequence_Fast(frs, "forces must be a sequence of floats");
         if (!fast) return NULL;
-        if (PySequence_Fast_GET_SIZE(fast) != 8) {
+        if (PySequence_Fast_GET_SIZE(fast) != nf) {
             Py_DECREF(fast);
-            PyErr_SetString(PyExc_ValueError, "forces must have 8 components");
+            PyErr_Format(PyExc_ValueError, "forces must have %d components", nf);
             return NULL;
         }
-        for (j = 0; j < 8; j++) fr[j] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(fast, j));
+        for (j = 0; j < nf; j++) fr[j] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(fast, j));
         Py_DECREF(fast);
         if (PyErr_Occurred()) return NULL;
     }
@@ -287,7 +331,7 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
     if (read_array(ks, &knots, &nk) < 0) { PyMem_Free(knots); return NULL; }
     if (rec != Py_None) {
         if (n_max > 4096) n_max = 4096; /* one buffer of rows per call */
-        if (!(rows = PyMem_Malloc(sizeof(double) * RK_ROW * (size_t)n_max))) {
+        if (!(rows = PyMem_Malloc(sizeof(double) * row * (size_t)n_max))) {
             PyMem_Free(knots);
             return PyErr_NoMemory();
         }
@@ -297,13 +341,13 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
     A.rtol = rtol; A.atol = atol; A.watch = watch; A.rail_len = rail_len; A.ls = ls; A.rows = rows;
     A.stats = NULL;
     S.t = t; S.max_alt = max_alt; S.h_next = h_next;
-    for (j = 0; j < NS; j++) { S.y[j] = y[j]; S.k1[j] = k1[j]; }
-    for (j = 0; j < 8; j++) S.fr[j] = fr[j];
+    for (j = 0; j < ns; j++) { S.y[j] = y[j]; S.k1[j] = k1[j]; }
+    for (j = 0; j < nf; j++) S.fr[j] = fr[j];
     count = rk_run(&self->p, &A, &S);
     PyMem_Free(knots);
     if (rows) {
         if (count) {
-            PyObject *b = PyBytes_FromStringAndSize((const char *)rows, sizeof(double) * RK_ROW * (Py_ssize_t)count);
+            PyObject *b = PyBytes_FromStringAndSize((const char *)rows, sizeof(double) * row * (Py_ssize_t)count);
             PyObject *r = b ? PyObject_CallMethod(rec, "frombytes", "O", b) : NULL;
             Py_XDECREF(b);
             if (!r) { PyMem_Free(rows); return NULL; }
@@ -312,7 +356,8 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
         PyMem_Free(rows);
     }
     if (!count) Py_RETURN_NONE;
-    last = Py_BuildValue("(dNddNN)", S.t, tuple_n(S.y, NS), S.max_alt, S.h_next, tuple_n(S.k1, NS), tuple_n(S.fr, 8));
+    last = Py_BuildValue("(dNddNN)", S.t, tuple_n(S.y, ns), S.max_alt, S.h_next, tuple_n(S.k1, ns),
+                         tuple_n(S.fr, nf));
     if (!last) return NULL;
     return Py_BuildValue("(iN)", count, last);
 }

@@ -40,9 +40,11 @@ def _configure() -> bool:
 AVAILABLE = _configure()
 
 
-def kernel(params):
-    """A compiled Kernel for one Params (None when the kernel is not available)."""
-    return _kernel.Kernel(params) if AVAILABLE else None
+def kernel(params, n_state: int = _model.N_STATE):
+    """A compiled Kernel for one Params (None when the kernel is not available).  n_state: the state's
+    length, core.model.N_STATE (the point mass; Params.att unused) or N_STATE_ATTITUDE (with attitude:
+    Params.att, None while the axis is held, else Attitude.params())."""
+    return _kernel.Kernel(params, n_state) if AVAILABLE else None
 
 
 def flight_model(model):

@@ -5,7 +5,9 @@ equations of motion use (the stage schedule, each segment's drag table, the day'
 core's constants and Butcher tableaux, so the C stepper has one source of each and flies the
 library's numbers.  The native FMU carries one per rocket in its resources (``*.rkd``); the
 compiled kernel's trajectory-free flight reads the same bytes.  Little-endian IEEE-754 doubles and
-uint32 counts, in the order :data:`LAYOUT` gives.  Binary rather than text: exact, and independent
+uint32 counts, in the order :data:`LAYOUT` gives.  A model without attitude is written as version 1
+(the point mass' block, as before attitude existed); one with attitude (FlightModel.attitude) as
+version 2, which adds the attitude block.  Binary rather than text: exact, and independent
 of a host's C locale (a decimal comma breaks strtod).  Standard library only.
 """
 
@@ -22,6 +24,8 @@ from .model import FlightModel, make_params
 MAGIC = b"RKFMUDAT"
 END = b"RKFMUEND"
 VERSION = 1
+#: The version of a block with the attitude block (a model with FlightModel.attitude)
+VERSION_ATTITUDE = 2
 #: Segment kinds and event names in the C stepper's numbering (core/native/rkflight.h)
 SEGMENT_KINDS = {"burn": 0, "coast": 1, "wait": 2, "final": 3}
 EVENTS = ("ignition", "liftoff", "rail_exit", "hold_end", "burnout", "separation", "apogee", "landing",
@@ -35,7 +39,9 @@ kg; drag on, constant gravity, thrust along air); drag tables (count; each: Mach
 altitudes, Cd); segments (count; each: kind, stage, drag table, start events (count, codes), t_start, t_end,
 area, mass, t_ignition, propellant per impulse, thrust knots (count, t, F), interior knots (count, t)); air
 (present; count, z0, dz, ratio above, density, sound speed, temperature, pressure, wind east, wind north);
-name (byte count, UTF-8); end magic"""
+version 2 only: attitude (present; Mach count, Mach, S0 1/rad, S1 m/rad, S2 m^2/rad, then A_ref m^2, m_dry kg,
+m_dry x_dry kg m, J_dry kg m^2, x_prop m, k_prop + x_prop^2 m^2: core.model.Attitude.params()); name (byte count,
+UTF-8); end magic"""
 
 
 class _Writer:
@@ -69,7 +75,8 @@ def encode(model: FlightModel, *, angle_deg: float, heading_deg: float, rod_radi
     """
     w = _Writer()
     w.parts.append(MAGIC)
-    w.u32(VERSION)
+    att = model.attitude_params
+    w.u32(VERSION if att is None else VERSION_ATTITUDE)
     w.arr((_atm.G0_M_S2, _model.EARTH_RADIUS_M, _atm.R0_GEOPOTENTIAL_M, _atm.T0_K, _model._INV_T0,
            _model._P0_RHO, _model._A_K, _atm._TROPO_EXP, _atm._G_OVER_R, _atm._RHO_K, _model._V_HOLD))
     layers = _atm._LAYERS
@@ -137,6 +144,13 @@ def encode(model: FlightModel, *, angle_deg: float, heading_deg: float, rod_radi
         for col in (atm.density_kg_m3, atm.sound_speed_m_s, atm.temperature_k, atm.pressure_pa, atm.wind_east_m_s,
                     atm.wind_north_m_s):
             w.arr(col)
+    if att is not None:
+        mach, s0, s1, s2 = att[:4]
+        w.u32(1)
+        w.u32(len(mach))
+        for col in (mach, s0, s1, s2):
+            w.arr(col)
+        w.arr(att[4:])
     raw = name.encode("utf-8")
     w.u32(len(raw))
     w.parts.append(raw)

@@ -1,7 +1,8 @@
 """Explicit Runge-Kutta methods as data: Butcher tableaux as class attributes.
 
 One stepping mechanism serves every method: a tableau is turned once, at import,
-into an unrolled Python step function for the 7-component state of both frames
+into an unrolled Python step function for the 7-component state of both frames (and the
+13 components of a state with attitude)
 (like scipy's ``rk.py`` keeps A, B, C, E as class attributes, but without numpy,
 because this core travels inside the FMU to hosts that may not have numpy).
 
@@ -16,12 +17,14 @@ from __future__ import annotations
 from fractions import Fraction as _F
 
 N_STATE = 7  # see core.model: 5 planar components, then the cross-range pair
+N_STATE_ATTITUDE = 13  # core.model.N_STATE_ATTITUDE: the 7, then the axis and its angular velocity
 
 
-def _compile(name: str, a, b, c, e, fsal: bool):
-    """Generate the unrolled step function of a tableau (zero coefficients are skipped)."""
+def _compile(name: str, a, b, c, e, fsal: bool, n: int = N_STATE):
+    """Generate the unrolled step function of a tableau for an n-component state (zero
+    coefficients are skipped)."""
     s = len(b)
-    comps = range(N_STATE)
+    comps = range(n)
     lines = ["def step(f, t, y, h, p, k1):"]
     lines.append("    " + ", ".join(f"y{j}" for j in comps) + " = y")
     lines.append("    " + ", ".join(f"k0_{j}" for j in comps) + " = k1")
@@ -71,6 +74,8 @@ class RungeKuttaMethod:
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
         cls.step = staticmethod(_compile(cls.name, cls.A, cls.B, cls.C, cls.E, cls.fsal))
+        #: The same step for a state with attitude (13 components).
+        cls.step_attitude = staticmethod(_compile(cls.name, cls.A, cls.B, cls.C, cls.E, cls.fsal, N_STATE_ATTITUDE))
 
 
 class Euler(RungeKuttaMethod):

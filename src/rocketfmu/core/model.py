@@ -128,6 +128,60 @@ class Segment:
 
 
 @dataclass(frozen=True)
+class Attitude:
+    """What the rocket's axis needs to turn under its aerodynamic moments (weathercocking).
+
+    Positions are m from the nose tip.  The normal-force slopes are per radian, referred to
+    reference_area_m2, summed over the rocket's lifting components i (nose, transitions, fins;
+    Barrowman's method, aero.stability) as three Mach tables on the knots ``mach``:
+    cn_alpha = S0 = sum CNa_i (1/rad), cn_alpha_x = S1 = sum CNa_i x_i (m/rad) and
+    cn_alpha_x2 = S2 = sum CNa_i x_i^2 (m^2/rad), x_i each component's centre of pressure.  The CP is
+    S1 / S0; about a CG at x_cg the restoring moment's arm is S1/S0 - x_cg and the damping sum
+    sum CNa_i (x_i - x_cg)^2 = S2 - 2 x_cg S1 + x_cg^2 S0 (see core.model.forces_attitude).
+
+    The mass layout: dry_mass_kg (everything but propellant, the stage's structure and motor
+    casing) with its CG dry_cg_m and its transverse (pitch = yaw) moment of inertia
+    dry_inertia_kg_m2 about that CG; the propellant's CG propellant_cg_m and its own transverse
+    inertia per kg, propellant_gyration_m2 (m^2; L^2/12 + R^2/4 for a solid cylinder).  The CG and
+    inertia follow the propellant burnt (the mass state) by the parallel-axis theorem.
+    """
+
+    mach: tuple
+    cn_alpha: tuple
+    cn_alpha_x: tuple
+    cn_alpha_x2: tuple
+    reference_area_m2: float
+    dry_mass_kg: float
+    dry_cg_m: float
+    dry_inertia_kg_m2: float
+    propellant_cg_m: float
+    propellant_gyration_m2: float = 0.0
+
+    def cg_and_inertia(self, mass_kg: float) -> tuple[float, float]:
+        """(CG m from the nose tip, transverse inertia kg m^2 about it) with mass_kg aboard."""
+        return _cg_inertia(self.params(), mass_kg)
+
+    def params(self) -> tuple:
+        """The tuple Params.att carries: (mach, S0, S1, S2, A_ref, m_dry, m_dry x_dry,
+        I_dry + m_dry x_dry^2 (the dry mass' second moment about the nose tip), x_prop,
+        k_prop + x_prop^2)."""
+        md, xd = self.dry_mass_kg, self.dry_cg_m
+        xp = self.propellant_cg_m
+        return (tuple(self.mach), tuple(self.cn_alpha), tuple(self.cn_alpha_x), tuple(self.cn_alpha_x2),
+                self.reference_area_m2, md, md * xd, self.dry_inertia_kg_m2 + md * xd * xd, xp,
+                self.propellant_gyration_m2 + xp * xp)
+
+
+def _cg_inertia(att: tuple, m: float) -> tuple[float, float]:
+    # x_cg = (m_d x_d + m_p x_p) / m; I = J_d + m_p (k_p + x_p^2) - m x_cg^2 (parallel axes about the tip)
+    mp = m - att[5]
+    if mp < 0.0:
+        mp = 0.0
+    xcg = (att[6] + mp * att[8]) / m
+    return xcg, att[7] + mp * att[9] - m * xcg * xcg
+
+
+@dataclass(frozen=True)
 class FlightModel:
     """A fully specified flight: vehicle, drag, launch and environment (no simulation runs here).
 
@@ -168,12 +222,18 @@ class FlightModel:
     #: (a multistage rocket's geometry: the spent stages' bodies and fins gone); empty: drag (and
     #: drag_power_on) for the whole flight.
     stage_drag: tuple = ()
+    #: The axis' dynamics (weathercocking, core.model.forces_attitude); None: the point mass whose
+    #: thrust follows its path (the thesis' model).  One stage only.
+    attitude: Attitude | None = None
     segments: tuple[Segment, ...] = field(init=False, repr=False, compare=False)
     #: The atmosphere table as the force function reads it, winds turned into the launch axes.
     plane_atmosphere: tuple | None = field(init=False, repr=False, compare=False)
+    #: attitude.params(), made once (Params.att).
+    attitude_params: tuple | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         object.__setattr__(self, "segments", build_schedule(self.stages))
+        object.__setattr__(self, "attitude_params", self.attitude.params() if self.attitude is not None else None)
         object.__setattr__(self, "plane_atmosphere", _plane_table(self.atmosphere, self.heading_rad))
 
     @property
@@ -275,6 +335,9 @@ class Params(NamedTuple):
     #: rows concatenated); empty for a Cd(Mach) table.
     drag_alt: tuple = ()
     inputs: object = None
+    #: Attitude.params() while the axis turns (off the rail, no parachute open); None: the axis is
+    #: held (the rail's on it; under a parachute it no longer matters) or the model has none.
+    att: tuple | None = None
 
 
 def make_params(model: FlightModel, seg: Segment, on_rail: bool,
@@ -299,6 +362,7 @@ def make_params(model: FlightModel, seg: Segment, on_rail: bool,
         math.cos(model.launch_angle_rad), math.sin(model.launch_angle_rad),
         model.gravity == "constant", model.drag_enabled, cross, model.plane_atmosphere, model.thrust_along_air,
         getattr(drag, "z", ()), inputs,
+        model.attitude_params if (not on_rail and not extra_cd_area_m2) else None,
     )
 
 
@@ -351,6 +415,7 @@ def _interp_zero(xs, ys, x):
 
 
 _sqrt = math.sqrt
+_atan2 = math.atan2
 _bisect = bisect_right
 
 
@@ -373,8 +438,104 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: fl
     only and never slides back down (no sinking on the pad).  The wind is the constant
     wind of the params plus the atmosphere table's wind at this altitude.
     """
+    thrust, mdot, g, vax, vac, va, cd, mach, q, k = _aero(t, m, vx, vy, h, p, vc)
+    if p.on_rail:
+        c0 = p.rail_cos
+        s0 = p.rail_sin
+        # The rail lies in the launch plane: no cross-range motion on it.
+        a_along = thrust / m - k * (vax * c0 + vy * s0) - g * s0
+        if a_along < 0.0 and vx * c0 + vy * s0 <= 0.0:
+            a_along = 0.0
+        return a_along * c0, a_along * s0, mdot, thrust, cd, mach, q, 0.0
+    if thrust != 0.0:
+        if p.thrust_along_air:
+            if va > 0.0:
+                tm = thrust / (m * va)
+                return tm * vax - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q, tm * vac - k * vac
+        else:
+            vg = _sqrt(vx * vx + vy * vy + vc * vc)
+            if vg > 0.0:
+                tm = thrust / (m * vg)
+                return tm * vx - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q, tm * vc - k * vac
+        return thrust / m * p.rail_cos, thrust / m * p.rail_sin - g, mdot, thrust, cd, mach, q, 0.0
+    return -k * vax, -k * vy - g, mdot, thrust, cd, mach, q, -k * vac
+
+
+def _att_sums(mk: tuple, t0: tuple, t1: tuple, t2: tuple, mach: float) -> tuple[float, float, float]:
+    # Attitude's S0, S1, S2 at a Mach number: linear between knots, held past the ends.
+    if mach <= mk[0]:
+        return t0[0], t1[0], t2[0]
+    if mach >= mk[-1]:
+        return t0[-1], t1[-1], t2[-1]
+    i = _bisect(mk, mach)
+    f = (mach - mk[i - 1]) / (mk[i] - mk[i - 1])
+    j = i - 1
+    return (t0[j] + (t0[i] - t0[j]) * f, t1[j] + (t1[i] - t1[j]) * f, t2[j] + (t2[i] - t2[j]) * f)
+
+
+def forces_attitude(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: float,
+                    nx: float, ny: float, nc: float, wx: float, wy: float, wc: float):
+    """The forces with the rocket's axis n = (nx, ny, nc) (downrange, up, cross-range; normalized
+    here) turning at the angular velocity w = (wx, wy, wc) rad/s.  Returns forces' 8 numbers, then
+    the angle of attack alpha (rad, between the axis and the air-relative velocity v_a, 0 .. pi),
+    the airspeed va (m/s) and the angular acceleration dw/dt (3 components, rad/s^2).
+
+    Off the rail with no parachute open (Params.att set):
+    - thrust acts along the axis; drag D = q Cd A against v_a (thesis eq. 2.7, as the point mass);
+    - the normal force N = -q A CNa v_perp / va (magnitude q A CNa sin alpha), v_perp the part of
+      v_a across the axis, at the centre of pressure (Barrowman's linear normal force, CNa and CP
+      from the Attitude's sums S0 = sum CNa_i, S1 = sum CNa_i x_i);
+    - its moment about the CG, q A (S1 - S0 x_cg) (n x v_a) / va, turns the nose into v_a
+      (weathercocking): the restoring moment CNa q A (x_cp - x_cg) sin alpha;
+    - the aerodynamic pitch-damping moment -(q A / va) sum CNa_i (x_i - x_cg)^2 w: each lifting
+      surface at x_i sees the extra angle of attack w (x_i - x_cg) / va of the rotation (Barrowman's
+      damping moment coefficient C2A = rho va A / 2 sum CNa_i (x_i - x_cg)^2; G. Mandell et al.,
+      *Topics in Advanced Model Rocketry*, MIT Press 1973, ch. 2); jet damping is left out;
+    - dw/dt = M / I with I the transverse inertia about the CG at this mass (Attitude); the
+      axis turns as dn/dt = w x n (no roll: an axisymmetric body, w across the axis).
+    With Params.att None (on the rail, under a parachute) these are forces' and the axis is held.
+    """
+    thrust, mdot, g, vax, vac, va, cd, mach, q, k = _aero(t, m, vx, vy, h, p, vc)
+    inv = 1.0 / _sqrt(nx * nx + ny * ny + nc * nc)
+    nx *= inv
+    ny *= inv
+    nc *= inv
+    mk, t0, t1, t2, aref, md, m1d, jd, xp, kp = p.att
+    if len(mk) == 1:
+        s0, s1, s2 = t0[0], t1[0], t2[0]
+    else:
+        s0, s1, s2 = _att_sums(mk, t0, t1, t2, mach)
+    mp = m - md
+    if mp < 0.0:
+        mp = 0.0
+    xcg = (m1d + mp * xp) / m
+    inertia = jd + mp * kp - m * xcg * xcg
+    tm = thrust / m
+    if va > 0.0 and q > 0.0:
+        vd = nx * vax + ny * vy + nc * vac
+        px = vax - vd * nx
+        py = vy - vd * ny
+        pc = vac - vd * nc
+        alpha = _atan2(_sqrt(px * px + py * py + pc * pc), vd)
+        qa = q * aref
+        fn = qa * s0 / (m * va)
+        cr = qa * (s1 - s0 * xcg) / (va * inertia)
+        cw = qa * (s2 - 2.0 * xcg * s1 + xcg * xcg * s0) / (va * inertia)
+        return (tm * nx - k * vax - fn * px, tm * ny - k * vy - fn * py - g, mdot, thrust, cd, mach, q,
+                tm * nc - k * vac - fn * pc, alpha, va,
+                cr * (ny * vac - nc * vy) - cw * wx, cr * (nc * vax - nx * vac) - cw * wy,
+                cr * (nx * vy - ny * vax) - cw * wc)
+    return (tm * nx - k * vax, tm * ny - k * vy - g, mdot, thrust, cd, mach, q, tm * nc - k * vac, 0.0, va,
+            0.0, 0.0, 0.0)
+
+
+def _aero(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: float):
+    """What forces and forces_attitude share: (thrust N, mdot kg/s, gravity m/s^2, air-relative
+    velocity downrange and cross-range m/s (its vertical component is vy), airspeed m/s, Cd
+    (scaled), Mach, dynamic pressure Pa, k = q (Cd A + CdA_extra) / (m va) 1/s, the drag
+    acceleration per m/s of airspeed)."""
     (on_rail, mt, mf, t_ig, thrust_scale, ppi, dm, dc, cd_scale, area, cda_extra, wind, site,
-     c0, s0, const_g, drag_on, windc, atm, thrust_air, dalt, _) = p
+     c0, s0, const_g, drag_on, windc, atm, thrust_air, dalt, _, _) = p
     if mt:
         tau = t - t_ig
         if tau < mt[0] or tau > mt[-1]:
@@ -453,24 +614,29 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: fl
         k = q * (cd * area + cda_extra) / (m * va) if va > 0.0 else 0.0
     else:
         mach = cd = q = k = 0.0
-    if on_rail:
-        # The rail lies in the launch plane: no cross-range motion on it.
-        a_along = thrust / m - k * (vax * c0 + vy * s0) - g * s0
-        if a_along < 0.0 and vx * c0 + vy * s0 <= 0.0:
-            a_along = 0.0
-        return a_along * c0, a_along * s0, mdot, thrust, cd, mach, q, 0.0
-    if thrust != 0.0:
-        if thrust_air:
-            if va > 0.0:
-                tm = thrust / (m * va)
-                return tm * vax - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q, tm * vac - k * vac
-        else:
-            vg = _sqrt(vx * vx + vy * vy + vc * vc)
-            if vg > 0.0:
-                tm = thrust / (m * vg)
-                return tm * vx - k * vax, tm * vy - k * vy - g, mdot, thrust, cd, mach, q, tm * vc - k * vac
-        return thrust / m * c0, thrust / m * s0 - g, mdot, thrust, cd, mach, q, 0.0
-    return -k * vax, -k * vy - g, mdot, thrust, cd, mach, q, -k * vac
+    return thrust, mdot, g, vax, vac, va, cd, mach, q, k
+
+
+def path_angle_of_attack(model: FlightModel, t: float, m: float, vx: float, vy: float, vc: float, h: float,
+                         p: Params, on_rail: bool) -> tuple[float, float, float]:
+    """(angle of attack, pitch, yaw), rad, of a point mass without attitude: its axis is taken as
+    its thrust direction, the rail's on the rail, else its path's (the air-relative velocity's
+    with thrust along the air, where the angle of attack is 0).  Velocities m/s in the launch axes
+    (downrange, up, cross-range), altitude m AGL; pitch above the horizontal, yaw clockwise from
+    north (as axis_angles)."""
+    vax, vac, va = _aero(t, m, vx, vy, h, p, vc)[3:6]
+    vg = _sqrt(vx * vx + vy * vy + vc * vc)
+    if on_rail or vg <= 0.0:
+        nx, ny, nc = p.rail_cos, p.rail_sin, 0.0
+    elif model.thrust_along_air and va > 0.0:
+        nx, ny, nc = vax / va, vy / va, vac / va
+    else:
+        nx, ny, nc = vx / vg, vy / vg, vc / vg
+    pitch, yaw = axis_angles(model.heading_rad, nx, ny, nc)
+    if va <= 0.0:
+        return 0.0, pitch, yaw
+    vd = nx * vax + ny * vy + nc * vac
+    return _atan2(_sqrt(max(0.0, va * va - vd * vd)), vd), pitch, yaw
 
 
 def air_at(model: FlightModel, h: float) -> tuple[float, float]:
@@ -538,24 +704,76 @@ def derivatives_and_forces_pp(t: float, y, p: Params):
     at horizontal speeds below that (a vertical flight, where the heading is undefined).
     """
     speed, theta, _, h, m, psi, _ = y
+    c, s, cp, sp, vh, vx, vy, vc = _pp_velocity(speed, theta, psi)
+    fr = forces(t, m, vx, vy, h, p, vc)
+    return _pp_rates(speed, c, s, cp, sp, vh, vx, vy, vc, fr, p.on_rail), fr
+
+
+def _pp_velocity(speed, theta, psi) -> tuple:
+    # (cos theta, sin theta, cos psi, sin psi, horizontal speed, velocity downrange, up, cross) of a pp state
     c = _cos(theta)
     s = _sin(theta)
     cp = _cos(psi)
     sp = _sin(psi)
     vh = speed * c
-    vx = vh * cp
-    vc = vh * sp
-    vy = speed * s
-    fr = forces(t, m, vx, vy, h, p, vc)
+    return c, s, cp, sp, vh, vh * cp, speed * s, vh * sp
+
+
+def _pp_rates(speed, c, s, cp, sp, vh, vx, vy, vc, fr, on_rail) -> tuple:
+    # d/dt (V, theta, x, z, m, psi, c) from the accelerations fr (derivatives_and_forces_pp)
     ax = fr[0]
     ay = fr[1]
     ac = fr[7]
     ah = ax * cp + ac * sp
-    if p.on_rail:
-        return (ah * c + ay * s, 0.0, vx, vy, -fr[2], 0.0, vc), fr
+    if on_rail:
+        return (ah * c + ay * s, 0.0, vx, vy, -fr[2], 0.0, vc)
     dtheta = 0.0 if -_V_HOLD < speed < _V_HOLD else (ay * c - ah * s) / speed
     dpsi = 0.0 if -_V_HOLD < vh < _V_HOLD else (ac * cp - ax * sp) / vh
-    return (ah * c + ay * s, dtheta, vx, vy, -fr[2], dpsi, vc), fr
+    return (ah * c + ay * s, dtheta, vx, vy, -fr[2], dpsi, vc)
+
+
+#: State components with attitude: the frame's 7, then the axis (downrange, up, cross-range; a
+#: unit vector) and the angular velocity (rad/s, same axes).
+N_STATE_ATTITUDE = 13
+_HELD = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+def _held_alpha(t, m, vx, vy, h, p: Params, vc, nx, ny, nc) -> tuple[float, float]:
+    # (angle of attack rad, airspeed m/s) of a held axis: the rail's on the rail; under a
+    # parachute the axis is not modelled: both read 0 (not computed: the descent is most steps).
+    if not p.on_rail:
+        return 0.0, 0.0
+    vax, vac, va = _aero(t, m, vx, vy, h, p, vc)[3:6]
+    if va <= 0.0:
+        return 0.0, va
+    vd = (nx * vax + ny * vy + nc * vac) / _sqrt(nx * nx + ny * ny + nc * nc)
+    return _atan2(_sqrt(max(0.0, va * va - vd * vd)), vd), va
+
+
+def _attitude_rates(t, y, m, vx, vy, vc, h, p: Params):
+    # (forces with the angle of attack and the airspeed (10), the axis' 6 rates) of an attitude state
+    nx, ny, nc, ox, oy, oc = y[7:]
+    if p.att is None:
+        return forces(t, m, vx, vy, h, p, vc) + _held_alpha(t, m, vx, vy, h, p, vc, nx, ny, nc), _HELD
+    fr = forces_attitude(t, m, vx, vy, h, p, vc, nx, ny, nc, ox, oy, oc)
+    return fr[:10], (oy * nc - oc * ny, oc * nx - ox * nc, ox * ny - oy * nx, fr[10], fr[11], fr[12])
+
+
+def derivatives_and_forces_xy_attitude(t: float, y, p: Params):
+    """x-y frame with attitude: d/dt (u, v, x, y, m, w, c, n (3), omega (3)); the forces tuple
+    ends with the angle of attack (rad) and the airspeed (m/s).  See forces_attitude."""
+    u, v, _, h, m, w = y[:6]
+    fr, rates = _attitude_rates(t, y, m, u, v, w, h, p)
+    return (fr[0], fr[1], u, v, -fr[2], fr[7], w) + rates, fr
+
+
+def derivatives_and_forces_pp_attitude(t: float, y, p: Params):
+    """Parallel-perpendicular frame with attitude: d/dt (V, theta, x, z, m, psi, c, n (3),
+    omega (3)); the forces tuple ends with the angle of attack (rad) and the airspeed (m/s).  See forces_attitude."""
+    speed, theta, _, h, m, psi = y[:6]
+    c, s, cp, sp, vh, vx, vy, vc = _pp_velocity(speed, theta, psi)
+    fr, rates = _attitude_rates(t, y, m, vx, vy, vc, h, p)
+    return _pp_rates(speed, c, s, cp, sp, vh, vx, vy, vc, fr, p.on_rail) + rates, fr
 
 
 def derivatives_xy(t: float, y, p: Params):
@@ -568,8 +786,29 @@ def derivatives_pp(t: float, y, p: Params):
     return derivatives_and_forces_pp(t, y, p)[0]
 
 
+def derivatives_xy_attitude(t: float, y, p: Params):
+    return derivatives_and_forces_xy_attitude(t, y, p)[0]
+
+
+def derivatives_pp_attitude(t: float, y, p: Params):
+    return derivatives_and_forces_pp_attitude(t, y, p)[0]
+
+
 DERIVATIVES = {"xy": derivatives_xy, "pp": derivatives_pp}
 DERIVATIVES_AND_FORCES = {"xy": derivatives_and_forces_xy, "pp": derivatives_and_forces_pp}
+DERIVATIVES_ATTITUDE = {"xy": derivatives_xy_attitude, "pp": derivatives_pp_attitude}
+DERIVATIVES_AND_FORCES_ATTITUDE = {"xy": derivatives_and_forces_xy_attitude, "pp": derivatives_and_forces_pp_attitude}
+
+
+def axis_angles(heading_rad: float, nx: float, ny: float, nc: float) -> tuple[float, float]:
+    """(pitch, yaw) of an axis given in the launch axes (downrange, up, cross-range), rad: pitch
+    the elevation above the horizontal (pi/2 vertical), yaw its azimuth clockwise from north (the
+    launch heading when the axis is vertical)."""
+    hor = math.hypot(nx, nc)
+    pitch = math.atan2(ny, hor)
+    if hor == 0.0:
+        return pitch, heading_rad % (2.0 * math.pi)
+    return pitch, (heading_rad + math.atan2(nc, nx)) % (2.0 * math.pi)
 
 
 def kinematics(frame: str, y) -> tuple[float, float, float, float, float, float, float]:

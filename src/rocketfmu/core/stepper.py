@@ -25,9 +25,10 @@ from . import accel
 from .atmosphere import G0_M_S2
 from .errors import ConfigError
 from .integrators import METHODS
-from .model import (DERIVATIVES, FRAMES, FlightModel, Params, air_at, axial_specific_force, critical_velocity,
-                    east_north_from_plane, DERIVATIVES_AND_FORCES, from_xy, gravity_m_s2, kinematics, make_params,
-                    motor_thrust, to_xy)
+from .model import (DERIVATIVES, DERIVATIVES_AND_FORCES, DERIVATIVES_AND_FORCES_ATTITUDE, DERIVATIVES_ATTITUDE,
+                    FRAMES, N_STATE, N_STATE_ATTITUDE, FlightModel, Params, air_at, axial_specific_force,
+                    axis_angles, critical_velocity, east_north_from_plane, from_xy, gravity_m_s2, kinematics,
+                    make_params, motor_thrust, path_angle_of_attack, to_xy)
 from .model import _V_HOLD
 
 
@@ -165,6 +166,14 @@ class Outputs(NamedTuple):
     specific_force_m_s2: float = 0.0
     pressure_pa: float = 0.0
     temperature_k: float = 0.0
+    #: The angle between the rocket's axis and the air-relative velocity (rad, 0 .. pi), and the
+    #: axis' pitch (elevation above the horizontal) and yaw (azimuth clockwise from north), rad.
+    #: With attitude (FlightModel.attitude) the axis is the state's (the rail's on it, held from a
+    #: parachute's opening on, where the angle of attack reads 0); without, the point mass' thrust
+    #: direction: the rail's, then its path's (the air's with thrust along the air).
+    angle_of_attack_rad: float = 0.0
+    pitch_rad: float = 0.0
+    yaw_rad: float = 0.0
 
 
 _NO_INPUTS = Inputs()
@@ -176,6 +185,10 @@ _G_LIFTOFF, _G_RAIL, _G_APOGEE, _G_LANDING, _G_WATCH, _G_LEAVE = range(6)
 #: t (s), the state y (7, see core.model), the forces (8, see core.model.forces), then segment,
 #: on_rail, moved, past_apogee, landed, lifted_off (0 or 1).
 ROW_FIELDS = ("t",) + tuple(f"y{i}" for i in range(7)) + tuple(f"f{i}" for i in range(8)) + (
+    "segment", "on_rail", "moved", "past_apogee", "landed", "lifted_off")
+#: A trajectory row of a model with attitude: the state has 13 components (core.model
+#: N_STATE_ATTITUDE) and the forces 10 (the angle of attack, rad, and the airspeed, m/s, last).
+ROW_FIELDS_ATTITUDE = ("t",) + tuple(f"y{i}" for i in range(13)) + tuple(f"f{i}" for i in range(10)) + (
     "segment", "on_rail", "moved", "past_apogee", "landed", "lifted_off")
 
 
@@ -307,14 +320,20 @@ class FlightStepper:
         self.dt_s = dt_s
         self.rtol = rtol
         self.atol = atol
-        self._f = DERIVATIVES[frame]
-        self._df = DERIVATIVES_AND_FORCES[frame]
+        #: True when the rocket's axis is a state (FlightModel.attitude): 13 state components.
+        self.attitude = model.attitude is not None
+        self._f = (DERIVATIVES_ATTITUDE if self.attitude else DERIVATIVES)[frame]
+        self._df = (DERIVATIVES_AND_FORCES_ATTITUDE if self.attitude else DERIVATIVES_AND_FORCES)[frame]
         self._vy = _vy_xy if frame == "xy" else _vy_pp
         self._pp = frame == "pp"
-        self._step = self.method.step
+        self._step = self.method.step_attitude if self.attitude else self.method.step
         self._adaptive = self.method.adaptive
+        #: The fields of this stepper's trajectory rows (ROW_FIELDS or ROW_FIELDS_ATTITUDE).
+        self.row_fields = ROW_FIELDS_ATTITUDE if self.attitude else ROW_FIELDS
         # The compiled kernel (core/accel.py) computes the same functions; pure Python otherwise.
         self.accelerated = bool(accelerated and accel.AVAILABLE)
+        #: The state's length the kernel is told (core.model N_STATE or N_STATE_ATTITUDE).
+        self._ns = N_STATE_ATTITUDE if self.attitude else N_STATE
         self._fid = accel.FRAME_IDS[frame]
         self._mid = accel.METHOD_IDS[method]
         self._ops_cache: dict = {}
@@ -332,6 +351,9 @@ class FlightStepper:
         avoid a division by zero, which the rail constraint here does not have)."""
         m = self.model.segments[0].mass_start_kg
         y = from_xy(self.frame, 0.0, 0.0, 0.0, 0.0, m, self.model.launch_angle_rad)
+        if self.attitude:
+            # the axis along the rail, not turning
+            y = y + (self._rail_cs[0], self._rail_cs[1], 0.0, 0.0, 0.0, 0.0)
         return FlightState(t=0.0, y=y, segment=0)
 
     def start(self) -> tuple[FlightState, list[FlightEvent]]:
@@ -358,12 +380,12 @@ class FlightStepper:
         return p
 
     def _kernel(self, p: Params):
-        """The compiled kernel of p, from the model's shared cache."""
-        key = ("kernel", id(p))
+        """The compiled kernel of p (for this stepper's state length), from the model's shared cache."""
+        key = ("kernel", id(p), self._ns)
         hit = self._shared.get(key)
         if hit is not None and hit[0] is p:
             return hit[1]
-        kern = accel.kernel(p)
+        kern = accel.kernel(p, self._ns)
         self._shared[key] = (p, kern)  # p kept alive with it: its id stays unique
         return kern
 
@@ -424,8 +446,9 @@ class FlightStepper:
         a step holding liftoff, rail exit, apogee, landing or the watched altitude's crossing, and
         after one reaching the segment's end or t_limit, so the caller's next :meth:`step` takes
         what is special.  record: an ``array.array('d')`` that receives each step's trajectory row
-        (:data:`ROW_FIELDS`), or None.  t_stop: stop once a step ends at or after it (s; default
-        t_limit), for a caller that treats t_limit as reached a little before it.
+        (:attr:`row_fields`: ROW_FIELDS, with attitude ROW_FIELDS_ATTITUDE), or None.  t_stop: stop
+        once a step ends at or after it (s; default t_limit), for a caller that treats t_limit as
+        reached a little before it.
         """
         p = state.params
         if not self.accelerated or state.landed or state.k1 is None or _stale(p, inputs):
@@ -463,27 +486,35 @@ class FlightStepper:
     # -- outputs ---------------------------------------------------------------
     def outputs(self, state: FlightState, inputs: Inputs = _NO_INPUTS) -> Outputs:
         """Derived outputs from the same force function as the equations of motion."""
-        ax, ay, _, thrust, cd, mach, q, ac = self.forces_at(state, inputs)
+        fr = self.forces_at(state, inputs)
+        ax, ay, _, thrust, cd, mach, q, ac = fr[:8]
         vx, vy, vc, x, h, c, m = kinematics(self.frame, state.y)
         sa, ca = self._heading_sc  # core.model.east_north_from_plane, with the heading's sine and cosine kept
         temp, pres = air_at(self.model, h)
-        if state.landed and state.lifted_off:
-            # On the ground: at rest (the state keeps the impact velocity for the record only).
-            return tuple.__new__(Outputs, (state.t, x, h, 0.0, 0.0, 0.0, 0.0, m, thrust, cd, 0.0, 0.0, 0.0,
-                                           self._stages[state.segment], Phase.LANDED, c, 0.0,
-                                           x * sa + c * ca, x * ca - c * sa, 0.0, 0.0, 0.0, 0.0, pres, temp))
         speed = math.sqrt(vx * vx + vy * vy + vc * vc)
         if speed > 0.0:
             angle = math.atan2(vy, math.hypot(vx, vc)) if vc else math.atan2(vy, vx)
         else:
             angle = self.model.launch_angle_rad
+        p = state.params if not _stale(state.params, inputs) else self._make_params(state, inputs)
+        if self.attitude:
+            alpha = fr[8]
+            pitch, yaw = axis_angles(self.model.heading_rad, *state.y[7:10])
+        else:
+            alpha, pitch, yaw = path_angle_of_attack(self.model, state.t, m, vx, vy, vc, h, p, state.on_rail)
+        if state.landed and state.lifted_off:
+            # On the ground: at rest (the state keeps the impact velocity for the record only).
+            return tuple.__new__(Outputs, (state.t, x, h, 0.0, 0.0, 0.0, 0.0, m, thrust, cd, 0.0, 0.0, 0.0,
+                                           self._stages[state.segment], Phase.LANDED, c, 0.0,
+                                           x * sa + c * ca, x * ca - c * sa, 0.0, 0.0, 0.0, 0.0, pres, temp,
+                                           0.0, pitch, yaw))
         sf = axial_specific_force(ax, ay, ac, gravity_m_s2(self.model, h), vx, vy, vc, speed, self._rail_cs,
                                   state.on_rail, state.past_apogee)
         # tuple.__new__: hosts read one per communication step, the NamedTuple constructor is slower
         return tuple.__new__(Outputs, (state.t, x, h, vx, vy, speed, angle, m, thrust, cd, mach, q,
                                        math.sqrt(ax * ax + ay * ay + ac * ac), self._stages[state.segment],
                                        self.phase(state, thrust), c, vc, x * sa + c * ca, x * ca - c * sa,
-                                       vx * sa + vc * ca, vx * ca - vc * sa, vy, sf, pres, temp))
+                                       vx * sa + vc * ca, vx * ca - vc * sa, vy, sf, pres, temp, alpha, pitch, yaw))
 
     def phase(self, state: FlightState, thrust_n: float) -> Phase:
         if state.landed:
@@ -683,7 +714,8 @@ class FlightStepper:
         return new, [self._event(kind, new)]
 
     def _error_norm(self, y, yn, err) -> float:
-        """RMS of err / (atol + rtol max(|y|, |y_new|)) over the 5 planar quantities (as scipy's RK45).
+        """RMS of err / (atol + rtol max(|y|, |y_new|)) over the 5 planar quantities (as scipy's RK45),
+        plus with attitude the axis' and the angular velocity's errors (added to the same sum).
 
         Each cross-range component joins its planar partner as a vector (xy: (u, w) and (x, c);
         pp: (theta, psi) and (x, c)), so the step control does not depend on the launch azimuth,
@@ -704,6 +736,17 @@ class FlightStepper:
             a[2], b[2] = math.hypot(a[2], y[3]), math.hypot(b[2], yn[3])
             if j == 0:
                 a[0], b[0] = math.hypot(a[0], y[1]), math.hypot(b[0], yn[1])
+        if len(y) > 7:
+            # Attitude: the axis' error as one vector against its unit length, the angular
+            # velocity's as one vector against its magnitude (so the norm does not depend on the
+            # axes).  They add to the planar sum, still divided by 5: with the axis at rest the
+            # norm, hence every step, is the point mass' exactly.
+            e.append(math.sqrt(err[7] ** 2 + err[8] ** 2 + err[9] ** 2))
+            a.append(1.0)
+            b.append(1.0)
+            e.append(math.sqrt(err[10] ** 2 + err[11] ** 2 + err[12] ** 2))
+            a.append(math.sqrt(y[10] ** 2 + y[11] ** 2 + y[12] ** 2))
+            b.append(math.sqrt(yn[10] ** 2 + yn[11] ** 2 + yn[12] ** 2))
         acc = 0.0
         for ei, ai, bi in zip(e, a, b):
             sc = atol + rtol * (abs(ai) if abs(ai) > abs(bi) else abs(bi))
@@ -719,7 +762,7 @@ class FlightStepper:
         cp, sp = math.cos(y[5]), math.sin(y[5])
         if ac * cp - ax * sp == 0.0:
             return y, df(t, y)[0]
-        y = y[:5] + (math.atan2(ac, ax), y[6])
+        y = y[:5] + (math.atan2(ac, ax),) + y[6:]
         return y, df(t, y)[0]
 
     def _adaptive_step(self, st, t, y, k1, t_cap, h):

@@ -71,8 +71,20 @@ static double cd_rows(const RkParams *k, double mach, double h)
     return lo + (hi - lo) * fz;
 }
 
-/* forces(): out = ax, ay, mdot, thrust, cd, mach, q, ac (core/model.py forces) */
-void rk_forces(const RkParams *k, double t, double m, double vx, double vy, double vc, double h, double *out)
+/* What forces and forces_attitude share (core/model.py _aero): thrust N, mdot kg/s, gravity m/s^2,
+ * the air-relative velocity downrange and cross-range (m/s; its vertical component is vy), the
+ * airspeed m/s, Cd (scaled), Mach, dynamic pressure Pa, kk = q (Cd A + CdA_extra) / (m va) 1/s. */
+typedef struct {
+    double thrust, mdot, g, vax, vac, va, cd, mach, q, kk;
+} Aero;
+
+#if defined(__GNUC__)
+#define RK_INLINE static inline __attribute__((always_inline))
+#else
+#define RK_INLINE static inline
+#endif
+
+RK_INLINE void aero(const RkParams *k, double t, double m, double vx, double vy, double vc, double h, Aero *o)
 {
     const RkConst *K = k->k;
     double thrust, mdot, f, z, g, r, vax, vac, va, mach, cd, q, kk, rho, a, fi = 0.0;
@@ -145,7 +157,15 @@ void rk_forces(const RkParams *k, double t, double m, double vx, double vy, doub
     } else {
         mach = cd = q = kk = 0.0;
     }
-    out[2] = mdot; out[3] = thrust; out[4] = cd; out[5] = mach; out[6] = q;
+    o->thrust = thrust; o->mdot = mdot; o->g = g; o->vax = vax; o->vac = vac; o->va = va; o->cd = cd;
+    o->mach = mach; o->q = q; o->kk = kk;
+}
+
+/* The point mass' accelerations from the aero part (core/model.py forces after _aero) */
+RK_INLINE void point_mass(const RkParams *k, const Aero *A, double m, double vx, double vy, double vc, double *out)
+{
+    double thrust = A->thrust, kk = A->kk, g = A->g, vax = A->vax, vac = A->vac, va = A->va;
+    out[2] = A->mdot; out[3] = thrust; out[4] = A->cd; out[5] = A->mach; out[6] = A->q;
     if (k->on_rail) {
         double c0 = k->c0, s0 = k->s0;
         double a_along = thrust / m - kk * (vax * c0 + vy * s0) - g * s0;
@@ -170,17 +190,123 @@ void rk_forces(const RkParams *k, double t, double m, double vx, double vy, doub
     out[0] = -kk * vax; out[1] = -kk * vy - g; out[7] = -kk * vac;
 }
 
-/* frame 0 = xy, 1 = pp (core/model.py derivatives_xy / derivatives_pp) */
+/* forces(): out = ax, ay, mdot, thrust, cd, mach, q, ac (core/model.py forces) */
+void rk_forces(const RkParams *k, double t, double m, double vx, double vy, double vc, double h, double *out)
+{
+    Aero A;
+    aero(k, t, m, vx, vy, vc, h, &A);
+    point_mass(k, &A, m, vx, vy, vc, out);
+}
+
+/* core/model.py forces_attitude: out = forces' 8, alpha (rad), va (m/s), dw/dt (3, rad/s^2) */
+void rk_forces_attitude(const RkParams *k, double t, double m, double vx, double vy, double vc, double h,
+                        double nx, double ny, double nc, double wx, double wy, double wc, double *out)
+{
+    Aero A;
+    double inv, s0, s1, s2, mp, xcg, inertia, tm, vax, vac, va, kk, g;
+    aero(k, t, m, vx, vy, vc, h, &A);
+    vax = A.vax; vac = A.vac; va = A.va; kk = A.kk; g = A.g;
+    inv = 1.0 / sqrt(nx * nx + ny * ny + nc * nc);
+    nx *= inv;
+    ny *= inv;
+    nc *= inv;
+    if (k->att_n == 1) {
+        s0 = k->att_s0[0]; s1 = k->att_s1[0]; s2 = k->att_s2[0];
+    } else {
+        /* core/model.py _att_sums: linear between the Mach knots, held past the ends */
+        const double *mk = k->att_mach, *t0 = k->att_s0, *t1 = k->att_s1, *t2 = k->att_s2;
+        int n = k->att_n;
+        double mach = A.mach;
+        if (mach <= mk[0]) { s0 = t0[0]; s1 = t1[0]; s2 = t2[0]; }
+        else if (mach >= mk[n - 1]) { s0 = t0[n - 1]; s1 = t1[n - 1]; s2 = t2[n - 1]; }
+        else {
+            int i = rk_bisect_right(mk, n, mach), j = i - 1;
+            double f = (mach - mk[i - 1]) / (mk[i] - mk[i - 1]);
+            s0 = t0[j] + (t0[i] - t0[j]) * f;
+            s1 = t1[j] + (t1[i] - t1[j]) * f;
+            s2 = t2[j] + (t2[i] - t2[j]) * f;
+        }
+    }
+    mp = m - k->att_md;
+    if (mp < 0.0) mp = 0.0;
+    xcg = (k->att_m1d + mp * k->att_xp) / m;
+    inertia = k->att_jd + mp * k->att_kp - m * xcg * xcg;
+    tm = A.thrust / m;
+    out[2] = A.mdot; out[3] = A.thrust; out[4] = A.cd; out[5] = A.mach; out[6] = A.q; out[9] = va;
+    if (va > 0.0 && A.q > 0.0) {
+        double vd = nx * vax + ny * vy + nc * vac;
+        double px = vax - vd * nx, py = vy - vd * ny, pc = vac - vd * nc;
+        double qa = A.q * k->att_aref;
+        double fn = qa * s0 / (m * va);
+        double cr = qa * (s1 - s0 * xcg) / (va * inertia);
+        double cw = qa * (s2 - 2.0 * xcg * s1 + xcg * xcg * s0) / (va * inertia);
+        out[0] = tm * nx - kk * vax - fn * px;
+        out[1] = tm * ny - kk * vy - fn * py - g;
+        out[7] = tm * nc - kk * vac - fn * pc;
+        out[8] = atan2(sqrt(px * px + py * py + pc * pc), vd);
+        out[10] = cr * (ny * vac - nc * vy) - cw * wx;
+        out[11] = cr * (nc * vax - nx * vac) - cw * wy;
+        out[12] = cr * (nx * vy - ny * vax) - cw * wc;
+        return;
+    }
+    out[0] = tm * nx - kk * vax;
+    out[1] = tm * ny - kk * vy - g;
+    out[7] = tm * nc - kk * vac;
+    out[8] = 0.0;
+    out[10] = out[11] = out[12] = 0.0;
+}
+
+/* core/model.py _attitude_rates: the forces with the angle of attack and the airspeed (fr, RK_NF)
+ * and the axis' 6 rates (dn/dt = w x n, dw/dt) of an attitude state y */
+RK_INLINE void attitude_rates(const RkParams *k, double t, const double *y, double m, double vx, double vy,
+                              double vc, double h, double *fr, double *rates)
+{
+    double nx = y[7], ny = y[8], nc = y[9], ox = y[10], oy = y[11], oc = y[12];
+    if (!k->has_att) {
+        /* the axis held: forces, then _held_alpha (the rail's axis on the rail; under a parachute both 0) */
+        Aero A;
+        aero(k, t, m, vx, vy, vc, h, &A);
+        point_mass(k, &A, m, vx, vy, vc, fr);
+        if (!k->on_rail) {
+            fr[8] = 0.0; fr[9] = 0.0;
+        } else if (A.va <= 0.0) {
+            fr[8] = 0.0; fr[9] = A.va;
+        } else {
+            double va = A.va, vd = (nx * A.vax + ny * vy + nc * A.vac) / sqrt(nx * nx + ny * ny + nc * nc);
+            double d = va * va - vd * vd;
+            if (!(d > 0.0)) d = 0.0; /* max(0.0, d) */
+            fr[8] = atan2(sqrt(d), vd); fr[9] = va;
+        }
+        rates[0] = rates[1] = rates[2] = rates[3] = rates[4] = rates[5] = 0.0;
+        return;
+    }
+    {
+        double o[13];
+        int j;
+        rk_forces_attitude(k, t, m, vx, vy, vc, h, nx, ny, nc, ox, oy, oc, o);
+        for (j = 0; j < RK_NF; j++) fr[j] = o[j];
+        rates[0] = oy * nc - oc * ny;
+        rates[1] = oc * nx - ox * nc;
+        rates[2] = ox * ny - oy * nx;
+        rates[3] = o[10]; rates[4] = o[11]; rates[5] = o[12];
+    }
+}
+
+/* frame 0 = xy, 1 = pp (core/model.py derivatives_xy / derivatives_pp, and with attitude (ns 13)
+ * derivatives_xy_attitude / derivatives_pp_attitude) */
 void rk_deriv(const RkParams *k, int frame, double t, const double *y, double *dy, double *fr)
 {
     const RkConst *K = k->k;
+    int att = k->ns != RK_NS;
     if (frame == 0) {
-        rk_forces(k, t, y[4], y[0], y[1], y[5], y[3], fr);
+        if (att) attitude_rates(k, t, y, y[4], y[0], y[1], y[5], y[3], fr, dy + 7);
+        else rk_forces(k, t, y[4], y[0], y[1], y[5], y[3], fr);
         dy[0] = fr[0]; dy[1] = fr[1]; dy[2] = y[0]; dy[3] = y[1]; dy[4] = -fr[2]; dy[5] = fr[7]; dy[6] = y[5];
     } else {
         double speed = y[0], c = cos(y[1]), s = sin(y[1]), cp = cos(y[5]), sp = sin(y[5]);
         double vh = speed * c, vx = vh * cp, vc = vh * sp, vy = speed * s, ax, ay, ac, ah;
-        rk_forces(k, t, y[4], vx, vy, vc, y[3], fr);
+        if (att) attitude_rates(k, t, y, y[4], vx, vy, vc, y[3], fr, dy + 7);
+        else rk_forces(k, t, y[4], vx, vy, vc, y[3], fr);
         ax = fr[0]; ay = fr[1]; ac = fr[7];
         ah = ax * cp + ac * sp;
         dy[0] = ah * c + ay * s;
@@ -211,48 +337,59 @@ void rk_tableau_prepare(RkTableau *tb)
     if (tb->has_e) for (l = 0; l < ns; l++) if (tb->e[l] != 0.0) tb->ei[tb->ne++] = l;
 }
 
-void rk_step(const RkParams *self, const RkTableau *tb, int frame, double t, const double *y, double h,
-                    double k[RK_MAXS + 1][RK_NS], double *yn, double *fr, double *err)
+/* the step over n components (n a constant at each call: the loops unroll as for a fixed size) */
+RK_INLINE void step_n(const RkParams *self, const RkTableau *tb, int frame, double t, const double *y, double h,
+                      double k[RK_MAXS + 1][RK_NSA], double *yn, double *fr, double *err, const int n)
 {
-    double yi[RK_NS], acc[RK_NS];
+    double yi[RK_NSA], acc[RK_NSA];
     int i, j, q;
     /* core/integrators.py's compiled step skips zero coefficients: sums over the nonzero ones, each
      * component's terms in the full sum's order (the loop over components inside vectorizes) */
     for (i = 1; i < tb->s; i++) {
-        const int n = tb->na[i], *ix = tb->ai[i];
+        const int na = tb->na[i], *ix = tb->ai[i];
         const double *ar = tb->a[i];
-        if (!n) {
-            for (j = 0; j < RK_NS; j++) yi[j] = y[j];
+        if (!na) {
+            for (j = 0; j < n; j++) yi[j] = y[j];
         } else {
-            for (j = 0; j < RK_NS; j++) acc[j] = 0.0;
-            for (q = 0; q < n; q++) {
+            for (j = 0; j < n; j++) acc[j] = 0.0;
+            for (q = 0; q < na; q++) {
                 const double a = ar[ix[q]], *kl = k[ix[q]];
-                for (j = 0; j < RK_NS; j++) acc[j] += a * kl[j];
+                for (j = 0; j < n; j++) acc[j] += a * kl[j];
             }
-            for (j = 0; j < RK_NS; j++) yi[j] = y[j] + h * acc[j];
+            for (j = 0; j < n; j++) yi[j] = y[j] + h * acc[j];
         }
         rk_deriv(self, frame, t + tb->c[i] * h, yi, k[i], fr);
     }
-    for (j = 0; j < RK_NS; j++) acc[j] = 0.0;
+    for (j = 0; j < n; j++) acc[j] = 0.0;
     for (q = 0; q < tb->nb; q++) {
         const double b = tb->b[tb->bi[q]], *kl = k[tb->bi[q]];
-        for (j = 0; j < RK_NS; j++) acc[j] += b * kl[j];
+        for (j = 0; j < n; j++) acc[j] += b * kl[j];
     }
-    for (j = 0; j < RK_NS; j++) yn[j] = y[j] + h * acc[j];
+    for (j = 0; j < n; j++) yn[j] = y[j] + h * acc[j];
     if (tb->fsal) rk_deriv(self, frame, t + h, yn, k[tb->s], fr);
     if (tb->has_e) {
-        for (j = 0; j < RK_NS; j++) acc[j] = 0.0;
+        for (j = 0; j < n; j++) acc[j] = 0.0;
         for (q = 0; q < tb->ne; q++) {
             const double e = tb->e[tb->ei[q]], *kl = k[tb->ei[q]];
-            for (j = 0; j < RK_NS; j++) acc[j] += e * kl[j];
+            for (j = 0; j < n; j++) acc[j] += e * kl[j];
         }
-        for (j = 0; j < RK_NS; j++) err[j] = h * acc[j];
+        for (j = 0; j < n; j++) err[j] = h * acc[j];
     }
 }
 
+void rk_step(const RkParams *self, const RkTableau *tb, int frame, double t, const double *y, double h,
+             double k[RK_MAXS + 1][RK_NSA], double *yn, double *fr, double *err)
+{
+    if (self->ns == RK_NS) step_n(self, tb, frame, t, y, h, k, yn, fr, err, RK_NS);
+    else step_n(self, tb, frame, t, y, h, k, yn, fr, err, RK_NSA);
+}
+
 /* stepper._error_norm: sqrt(mean((err / (atol + rtol max(|y|, |y_new|)))^2)) over the 5 planar
- * quantities, each cross-range component joined to its partner as a vector. */
-double rk_error_norm(int frame, const double *y, const double *yn, const double *err, double rtol, double atol)
+ * quantities, each cross-range component joined to its partner as a vector; with attitude (ns 13)
+ * two more terms in the same sum (still divided by 5): the axis' error as one vector against its
+ * unit length, the angular velocity's as one vector against its magnitude. */
+double rk_error_norm(int frame, int ns, const double *y, const double *yn, const double *err, double rtol,
+                     double atol)
 {
     double norm = 0.0, e5[5], a5[5], b5[5];
     int j, jp = frame == 0 ? 0 : 1;
@@ -268,6 +405,17 @@ double rk_error_norm(int frame, const double *y, const double *yn, const double 
         double ay = fabs(a5[j]), ab = fabs(b5[j]);
         double sc = atol + rtol * (ay > ab ? ay : ab);
         norm += (e5[j] / sc) * (e5[j] / sc);
+    }
+    if (ns > RK_NS) {
+        /* x ** 2 in Python is pow(x, 2.0) */
+        double en = sqrt(pow(err[7], 2.0) + pow(err[8], 2.0) + pow(err[9], 2.0));
+        double ew = sqrt(pow(err[10], 2.0) + pow(err[11], 2.0) + pow(err[12], 2.0));
+        double aw = fabs(sqrt(pow(y[10], 2.0) + pow(y[11], 2.0) + pow(y[12], 2.0)));
+        double bw = fabs(sqrt(pow(yn[10], 2.0) + pow(yn[11], 2.0) + pow(yn[12], 2.0)));
+        double sc = atol + rtol * 1.0;
+        norm += (en / sc) * (en / sc);
+        sc = atol + rtol * (aw > bw ? aw : bw);
+        norm += (ew / sc) * (ew / sc);
     }
     return sqrt(norm / 5.0);
 }
@@ -326,20 +474,21 @@ typedef struct {
     int frame, herm;
     double t, h;
     const double *y, *k1, *yn, *kn;
-    double (*kk)[RK_NS];
+    double (*kk)[RK_NSA];
 } Locator;
 
 /* g at step length c: on the step's cubic Hermite interpolant (herm; the planar components, the
- * cross-range pair from the step start), or on the method's own step of length c (state in yc) */
+ * rest (the cross-range pair, the axis) from the step start), or on the method's own step of length
+ * c (state in yc) */
 static double loc_g(Locator *L, double c, double *yc)
 {
-    double yy[RK_NS], fr[8], err[RK_NS];
+    double yy[RK_NSA], fr[RK_NF], err[RK_NSA];
     int j;
     if (L->herm) {
         double s_ = c / L->h, s2 = s_ * s_, s3 = s_ * s_ * s_;
         double h00 = 2 * s3 - 3 * s2 + 1, h10 = (s3 - 2 * s2 + s_) * L->h, h01 = -2 * s3 + 3 * s2, h11 = (s3 - s2) * L->h;
         for (j = 0; j < 5; j++) yy[j] = h00 * L->y[j] + h10 * L->k1[j] + h01 * L->yn[j] + h11 * L->kn[j];
-        yy[5] = L->y[5]; yy[6] = L->y[6];
+        for (j = 5; j < L->k->ns; j++) yy[j] = L->y[j];
         return rk_g_event(L->k, L->ev, L->t + c, yy);
     }
     rk_step(L->k, L->tb, L->frame, L->t, L->y, c, L->kk, yc, fr, err);
@@ -350,8 +499,8 @@ static double loc_g(Locator *L, double c, double *yc)
 static double illinois(Locator *L, double a, double b, double ga, double gb, int sgn, double tol,
                        double *pb, int have_pb, double first, int have_first)
 {
-    int side = 0, it, j;
-    double pc[RK_NS] = {0}, pn[RK_NS] = {0};
+    int side = 0, it, j, ns = L->k->ns;
+    double pc[RK_NSA] = {0}, pn[RK_NSA] = {0};
     for (it = 0; it < 100; it++) {
         double c, gc;
         if (b - a <= tol) break;
@@ -361,7 +510,7 @@ static double illinois(Locator *L, double a, double b, double ga, double gb, int
         gc = loc_g(L, c, pc);
         if (after(sgn, gc)) {
             b = c; gb = gc;
-            for (j = 0; j < RK_NS; j++) pb[j] = pc[j];
+            for (j = 0; j < ns; j++) pb[j] = pc[j];
             have_pb = 1;
             if (side == -1) ga *= 0.5;
             side = -1;
@@ -378,7 +527,7 @@ static double illinois(Locator *L, double a, double b, double ga, double gb, int
             if (c + tol < b) {
                 double gn = loc_g(L, c + tol, pn);
                 if (after(sgn, gn)) {
-                    for (j = 0; j < RK_NS; j++) pb[j] = pn[j];
+                    for (j = 0; j < ns; j++) pb[j] = pn[j];
                     return c + tol; /* root in [c, c + tol] */
                 }
                 a = c + tol; ga = gn;
@@ -394,10 +543,10 @@ double rk_locate(const RkParams *p, const RkTableau *tb, const RkEventSpec *ev, 
                  const double *y, double h, const double *k1, double g0, double g1, const double *yn,
                  const double *kn, double *yb)
 {
-    int sgn, j;
-    double kk[RK_MAXS + 1][RK_NS], yc0[RK_NS], c0, gc0, a, ga, b, gb, eps, lo, hi, slope, first = 0.0;
+    int sgn, j, ns = p->ns;
+    double kk[RK_MAXS + 1][RK_NSA], yc0[RK_NSA], c0, gc0, a, ga, b, gb, eps, lo, hi, slope, first = 0.0;
     Locator L;
-    for (j = 0; j < RK_NS; j++) kk[0][j] = k1[j];
+    for (j = 0; j < ns; j++) kk[0][j] = k1[j];
     sgn = g0 < 0.0 ? -1 : (g0 > 0.0 ? 1 : 0);
     L.k = p; L.tb = tb; L.ev = ev; L.frame = frame; L.t = t; L.h = h;
     L.y = y; L.k1 = kk[0]; L.yn = yn; L.kn = kn; L.kk = kk;
@@ -405,8 +554,8 @@ double rk_locate(const RkParams *p, const RkTableau *tb, const RkEventSpec *ev, 
     c0 = illinois(&L, 0.0, h, g0, g1, sgn, 1e-7 * h, yb, 0, 0.0, 0);
     L.herm = 0;
     gc0 = loc_g(&L, c0, yc0);
-    if (after(sgn, gc0)) { a = 0.0; ga = g0; b = c0; gb = gc0; for (j = 0; j < RK_NS; j++) yb[j] = yc0[j]; }
-    else { a = c0; ga = gc0; b = h; gb = g1; for (j = 0; j < RK_NS; j++) yb[j] = yn[j]; }
+    if (after(sgn, gc0)) { a = 0.0; ga = g0; b = c0; gb = gc0; for (j = 0; j < ns; j++) yb[j] = yc0[j]; }
+    else { a = c0; ga = gc0; b = h; gb = g1; for (j = 0; j < ns; j++) yb[j] = yn[j]; }
     eps = 1e-6 * h;
     hi = h < c0 + eps ? h : c0 + eps;
     lo = c0 - eps > 0.0 ? c0 - eps : 0.0;
@@ -425,20 +574,22 @@ double rk_locate(const RkParams *p, const RkTableau *tb, const RkEventSpec *ev, 
  * crossing inside it, a heading to align, a step-size underflow, a zero rk45 step proposal) and
  * after a step reaching the segment's end or t_stop (<= t_limit): the caller takes that step with
  * step().  dt: the fixed step (euler, rk4) or rk45's largest step (<= 0: none); watch: NaN for none.
- * rows: NULL or room for n_max rows of the 22 numbers t, y (7), forces (8), segment, on_rail, moved,
- * past_apogee, landed, lifted_off (simulate's trajectory rows).  Returns the number of steps. */
+ * rows: NULL or room for n_max rows of the RK_ROW_LEN(ns) numbers t, y (ns: 7, or 13 with attitude),
+ * forces (8, or 10 with attitude), segment, on_rail, moved, past_apogee, landed, lifted_off (simulate's
+ * trajectory rows: 22 or 30 numbers).  Returns the number of steps. */
 int rk_run(const RkParams *self, const RkRunArgs *A, RkRunState *S)
 {
     const RkConst *K = self->k;
     const RkTableau *tb = &K->tab[A->method];
-    int adaptive = tb->has_e && tb->fsal, count = 0, j, frame = A->frame;
-    double t = S->t, y[RK_NS], k[RK_MAXS + 1][RK_NS], fr[8], h_next = S->h_next, max_alt = S->max_alt;
-    double yn[RK_NS], frn[8], err[RK_NS], dt = A->dt, rtol = A->rtol, atol = A->atol;
+    int adaptive = tb->has_e && tb->fsal, count = 0, j, frame = A->frame, ns = self->ns, nf = RK_NF_OF(ns);
+    int row = RK_ROW_LEN(ns);
+    double t = S->t, y[RK_NSA], k[RK_MAXS + 1][RK_NSA], fr[RK_NF], h_next = S->h_next, max_alt = S->max_alt;
+    double yn[RK_NSA], frn[RK_NF], err[RK_NSA], dt = A->dt, rtol = A->rtol, atol = A->atol;
     double seg_end = A->seg_end, t_limit = A->t_limit, t_stop = A->t_stop, watch = A->watch;
     RkEventSpec rail;
     rail.kind = RK_G_RAIL; rail.frame = frame; rail.watch = 0.0; rail.rail_len = A->rail_len; rail.ls = A->ls;
-    for (j = 0; j < RK_NS; j++) { y[j] = S->y[j]; k[0][j] = S->k1[j]; }
-    for (j = 0; j < 8; j++) fr[j] = S->fr[j];
+    for (j = 0; j < ns; j++) { y[j] = S->y[j]; k[0][j] = S->k1[j]; }
+    for (j = 0; j < nf; j++) fr[j] = S->fr[j];
     while (count < A->n_max && t < seg_end && t < t_limit && t < t_stop) {
         double t_cap = seg_end < t_limit ? seg_end : t_limit, h, t_new, hn = h_next;
         if (!self->on_rail && frame == 1 && fr[7] != 0.0) {
@@ -459,7 +610,7 @@ int rk_run(const RkParams *self, const RkRunArgs *A, RkRunState *S)
                 int clipped = t + hh >= t_cap;
                 double h_try = clipped ? t_cap - t : hh, q;
                 rk_step(self, tb, frame, t, y, h_try, k, yn, frn, err);
-                norm = rk_error_norm(frame, y, yn, err, rtol, atol);
+                norm = rk_error_norm(frame, ns, y, yn, err, rtol, atol);
                 if (norm <= 1.0) {
                     double factor = 10.0, grown, keep = clipped ? hh : 0.0;
                     if (norm != 0.0) { q = 0.9 * pow(norm, -0.2); factor = q < 10.0 ? q : 10.0; }
@@ -474,7 +625,7 @@ int rk_run(const RkParams *self, const RkRunArgs *A, RkRunState *S)
                 if (hh < 1e-12 * (fabs(t) > 1.0 ? fabs(t) : 1.0)) break; /* step() raises */
             }
             if (!ok) break;
-            for (j = 0; j < RK_NS; j++) k[RK_MAXS][j] = k[tb->s][j];
+            for (j = 0; j < ns; j++) k[RK_MAXS][j] = k[tb->s][j];
         } else {
             double t_grid = (double)((long long)(t / dt + 1e-7) + 1) * dt;
             if (t_grid - t < 1e-9 * dt) t_grid += dt;
@@ -487,7 +638,7 @@ int rk_run(const RkParams *self, const RkRunArgs *A, RkRunState *S)
         if (self->on_rail && !A->moved) {
             if (k[RK_MAXS][2] * self->c0 + k[RK_MAXS][3] * self->s0 > 0.0) break; /* liftoff */
             /* still held on the pad (thrust below weight): only propellant changes */
-            yn[0] = y[0]; yn[1] = y[1]; yn[2] = y[2]; yn[3] = y[3]; yn[5] = y[5]; yn[6] = y[6];
+            for (j = 0; j < ns; j++) if (j != 4) yn[j] = y[j];
             rk_deriv(self, frame, t_new, yn, k[RK_MAXS], frn);
         } else if (self->on_rail) {
             /* leaving the rail, then the end of the hold: step() locates both */
@@ -503,22 +654,22 @@ int rk_run(const RkParams *self, const RkRunArgs *A, RkRunState *S)
         if (yn[3] > max_alt) max_alt = yn[3];
         t = t_new;
         h_next = hn;
-        for (j = 0; j < RK_NS; j++) { y[j] = yn[j]; k[0][j] = k[RK_MAXS][j]; }
-        for (j = 0; j < 8; j++) fr[j] = frn[j];
+        for (j = 0; j < ns; j++) { y[j] = yn[j]; k[0][j] = k[RK_MAXS][j]; }
+        for (j = 0; j < nf; j++) fr[j] = frn[j];
         if (A->stats) rk_row_stats(A->stats, frame, t, y, fr);
         if (A->rows) {
-            double *r = A->rows + RK_ROW * (size_t)count;
+            double *r = A->rows + row * (size_t)count, *fl = r + 1 + ns + nf;
             r[0] = t;
-            for (j = 0; j < RK_NS; j++) r[1 + j] = y[j];
-            for (j = 0; j < 8; j++) r[8 + j] = fr[j];
-            r[16] = A->seg_i; r[17] = self->on_rail; r[18] = A->moved; r[19] = A->past; r[20] = 0.0; r[21] = 1.0;
+            for (j = 0; j < ns; j++) r[1 + j] = y[j];
+            for (j = 0; j < nf; j++) r[1 + ns + j] = fr[j];
+            fl[0] = A->seg_i; fl[1] = self->on_rail; fl[2] = A->moved; fl[3] = A->past; fl[4] = 0.0; fl[5] = 1.0;
         }
         count++;
     }
     if (count) {
         S->t = t; S->max_alt = max_alt; S->h_next = h_next;
-        for (j = 0; j < RK_NS; j++) { S->y[j] = y[j]; S->k1[j] = k[0][j]; }
-        for (j = 0; j < 8; j++) S->fr[j] = fr[j];
+        for (j = 0; j < ns; j++) { S->y[j] = y[j]; S->k1[j] = k[0][j]; }
+        for (j = 0; j < nf; j++) S->fr[j] = fr[j];
     }
     return count;
 }

@@ -12,8 +12,16 @@
 #ifndef RKCORE_H
 #define RKCORE_H
 
-/* state components (core/model.py N_STATE): 5 planar, then the cross-range pair */
+/* state components (core/model.py N_STATE): 5 planar, then the cross-range pair (the point mass;
+ * the native FMU's Model Exchange exposes these 7) */
 #define RK_NS 7
+/* state components with attitude (core/model.py N_STATE_ATTITUDE): the 7, then the axis (3, a unit
+ * vector in the launch axes) and its angular velocity (3, rad/s); the arrays' size */
+#define RK_NSA 13
+/* forces (core/model.py forces): ax, ay, mdot, thrust, cd, mach, q, ac; with attitude two more, the
+ * angle of attack (rad) and the airspeed (m/s); the arrays' size */
+#define RK_NFP 8
+#define RK_NF 10
 #define RK_MAXS 8
 
 typedef struct {
@@ -37,9 +45,16 @@ typedef struct {
 } RkConst;
 
 /* core.model.Params: everything the equations of motion need over one smooth span.  The arrays are
- * borrowed (owned by the front). */
+ * borrowed (owned by the front).  ns: the state's length, RK_NS (the point mass) or RK_NSA (with
+ * attitude: rk_deriv then gives RK_NF forces).  has_att: Params.att is set (the axis turns: off the
+ * rail, no parachute open); then att_* hold Attitude.params(): the Mach knots and the sums S0, S1,
+ * S2 on them (att_n of each), A_ref m^2, m_dry kg, m_dry x_dry kg m, J_dry kg m^2 (the dry mass'
+ * second moment about the nose tip), x_prop m, k_prop + x_prop^2 m^2. */
 typedef struct {
     const RkConst *k;
+    int ns, has_att, att_n;
+    const double *att_mach, *att_s0, *att_s1, *att_s2;
+    double att_aref, att_md, att_m1d, att_jd, att_xp, att_kp;
     int on_rail, nm, nd, const_g, drag_on, na, thrust_air, nz;
     const double *mt, *mf, *dm, *dc, *dz; /* dz: altitudes (m AGL) of 2-D Cd rows, nz of them (0: 1-D) */
     double t_ig, thrust_scale, ppi, cd_scale, area, cda, wind, site, c0, s0, windc;
@@ -64,16 +79,22 @@ int rk_bisect_right(const double *xs, int n, double x);
 
 /* core/model.py forces: out = ax, ay, mdot, thrust, cd, mach, q, ac */
 void rk_forces(const RkParams *p, double t, double m, double vx, double vy, double vc, double h, double *out);
-/* frame 0 = xy, 1 = pp: dy = d/dt y, fr = the forces */
+/* core/model.py forces_attitude (p->has_att set): out = forces' 8, the angle of attack (rad), the
+ * airspeed (m/s), dw/dt (3, rad/s^2); n = (nx, ny, nc) the axis, w = (wx, wy, wc) rad/s */
+void rk_forces_attitude(const RkParams *p, double t, double m, double vx, double vy, double vc, double h,
+                        double nx, double ny, double nc, double wx, double wy, double wc, double *out);
+/* frame 0 = xy, 1 = pp: dy = d/dt y (p->ns components), fr = the forces (RK_NFP, with attitude RK_NF) */
 void rk_deriv(const RkParams *p, int frame, double t, const double *y, double *dy, double *fr);
 /* core/model.py motor_thrust, N */
 double rk_motor_thrust(const RkParams *p, double t);
 
-/* One step of tableau tb from (t, y) with k[0] = k1 filled in (core/integrators.py step) */
+/* One step of tableau tb from (t, y) with k[0] = k1 filled in (core/integrators.py step; p->ns
+ * components) */
 void rk_step(const RkParams *p, const RkTableau *tb, int frame, double t, const double *y, double h,
-             double k[RK_MAXS + 1][RK_NS], double *yn, double *fr, double *err);
-/* stepper._error_norm */
-double rk_error_norm(int frame, const double *y, const double *yn, const double *err, double rtol, double atol);
+             double k[RK_MAXS + 1][RK_NSA], double *yn, double *fr, double *err);
+/* stepper._error_norm of an ns-component state (RK_NS or RK_NSA) */
+double rk_error_norm(int frame, int ns, const double *y, const double *yn, const double *err, double rtol,
+                     double atol);
 
 double rk_g_event(const RkParams *p, const RkEventSpec *ev, double t, const double *y);
 
@@ -100,14 +121,19 @@ typedef struct {
     int method, frame, moved, past, seg_i, n_max, nk;
     double seg_end, t_limit, t_stop, dt, rtol, atol, watch, rail_len, ls;
     const double *knots;
-    double *rows;   /* NULL, or room for n_max rows of RK_ROW numbers */
+    double *rows;   /* NULL, or room for n_max rows of RK_ROW_LEN(p->ns) numbers */
     RkRowStats *stats; /* NULL, or the maxima each step's row updates */
 } RkRunArgs;
 
+/* A trajectory row (stepper.ROW_FIELDS, ROW_FIELDS_ATTITUDE): t, y (ns), forces (RK_NFP, with
+ * attitude RK_NF), segment, on_rail, moved, past_apogee, landed, lifted_off: 22 or 30 numbers */
+#define RK_NF_OF(ns) ((ns) == RK_NS ? RK_NFP : RK_NF)
+#define RK_ROW_LEN(ns) (1 + (ns) + RK_NF_OF(ns) + 6)
 #define RK_ROW 22
+#define RK_ROW_MAX (1 + RK_NSA + RK_NF + 6)
 
 typedef struct {
-    double t, y[RK_NS], max_alt, h_next, k1[RK_NS], fr[8];
+    double t, y[RK_NSA], max_alt, h_next, k1[RK_NSA], fr[RK_NF];
 } RkRunState;
 
 /* Plain steps in a loop from st (updated in place); returns their number (0: none taken). */

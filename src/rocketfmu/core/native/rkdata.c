@@ -9,7 +9,10 @@
 
 #define MAGIC "RKFMUDAT"
 #define END "RKFMUEND"
+/* version 1: the point mass; version 2: with the attitude block (core/blob.py writes 1 for a model
+ * without attitude, so those blocks stay as they were) */
 #define VERSION 1u
+#define VERSION_ATTITUDE 2u
 /* limits that no real rocket reaches: a corrupted count fails here, not in malloc */
 #define MAX_COUNT 10000000u
 
@@ -104,7 +107,7 @@ RkRocketData *rk_data_parse(const unsigned char *buf, size_t size, const char *p
     RkRocketData *d = NULL;
     Block *b = NULL;
     RkModel *m;
-    uint32_t i, j, n;
+    uint32_t i, j, n, version;
     double c[11];
     r.p = buf; r.end = buf + size; r.bad = 0; r.what = "";
     if (size < 12 || memcmp(buf, MAGIC, 8) != 0) {
@@ -112,8 +115,9 @@ RkRocketData *rk_data_parse(const unsigned char *buf, size_t size, const char *p
         return NULL;
     }
     r.p += 8;
-    if ((n = u32(&r, "version")) != VERSION) {
-        snprintf(err, errlen, "%s: rocket data version %u, this FMU reads version %u", path, (unsigned)n, VERSION);
+    if ((version = u32(&r, "version")) != VERSION && version != VERSION_ATTITUDE) {
+        snprintf(err, errlen, "%s: rocket data version %u, this FMU reads versions %u and %u", path,
+                 (unsigned)version, VERSION, VERSION_ATTITUDE);
         return NULL;
     }
     d = calloc(1, sizeof *d);
@@ -215,6 +219,32 @@ RkRocketData *rk_data_parse(const unsigned char *buf, size_t size, const char *p
         a->pres = arr(&r, na, &b->chunks, "air pressure");
         a->we = arr(&r, na, &b->chunks, "air wind");
         a->wn = arr(&r, na, &b->chunks, "air wind");
+    }
+    if (!r.bad && version == VERSION_ATTITUDE) {
+        n = u32(&r, "attitude");
+        if (!r.bad && n > 1) { r.bad = 1; r.what = "attitude flag"; }
+        m->has_att = !r.bad && n == 1;
+    }
+    if (m->has_att) {
+        /* Attitude.params(): Mach knots, S0, S1, S2 on them, then A_ref, m_dry, m_dry x_dry, J_dry,
+         * x_prop, k_prop + x_prop^2 */
+        uint32_t na = u32(&r, "attitude knots");
+        double v[6];
+        if (!r.bad && na < 1) { r.bad = 1; r.what = "attitude knots"; }
+        m->att_n = (int)na;
+        m->att_mach = arr(&r, na, &b->chunks, "attitude Mach");
+        m->att_s0 = arr(&r, na, &b->chunks, "attitude S0");
+        m->att_s1 = arr(&r, na, &b->chunks, "attitude S1");
+        m->att_s2 = arr(&r, na, &b->chunks, "attitude S2");
+        for (i = 0; i < 6; i++) v[i] = f64(&r, "attitude");
+        m->att_aref = v[0]; m->att_md = v[1]; m->att_m1d = v[2]; m->att_jd = v[3]; m->att_xp = v[4]; m->att_kp = v[5];
+        if (!r.bad) {
+            int ok = increasing(m->att_mach, m->att_n) && v[0] > 0.0 && v[1] > 0.0;
+            for (i = 0; i < 6; i++) ok = ok && isfinite(v[i]);
+            for (i = 0; i < na; i++)
+                ok = ok && isfinite(m->att_s0[i]) && isfinite(m->att_s1[i]) && isfinite(m->att_s2[i]);
+            if (!ok) { r.bad = 1; r.what = "attitude values"; }
+        }
     }
     n = u32(&r, "name");
     if (!r.bad) {

@@ -35,6 +35,7 @@ void rk_flight_setup(RkFlight *f, const RkModel *m, int frame, int method, doubl
     f->m = m;
     f->frame = frame;
     f->method = method;
+    f->ns = m->has_att ? RK_NSA : RK_NS;
     f->dt = dt;
     f->rtol = rtol;
     f->atol = atol;
@@ -75,6 +76,13 @@ static void make_params(const RkFlight *f, int seg_i, int on_rail, const RkInput
         cross = c;
     }
     p->k = &m->k;
+    p->ns = f->ns;
+    /* Params.att: the axis turns off the rail with no parachute open */
+    p->has_att = m->has_att && !on_rail && !(in->cda != 0.0);
+    p->att_n = m->att_n;
+    p->att_mach = m->att_mach; p->att_s0 = m->att_s0; p->att_s1 = m->att_s1; p->att_s2 = m->att_s2;
+    p->att_aref = m->att_aref; p->att_md = m->att_md; p->att_m1d = m->att_m1d; p->att_jd = m->att_jd;
+    p->att_xp = m->att_xp; p->att_kp = m->att_kp;
     p->on_rail = on_rail;
     p->nm = sg->nm;
     p->mt = sg->mt;
@@ -187,6 +195,7 @@ int rk_start(const RkFlight *f, RkState *st, RkEvent *ev)
     /* core/model.py from_xy at rest: xy zeros; pp theta = the launch angle (the hint), psi 0 */
     st->y[4] = m->seg[0].mass_start;
     if (f->frame == 1) st->y[1] = f->launch_angle_rad;
+    if (f->ns == RK_NSA) { st->y[7] = f->c0; st->y[8] = f->s0; } /* the axis along the rail, not turning */
     for (i = 0; i < m->seg[0].nstart; i++) {
         if (ev) make_event(f, m->seg[0].start_events[i], st, &ev[n]);
         n++;
@@ -216,8 +225,8 @@ static double initial_step(const RkFlight *f, const double *y, const double *k1)
 {
     double s0 = 0.0, s1 = 0.0, d0, d1, h0;
     int j;
-    for (j = 0; j < RK_NS; j++) s0 += pow(y[j] / (f->atol + f->rtol * fabs(y[j])), 2.0);
-    for (j = 0; j < RK_NS; j++) s1 += pow(k1[j] / (f->atol + f->rtol * fabs(y[j])), 2.0);
+    for (j = 0; j < f->ns; j++) s0 += pow(y[j] / (f->atol + f->rtol * fabs(y[j])), 2.0);
+    for (j = 0; j < f->ns; j++) s1 += pow(k1[j] / (f->atol + f->rtol * fabs(y[j])), 2.0);
     d0 = sqrt(s0 / 5.0);
     d1 = sqrt(s1 / 5.0);
     h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
@@ -231,23 +240,23 @@ static int adaptive_step(const RkFlight *f, const RkParams *p, double t, const d
                          double *fr_new)
 {
     const RkTableau *tb = &f->m->k.tab[f->method];
-    double k[RK_MAXS + 1][RK_NS], err[RK_NS];
-    int j;
+    double k[RK_MAXS + 1][RK_NSA], err[RK_NSA];
+    int j, ns = f->ns;
     if (h == 0.0) h = initial_step(f, y, k1);
     if (f->dt > 0.0 && h > f->dt) h = f->dt;
     for (;;) {
         int clipped = t + h >= t_cap;
         double h_try = clipped ? t_cap - t : h, norm, q;
-        for (j = 0; j < RK_NS; j++) k[0][j] = k1[j];
+        for (j = 0; j < ns; j++) k[0][j] = k1[j];
         rk_step(p, tb, f->frame, t, y, h_try, k, yn, fr_new, err);
-        norm = rk_error_norm(f->frame, y, yn, err, f->rtol, f->atol);
+        norm = rk_error_norm(f->frame, ns, y, yn, err, f->rtol, f->atol);
         if (norm <= 1.0) {
             double factor = 10.0, grown, keep = clipped ? h : 0.0;
             if (norm != 0.0) { q = 0.9 * pow(norm, -0.2); factor = q < 10.0 ? q : 10.0; }
             grown = h_try * factor;
             *h_next = keep > grown ? keep : grown;
             *h_out = h_try;
-            for (j = 0; j < RK_NS; j++) k_new[j] = k[tb->s][j];
+            for (j = 0; j < ns; j++) k_new[j] = k[tb->s][j];
             return 0;
         }
         q = 0.9 * pow(norm, -0.2);
@@ -283,9 +292,10 @@ static int step(const RkFlight *f, RkState *st, double t_limit, const RkInputs *
     const RkSegment *sg;
     const RkTableau *tb = &m->k.tab[f->method];
     RkParams p;
-    double t, y[RK_NS], k1[RK_NS], fr[8], yn[RK_NS], k_new[RK_NS], fr_new[8], t_cap, h, h_next, t_new, alt;
+    double t, y[RK_NSA], k1[RK_NSA], fr[RK_NF], yn[RK_NSA] = {0}, k_new[RK_NSA] = {0}, fr_new[RK_NF] = {0};
+    double t_cap, h, h_next, t_new, alt;
     int j, fired = -1, liftoff_now = 0, moved, adaptive = tb->has_e && tb->fsal;
-    double fired_h = 0.0, fired_y[RK_NS];
+    double fired_h = 0.0, fired_y[RK_NSA] = {0};
     RkState nw;
     if (st->landed) return 0;
     sg = &m->seg[st->segment];
@@ -306,7 +316,7 @@ static int step(const RkFlight *f, RkState *st, double t_limit, const RkInputs *
         double vh = y[0] * cos(y[1]), VH = m->k.V_HOLD;
         if (-VH < vh && vh < VH && (y[0] > VH || y[0] < -VH)) {
             /* FlightStepper._align_heading: point the heading along the horizontal acceleration */
-            double ax = fr[0], ac = fr[7], cp = cos(y[5]), sp = sin(y[5]), fr_tmp[8];
+            double ax = fr[0], ac = fr[7], cp = cos(y[5]), sp = sin(y[5]), fr_tmp[RK_NF];
             if (ac * cp - ax * sp != 0.0) y[5] = atan2(ac, ax);
             rk_deriv(&p, f->frame, t, y, k1, fr_tmp);
         }
@@ -323,11 +333,11 @@ static int step(const RkFlight *f, RkState *st, double t_limit, const RkInputs *
         h_next = hn;
         t_new = t + h;
     } else {
-        double kk[RK_MAXS + 1][RK_NS], err[RK_NS], frx[8];
+        double kk[RK_MAXS + 1][RK_NSA], err[RK_NSA], frx[RK_NF];
         double dt = f->dt, t_grid = (double)((long long)(t / dt + 1e-7) + 1) * dt;
         if (t_grid - t < 1e-9 * dt) t_grid += dt;
         h = (t_grid < t_cap ? t_grid : t_cap) - t;
-        for (j = 0; j < RK_NS; j++) kk[0][j] = k1[j];
+        for (j = 0; j < f->ns; j++) kk[0][j] = k1[j];
         rk_step(&p, tb, f->frame, t, y, h, kk, yn, frx, err);
         t_new = t + h;
         rk_deriv(&p, f->frame, t_new, yn, k_new, fr_new);
@@ -345,7 +355,7 @@ static int step(const RkFlight *f, RkState *st, double t_limit, const RkInputs *
             double g0 = g_value(f, &p, RK_G_LIFTOFF, 0.0, t, y);
             moved = 1;
             if (g0 < 0.0) {
-                double yc[RK_NS];
+                double yc[RK_NSA] = {0};
                 fired_h = locate(f, &p, RK_G_LIFTOFF, 0.0, t, y, h, k1, g0,
                                  g_value(f, &p, RK_G_LIFTOFF, 0.0, t_new, yn), yn, k_new, yc);
                 memcpy(fired_y, y, sizeof fired_y);
@@ -375,12 +385,12 @@ static int step(const RkFlight *f, RkState *st, double t_limit, const RkInputs *
             fired = RK_EV_APOGEE;
         }
         if (!isnan(watch) && st->past_apogee && y[3] > watch && watch >= yn[3]) {
-            double yt[RK_NS];
+            double yt[RK_NSA] = {0};
             double ht = locate(f, &p, RK_G_WATCH, watch, t, y, h, k1, y[3] - watch, yn[3] - watch, yn, k_new, yt);
             if (fired < 0 || ht < fired_h) { fired = RK_EV_ALTITUDE_TRIGGER; fired_h = ht; memcpy(fired_y, yt, sizeof yt); }
         }
         if (yn[3] < 0.0 && 0.0 <= y[3]) {
-            double yl[RK_NS];
+            double yl[RK_NSA] = {0};
             double hl = locate(f, &p, RK_G_LANDING, 0.0, t, y, h, k1, y[3], yn[3], yn, k_new, yl);
             if (fired < 0 || hl < fired_h) { fired = RK_EV_LANDING; fired_h = hl; memcpy(fired_y, yl, sizeof yl); }
         }
@@ -516,12 +526,12 @@ int rk_advance(const RkFlight *f, RkState *st, double t_target, const RkInputs *
 /* simulate()'s record(): one trajectory row of a state (its cached forces, else forces_at) */
 static void record(const RkFlight *f, const RkState *st, const RkInputs *in, RkRowStats *stats)
 {
-    double fr[8];
+    double fr[RK_NF];
     if (st->cached && same_inputs(&st->cache_in, in)) {
         memcpy(fr, st->fr, sizeof fr);
     } else {
         RkParams p;
-        double dy[RK_NS];
+        double dy[RK_NSA];
         make_params(f, st->segment, st->on_rail, in, &p);
         rk_deriv(&p, f->frame, st->t, st->y, dy, fr);
     }
@@ -658,13 +668,13 @@ static void air_at(const RkModel *m, double h, double *temp, double *pres)
 void rk_outputs(const RkFlight *f, const RkState *st, const RkInputs *in, RkOutputs *o)
 {
     const RkModel *m = f->m;
-    double fr[8], k[7], ax, ay, ac, thrust, vx, vy, vc, x, h, c, sa = f->hs, ca = f->hc;
+    double fr[RK_NF], k[7], ax, ay, ac, thrust, vx, vy, vc, x, h, c, sa = f->hs, ca = f->hc;
     /* FlightStepper.forces_at: the state's cache when made for these inputs */
     if (st->cached && same_inputs(&st->cache_in, in)) {
         memcpy(fr, st->fr, sizeof fr);
     } else {
         RkParams p;
-        double dy[RK_NS];
+        double dy[RK_NSA];
         make_params(f, st->segment, st->on_rail, in, &p);
         rk_deriv(&p, f->frame, st->t, st->y, dy, fr);
     }

@@ -57,6 +57,11 @@ typedef struct {
     double angle_deg, heading_deg, rail_length_m, structure_length_m, site_m, cd_scale, thrust_scale;
     double wind_along, wind_east, wind_north; /* the rocket file's constant wind, m/s */
     double rod_radius_m, rod_modulus_pa, liftoff_mass_kg; /* launch-rod deflection (rod_radius NaN: none) */
+    /* FlightModel.attitude (has_att 0: none, the point mass): Attitude.params(), as RkParams' att_*
+     * (rkcore.h); the flight's state then has RK_NSA components */
+    int has_att, att_n;
+    const double *att_mach, *att_s0, *att_s1, *att_s2;
+    double att_aref, att_md, att_m1d, att_jd, att_xp, att_kp;
 } RkModel;
 
 /* Host inputs (core/stepper.py Inputs): wind along +x, drag area, wind east, wind north (m/s, m^2) */
@@ -68,7 +73,7 @@ typedef struct {
  * derived launch geometry.  awx, awc: room for the plane wind columns (model air n doubles each). */
 typedef struct {
     const RkModel *m;
-    int frame, method;
+    int frame, method, ns; /* ns: the state's length, RK_NS, or RK_NSA for a model with attitude */
     double dt, rtol, atol; /* dt <= 0: none (rk45 unbounded) */
     double launch_angle_rad, heading_rad, rail_len, cd_scale, thrust_scale;
     double wind_along, wind_east, wind_north; /* the constant wind, m/s: the model's unless changed */
@@ -76,11 +81,12 @@ typedef struct {
     double *awx, *awc;
 } RkFlight;
 
-/* core/stepper.py FlightState, as plain data; cached: k1, fr are valid for cache_in */
+/* core/stepper.py FlightState, as plain data; cached: k1, fr are valid for cache_in.  y and k1 have
+ * the flight's ns components (RK_NS for the point mass), fr RK_NFP forces (RK_NF with attitude). */
 typedef struct {
-    double t, y[RK_NS];
+    double t, y[RK_NSA];
     int segment, on_rail, moved, past_apogee, landed, lifted_off, cached;
-    double max_alt, h_next, k1[RK_NS], fr[8];
+    double max_alt, h_next, k1[RK_NSA], fr[RK_NF];
     RkInputs cache_in;
 } RkState;
 

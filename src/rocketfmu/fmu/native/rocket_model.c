@@ -316,6 +316,14 @@ int model_exit_init(void *m)
         r->data = path ? rk_data_load(path, err, sizeof err) : NULL;
         free(path);
         if (!r->data) { ERR(r, "RocketFMU: %s", path ? err : "out of memory"); return RK_ERROR; }
+        if (r->data->model.has_att) {
+            /* Model Exchange exposes the point mass' RK_NS states: a rocket with attitude has RK_NSA */
+            ERR(r, "RocketFMU: rocket data '%s' has attitude, which this native FMU does not fly (build its data "
+                   "with attitude=None)", preset);
+            rk_data_free(r->data);
+            r->data = NULL;
+            return RK_ERROR;
+        }
         strcpy(r->data_preset, preset);
         r->aw = calloc(2 * (size_t)(r->data->model.has_air ? r->data->model.air.n : 1), sizeof(double));
         if (!r->aw) { ERR(r, "RocketFMU: out of memory"); return RK_ERROR; }
@@ -719,7 +727,7 @@ static void me_derivatives(Rocket *r, double *dx)
 {
     RkState *st = &r->s.st;
     RkParams p;
-    double fr[8];
+    double fr[RK_NF];
     int j;
     if (st->landed) {
         for (j = 0; j < RK_NS; j++) dx[j] = 0.0;
@@ -728,8 +736,8 @@ static void me_derivatives(Rocket *r, double *dx)
     me_params(r, &p);
     rk_deriv(&p, r->f.frame, st->t, st->y, dx, fr);
     if (r->s.me) { /* a CS state's cache is the stepper's: left as it is */
-        memcpy(st->k1, dx, sizeof st->k1);
-        memcpy(st->fr, fr, sizeof st->fr);
+        memcpy(st->k1, dx, RK_NS * sizeof *dx);
+        memcpy(st->fr, fr, RK_NFP * sizeof *fr);
         st->cached = 1;
         st->cache_in = r->s.in;
     }
@@ -781,7 +789,7 @@ int model_me_get_states(void *m, double *x)
         memset(x, 0, RK_NS * sizeof *x);
         return RK_OK;
     }
-    memcpy(x, r->s.st.y, sizeof r->s.st.y);
+    memcpy(x, r->s.st.y, RK_NS * sizeof *x);
     return RK_OK;
 }
 
@@ -800,7 +808,7 @@ int model_me_set_states(void *m, const double *x)
         ERR(r, "RocketFMU: fmi2SetContinuousStates: mass x[4] = %.17g kg refused: must be > 0", x[4]);
         return RK_ERROR;
     }
-    memcpy(r->s.st.y, x, sizeof r->s.st.y);
+    memcpy(r->s.st.y, x, RK_NS * sizeof *x);
     r->s.st.cached = 0;
     r->out_valid = 0;
     return RK_OK;
