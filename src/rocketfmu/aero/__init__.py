@@ -1,7 +1,8 @@
 """Aerodynamics from geometry: drag build-up, centre of pressure, centre of gravity, margin.
 
 Pure functions in SI (``geometry``, ``drag``, ``stability``); :func:`cd_rows` turns a geometry
-into the Cd(Mach, altitude) table the core flies (standard library only, so the FMU carries it).
+into the Cd(Mach, altitude) table the core flies (standard library only, so the FMU carries it);
+``attitude`` builds what the rocket's axis needs to weathercock (core.model.Attitude).
 """
 
 from __future__ import annotations
@@ -11,11 +12,12 @@ import math
 from ..core.atmosphere import standard_atmosphere
 from .drag import DragBreakdown, drag, dynamic_viscosity
 from .geometry import FinSet, Geometry, Nose, Protuberance, Section
-from .stability import StabilityPoint, center_of_gravity, center_of_pressure, static_margin_cal
+from .stability import StabilityPoint, center_of_gravity, center_of_pressure, static_margin_cal, surface_terms
 
 __all__ = ["Geometry", "Nose", "Section", "FinSet", "Protuberance", "DragBreakdown", "StabilityPoint", "drag",
            "analyze", "cd_table", "cd_rows", "air_of", "reynolds_number", "center_of_pressure", "center_of_gravity",
-           "static_margin_cal", "TABLE_MACH", "TABLE_ALTITUDES_M"]
+           "static_margin_cal", "surface_terms", "TABLE_MACH", "TABLE_ALTITUDES_M", "attitude_tables",
+           "geometry_attitude", "stability_attitude", "MassComponent", "MassLayout", "StabilitySpec"]
 
 #: Mach numbers of the table handed to the core: dense through the transonic rise.
 TABLE_MACH = tuple([round(0.01 + 0.05 * i, 4) for i in range(18)] + [0.9, 0.925, 0.95, 0.975, 1.0, 1.025, 1.05,
@@ -112,3 +114,8 @@ def flight_margins(cfg, result) -> dict:
         mach = max(0.01, float(result.mach[i]))
         out[key] = margin_cal(g, mach, structure, max(0.0, e.mass_kg - structure))
     return out
+
+
+# Last: aero.attitude uses TABLE_MACH and motor_cg_m defined above.
+from .attitude import (MassComponent, MassLayout, StabilitySpec, attitude_tables,  # noqa: E402
+                       geometry_attitude, stability_attitude)

@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import math
 
+from .attitude import MassComponent, MassLayout, StabilitySpec
 from .geometry import (CROSS_SECTIONS, FINISH_ROUGHNESS_M, NOSE_ALIASES, NOSE_SHAPES, FinSet, Geometry, Nose,
                        Protuberance, Section)
 
 _GEOMETRY = {"nose", "section", "fins", "lug", "buttons", "roughness_m", "finish", "cg_m", "motor_position_m",
-             "motor_length_m", "mass"}
-_MASS = {"name", "mass_kg", "position_m"}
+             "motor_length_m", "mass", "inertia_kg_m2"}
+_MASS = {"name", "mass_kg", "position_m", "length_m"}
+_STABILITY = {"margin_cal", "cn_alpha", "length_m", "inertia_kg_m2"}
 _NOSE = {"shape", "length_m", "diameter_m", "shape_parameter", "roughness_m", "finish"}
 _SECTION = {"length_m", "diameter_m", "fore_diameter_m", "aft_diameter_m", "roughness_m", "finish"}
 _FINS = {"count", "root_chord_m", "tip_chord_m", "span_m", "sweep_m", "thickness_m", "position_m", "cross_section",
@@ -73,12 +75,19 @@ def _list(problems, where, value):
 
 def parse_geometry(problems: list, t: dict) -> Geometry | None:
     """A Geometry from the [geometry] table; problems appended (None when unusable)."""
+    return parse_geometry_and_layout(problems, t)[0]
+
+
+def parse_geometry_and_layout(problems: list, t: dict) -> tuple[Geometry | None, MassLayout | None]:
+    """(Geometry, MassLayout) from the [geometry] table: the shape and CG, and the inertia data
+    (inertia_kg_m2, the [[geometry.mass]] components); problems appended (None, None when
+    unusable)."""
     n0 = len(problems)
     _unknown(problems, "[geometry] ", t, _GEOMETRY)
     nose_t = t.get("nose")
     if not isinstance(nose_t, dict):
         problems.append("[geometry] needs a [geometry.nose] table (shape, length_m, diameter_m)")
-        return None
+        return None, None
     w = "[geometry.nose] "
     _unknown(problems, w, nose_t, _NOSE)
     shape = str(nose_t.get("shape", "ogive")).lower()
@@ -147,6 +156,7 @@ def parse_geometry(problems: list, t: dict) -> Geometry | None:
     rough = _roughness(problems, "[geometry] ", t, FINISH_ROUGHNESS_M["normal"])
     cg = _num(problems, "[geometry] ", t, "cg_m", nonneg=True, required=False)
     masses = _list(problems, "[[geometry.mass]] ", t.get("mass"))
+    components = []
     if masses:
         # Component masses and their CG positions: the structure's CG is their weighted mean.
         total = moment = 0.0
@@ -155,6 +165,8 @@ def parse_geometry(problems: list, t: dict) -> Geometry | None:
             _unknown(problems, w, mt, _MASS)
             m = _num(problems, w, mt, "mass_kg", nonneg=True) or 0.0
             x = _num(problems, w, mt, "position_m", nonneg=True) or 0.0
+            length = _num(problems, w, mt, "length_m", positive=True, required=False)
+            components.append(MassComponent(m, x, length))
             total += m
             moment += m * x
         if cg is not None:
@@ -167,12 +179,36 @@ def parse_geometry(problems: list, t: dict) -> Geometry | None:
     g_kw = dict(cg_m=cg,
                 motor_position_m=_num(problems, "[geometry] ", t, "motor_position_m", positive=True, required=False),
                 motor_length_m=_num(problems, "[geometry] ", t, "motor_length_m", positive=True, required=False))
+    inertia = _num(problems, "[geometry] ", t, "inertia_kg_m2", positive=True, required=False)
     if len(problems) > n0:
-        return None
+        return None, None
     g = Geometry(nose, tuple(sections), tuple(fins), tuple(prot), rough if rough is not None else 60e-6,
                  component_mass_kg=mass_sum, **g_kw)
     for f in g.fins:
         if f.position_m + f.root_chord_m > g.length_m + 1e-6:
             problems.append(f"[[geometry.fins]]: the root ends at {f.position_m + f.root_chord_m:g} m, behind the "
                             f"body's end at {g.length_m:g} m")
-    return None if len(problems) > n0 else g
+    if len(problems) > n0:
+        return None, None
+    return g, MassLayout(inertia, tuple(components))
+
+
+def parse_stability(problems: list, t: dict, default_length_m: float | None = None) -> StabilitySpec | None:
+    """A StabilitySpec from the [stability] table (a rocket without [geometry]); problems appended
+    (None when unusable).  length_m defaults to the file's length_m; it is needed only for the
+    default inertia (a uniform rod), so without inertia_kg_m2 one of them must be given."""
+    n0 = len(problems)
+    w = "[stability] "
+    _unknown(problems, w, t, _STABILITY)
+    margin = _num(problems, w, t, "margin_cal", positive=True)
+    cn = _num(problems, w, t, "cn_alpha", positive=True)
+    length = _num(problems, w, t, "length_m", positive=True, required=False)
+    inertia = _num(problems, w, t, "inertia_kg_m2", positive=True, required=False)
+    if "length_m" not in t:
+        length = default_length_m
+    if length is None and inertia is None and "length_m" not in t and "inertia_kg_m2" not in t:
+        problems.append(f"{w}length_m is missing: the default inertia (a uniform rod, m L^2/12) needs the rocket's "
+                        f"length, m (or give inertia_kg_m2, kg m^2)")
+    if len(problems) > n0:
+        return None
+    return StabilitySpec(margin, cn, length, inertia)

@@ -39,7 +39,8 @@ class StabilityPoint:
     cn_alpha: float
 
 
-def _body_terms(g: Geometry, aoa_rad: float):
+def _body_of_revolution_terms(g: Geometry) -> list[tuple[float, float]]:
+    """(CN_alpha 1/rad, CP m from the nose tip) of the nose and of each transition (Barrowman)."""
     a_ref = g.reference_area_m2
     terms = []
     # nose
@@ -54,18 +55,33 @@ def _body_terms(g: Geometry, aoa_rad: float):
         r0, r1 = s.fore_diameter_m / 2, s.aft_diameter_m / 2
         v = math.pi * s.length_m * (r0 * r0 + r0 * r1 + r1 * r1) / 3
         terms.append((2 * (a1 - a0) / a_ref, s.position_m + (s.length_m * a1 - v) / (a1 - a0)))
-    if aoa_rad:
-        # body lift over the planform (projected side area), at its centroid
-        n = 400
-        dx = g.length_m / n
-        area = moment = 0.0
-        for i in range(n):
-            x = (i + 0.5) * dx
-            w = 2 * g.body_radius_at(x) * dx
-            area += w
-            moment += w * x
-        cn = 1.1 * area / a_ref * math.sin(aoa_rad) ** 2
-        terms.append((cn / aoa_rad, moment / area))
+    return terms
+
+
+def _body_lift_term(g: Geometry, aoa_rad: float) -> tuple[float, float]:
+    """Body lift over the planform (projected side area) at its centroid (Niskanen eq. 3.26):
+    (CN / alpha 1/rad, centroid m from the nose tip) at a non-zero angle of attack."""
+    n = 400
+    dx = g.length_m / n
+    area = moment = 0.0
+    for i in range(n):
+        x = (i + 0.5) * dx
+        w = 2 * g.body_radius_at(x) * dx
+        area += w
+        moment += w * x
+    cn = 1.1 * area / g.reference_area_m2 * math.sin(aoa_rad) ** 2
+    return cn / aoa_rad, moment / area
+
+
+def surface_terms(g: Geometry, mach: float) -> list[tuple[float, float]]:
+    """The lifting components at zero angle of attack, [(CN_alpha 1/rad referred to pi d_max^2 / 4,
+    CP m from the nose tip)]: the nose, each transition, then each fin set (Barrowman 1967 as
+    extended in Niskanen 2009, chapter 3.2; see the module docstring).  The body's own lift is
+    quadratic in the angle and has no slope at zero, so it is not among them.  The terms
+    center_of_pressure sums, and core.model.Attitude's S0, S1, S2 (aero.attitude)."""
+    terms = _body_of_revolution_terms(g)
+    for f in g.fins:
+        terms.append((fin_cn_alpha(f, g, mach), fin_cp_m(f, mach)))
     return terms
 
 
@@ -115,9 +131,11 @@ def fin_cp_m(f: FinSet, mach: float) -> float:
 
 
 def center_of_pressure(g: Geometry, mach: float, aoa_rad: float = 0.0) -> StabilityPoint:
-    terms = _body_terms(g, aoa_rad)
-    for f in g.fins:
-        terms.append((fin_cn_alpha(f, g, mach), fin_cp_m(f, mach)))
+    """The CP (m from the nose tip) and total CN_alpha (1/rad) at a Mach number: the weighted mean
+    of surface_terms, with the body lift at a non-zero angle of attack aoa_rad (rad)."""
+    terms = surface_terms(g, mach)
+    if aoa_rad:
+        terms.append(_body_lift_term(g, aoa_rad))
     cn = sum(c for c, _ in terms)
     cp = sum(c * x for c, x in terms) / cn if cn > 0 else float("nan")
     return StabilityPoint(mach, cp, cn)

@@ -124,6 +124,14 @@ class RocketConfig:
     #: False when the file names no drag source (no [geometry], [drag] absent or holding only
     #: scale): the thesis' default profile is flown, and the summaries say so.
     drag_source_given: bool = True
+    #: The [geometry]'s inertia data (aero.MassLayout: inertia_kg_m2, [[geometry.mass]] components).
+    mass_layout: object = None
+    #: A [stability] table (aero.StabilitySpec): the margin, CN_alpha and inertia of a rocket
+    #: without [geometry], for its attitude.
+    stability: object = None
+    #: [simulation] attitude: True/False as written, None (not written): on whenever the rocket has
+    #: the data (attitude_reason).  On, the axis turns under the aerodynamic moments (weathercocking).
+    attitude: bool | None = None
 
     def with_environment(self, **changes) -> "RocketConfig":
         """with_overrides for the launch site and weather: an atmosphere file given here replaces
@@ -149,11 +157,11 @@ class RocketConfig:
 # -- reading --------------------------------------------------------------------
 
 _TOP = {"name", "description", "source", "structure_length_m", "length_m", "launch", "drag", "simulation", "stage",
-        "recovery", "scales", "calibration", "geometry"}
+        "recovery", "scales", "calibration", "geometry", "stability"}
 _LAUNCH = {"angle_deg", "rail_length_m", "site_elevation_m", "rod_radius_m", "rod_modulus_pa", "deflection",
            "latitude_deg", "longitude_deg", "heading_deg", "time", "atmosphere", "ground_temperature_k",
            "ground_pressure_pa", "wind_speed_m_s", "wind_direction_deg"}
-_SIM = {"frame", "method", "dt_s", "rtol", "thrust_direction"}
+_SIM = {"frame", "method", "dt_s", "rtol", "thrust_direction", "attitude"}
 _STAGE = {"diameter_m", "structure_mass_kg", "propellant_mass_kg", "average_thrust_n", "burn_time_s",
           "motor_file", "motor", "separation_delay_s", "ignition_delay_s", "motor_dry_mass_kg", "geometry_length_m"}
 _DRAG = {"profile", "cd", "mach", "file", "scale", "power_on", "power_off"}
@@ -262,11 +270,26 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
     _unknown(problems, "[drag] ", drag_t, _DRAG)
     _unknown(problems, "[scales] ", scales, _SCALES)
     stages = _parse_stages(problems, data.get("stage"), base_dir)
-    geometry = None
+    geometry = layout = stability = None
     if "geometry" in data:
-        from ..aero.config import parse_geometry
+        from ..aero.config import parse_geometry_and_layout
 
-        geometry = parse_geometry(problems, _table(problems, "", data.get("geometry"), "[geometry]"))
+        geometry, layout = parse_geometry_and_layout(problems, _table(problems, "", data.get("geometry"),
+                                                                      "[geometry]"))
+    if "stability" in data:
+        from ..aero.config import parse_stability
+
+        if "geometry" in data:
+            problems.append("[geometry] and [stability] both given: [stability] (margin_cal, cn_alpha) is for a rocket "
+                            "without geometry, whose stability [geometry] already gives; keep one")
+        else:
+            stability = parse_stability(problems, _table(problems, "", data.get("stability"), "[stability]"),
+                                        _length(problems, data, quiet=True))
+    attitude = sim.get("attitude")
+    if attitude is not None and not isinstance(attitude, bool):
+        problems.append(f"[simulation] attitude = {attitude!r} must be true or false (or left out: on whenever the "
+                        f"rocket has the data)")
+        attitude = None
     if geometry is not None and not set(drag_t) - {"scale"}:
         # No drag source named ([drag] absent or holding only scale, as a calibrated file has):
         # the geometry's build-up, scaled.  A scale never switches the drag model.
@@ -290,6 +313,7 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
         time_offset_s=_num(problems, "[calibration] ", "time_offset_s", calib.get("time_offset_s"), allow_none=True),
         thrust_direction=sim.get("thrust_direction", "path"), geometry=geometry,
         drag_source_given=geometry is not None or bool(set(drag_t) - {"scale"}),
+        mass_layout=layout, stability=stability, attitude=attitude,
     )
     problems.extend(_check_config(cfg))
     _check_geometry_stages(problems, cfg, origin)
@@ -443,12 +467,16 @@ def _launch_time(problems, value) -> str | None:
         return None
 
 
-def _length(problems, data) -> float | None:
-    """The rocket's length, m: ``length_m`` (or the thesis' name ``structure_length_m``)."""
+def _length(problems, data, quiet: bool = False) -> float | None:
+    """The rocket's length, m: ``length_m`` (or the thesis' name ``structure_length_m``).
+    quiet: read it again without reporting its problems (they are reported once)."""
+    if quiet:
+        problems = []
     if "length_m" in data and "structure_length_m" in data:
         problems.append("length_m and structure_length_m are the same thing (the rocket's length): give one")
     key = "length_m" if "length_m" in data else "structure_length_m"
-    return _num(problems, "", key, data.get(key), positive=True, allow_none=True)
+    v = _num(problems, "", key, data.get(key), positive=True, allow_none=True)
+    return None if quiet and problems else v
 
 
 def _resolve(base_dir: Path, p: str) -> Path:
@@ -631,7 +659,96 @@ def _check_config(cfg: RocketConfig) -> list[str]:
     if cfg.atmosphere_file is not None and (cfg.ground_temperature_k is not None or cfg.ground_pressure_pa is not None):
         problems.append("an atmosphere file and ground temperature/pressure both given: the file already has them; "
                         "give one")
+    if cfg.attitude is True:
+        why = attitude_reason(cfg)
+        if why is not None:
+            problems.append(f"[simulation] attitude = true but {why}")
+        elif cfg.thrust_direction == "air":
+            problems.append("[simulation] attitude = true and thrust_direction = 'air' both given: with attitude the "
+                            "thrust acts along the rocket's axis; 'air' is the point mass that weathercocks at once "
+                            "(give one)")
     return problems
+
+
+# -- the axis' dynamics (weathercocking) --------------------------------------------------
+
+
+def attitude_reason(cfg: RocketConfig) -> str | None:
+    """Why the rocket flies without attitude (the point mass whose thrust follows its path), in
+    words naming what is missing; None when it flies with it.  Attitude needs one stage and
+    [geometry] with a CG (cg_m or [[geometry.mass]] components) or a [stability] table; [simulation]
+    attitude = false turns it off."""
+    if len(cfg.stages) > 1:
+        return f"multistage rockets ({len(cfg.stages)} stages) have no attitude yet"
+    if cfg.attitude is False:
+        return "[simulation] attitude = false"
+    if cfg.thrust_direction == "air" and cfg.attitude is None:
+        return "[simulation] thrust_direction = 'air' (the point mass that weathercocks at once)"
+    if cfg.stability is not None:
+        return None
+    if cfg.geometry is None:
+        return "no [geometry] CG or [stability]"
+    if getattr(cfg.geometry, "cg_m", None) is None:
+        return "[geometry] has no CG (cg_m or [[geometry.mass]] components) and there is no [stability]"
+    return None
+
+
+def attitude_note(cfg: RocketConfig) -> str | None:
+    """One line when the rocket flies without attitude: why, and that its ascent's drift by
+    weathercocking is not modelled; None when it flies with attitude."""
+    why = attitude_reason(cfg)
+    if why is None:
+        return None
+    thrust = ("thrust along the air-relative velocity: the axis turns into the wind at once"
+              if cfg.thrust_direction == "air" else "thrust follows the flight path")
+    return f"{cfg.name}: {why}: the ascent's weathercocking drift is not modelled ({thrust})"
+
+
+def attitude_source(cfg: RocketConfig) -> str:
+    """Where the rocket's attitude data come from, in one line (or attitude_note's line)."""
+    note = attitude_note(cfg)
+    if note is not None:
+        return note
+    if cfg.stability is not None:
+        s = cfg.stability
+        inertia = (f"inertia {s.inertia_kg_m2:g} kg m^2" if s.inertia_kg_m2 is not None else
+                   f"inertia of a uniform rod of {s.length_m:g} m (m L^2/12, an estimate)")
+        return (f"{cfg.name}: attitude from [stability]: margin {s.margin_cal:g} cal, CN_alpha {s.cn_alpha:g}/rad "
+                f"(damping as if all lift acted at the CP), CG and {inertia} constant")
+    from ..aero.attitude import inertia_source
+
+    return f"{cfg.name}: attitude from [geometry]: Barrowman CN_alpha per Mach, {inertia_source(cfg.mass_layout)}"
+
+
+def rocket_attitude(cfg: RocketConfig, stages: tuple[Stage, ...], casings_kg: tuple[float, ...]):
+    """FlightModel.attitude (core.model.Attitude) of a configuration, from the model's own stages
+    (their structure_mass_kg holds the casing and dry_mass_scale) and each stage's casing mass
+    (kg, before dry_mass_scale, as build_model takes it); None when attitude_reason gives a reason.
+
+    [geometry]: aero.geometry_attitude with the structure (stage structure less casing) at the
+    geometry's CG and the casing at the motor's centre; a given inertia_kg_m2 is scaled by
+    dry_mass_scale with the mass (the radius of gyration kept).  [stability]: aero.stability_attitude
+    about a constant CG, its inertia_kg_m2 (scaled by the liftoff mass' change under
+    dry_mass_scale), else a uniform rod m_liftoff L^2 / 12."""
+    if attitude_reason(cfg) is not None or not stages:
+        return None
+    from ..aero.attitude import geometry_attitude, rod_inertia_kg_m2, stability_attitude
+
+    st = stages[0]
+    casing = casings_kg[0] * cfg.dry_mass_scale
+    if cfg.stability is not None:
+        spec = cfg.stability
+        liftoff = st.structure_mass_kg + st.propellant_mass_kg
+        if spec.inertia_kg_m2 is not None:
+            nominal = cfg.stages[0].structure_mass_kg + casings_kg[0] + st.propellant_mass_kg
+            inertia = spec.inertia_kg_m2 * liftoff / nominal
+        else:
+            inertia = rod_inertia_kg_m2(liftoff, spec.length_m)
+        return stability_attitude(spec, st.diameter_m, st.structure_mass_kg, inertia)
+    layout = cfg.mass_layout
+    if layout is not None and layout.inertia_kg_m2 is not None and cfg.dry_mass_scale != 1.0:
+        layout = replace(layout, inertia_kg_m2=layout.inertia_kg_m2 * cfg.dry_mass_scale)
+    return geometry_attitude(cfg.geometry, st.structure_mass_kg - casing, casing, layout)[0]
 
 
 # -- building the model ---------------------------------------------------------------
@@ -651,6 +768,7 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
     """
     problems = []
     stages = []
+    casings = []
     for i, st in enumerate(cfg.stages, start=1):
         motor = None
         try:
@@ -683,6 +801,7 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
             dry_motor = st.motor_dry_mass_kg or 0.0
         stages.append(Stage(st.diameter_m, (st.structure_mass_kg + dry_motor) * cfg.dry_mass_scale, mp, curve,
                             st.separation_delay_s, st.ignition_delay_s))
+        casings.append(dry_motor)
     if problems:
         raise ConfigError(problems, cfg.name)
     angle = cfg.angle_deg
@@ -710,6 +829,7 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
         structure_length_m=cfg.structure_length_m if cfg.structure_length_m is not None else 0.0,
         site_elevation_m=cfg.site_elevation_m, cd_scale=d.scale, thrust_scale=cfg.thrust_scale,
         drag_enabled=drag_enabled, gravity=gravity,
+        attitude=rocket_attitude(cfg, tuple(stages), tuple(casings)),
     )
 
 
