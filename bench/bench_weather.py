@@ -2,7 +2,7 @@
 
 - reading an ERA5 file (the NDRT netCDF3 file and the 2.4 MB netCDF4 one) and building the
   core's table: target <= 0.5 s;
-- an rk45 flight in an ERA5 atmosphere, after that one-time read: target <= 1 ms (measured
+- an rk45 flight of the point mass in an ERA5 atmosphere, after that one-time read: target <= 1 ms (measured
   unbounded, rtol 1e-6, ballistic, as the target's "an rk45 flight"; also with the commands'
   default 0.05 s largest step and with parachutes, for the record);
 - NDRT 2020 with its ERA5 weather and parachutes, against rocketpy 1.13's 3-DOF mode with the same
@@ -38,7 +38,8 @@ def run(quick: bool = False):
         t = median_time(lambda f=f: table_of(load_profile(f, **site), 106.0), n)
         rows.append(dict(name=f"read ERA5 ({label}) and build the table", value=t, unit="s", target="<= 0.5 s",
                          **{"pass": t <= 0.5}))
-    cfg = replace(load_preset("ndrt-2020"), atmosphere_file=NC)
+    # The point mass (attitude = false): the targets below predate the attitude (bench_attitude.py has its cost).
+    cfg = replace(load_preset("ndrt-2020"), atmosphere_file=NC).with_overrides(attitude=False)
     model = build_model(cfg)
     rec = RecoverySettings(**{**cfg.recovery.__dict__, "main_delay_s": 1.0})
     t = median_time(lambda: simulate(model, Settings(dt_s=None)), 5 * n)

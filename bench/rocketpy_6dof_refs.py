@@ -12,17 +12,24 @@ trigger noise, set to (0, 0, 0) instead of the notebooks' (0, 8.3, 0.5) Pa, so t
 deterministic. The motor and ERA5 files are the copies in ``flightlogs/`` (byte-identical to the
 repository's ``data/``, checked by sha256 in ``FILES``).
 
+One more case, ``bella_lui_2020_wind``, is not a notebook's flight: the Bella Lui Rocket and Flight exactly
+as above, but in rocketpy's standard atmosphere (ISA pressure and temperature) with a constant wind of
+8 m/s from the west (``set_atmospheric_model(type="custom_atmosphere", wind_u=8, wind_v=0)``; same site,
+date, elevation 407 m and gravity 9.81 m/s^2). In its ERA5 air Bella Lui lands about 5 m from the pad;
+in this wind it drifts far enough east for a test of the landing point's distance and bearing.
+
 Each rocket is also flown with the same Rocket in rocketpy's 3-DOF mode
 (``Flight(..., simulation_mode="3 DOF")``): the attitude stays at the rail's (a full ``Rocket`` has
 no ``weathercock_coeff``), the surfaces' forces still act on the point mass.
 
-Writes ``tests/data/rocketpy_6dof/{ndrt_2020,bella_lui_2020}.json`` and the ground tracks
+Writes ``tests/data/rocketpy_6dof/{ndrt_2020,bella_lui_2020,bella_lui_2020_wind}.json`` and the ground tracks
 ``{name}_6dof_track.csv`` and ``{name}_3dof_track.csv`` (time_s, x_east_m, y_north_m, z_agl_m every
 0.1 s from ignition, last row at landing). Not run by the tests (it needs rocketpy; each flight takes
 about 1 s, the whole script about 10 s on one core). Run from the repository root:
 
     .venv/bin/python -m pip install 'rocketpy>=1.13'      # the project's ``bench`` extra
-    .venv/bin/python bench/rocketpy_6dof_refs.py          # both rockets
+    .venv/bin/python bench/rocketpy_6dof_refs.py          # all three cases
+    .venv/bin/python bench/rocketpy_6dof_refs.py bella_lui_2020_wind   # only the named case(s)
     .venv/bin/python bench/rocketpy_6dof_refs.py ndrt_2020 --noise   # also the notebook's noisy runs (seeds 1-5)
 """
 
@@ -177,17 +184,34 @@ BELLA = {
     "tail_length": 0.050, "tail_distance_to_cm": -1.0856, "inclination": 89, "heading": 45, "rail_length": 4.2,
     "CdS_drogue": np.pi / 4, "lag_rec": 1,
 }
+BELLA_WIND_U_V_M_S = (8.0, 0.0)  # bella_lui_2020_wind: constant wind velocity (towards east, towards north), m/s
 BELLA_CD = [(0.01, 0.51), (0.02, 0.46), (0.04, 0.43), (0.28, 0.43), (0.29, 0.44), (0.45, 0.44), (0.49, 0.46)]
 
 
-def build_bella(noise):
+def build_bella(noise, wind=None):
+    """The notebook's Bella Lui; wind=(u_east, v_north) in m/s replaces its ERA5 air by rocketpy's standard
+    atmosphere with that constant wind (``custom_atmosphere`` without pressure/temperature: ISA)."""
     from rocketpy import Environment, Function, Rocket, SolidMotor
 
     p = BELLA
-    weather, wfile = _file("bella_lui_2020", "weather")
     motor_path, mfile = _file("bella_lui_2020", "motor")
     env = Environment(gravity=9.81, latitude=47.213476, longitude=9.003336, date=(2020, 2, 22, 13), elevation=407)
-    env.set_atmospheric_model(type="Reanalysis", file=weather, dictionary="ECMWF")
+    if wind is None:
+        weather, wfile = _file("bella_lui_2020", "weather")
+        env.set_atmospheric_model(type="Reanalysis", file=weather, dictionary="ECMWF")
+        atmosphere = {"atmosphere": "Reanalysis ECMWF", "max_expected_height_m": 1000, "weather_file": wfile}
+    else:
+        env.set_atmospheric_model(type="custom_atmosphere", wind_u=wind[0], wind_v=wind[1])
+        atmosphere = {
+            "atmosphere": ("rocketpy custom_atmosphere with pressure=None, temperature=None: rocketpy's standard "
+                           "atmosphere (Environment.pressure_ISA / temperature_ISA, ISO 2533) at height above sea level"),
+            "call": f'Environment.set_atmospheric_model(type="custom_atmosphere", wind_u={wind[0]}, wind_v={wind[1]})',
+            "wind_u_east_m_s": wind[0], "wind_v_north_m_s": wind[1],
+            "wind_note": ("constant at every height: the air moves towards the east at 8 m/s, i.e. the wind blows "
+                          "from the west (rocketpy wind_heading 90 deg, wind_direction 270 deg)"),
+            "max_expected_height_m": 1000,
+            "coriolis": "on (rocketpy 1.13 default, from latitude_deg)",
+            "date_note": "the notebook's; with constant gravity and the standard atmosphere it changes nothing"}
     env.max_expected_height = 1000
     motor = SolidMotor(
         thrust_source=motor_path, burn_time=p["burn_time"], dry_mass=0.001, dry_inertia=(0, 0, 0),
@@ -253,16 +277,26 @@ def build_bella(noise):
                         "lag_s": p["lag_rec"]}],
     }
     setup = {"environment": {"latitude_deg": 47.213476, "longitude_deg": 9.003336, "elevation_m": 407,
-                             "date_utc": "2020-02-22T13:00", "gravity_m_s2": 9.81, "atmosphere": "Reanalysis ECMWF",
-                             "max_expected_height_m": 1000, "weather_file": wfile},
+                             "date_utc": "2020-02-22T13:00", "gravity_m_s2": 9.81, **atmosphere},
              "motor_file": mfile, "rail_length_m": p["rail_length"], "inclination_deg": p["inclination"],
              "heading_deg": p["heading"]}
     return env, rocket, flight_kw, geometry, setup
 
 
+def build_bella_wind(noise):
+    return build_bella(noise, wind=BELLA_WIND_U_V_M_S)
+
+
 ROCKETS = {
     "ndrt_2020": (build_ndrt, "docs/examples/ndrt_2020_flight_sim.ipynb"),
     "bella_lui_2020": (build_bella, "docs/examples/bella_lui_flight_sim.ipynb"),
+    "bella_lui_2020_wind": (build_bella_wind, "docs/examples/bella_lui_flight_sim.ipynb"),
+}
+# Cases that are not the notebook's flight: what differs (there is no notebook output to compare them with).
+NOT_NOTEBOOK = {
+    "bella_lui_2020_wind": ("Environment: rocketpy's standard atmosphere with a constant wind of 8 m/s from the west "
+                            "(custom_atmosphere, wind_u = +8 m/s, wind_v = 0) instead of the notebook's ERA5 "
+                            "reanalysis; site, date, elevation, gravity, Rocket and Flight as in the notebook"),
 }
 
 # What the notebooks print (their stored outputs, with the parachute noise on), for comparison.
@@ -352,7 +386,8 @@ def fly_legacy(name):
 
 
 def _wind(env, top_agl_m):
-    """ERA5 wind at the pad's site from the ground to top_agl_m every 100 m (velocity it blows towards)."""
+    """The Environment's wind (ERA5 or constant) at the pad's site from the ground to top_agl_m every 100 m
+    (velocity it blows towards)."""
     rows = []
     for h in np.arange(0.0, top_agl_m + 1.0, 100.0):
         z = env.elevation + h
@@ -393,15 +428,19 @@ def run(name, with_noise=False):
               "notebook": {"repo": NOTEBOOK_REPO, "path": notebook, "commit": NOTEBOOK_COMMIT},
               "deviations_from_notebook": [
                   f"parachute noise (0, 0, 0) Pa instead of {NOTEBOOK_NOISE_PA} (mean, std, correlation): deterministic triggers",
-                  "file paths: the flightlogs/ copies of the motor and ERA5 files (sha256 equal to the repository's)",
+                  *(["file paths: the flightlogs/ copy of the motor file (sha256 equal to the repository's)",
+                     NOT_NOTEBOOK[name]] if name in NOT_NOTEBOOK else
+                    ["file paths: the flightlogs/ copies of the motor and ERA5 files (sha256 equal to the repository's)"]),
               ],
               "rocketpy_1_13_notes": [
                   "no API change was needed: every notebook call runs unchanged in rocketpy 1.13",
                   "rocketpy 1.13 adds parachute added mass (Parachute radius from cd_s / (1.4 pi), porosity 0.0432: "
                   "added-mass coefficient ~1.0); the notebook's stored outputs predate it (rocketpy PR #835, 2025-09): "
                   "before, every parachute had the added mass of a 1.5 m sphere of air",
-                  "the notebook's dictionary='ECMWF' does not match these (older) ERA5 files' variable names: rocketpy 1.13 "
-                  "warns and falls back to its built-in 'ECMWF_v0' mapping by itself (kept as the notebook has it)",
+                  *([] if name in NOT_NOTEBOOK else [
+                      "the notebook's dictionary='ECMWF' does not match these (older) ERA5 files' variable names: "
+                      "rocketpy 1.13 warns and falls back to its built-in 'ECMWF_v0' mapping by itself (kept as the "
+                      "notebook has it)"]),
                   "rocketpy 1.13 adds the Coriolis acceleration (PR #799, 2025-07), also after the stored outputs",
               ]}
     for mode, key in (("6 DOF", "6dof"), ("3 DOF", "3dof")):
@@ -425,12 +464,13 @@ def run(name, with_noise=False):
               f"{summary['landing_time_s']:.2f} s; {wall:.1f} s wall")
     result["flight_3dof"]["note"] = ("Flight(..., simulation_mode='3 DOF') with the same Rocket: attitude fixed at the "
                                      "rail's (no weathercock_coeff on a Rocket), the surfaces' forces act on the point mass")
-    result["notebook_output_with_noise"] = NOTEBOOK_OUTPUT[name]
-    result["notebook_reproduction_legacy_physics"] = {
-        "note": ("why flight_6dof differs from the notebook's printed output: the same flight with Coriolis off and "
-                 "the pre-2025-09 parachute added mass (see fly_legacy in the script) reproduces it; the rest "
-                 "(< 1 m, < 0.1 s) is the notebook's parachute noise"),
-        **fly_legacy(name)}
+    if name not in NOT_NOTEBOOK:
+        result["notebook_output_with_noise"] = NOTEBOOK_OUTPUT[name]
+        result["notebook_reproduction_legacy_physics"] = {
+            "note": ("why flight_6dof differs from the notebook's printed output: the same flight with Coriolis off and "
+                     "the pre-2025-09 parachute added mass (see fly_legacy in the script) reproduces it; the rest "
+                     "(< 1 m, < 0.1 s) is the notebook's parachute noise"),
+            **fly_legacy(name)}
     if with_noise:
         runs = []
         for seed in range(1, 6):

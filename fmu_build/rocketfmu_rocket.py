@@ -11,7 +11,7 @@ from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RocketModel, RocketOutputs, RocketParameters, search_places
 from rocketfmu.fmu.description import (BinaryFastPaths, finish, guarded_set, read_values, rehome_bundle,
                                        report_error, state_from_bytes, state_to_bytes)
-from rocketfmu.fmu.variables import ROCKET_INPUTS, ROCKET_OUTPUTS, ROCKET_PARAMETERS
+from rocketfmu.fmu.variables import ROCKET_ATTITUDE_OUTPUTS, ROCKET_INPUTS, ROCKET_OUTPUTS, ROCKET_PARAMETERS
 
 #: pythonfmu's class of each type letter of rocketfmu.fmu.variables.
 _KINDS = {"r": Real, "i": Integer, "b": Boolean, "s": String}
@@ -19,7 +19,7 @@ _KINDS = {"r": Real, "i": Integer, "b": Boolean, "s": String}
 PARAMETERS = [(name, _KINDS[t], unit, desc) for name, t, unit, desc in ROCKET_PARAMETERS]
 INPUTS = list(ROCKET_INPUTS)
 #: Each output's exact meaning (frame, unit, sign): see rocketfmu.fmu.variables.ROCKET_OUTPUTS.
-OUTPUTS = [(name, _KINDS[t], unit, desc) for name, t, unit, desc in ROCKET_OUTPUTS]
+OUTPUTS = [(name, _KINDS[t], unit, desc) for name, t, unit, desc in ROCKET_OUTPUTS + ROCKET_ATTITUDE_OUTPUTS]
 
 
 class RocketFMU(BinaryFastPaths, Fmi2Slave):

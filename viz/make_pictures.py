@@ -13,7 +13,10 @@ Every picture comes from flightlogs/ and the shipped presets, with fixed seeds:
   altitude above the pad, as the viewer's note says);
 - rerun-map.png   a GPS flight on the map and in 3-D (ISSUIUC's Kairos booster, TeleMega);
 - montecarlo.png  ``rocketfmu montecarlo --preset ndrt-2020 --recovery -n 200 --seed 1 ...`` in the
-  ERA5 weather: apogees and the landing zone (plot_dispersion).
+  ERA5 weather: apogees and the landing zone (plot_dispersion);
+- weathercock.png the ascent's drift (docs/weather.md): ground tracks of NDRT 2020 in its ERA5 air and
+  of Bella Lui in a steady 8 m/s westerly, with attitude, as the point mass (attitude = false) and
+  rocketpy 1.13's 6-DOF and 3-DOF flights (tests/data/rocketpy_6dof).
 
 The matplotlib pictures are made by the CLI itself (in-process), so they are what a user gets.
 The Rerun pictures are recordings written with rocketfmu.outputs.rerun.log_tracks under a
@@ -79,6 +82,59 @@ def montecarlo(out: Path, tmp: Path) -> Path:
     for d in MC_DISPERSE:
         argv += ["--disperse", d]
     _cli(argv)
+    return out
+
+
+def weathercock(out: Path, tmp: Path) -> Path:
+    import csv
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rocketfmu import build_model, load_preset
+    from rocketfmu.files import atomic_path
+    from rocketfmu.flight.recovery import RecoverySettings
+    from rocketfmu.flight.simulate import settings_for, simulate
+
+    refs = ROOT / "tests" / "data" / "rocketpy_6dof"
+    cases = [("NDRT 2020, ERA5 air of 2020-02-23", "ndrt_2020",
+              load_preset("ndrt-2020").with_environment(atmosphere_file=NDRT_ERA5)),
+             ("Bella Lui 2020, steady 8 m/s westerly", "bella_lui_2020_wind",
+              load_preset("bella-lui-2020").with_overrides(wind_speed_m_s=8.0, wind_direction_deg=270.0))]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.2))
+    for ax, (title, key, cfg) in zip(axes, cases):
+        r = cfg.recovery
+        rec = RecoverySettings(drogue_cd_area_m2=r.drogue_cd_area_m2, drogue_delay_s=r.drogue_delay_s,
+                               main_cd_area_m2=r.main_cd_area_m2 or 0.0, main_altitude_m=r.main_altitude_m or 0.0,
+                               main_delay_s=r.main_delay_s or 0.0)
+        for label, c, style in (("rocketfmu, attitude (weathercocking)", cfg, dict(color="C0", lw=2.2)),
+                                ("rocketfmu, point mass (attitude = false)", cfg.with_overrides(attitude=False),
+                                 dict(color="C1", lw=1.6, ls="--"))):
+            res = simulate(build_model(c), settings_for(c), recovery=rec)
+            ax.plot(res.east, res.north, label=label, **style)
+            apo = res.event("apogee")
+            ax.plot([apo.east_m], [apo.north_m], "^", color=style["color"], ms=7)
+        for dof, style in (("6dof", dict(color="k", lw=1.4)), ("3dof", dict(color="0.55", lw=1.2, ls=":"))):
+            with open(refs / f"{key}_{dof}_track.csv", newline="") as fh:
+                rows = [tuple(map(float, r)) for r in list(csv.reader(fh))[1:]]
+            east, north, z = [r[1] for r in rows], [r[2] for r in rows], [r[3] for r in rows]
+            ax.plot(east, north, label=f"rocketpy 1.13 {dof[0]}-DOF", **style)
+            i = max(range(len(z)), key=z.__getitem__)
+            ax.plot([east[i]], [north[i]], "^", color=style["color"], ms=7)
+        ax.plot([0], [0], "k+", ms=12, mew=2)
+        ax.set_title(title)
+        ax.set_xlabel("east of the pad (m)")
+        ax.set_ylabel("north of the pad (m)")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="lower right", fontsize=8)
+    fig.suptitle("Ground tracks, pad (+) to landing; triangles: apogee")
+    fig.tight_layout()
+    with atomic_path(out) as tmp_out:
+        fig.savefig(tmp_out, dpi=110, format="png")
+    plt.close(fig)
     return out
 
 
@@ -224,6 +280,7 @@ PICTURES = {
     "rerun-3d": (rerun_3d, True),
     "rerun-map": (rerun_map, True),
     "montecarlo": (montecarlo, False),
+    "weathercock": (weathercock, False),
 }
 
 

@@ -40,7 +40,9 @@ def _config(preset, layout=""):
     path = ERA5[preset]
     if layout == "new":
         path = path.with_name(path.stem + "_new.nc")
-    return replace(load_preset(preset), atmosphere_file=path)
+    # The point mass (attitude = false), as rocketpy's 3-DOF references fly; the 6-DOF comparison
+    # with attitude is test_weathercocking.py's.
+    return replace(load_preset(preset), atmosphere_file=path).with_overrides(attitude=False)
 
 
 def _recovery(cfg):

@@ -57,7 +57,9 @@ def test_era5_atmosphere_and_outputs(capsys, tmp_path):
                        "--out", tmp_path / "f.mcap", "--plot", tmp_path / "f.png", "--json")
     assert code == 0
     d = json.loads(out)
-    assert d["apogee_m"] == pytest.approx(1315.54, rel=3e-3)  # rocketpy 1.13 3-DOF, docs/weather.md
+    # rocketpy 1.13's 6-DOF flight of the notebook's NDRT (tests/data/rocketpy_6dof), the issue's 1 %
+    assert d["apogee_m"] == pytest.approx(1293.34, rel=0.01)
+    assert 0.0 < d["max_angle_of_attack_deg"] < 30.0 and "[geometry]" in d["attitude"]
     series = read_csv(tmp_path / "f.csv")
     assert series["east"][-1] == pytest.approx(d["landing_east_m"], abs=1e-9)
     from rocketfmu.telemetry import read_mcap
@@ -112,10 +114,15 @@ def test_weather_command_prints_and_exports(capsys, tmp_path):
 def test_compare_and_validate_fly_the_days_weather(capsys, tmp_path):
     pytest.importorskip("netCDF4")
     log = FLIGHTLOGS / "ndrt_2020" / "ndrt_2020_flight_data.csv"
-    std = json.loads(run(capsys, "compare", "ndrt-2020", log, "--json")[1])
-    day = json.loads(run(capsys, "compare", "ndrt-2020", log, "--atmosphere", NC, "--json")[1])
-    # Regression (measured here): the day's air brings NDRT's apogee error from +0.88 % to -0.04 %.
+    std = json.loads(run(capsys, "compare", "ndrt-2020", log, "--json", "--no-attitude")[1])
+    day = json.loads(run(capsys, "compare", "ndrt-2020", log, "--atmosphere", NC, "--json", "--no-attitude")[1])
+    # Regression (measured here): as the point mass, the day's air brings NDRT's apogee error from
+    # +0.88 % to -0.04 %.
     assert abs(day["apogee_error_pct"]) < abs(std["apogee_error_pct"]) and abs(day["apogee_error_pct"]) < 0.3
+    # With its attitude NDRT weathercocks into the day's wind and climbs less: -1.3 % (measured; rocketpy's
+    # 6-DOF flight of the same rocket, -1.8 %)
+    att = json.loads(run(capsys, "compare", "ndrt-2020", log, "--atmosphere", NC, "--json")[1])
+    assert -2.0 < att["apogee_error_pct"] < day["apogee_error_pct"]
     import shutil
 
     root = tmp_path / "flights"

@@ -268,7 +268,8 @@ def test_pressure_and_temperature_outputs_on_the_pad_are_the_standard(rocket_fmu
 def test_pressure_and_temperature_are_declared(rocket_fmu):
     v = {x.name: x for x in read_model_description(str(rocket_fmu)).modelVariables}
     names = [x.name for x in read_model_description(str(rocket_fmu)).modelVariables if x.causality == "output"]
-    assert names[-2:] == ["pressure", "temperature"]  # after every older output: references kept
+    # after every older output (references kept), before the attitude's
+    assert names[-5:] == ["pressure", "temperature", "angle_of_attack", "pitch", "yaw"]
     assert v["pressure"].unit == "Pa" and v["temperature"].unit == "K"
     assert "barometer" in v["pressure"].description and v["temperature"].initial == "calculated"
 

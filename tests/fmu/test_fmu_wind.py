@@ -115,7 +115,8 @@ def test_era5_in_the_fmu_equals_the_library(rocket_fmu):
     assert r["apogee"][-1] == pytest.approx(state.max_altitude_m, rel=1e-12)
     lib = simulate(model, Settings(method="rk45", dt_s=0.05))
     assert r["apogee"][-1] == pytest.approx(lib.summary.apogee_m, rel=1e-6)
-    assert r["apogee"][-1] == pytest.approx(1315.54, rel=3e-3)  # rocketpy 1.13 3-DOF (docs/weather.md)
+    # rocketpy 1.13's 6-DOF flight of the same rocket (tests/data/rocketpy_6dof), the issue's 1 %
+    assert r["apogee"][-1] == pytest.approx(1293.34, rel=0.01)
 
 
 SECOND_INSTANCE = """

@@ -137,7 +137,7 @@ def test_master3_lands_at_the_in_process_landing_time(fmus3):
     from rocketfmu.fmu.master3 import run_coupled3
     from rocketfmu.rocket import build_model, load_preset
 
-    lib = simulate(build_model(load_preset("ndrt-2020")), Settings(frame="pp", method="rk45", rtol=1e-6),
+    lib = simulate(build_model(load_preset("ndrt-2020").with_overrides(attitude=False)), Settings(frame="pp", method="rk45", rtol=1e-6),
                    recovery=NDRT).summary
     got = run_coupled3(fmus3[0], fmus3[1], {"preset": "ndrt-2020"}, NDRT, step_s=0.05)
     assert abs(got.landing_time_s - lib.landing_time_s) <= 1e-5 * lib.landing_time_s, (got, lib.landing_time_s)

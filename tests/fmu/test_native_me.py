@@ -41,7 +41,8 @@ def rocket(native_fmus):
 
 
 def library(preset: str, frame: str):
-    r = simulate(build_model(load_preset(preset)), Settings(frame=frame, method="rk45", dt_s=None, rtol=1e-9,
+    # the point mass: the native FMU has no attitude yet
+    r = simulate(build_model(load_preset(preset).with_overrides(attitude=False)), Settings(frame=frame, method="rk45", dt_s=None, rtol=1e-9,
                                                             atol=1e-9))
     s = r.summary
     assert s.landed

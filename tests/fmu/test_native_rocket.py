@@ -11,6 +11,8 @@ is the tolerance here, leaving room for another libm only.
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from ctypes import byref
 from pathlib import Path
@@ -45,8 +47,9 @@ def assert_summary(got: dict, want: dict, what=""):
 
 
 def library_flight(params: RocketParameters, wind=(0.0, 0.0, 0.0), t_max=600.0) -> dict:
-    """The library's flight stepped at k * COMM until landing: the summary outputs (SI)."""
-    m = RocketModel(params)
+    """The library's flight stepped at k * COMM until landing: the summary outputs (SI).  As the point
+    mass (attitude false): the native FMU has no attitude yet (fmu.native.rocketdata.encode_config)."""
+    m = RocketModel(dataclasses.replace(params, attitude=False))
     k = 0
     while not m.state.landed and k * COMM < t_max:
         k += 1
@@ -203,7 +206,8 @@ def test_coupled_ndrt_flight_equals_the_python_fmus(native_fmus, rocket_fmu, rec
     rec = recovery_from_config(load_preset("ndrt-2020"))
     params = {"preset": "ndrt-2020"}
     native = run_coupled(native_fmus[0], native_fmus[1], params, rec, step_s=0.01).summary
-    python = run_coupled(rocket_fmu, recovery_fmu, params, rec, step_s=0.01).summary
+    # the Python pair as the point mass: the native FMU has no attitude yet
+    python = run_coupled(rocket_fmu, recovery_fmu, {**params, "attitude": False}, rec, step_s=0.01).summary
     for name in ("apogee_m", "apogee_time_s", "drogue_time_s", "main_time_s", "landing_time_s", "landing_distance_m",
                  "landing_east_m", "landing_north_m", "landing_speed_m_s"):
         a, b = getattr(native, name), getattr(python, name)

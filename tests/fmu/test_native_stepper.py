@@ -11,6 +11,8 @@ through ctypes, reading the rocket resource file the native FMU build writes (ro
 
 from __future__ import annotations
 
+import dataclasses
+
 import ctypes
 import shutil
 import subprocess
@@ -66,7 +68,8 @@ def fly_native(lib, data: bytes, tmp_path, frame, method, dt, rtol, comm, t_end,
 
 
 def fly_library(params: RocketParameters, comm, t_end, wind=(0.0, 0.0), cda=0.0):
-    m = RocketModel(params)
+    # the point mass (attitude false): the native FMU has no attitude yet (rocketdata.encode_config)
+    m = RocketModel(dataclasses.replace(params, attitude=False))
     rows, step, t = [], 0, 0.0
     while t < t_end:
         step += 1

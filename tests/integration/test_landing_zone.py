@@ -36,7 +36,9 @@ def test_the_ellipse_follows_the_mean_wind_of_the_profile():
     pytest.importorskip("netCDF4")
     from rocketfmu.environment import load_profile, parse_time
 
-    spec = StudySpec(str(ROCKET), environment=(("atmosphere_file", ERA5),))
+    # The point mass (attitude = false): with attitude the ascent's weathercocking spreads the points
+    # along the ground wind too and the major axis turns to 73 deg, 15 deg from the mean wind.
+    spec = StudySpec(str(ROCKET), environment=(("atmosphere_file", ERA5), ("attitude", False)))
     cfg = base_config(spec)
     rows = run_study(spec, monte_carlo_cases(DISPERSED, 200, seed=1), workers=1, progress=False)
     assert all(r["error"] is None for r in rows)

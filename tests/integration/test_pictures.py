@@ -31,7 +31,7 @@ SIGMA1, SIGMA2, SIGMA3 = (44, 160, 44), (255, 127, 14), (214, 39, 40)
 
 #: Pixel size (width, height) of each picture: figsize x 110 dpi (plots.py), the viewer's screen.
 SIZES = {"trajectory": (1650, 880), "comparison": (1210, 1100), "montecarlo": (1320, 550),
-         "rerun-2d": (1600, 1000), "rerun-3d": (1600, 1000), "rerun-map": (1600, 1000)}
+         "rerun-2d": (1600, 1000), "rerun-3d": (1600, 1000), "rerun-map": (1600, 1000), "weathercock": (1210, 572)}
 RERUN = ("rerun-2d", "rerun-3d", "rerun-map")
 #: The matplotlib figures may differ from the committed ones on this share of pixels at most
 #: (antialiasing of another FreeType); a changed figure differs on far more.
@@ -120,6 +120,13 @@ def test_comparison(regenerate):
 
 
 @pytest.mark.slow
+def test_weathercock(regenerate):
+    """The ground tracks of docs/weather.md: ours with attitude (blue), the point mass (orange), rocketpy's."""
+    img = _same_size_as_committed(regenerate("weathercock"), "weathercock")
+    assert _count(img, TAB_BLUE) > 500, "the attitude's tracks are missing"
+    _current(img, "weathercock")
+
+
 def test_montecarlo(regenerate):
     """The apogee histogram and the landing points with their three ellipses."""
     img = _same_size_as_committed(regenerate("montecarlo"), "montecarlo")

@@ -228,8 +228,8 @@ def test_progress_bar_after_one_second(monkeypatch):
 def test_dispersed_wind_gives_an_elongated_ellipse_downwind():
     """Wind speed and direction dispersed about a 6 m/s westerly (sigma 0.5 m/s and 15 deg): the
     landing cloud lies east of the pad, its 1-sigma ellipse elongated across the wind (15 deg
-    at ~480 m is ~125 m; 0.5/6 of it along the wind ~40 m), not a ring around the pad as a
-    random heading drew."""
+    of the drift across it, 0.5/6 of it along it), not a ring around the pad as a random heading
+    drew."""
     spec = StudySpec("ndrt-2020")
     cases = monte_carlo_cases({"wind_speed": Distribution("normal", 6.0, 0.5),
                                "wind_direction": Distribution("normal", 270.0, 15.0)}, 60, seed=3)
@@ -238,7 +238,8 @@ def test_dispersed_wind_gives_an_elongated_ellipse_downwind():
     assert all(r["error"] is None for r in rows)
     assert (pts[:, 0] > 0).all()  # all downwind
     center, (a, b), angle = sigma_ellipse(pts, 1.0)
-    assert center[0] > 200 and a > 2.0 * b
+    # 177 m: NDRT's attitude leans its ascent into the wind (the point mass drifted ~480 m)
+    assert center[0] > 100 and a > 2.0 * b
     assert abs(abs(math.degrees(angle)) % 180.0 - 90.0) < 15.0  # the long axis runs north-south
     # The mean drift matches one flight in the mean wind within the spread.
     one = run_case(spec, {"wind_speed": 6.0, "wind_direction": 270.0})

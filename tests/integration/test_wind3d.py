@@ -34,8 +34,10 @@ def _release_config(preset):
 
 
 def _flight(preset, frame, method, dt, wind=0.0, air=False, release=False, **model_changes):
+    # The point mass (attitude None): the regression is of its model; weathercocking is
+    # tests/acceptance/test_weathercocking.py's.
     cfg = _release_config(preset) if release else load_preset(preset)
-    m = replace(build_model(cfg), thrust_along_air=air, **model_changes)
+    m = replace(build_model(cfg), thrust_along_air=air, attitude=None, **model_changes)
     rec = RecoverySettings(**cfg.recovery.__dict__) if cfg.recovery is not None else None
     return simulate(m, Settings(frame=frame, method=method, dt_s=dt), wind_speed_m_s=wind, recovery=rec)
 
@@ -79,19 +81,23 @@ def test_heading_only_turns_a_windless_flight(heading_deg):
     assert b.summary.landing_north_m == pytest.approx(a.summary.landing_distance_m * math.cos(h), abs=1e-9)
 
 
-def _windy(frame, method, dt, preset="ndrt-2020", heading=181.0, wind=(5.0, 270.0)):
+def _windy(frame, method, dt, preset="ndrt-2020", heading=181.0, wind=(5.0, 270.0), attitude=True):
+    """The preset in a constant wind, with its attitude (NDRT and Bella Lui have one) or as the point mass."""
     cfg = load_preset(preset)
     east, north = wind_from_direction(*wind)
     m = replace(build_model(cfg), heading_rad=math.radians(heading), wind_east_m_s=east, wind_north_m_s=north)
+    if not attitude:
+        m = replace(m, attitude=None)
     rec = RecoverySettings(**cfg.recovery.__dict__)
     return simulate(m, Settings(frame=frame, method=method, dt_s=dt), recovery=rec)
 
 
 @pytest.mark.parametrize("frame", ["xy", "pp"])
 def test_a_crosswind_carries_the_rocket_downwind(frame):
-    """A 5 m/s westerly (blowing east) across NDRT's southward launch: the rocket drifts east
-    during ascent, and under the parachutes it drifts at nearly the wind speed."""
-    r = _windy(frame, "rk45", 0.05)
+    """A 5 m/s westerly (blowing east) across NDRT's southward launch: the point mass drifts east
+    during ascent (with attitude it turns west, into the wind: test_weathercocking), and under the
+    parachutes it drifts at nearly the wind speed."""
+    r = _windy(frame, "rk45", 0.05, attitude=False)
     s = r.summary
     assert s.apogee_east_m > 1.0  # drag on the air-relative velocity moves it during ascent
     assert s.landing_east_m > s.apogee_east_m
@@ -140,7 +146,7 @@ def test_thrust_along_the_air_velocity_turns_into_the_wind():
     east, north = wind_from_direction(6.0, 270.0)
     out = {}
     for air in (False, True):
-        m = replace(build_model(cfg), wind_east_m_s=east, wind_north_m_s=north, thrust_along_air=air)
+        m = replace(build_model(cfg), wind_east_m_s=east, wind_north_m_s=north, thrust_along_air=air, attitude=None)
         out[air] = simulate(m, Settings()).summary
     assert out[False].apogee_east_m > 0 > out[True].apogee_east_m
     assert out[True].apogee_m < 0.95 * out[False].apogee_m

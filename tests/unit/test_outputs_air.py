@@ -43,8 +43,9 @@ def test_11_km_geometric_is_below_the_tropopause():
 
 
 def test_outputs_carry_the_air_in_the_last_fields():
-    """pressure_pa and temperature_k come after every older field: positional uses do not shift."""
-    assert Outputs._fields[-2:] == ("pressure_pa", "temperature_k")
+    """pressure_pa and temperature_k come after every older field, the attitude's angles after them:
+    positional uses do not shift."""
+    assert Outputs._fields[-5:] == ("pressure_pa", "temperature_k", "angle_of_attack_rad", "pitch_rad", "yaw_rad")
     assert Outputs._fields.index("specific_force_m_s2") == 22  # regression: the index before them
     st = FlightStepper(_model(1000.0), "pp", "rk4", 0.01)
     s0, _ = st.start()

@@ -104,6 +104,8 @@ def run(args) -> int:
             params[param] = env[key]
     if env["atmosphere_file"] is not None:
         params["atmosphere_file"] = str(Path(env["atmosphere_file"]).resolve())
+    if env.get("attitude") is not None:
+        params["attitude"] = bool(env["attitude"])
     flown = cfg.with_environment(**env)  # what the FMU flies: the rocket file's [launch] under the options
     return _report(args, cfg, recovery, ballistic, flown, params, fmus=(rocket_fmu, recovery_fmu))
 

@@ -55,11 +55,16 @@ def add_environment_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--heading", type=float, metavar="DEG", help="launch azimuth, deg clockwise from north")
     g.add_argument("--latitude", type=float, metavar="DEG", help="launch-site latitude, deg north")
     g.add_argument("--longitude", type=float, metavar="DEG", help="launch-site longitude, deg east")
+    p.add_argument("--attitude", action=argparse.BooleanOptionalAction, default=None,
+                   help="fly the rocket's attitude, its axis turning into the wind (default: on when the rocket has "
+                        "the data: [geometry] with a CG, or [stability]); --no-attitude: the point mass whose thrust "
+                        "follows its path")
 
 
 #: The dests of add_environment_options (for messages naming the options given).
 ENVIRONMENT_OPTIONS = ("angle", "rail_length", "site_elevation", "atmosphere", "launch_time", "ground_temperature",
-                       "ground_pressure", "wind_speed", "wind_direction", "heading", "latitude", "longitude")
+                       "ground_pressure", "wind_speed", "wind_direction", "heading", "latitude", "longitude",
+                       "attitude")
 
 
 def given_environment_options(args) -> list[str]:
@@ -88,7 +93,7 @@ def environment_overrides(args) -> dict:
                ground_pressure_pa=getattr(args, "ground_pressure", None),
                wind_speed_m_s=getattr(args, "wind_speed", None), wind_direction_deg=getattr(args, "wind_direction", None),
                heading_deg=getattr(args, "heading", None), latitude_deg=getattr(args, "latitude", None),
-               longitude_deg=getattr(args, "longitude", None))
+               longitude_deg=getattr(args, "longitude", None), attitude=getattr(args, "attitude", None))
     return out
 
 

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from ..rocket import drag_model_text
+from ..rocket.config import attitude_source
 from ..flight.simulate import simulate
 from .options import (add_flight_options, add_recovery_option, add_rocket_options, environment_summary,
                       recovery_from_args, resolve_flight)
@@ -66,7 +67,7 @@ def summary_dict(cfg, result) -> dict:
     env = environment_summary(cfg, atm)
     del env["angle_deg"]  # the summary's launch_angle_deg is the one flown (after deflection)
     d = {"rocket": cfg.name, **s.as_dict(), **landing_geodetic(cfg, s), **flight_margins(cfg, result), **env,
-         "drag_model": drag_model_text(cfg),
+         "drag_model": drag_model_text(cfg), "attitude": attitude_source(cfg),
          "frame": result.settings.frame, "method": result.settings.method,
          "dt_s": result.settings.dt_s, "rtol": result.settings.rtol, "samples": int(len(result.t)),
          "stages": [{"stage": i, "total_impulse_ns": st.thrust.total_impulse_ns, "burn_time_s": st.thrust.burn_time_s,
@@ -152,6 +153,7 @@ def run(args) -> int:
     print(f"  atmosphere      {model.atmosphere.description if model.atmosphere is not None else 'US 1976 standard'}")
     print(f"  wind            {wind_text(cfg)}")
     print(f"  drag            {drag_model_text(cfg)}")
+    print(f"  attitude        {attitude_source(cfg).removeprefix(cfg.name + ': ')}")
     for i, st in enumerate(model.stages, start=1):
         print(f"  stage {i} motor   {st.thrust.total_impulse_ns:10.1f} N s over {st.thrust.burn_time_s:.3f} s")
     if s.apogee_time_s is not None:
@@ -182,6 +184,9 @@ def run(args) -> int:
     if s.hold_end_time_s is not None and s.rail_exit_time_s is not None and s.hold_end_time_s > s.rail_exit_time_s:
         print(f"  hold end        {s.hold_end_speed_m_s:10.2f} m/s at {s.hold_end_time_s:.3f} s (the angle held "
               f"past the rail until Vcr, thesis eq. 2.4)")
+    if s.max_angle_of_attack_deg is not None:
+        print(f"  max AoA         {s.max_angle_of_attack_deg:10.2f} deg at {s.max_angle_of_attack_time_s:.3f} s, "
+              f"{s.max_angle_of_attack_altitude_m:.1f} m AGL (rail exit to apogee, airspeed >= 20 m/s)")
     if margins:
         parts = [f"{v:.2f} cal at {'rail exit' if 'rail_exit' in k else 'burnout'}" for k, v in margins.items()
                  if v is not None]

@@ -104,6 +104,12 @@ class Summary:
     #: point mass's drag area opens at once, so this is the shock of an instant opening); None
     #: without parachutes.
     max_deployment_acceleration_m_s2: float | None = None
+    #: The largest angle of attack (deg) from rail exit to apogee while the airspeed is at least
+    #: AOA_MIN_AIRSPEED_M_S (below it, at apogee, the angle is large and means nothing), and where:
+    #: time s, altitude m AGL.  None without a trajectory (simulate_summary of the compiled kernel).
+    max_angle_of_attack_deg: float | None = None
+    max_angle_of_attack_time_s: float | None = None
+    max_angle_of_attack_altitude_m: float | None = None
 
     @property
     def landing_radius_m(self) -> float | None:
@@ -130,7 +136,12 @@ SERIES_UNITS = {
     "flight_angle": "rad", "mass": "kg", "thrust": "N", "cd": "1", "mach": "1",
     "dynamic_pressure": "Pa", "acceleration": "m/s2", "stage": "1", "phase": "1", "specific_force": "m/s2",
     "cross": "m", "vcross": "m/s", "east": "m", "north": "m",
+    "angle_of_attack": "rad", "pitch": "rad", "yaw": "rad",
 }
+
+#: The airspeed (m/s) from which the summary's largest angle of attack counts (rocketpy's flights
+#: are compared at the same bound: tests/data/rocketpy_6dof).
+AOA_MIN_AIRSPEED_M_S = 20.0
 
 
 @dataclass(frozen=True)
@@ -168,6 +179,14 @@ class SimulationResult:
     vcross: np.ndarray
     east: np.ndarray
     north: np.ndarray
+    #: The angle between the rocket's axis and the air-relative velocity (rad), and the axis'
+    #: pitch (above the horizontal) and yaw (clockwise from north), rad.  With attitude
+    #: (FlightModel.attitude) the axis is the state's; without, the point mass' thrust direction
+    #: (core.model.path_angle_of_attack) in the model's and simulate's winds.  Under a parachute the
+    #: axis is not modelled (angle of attack 0).
+    angle_of_attack: np.ndarray
+    pitch: np.ndarray
+    yaw: np.ndarray
     events: tuple[FlightEvent, ...]
     summary: Summary
     model: FlightModel = field(repr=False, compare=False)
@@ -227,7 +246,7 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
             record(state, inputs)
             if ev:
                 events.extend(ev)
-        return _pack(stepper, rows, state, events, settings, name)
+        return _pack(stepper, rows, state, events, settings, name, inputs)
     next_time = controller.next_time
     watch = controller.watch_altitude_m
     # A controller that needs no Outputs gets sample(t, altitude, vertical velocity, events): the
@@ -262,17 +281,22 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
                 events.append(stepper.event_at(kind, state))
         if new_inputs is not None and new_inputs is not inputs and new_inputs != inputs:
             inputs = new_inputs
-    return _pack(stepper, rows, state, events, settings, name)
+    return _pack(stepper, rows, state, events, settings, name, inputs)
 
 
 _PAD, _RAIL, _POWERED, _COAST, _DESCENT, _LANDED = (int(p) for p in (
     Phase.PAD, Phase.RAIL, Phase.POWERED, Phase.COAST, Phase.DESCENT, Phase.LANDED))
 
 
-def _pack(stepper: FlightStepper, rows, last: FlightState, events, settings: Settings, name: str) -> SimulationResult:
-    """The result from the trajectory rows (an array.array('d') of stepper.ROW_FIELDS rows)."""
-    r = np.frombuffer(rows, dtype=float).reshape(-1, len(ROW_FIELDS))
-    ys, frs = r[:, 1:8], r[:, 8:16]
+def _pack(stepper: FlightStepper, rows, last: FlightState, events, settings: Settings, name: str,
+          inputs: Inputs = Inputs()) -> SimulationResult:
+    """The result from the trajectory rows (an array.array('d') of stepper.row_fields rows); inputs:
+    the last inputs (their winds give a point mass' angle of attack)."""
+    nrow = len(stepper.row_fields)
+    r = np.frombuffer(rows, dtype=float).reshape(-1, nrow)
+    ns = 13 if stepper.attitude else 7
+    ys, frs = r[:, 1:1 + ns], r[:, 1 + ns:nrow - 6]
+    flags = r[:, nrow - 6:]
     if stepper.frame == "xy":
         vx, vy, vc = ys[:, 0].copy(), ys[:, 1].copy(), ys[:, 5].copy()
     else:
@@ -288,10 +312,10 @@ def _pack(stepper: FlightStepper, rows, last: FlightState, events, settings: Set
     east = x * sa + cross * ca
     north = x * ca - cross * sa
     segs = stepper.model.segments
-    seg = r[:, 16].astype(np.int64)
+    seg = flags[:, 0].astype(np.int64)
     stage = np.array([sg.stage for sg in segs], dtype=np.int64)[seg]
     thrust = frs[:, 3]
-    on_rail, moved, past, landed, lifted = (r[:, k] != 0 for k in range(17, 22))
+    on_rail, moved, past, landed, lifted = (flags[:, k] != 0 for k in range(1, 6))
     # FlightStepper.phase, vectorized (np.where on int codes: np.select is slower for a short flight)
     flying = np.where(past, _DESCENT, np.where(thrust > 0.0, _POWERED, _COAST))
     phase = np.where(landed, np.where(lifted, _LANDED, _PAD),
@@ -299,16 +323,21 @@ def _pack(stepper: FlightStepper, rows, last: FlightState, events, settings: Set
     acc = np.sqrt(frs[:, 0] ** 2 + frs[:, 1] ** 2 + frs[:, 7] ** 2)
     specific = _axial_specific_force(stepper.model, ys[:, 3], frs[:, 0], frs[:, 1], frs[:, 7], vx, vy, vc, speed,
                                      on_rail, past)
+    if stepper.attitude:
+        alpha, airspeed = frs[:, 8].copy(), frs[:, 9]
+        pitch, yaw = _axis_angles(heading, ys[:, 7], ys[:, 8], ys[:, 9])
+    else:
+        alpha, airspeed, pitch, yaw = _path_angles(stepper, ys[:, 3], vx, vy, vc, speed, on_rail, inputs)
     # Columns of the rows are copied out: each result array owns its memory.
     arrays = dict(t=r[:, 0].copy(), x=x.copy(), altitude=ys[:, 3].copy(), vx=vx, vy=vy,
                   speed=speed, flight_angle=angle, mass=ys[:, 4].copy(), thrust=thrust.copy(), cd=frs[:, 4].copy(),
                   mach=frs[:, 5].copy(), dynamic_pressure=frs[:, 6].copy(), acceleration=acc, stage=stage,
                   phase=phase, specific_force=specific, cross=cross.copy(),
-                  vcross=vc, east=east, north=north)
+                  vcross=vc, east=east, north=north, angle_of_attack=alpha, pitch=pitch, yaw=yaw)
     for a in arrays.values():
         a.setflags(write=False)
     events = tuple(events)
-    summary = _summary(arrays, events, stepper, last)
+    summary = _summary(arrays, events, stepper, last, airspeed)
     return SimulationResult(settings=settings, name=name, events=events, summary=summary, model=stepper.model,
                             **arrays)
 
@@ -333,7 +362,70 @@ def _axial_specific_force(model, altitude, ax, ay, ac, vx, vy, vc, speed, on_rai
     return np.where(on_rail, along_rail, np.where(past, -along_v, along_v))
 
 
-def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summary:
+def _axis_angles(heading: float, nx, ny, nc):
+    """(pitch, yaw) arrays of axes in the launch axes (core.model.axis_angles, vectorized), rad."""
+    hor = np.hypot(nx, nc)
+    pitch = np.arctan2(ny, hor)
+    yaw = np.mod(heading + np.where(hor > 0, np.arctan2(nc, nx), 0.0), 2 * math.pi)
+    return pitch, yaw
+
+
+def _path_angles(stepper: FlightStepper, altitude, vx, vy, vc, speed, on_rail, inputs: Inputs):
+    """(angle of attack, airspeed m/s, pitch, yaw) of a point mass along its rows: its axis the
+    rail's on the rail, else its path's (the air's with thrust along the air), the air-relative
+    velocity in the model's and these inputs' winds (core.model.path_angle_of_attack, vectorized)."""
+    from ..core.model import make_params
+
+    model = stepper.model
+    p = make_params(model, model.segments[0], False, inputs.wind_speed_m_s, 0.0, inputs.wind_east_m_s,
+                    inputs.wind_north_m_s)
+    wx = np.full_like(altitude, p.wind_speed_m_s)
+    wc = np.full_like(altitude, p.wind_cross_m_s)
+    atm = model.plane_atmosphere
+    if atm is not None:
+        z0, inv_dz, last, _, _, wxt, wct, _ = atm
+        sidx = (model.site_elevation_m + altitude - z0) * inv_dz
+        grid = np.arange(len(wxt), dtype=float)
+        inside = sidx < last  # above the table the table has no wind (core.model._aero)
+        wx = wx + np.where(inside, np.interp(sidx, grid, wxt), 0.0)
+        wc = wc + np.where(inside, np.interp(sidx, grid, wct), 0.0)
+    vax, vac = vx - wx, vc - wc
+    va = np.sqrt(vax * vax + vy * vy + vac * vac)
+    c0, s0 = math.cos(model.launch_angle_rad), math.sin(model.launch_angle_rad)
+    rail = on_rail | (speed <= 0)
+    if model.thrust_along_air:
+        base = np.where(va > 0, va, 1.0)
+        nx, ny, nc = vax / base, vy / base, vac / base
+        rail = rail | (va <= 0)
+    else:
+        base = np.where(speed > 0, speed, 1.0)
+        nx, ny, nc = vx / base, vy / base, vc / base
+    nx, ny, nc = np.where(rail, c0, nx), np.where(rail, s0, ny), np.where(rail, 0.0, nc)
+    vd = nx * vax + ny * vy + nc * vac
+    alpha = np.where(va > 0, np.arctan2(np.sqrt(np.maximum(0.0, va * va - vd * vd)), vd), 0.0)
+    pitch, yaw = _axis_angles(model.heading_rad, nx, ny, nc)
+    return alpha, va, pitch, yaw
+
+
+def _max_aoa(a: dict, events, airspeed) -> tuple:
+    """(deg, time s, altitude m) of the largest angle of attack from rail exit to apogee at airspeeds
+    of at least AOA_MIN_AIRSPEED_M_S; Nones when no row qualifies."""
+    rail = next((e for e in events if e.kind is EventKind.RAIL_EXIT), None)
+    if rail is None:
+        return None, None, None
+    apo = next((e for e in events if e.kind is EventKind.APOGEE), None)
+    t = a["t"]
+    sel = (t >= rail.time_s) & (airspeed >= AOA_MIN_AIRSPEED_M_S)
+    if apo is not None:
+        sel &= t <= apo.time_s
+    if not sel.any():
+        return None, None, None
+    idx = np.flatnonzero(sel)
+    i = idx[int(np.argmax(a["angle_of_attack"][idx]))]
+    return math.degrees(float(a["angle_of_attack"][i])), float(t[i]), float(a["altitude"][i])
+
+
+def _summary(a: dict, events, stepper: FlightStepper, last: FlightState, airspeed=None) -> Summary:
     """The summary of a flight's arrays and events (its maxima from the arrays)."""
     acc, t = a["acceleration"], a["t"]
     opened = [e.time_s for e in events if e.kind is EventKind.DROGUE or e.kind is EventKind.MAIN]
@@ -345,9 +437,14 @@ def _summary(a: dict, events, stepper: FlightStepper, last: FlightState) -> Summ
         before = t <= min(opened)
         boost_max = float(acc[before].max())
         shock = float(acc[~before].max()) if (~before).any() else None
-    return _summary_of(events, stepper.model.launch_angle_rad, last.lifted_off, last.landed, float(a["speed"].max()),
-                       float(a["mach"].max()), float(a["dynamic_pressure"].max()), float(a["altitude"].max()),
-                       boost_max, shock)
+    s = _summary_of(events, stepper.model.launch_angle_rad, last.lifted_off, last.landed, float(a["speed"].max()),
+                    float(a["mach"].max()), float(a["dynamic_pressure"].max()), float(a["altitude"].max()),
+                    boost_max, shock)
+    if airspeed is None:
+        return s
+    deg, t_aoa, alt_aoa = _max_aoa(a, events, airspeed)
+    return replace(s, max_angle_of_attack_deg=deg, max_angle_of_attack_time_s=t_aoa,
+                   max_angle_of_attack_altitude_m=alt_aoa)
 
 
 def _summary_of(events, launch_angle_rad: float, lifted_off: bool, landed: bool, max_speed: float, max_mach: float,
@@ -428,8 +525,10 @@ def simulate_summary(model: FlightModel, settings: Settings = Settings(), *, rec
                      wind_speed_m_s: float = 0.0, wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0,
                      launch: Launch | None = None) -> tuple[Summary, tuple]:
     """``simulate(...).summary`` and its events without the trajectory: the compiled kernel flies the
-    whole flight, parachutes included, in one call (core/native/rkflight.c rk_simulate, the same
-    steps as simulate's; equal to its summary to rounding, tests/unit/test_simulate_summary.py).
+    whole flight, parachutes and attitude (FlightModel.attitude) included, in one call
+    (core/native/rkflight.c rk_simulate, the same steps as simulate's; equal to its summary to
+    rounding, tests/integration/test_simulate_summary.py), except the largest angle of attack and
+    where it was (max_angle_of_attack_*: from the trajectory's arrays, None here).
     Without the compiled kernel, simulate() itself.  recovery: RecoverySettings or None; winds m/s
     as simulate's.  launch: the model with these launch values instead (FlightModel's fields, the
     rest unchanged; dataclasses.replace of the model flies the same).  Returns (summary, events)."""

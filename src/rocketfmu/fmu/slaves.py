@@ -51,6 +51,8 @@ class RocketParameters:
     longitude: float = SITE_USE_ROCKET
     launch_time: str = ""
     atmosphere_file: str = ""
+    #: False flies the point mass even when the rocket has attitude data (FMU parameter attitude).
+    attitude: bool = True
 
 
 def _finite(v) -> bool:
@@ -152,6 +154,8 @@ def build_rocket(params: RocketParameters, presets_dir: str | Path | None = None
     if params.cd_constant > 0:
         changes["drag"] = DragConfig("constant", cd=params.cd_constant, scale=params.cd_scale)
         cfg = replace(cfg, drag_power_on=None)  # one constant Cd for the whole flight
+    if not params.attitude:
+        changes["attitude"] = False
     if params.launch_angle != USE_ROCKET:
         changes["angle_deg"] = float(params.launch_angle)
     if params.rail_length != USE_ROCKET:
@@ -188,7 +192,8 @@ class RocketOutputs(NamedTuple):
     east-north-up axes; specific_force: what an axial accelerometer reads (core.stepper.Outputs).
     Once landed every velocity and acceleration is 0 (at rest); landing_speed keeps the
     ground-relative speed at impact (m/s, -1 before).  pressure (Pa) and temperature (K): the static
-    air at the rocket, what a barometer reads (core.model.air_at).
+    air at the rocket, what a barometer reads (core.model.air_at).  angle_of_attack, pitch, yaw: the
+    axis (deg; core.stepper.Outputs).
     """
 
     x: float = 0.0
@@ -220,6 +225,10 @@ class RocketOutputs(NamedTuple):
     # The static air at the rocket (core.model.air_at), appended likewise.
     pressure: float = 0.0  # Pa
     temperature: float = 0.0  # K
+    # The axis (fmu.variables.ROCKET_ATTITUDE_OUTPUTS), deg, appended likewise.
+    angle_of_attack: float = 0.0
+    pitch: float = 0.0
+    yaw: float = 0.0
 
 
 class RocketModel:
@@ -275,7 +284,7 @@ class RocketModel:
                                              o[10], o[11], o[13], int(o[14]), self.state.landed,
                                              self.state.max_altitude_m, self.apogee_time, self.landing_time,
                                              o[17], o[18], o[19], o[20], o[21], o[22], self.landing_speed,
-                                             o[23], o[24]))
+                                             o[23], o[24], o[25] * _DEG, o[26] * _DEG, o[27] * _DEG))
 
     def get_state(self):
         return (self.state, self.inputs, self.apogee_time, self.landing_time, self.landing_speed)

@@ -29,6 +29,8 @@ ROCKET_PARAMETERS = [
     ("latitude", "r", "deg", "Launch-site latitude (north); -1000 = the rocket file's"),
     ("longitude", "r", "deg", "Launch-site longitude (east); -1000 = the rocket file's"),
     ("launch_time", "s", None, "UTC launch time, ISO 8601 (e.g. 2020-02-23T16:00Z); empty = the rocket file's"),
+    ("attitude", "b", None, "Fly the rocket's attitude (weathercocking) when its file has the data ([geometry] "
+                            "with a CG, or [stability]); false: the point mass whose thrust follows its path"),
     ("atmosphere_file", "s", None, "The day's air: ERA5 netCDF (needs netCDF4 in the host's Python), a Wyoming "
                                       "sounding or a CSV profile; absolute, or relative to the working directory, "
                                       "else to the FMU's resources; "
@@ -80,6 +82,17 @@ ROCKET_OUTPUTS = [
     ("pressure", "r", "Pa", "Static pressure of the air at the rocket (what a barometer reads): the day's air "
                             "when the rocket has a weather table, else the US 1976 standard atmosphere"),
     ("temperature", "r", "K", "Static temperature of the air at the rocket, from the same air as pressure"),
+]
+
+#: The axis' outputs (issue 23), so far the Python FMU's only: the native kernel has no attitude yet.
+ROCKET_ATTITUDE_OUTPUTS = [
+    ("angle_of_attack", "r", "deg", "Angle between the rocket's axis and the air-relative velocity, 0-180. A rocket "
+                                    "with attitude (geometry with a CG, or [stability]): its axis is a state that "
+                                    "weathercocks; without: the point mass' thrust direction (the rail's, then the "
+                                    "flight path's). Under a parachute the axis is not modelled: 0"),
+    ("pitch", "r", "deg", "The axis' elevation above the horizontal (90 = vertical); held from a parachute's "
+                          "opening on"),
+    ("yaw", "r", "deg", "The axis' azimuth, clockwise from north, 0-360 (the launch heading while vertical)"),
 ]
 
 #: The RocketFMU parameters the native FMU has (its rocket and weather are embedded at build time:

@@ -14,7 +14,9 @@ from ..flight.simulate import SERIES_UNITS, SimulationResult
 
 #: Columns written in another unit than the result's SI one: (unit, from SI, to SI).  Angles
 #: are degrees at every edge (the rocket file, the CLI, the FMU's flight_angle), so here too.
-CSV_UNITS = {"flight_angle": ("deg", np.degrees, np.radians)}
+CSV_UNITS = {k: ("deg", np.degrees, np.radians) for k in ("flight_angle", "angle_of_attack", "pitch", "yaw")}
+#: Columns appended with the attitude (issue 23): files written before have none.
+_ATTITUDE_COLUMNS = ("angle_of_attack", "pitch", "yaw")
 
 
 def csv_header() -> list[str]:
@@ -22,8 +24,18 @@ def csv_header() -> list[str]:
 
 
 def _old_header() -> list[str]:
-    """The header of files written before flight_angle was in degrees (read as rad)."""
-    return [f"{k} [{u}]" for k, u in SERIES_UNITS.items()]
+    """The header of files written before flight_angle was in degrees (read as rad), and before
+    the attitude columns."""
+    return [f"{k} [{u}]" for k, u in SERIES_UNITS.items() if k not in _ATTITUDE_COLUMNS]
+
+
+def _known_headers() -> dict[tuple, tuple[list[str], bool]]:
+    """Each header write_csv has written: (its columns, angles in degrees)."""
+    full = list(SERIES_UNITS)
+    before = [k for k in full if k not in _ATTITUDE_COLUMNS]
+    return {tuple(csv_header()): (full, True),
+            tuple(h for h, k in zip(csv_header(), full) if k not in _ATTITUDE_COLUMNS): (before, True),
+            tuple(_old_header()): (before, False)}
 
 
 def write_csv(result: SimulationResult, path: str | Path) -> Path:
@@ -43,15 +55,17 @@ def read_csv(path: str | Path) -> dict[str, np.ndarray]:
     path = Path(path)
     with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
-    if not rows or rows[0] not in (csv_header(), _old_header()):
+    known = _known_headers()
+    if not rows or tuple(rows[0]) not in known:
         raise DataFileError(path, "not a rocketfmu time-series CSV (header differs)", 1)
-    converted = rows[0] == csv_header()
+    keys, converted = known[tuple(rows[0])]
     try:
-        data = np.array([[float(c) for c in r] for r in rows[1:]], dtype=float).reshape(-1, len(SERIES_UNITS))
+        data = np.array([[float(c) for c in r] for r in rows[1:]], dtype=float).reshape(-1, len(keys))
     except ValueError as exc:
         raise DataFileError(path, f"non-numeric cell: {exc}") from None
-    out = {k: data[:, i] for i, k in enumerate(SERIES_UNITS)}
+    out = {k: data[:, i] for i, k in enumerate(keys)}
     if converted:
         for k, (_, _, to_si) in CSV_UNITS.items():
-            out[k] = to_si(out[k])
+            if k in out:
+                out[k] = to_si(out[k])
     return out
