@@ -253,7 +253,7 @@ def build_bella(noise, wind=None):
                  "top_radius_m": p["tail_top_radius"], "bottom_radius_m": p["tail_bottom_radius"]},
         "fins": {"count": 3, "shape": "trapezoidal", "root_chord_m": p["fin_root_chord"], "tip_chord_m": p["fin_tip_chord"],
                  "span_m": p["fin_span"], "sweep_angle_deg": None,
-                 "sweep_note": "not given: rocketpy's default, tip leading edge aft of the root's by (root - tip)/2 = 0.0775 m",
+                 "sweep_note": "not given: rocketpy's default (TrapezoidalFins sweep_length = root_chord - tip_chord), the tip's leading edge 0.155 m aft of the root's",
                  "cant_angle_deg": 0.0, "root_leading_edge_position_m": p["fin_distance_to_cm"],
                  "root_leading_edge_from_nose_tip_m": tip - p["fin_distance_to_cm"], "body_radius_at_fins_m": p["radius"]},
         "motor": {"nozzle_exit_position_m": p["distance_rocket_nozzle"],

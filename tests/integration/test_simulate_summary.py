@@ -22,19 +22,21 @@ from rocketfmu.rocket import build_model, load_preset, load_rocket, preset_names
 
 ROOT = Path(__file__).resolve().parents[2]
 TOL = 1e-12
-#: Summary fields taken from the trajectory's arrays, which simulate_summary does not make (None there,
-#: as the Summary documents)
+#: Summary fields a point mass takes from the trajectory (its angle of attack needs the wind along
+#: the rows), which simulate_summary does not make for it (None there, as the Summary documents);
+#: with attitude the kernel takes them as the rows do.
 TRAJECTORY_ONLY = ("max_angle_of_attack_deg", "max_angle_of_attack_time_s", "max_angle_of_attack_altitude_m")
 
 pytestmark = pytest.mark.skipif(not accel.AVAILABLE, reason="no compiled kernel: simulate_summary is simulate")
 
 
-def assert_same(a, b, kernel=True):
+def assert_same(a, b, kernel=True, attitude=False):
     """a: simulate_summary's summary, b: simulate's; kernel: a was flown by the compiled kernel
-    (without it simulate_summary is simulate, the trajectory's fields included)."""
+    (without it simulate_summary is simulate, the trajectory's fields included); attitude: the model
+    has attitude (the kernel then gives the angle of attack's fields too)."""
     for f in dataclasses.fields(a):
         x, y = getattr(a, f.name), getattr(b, f.name)
-        if kernel and f.name in TRAJECTORY_ONLY:
+        if kernel and not attitude and f.name in TRAJECTORY_ONLY:
             assert x is None, f.name
         elif x is None or y is None or isinstance(x, bool):
             assert x == y, f.name
@@ -57,7 +59,7 @@ def test_every_preset_with_its_parachutes_in_wind(preset, settings):
     winds = dict(wind_speed_m_s=3.0, wind_east_m_s=1.5, wind_north_m_s=-2.0)
     full = simulate(model, s, recovery=recovery_of(cfg), **winds)
     summary, events = simulate_summary(model, s, recovery=recovery_of(cfg), **winds)
-    assert_same(summary, full.summary)
+    assert_same(summary, full.summary, attitude=model.attitude is not None)
     assert [e.kind for e in events] == [e.kind for e in full.events]
     for e1, e2 in zip(events, full.events):
         assert e1.time_s == pytest.approx(e2.time_s, rel=TOL, abs=TOL)
@@ -70,7 +72,8 @@ def test_ballistic_and_parachutes_of_every_order():
     s = settings_for(cfg)
     for rec in (None, RecoverySettings(0.5, 1.0, 0.0, 0.0, 0.0), RecoverySettings(0.0, 0.0, 10.0, 300.0, 0.5),
                 RecoverySettings(0.4, 30.0, 9.0, 2000.0, 0.2)):
-        assert_same(simulate_summary(model, s, recovery=rec)[0], simulate(model, s, recovery=rec).summary)
+        assert_same(simulate_summary(model, s, recovery=rec)[0], simulate(model, s, recovery=rec).summary,
+                    attitude=True)
 
 
 def test_weather_and_geometry_drag():
@@ -82,7 +85,7 @@ def test_weather_and_geometry_drag():
     assert model.atmosphere is not None
     s = settings_for(cfg)
     assert_same(simulate_summary(model, s, recovery=recovery_of(cfg))[0],
-                simulate(model, s, recovery=recovery_of(cfg)).summary)
+                simulate(model, s, recovery=recovery_of(cfg)).summary, attitude=True)
 
 
 def test_launch_values_fly_as_the_model_with_them():
@@ -95,7 +98,7 @@ def test_launch_values_fly_as_the_model_with_them():
     other = build_model(changed)
     s = settings_for(cfg)
     got, _ = simulate_summary(model, s, recovery=recovery_of(cfg), launch=Launch.of(other))
-    assert_same(got, simulate(other, s, recovery=recovery_of(cfg)).summary)
+    assert_same(got, simulate(other, s, recovery=recovery_of(cfg)).summary, attitude=True)
     assert got.landing_east_m != simulate(model, s, recovery=recovery_of(cfg)).summary.landing_east_m
 
 
@@ -123,7 +126,7 @@ def test_attitude_with_parachutes(name, settings):
     full = simulate(model, s, recovery=recovery_of(cfg), **winds)
     summary, events = simulate_summary(model, s, recovery=recovery_of(cfg), **winds)
     assert full.summary.max_angle_of_attack_deg > 0.0  # the trajectory's (the axis turned)
-    assert_same(summary, full.summary)
+    assert_same(summary, full.summary, attitude=True)
     assert [e.kind for e in events] == [e.kind for e in full.events]
     assert "main" in [e.kind.value for e in events] or recovery_of(cfg).main_cd_area_m2 == 0.0
     for e1, e2 in zip(events, full.events):

@@ -471,9 +471,9 @@ static PyObject *Model_simulate(ModelObj *self, PyObject *args)
         if (!e) { Py_DECREF(events); PyMem_Free(r); return NULL; }
         PyTuple_SET_ITEM(events, i, e);
     }
-    res = Py_BuildValue("(N(ddddddll)(ii))", events, r->stats.max_speed, r->stats.max_mach, r->stats.max_q,
+    res = Py_BuildValue("(N(ddddddllddd)(ii))", events, r->stats.max_speed, r->stats.max_mach, r->stats.max_q,
                         r->stats.max_alt, r->stats.acc_before, r->stats.acc_after, r->stats.n_after, r->stats.n_rows,
-                        r->last.landed, r->last.lifted_off);
+                        r->stats.max_aoa, r->stats.aoa_t, r->stats.aoa_h, r->last.landed, r->last.lifted_off);
     PyMem_Free(r);
     return res;
 }

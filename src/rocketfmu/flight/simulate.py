@@ -106,7 +106,8 @@ class Summary:
     max_deployment_acceleration_m_s2: float | None = None
     #: The largest angle of attack (deg) from rail exit to apogee while the airspeed is at least
     #: AOA_MIN_AIRSPEED_M_S (below it, at apogee, the angle is large and means nothing), and where:
-    #: time s, altitude m AGL.  None without a trajectory (simulate_summary of the compiled kernel).
+    #: time s, altitude m AGL.  None from simulate_summary of a point mass on the compiled kernel (its
+    #: angle needs the wind along the trajectory); with attitude the kernel gives them too.
     max_angle_of_attack_deg: float | None = None
     max_angle_of_attack_time_s: float | None = None
     max_angle_of_attack_altitude_m: float | None = None
@@ -559,11 +560,17 @@ def simulate_summary(model: FlightModel, settings: Settings = Settings(), *, rec
         la.wind_north_m_s)
     events = tuple(FlightEvent(_EVENT_KINDS[k], t, stage, x, h, vx, vy, m, c, vc, east, north)
                    for k, stage, t, x, h, vx, vy, m, c, vc, east, north in raw)
-    max_speed, max_mach, max_q, max_alt, acc_before, acc_after, n_after, _ = stats
+    max_speed, max_mach, max_q, max_alt, acc_before, acc_after, n_after, _, aoa, aoa_t, aoa_h = stats
     opened = any(e.kind is EventKind.DROGUE or e.kind is EventKind.MAIN for e in events)
     shock = acc_after if opened and n_after else None
-    return _summary_of(events, la.launch_angle_rad, bool(lifted_off), bool(landed), max_speed, max_mach, max_q,
-                       max_alt, acc_before, shock), events
+    s = _summary_of(events, la.launch_angle_rad, bool(lifted_off), bool(landed), max_speed, max_mach, max_q,
+                    max_alt, acc_before, shock)
+    if aoa > -math.inf:
+        # With attitude the kernel takes the largest angle of attack as _max_aoa does from the rows (a point
+        # mass' angle needs the trajectory's wind: None here, as documented on Summary).
+        s = replace(s, max_angle_of_attack_deg=math.degrees(aoa), max_angle_of_attack_time_s=aoa_t,
+                    max_angle_of_attack_altitude_m=aoa_h)
+    return s, events
 
 
 __all__ = ["Settings", "Summary", "SimulationResult", "simulate", "simulate_summary", "Launch", "settings_for", "SERIES_UNITS", "Phase",

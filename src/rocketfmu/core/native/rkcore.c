@@ -679,6 +679,29 @@ void rk_row_stats_init(RkRowStats *s)
     s->open_t = NAN;
     s->max_speed = s->max_mach = s->max_q = s->max_alt = s->acc_before = s->acc_after = -INFINITY;
     s->n_rows = s->n_after = 0;
+    s->ns = RK_NS;
+    s->rail_t = s->apo_t = s->aoa_t = s->aoa_h = s->last_t = NAN;
+    s->max_aoa = -INFINITY;
+    s->last_aoa = s->last_va = s->last_h = 0.0;
+}
+
+static void aoa_row(RkRowStats *s, double t, double aoa, double va, double h)
+{
+    if (!isnan(s->rail_t) && t >= s->rail_t && (isnan(s->apo_t) || t <= s->apo_t) && va >= RK_AOA_MIN_AIRSPEED
+        && aoa > s->max_aoa) {
+        s->max_aoa = aoa; s->aoa_t = t; s->aoa_h = h;
+    }
+}
+
+void rk_row_stats_event(RkRowStats *s, int apogee, double t)
+{
+    if (apogee) {
+        if (isnan(s->apo_t)) s->apo_t = t;
+        return;
+    }
+    if (!isnan(s->rail_t)) return;
+    s->rail_t = t;
+    if (s->ns > RK_NS && !isnan(s->last_t)) aoa_row(s, s->last_t, s->last_aoa, s->last_va, s->last_h);
 }
 
 /* flight/simulate.py _pack and _summary, per row: the speed from the frame's state, the
@@ -705,4 +728,8 @@ void rk_row_stats(RkRowStats *s, int frame, double t, const double *y, const dou
         s->n_after++;
     }
     s->n_rows++;
+    if (s->ns > RK_NS) {
+        s->last_t = t; s->last_aoa = fr[8]; s->last_va = fr[9]; s->last_h = y[3];
+        aoa_row(s, t, fr[8], fr[9], y[3]);
+    }
 }

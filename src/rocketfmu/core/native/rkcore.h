@@ -106,15 +106,25 @@ double rk_locate(const RkParams *p, const RkTableau *tb, const RkEventSpec *ev, 
 
 /* Running maxima over trajectory rows, as simulate()'s summary takes them from its arrays:
  * speed (m/s), Mach, dynamic pressure (Pa), altitude (m AGL), and the acceleration magnitude
- * (m/s^2) up to and including the first parachute's opening (open_t, NaN before it) and after. */
+ * (m/s^2) up to and including the first parachute's opening (open_t, NaN before it) and after.
+ * With attitude (ns 13: the rows' forces end with the angle of attack, rad, and the airspeed, m/s)
+ * the largest angle of attack from rail exit to apogee at airspeeds >= RK_AOA_MIN_AIRSPEED, with
+ * its time and altitude (flight/simulate.py _max_aoa): the caller reports the two events
+ * (rk_row_stats_event); a row at the rail exit's time, recorded before its event, counts. */
+#define RK_AOA_MIN_AIRSPEED 20.0 /* m/s: flight/simulate.py AOA_MIN_AIRSPEED_M_S */
 typedef struct {
     double open_t, max_speed, max_mach, max_q, max_alt, acc_before, acc_after;
     long n_rows, n_after;
+    int ns;
+    double rail_t, apo_t, max_aoa, aoa_t, aoa_h, last_t, last_aoa, last_va, last_h;
 } RkRowStats;
 
+/* ns: the state's length (7, or 13 with attitude) */
 void rk_row_stats_init(RkRowStats *s);
 /* one trajectory row: time t (s), state y of the frame (0 xy, 1 pp), its forces fr */
 void rk_row_stats(RkRowStats *s, int frame, double t, const double *y, const double *fr);
+/* the first rail exit (apogee 0) or apogee (apogee 1) of the flight, at t s */
+void rk_row_stats_event(RkRowStats *s, int apogee, double t);
 
 /* The input and output of rk_run (FlightStepper.run_plain): see rkcore.c. */
 typedef struct {

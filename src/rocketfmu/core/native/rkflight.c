@@ -562,6 +562,8 @@ static double watch_altitude(const double *par, const RkRecoveryState *rs)
 static void keep_event(RkSimResult *r, const RkEvent *e)
 {
     if (e->kind == RK_EV_ALTITUDE_TRIGGER) return; /* the controller's business, not recorded */
+    if (e->kind == RK_EV_RAIL_EXIT) rk_row_stats_event(&r->stats, 0, e->t);
+    else if (e->kind == RK_EV_APOGEE) rk_row_stats_event(&r->stats, 1, e->t);
     if (r->n_events < RK_SIM_MAX_EVENTS) r->events[r->n_events] = *e;
     r->n_events++;
 }
@@ -575,6 +577,7 @@ int rk_simulate(const RkFlight *f, const double *recovery, const RkInputs *wind,
     const RkModel *m = f->m;
     memset(r, 0, sizeof *r);
     rk_row_stats_init(&r->stats);
+    r->stats.ns = f->ns;
     in.cda = 0.0;
     n = rk_start(f, st, ev);
     for (i = 0; i < n; i++) keep_event(r, &ev[i]);
