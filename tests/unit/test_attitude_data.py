@@ -296,6 +296,21 @@ def test_bad_input_is_one_line_naming_it(kw, fragment):
     assert any(fragment in p and "\n" not in p for p in problems), problems
 
 
+def test_a_bad_stability_table_is_not_called_missing():
+    """attitude = true with a [stability] table that has errors: its errors, not "no [stability]"."""
+    with pytest.raises(ConfigError) as exc:
+        _cfg(top="length_m = 1.0", sim="[simulation]\nattitude = true", stability="margin_cal = -1.0\ncn_alpha = 9.0")
+    problems = exc.value.problems
+    assert any("[stability] margin_cal = -1.0 must be > 0" in p for p in problems), problems
+    assert not any("attitude = true but" in p for p in problems), problems
+
+
+def test_attitude_true_with_thrust_along_the_air_is_refused():
+    with pytest.raises(ConfigError) as exc:
+        _cfg(sim='[simulation]\nattitude = true\nthrust_direction = "air"', geometry="cg_m = 0.55")
+    assert any("attitude = true and thrust_direction = 'air' both given" in p for p in exc.value.problems)
+
+
 def test_attitude_false_and_multistage_fly_the_point_mass_and_say_so():
     """attitude = false, a multistage rocket and a rocket without the data: FlightModel.attitude is
     None, and attitude_note says why and that the weathercocking drift is not modelled."""

@@ -315,7 +315,11 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
         drag_source_given=geometry is not None or bool(set(drag_t) - {"scale"}),
         mass_layout=layout, stability=stability, attitude=attitude,
     )
-    problems.extend(_check_config(cfg))
+    checked = _check_config(cfg)
+    if any(p.startswith("[stability]") for p in problems):
+        # a [stability] table with errors was given: "attitude = true but no [stability]" would mislead
+        checked = [p for p in checked if not p.startswith("[simulation] attitude = true but")]
+    problems.extend(checked)
     _check_geometry_stages(problems, cfg, origin)
     if problems:
         raise ConfigError(problems, origin)
