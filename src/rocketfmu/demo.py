@@ -67,12 +67,10 @@ def _fmu_demo(out: Path) -> list[Path]:
 
     native_rocket, native_recovery = build_native_fmus(out / "fmu-native", platforms=(host_platform(),))
     n = run_coupled(native_rocket, native_recovery, {"preset": "ndrt-2020"}, rec, step_s=0.01).summary
-    # The native kernel has no attitude yet: its like is the Python pair flying the point mass.
-    p = run_coupled(rocket_fmu, recovery_fmu, {"preset": "ndrt-2020", "attitude": False}, rec, step_s=0.01).summary
-    gap = max(abs(n.apogee_m - p.apogee_m), abs(n.landing_time_s - p.landing_time_s))
-    print(f"ndrt-2020 coupled flight, native FMUs (compiled C, no Python; the point mass, no attitude yet): apogee "
-          f"{n.apogee_m:.1f} m, landing at {n.landing_time_s:.2f} s; largest difference from the Python FMUs flying "
-          f"the point mass (attitude = false) {gap:.1e} (m, s)")
+    # Like for like: both pairs fly the rocket's attitude (weathercocking)
+    gap = max(abs(n.apogee_m - s.apogee_m), abs(n.landing_time_s - s.landing_time_s))
+    print(f"ndrt-2020 coupled flight, native FMUs (compiled C, no Python): apogee {n.apogee_m:.1f} m, landing at "
+          f"{n.landing_time_s:.2f} s; largest difference from the Python FMUs {gap:.1e} (m, s)")
     native_path = out / "ndrt-2020-cosim-native.json"
     with atomic_open(native_path) as fh:
         json.dump({"rocket": "ndrt-2020", "fmu": "native", **n.as_dict()}, fh, indent=2)

@@ -7,7 +7,6 @@ mode lands where the in-process library's coupled flight lands."""
 
 from __future__ import annotations
 
-import math
 import re
 import zipfile
 
@@ -23,8 +22,11 @@ from rocketfmu.fmu.native import description as D  # noqa: E402
 from rocketfmu.fmu.slaves import RocketParameters  # noqa: E402
 from rocketfmu.rocket import preset_names  # noqa: E402
 
-from test_native_me import REL as ME_REL, T_EVENT as ME_T_EVENT, library as me_library  # noqa: E402
-from test_native_rocket import COMM, SUMMARY, library_flight  # noqa: E402
+from test_native_me import (ME_WIND, REL as ME_REL, T_EVENT as ME_T_EVENT, AXIS_CASES as ME_AXIS_CASES,  # noqa: E402
+                            assert_axis_matches_the_library, assert_me_summary, library as me_library,
+                            me_axis_rows)
+from test_native_rocket import (AXIS_CASES, COMM, SUMMARY, assert_axis_rows, library_axis_rows,  # noqa: E402
+                                library_flight)
 
 NDRT = RecoverySettings(*(D.NDRT_PARACHUTES[k] for k in ("drogue_cd_area", "drogue_delay", "main_cd_area",
                                                           "main_altitude", "main_delay")))
@@ -112,20 +114,49 @@ def test_model_exchange_every_preset_matches_the_library(fmus3, preset, frame):
     time, 1e-4 of max(1 m, landing distance) for the landing place, 1 ms for the apogee and
     rail-exit times."""
     want = me_library(preset, "xy" if frame == 1 else "pp")
-    got = me3_flight(fmus3[0], {"preset": preset, "frame": frame})
-    assert got["landed"]
-    scale = max(1.0, math.hypot(want["x"], math.hypot(want["east"], want["north"])))
-    bad = {}
-    for k in ("apogee", "landing_time"):
-        if abs(got[k] - want[k]) > ME_REL * abs(want[k]):
-            bad[k] = (got[k], want[k])
-    for k in ("x", "east", "north"):
-        if abs(got[k] - want[k]) > ME_REL * scale:
-            bad[k] = (got[k], want[k])
-    for k in ("apogee_time", "rail_exit"):
-        if abs(got[k] - want[k]) > ME_T_EVENT:
-            bad[k] = (got[k], want[k])
-    assert not bad, bad
+    got = me3_flight(fmus3[0], {"preset": preset, "frame": frame, "wind_east": ME_WIND})
+    assert_me_summary(got, want)
+
+
+@pytest.mark.parametrize("preset,frame,method,dt", AXIS_CASES)
+def test_cosimulation_axis_outputs_equal_the_library(fmus3, preset, frame, method, dt):
+    """FMI 3.0 Co-Simulation: every step's angle of attack, pitch and yaw in a wind, then under a
+    parachute, against RocketModel (test_native_rocket.test_axis_outputs_equal_the_library's
+    flights and bounds)."""
+    from fmpy import extract
+    from fmpy.fmi3 import FMU3Slave
+
+    from rocketfmu.rocket import build_model, load_preset
+    from test_native_rocket import AXIS, AXIS_WIND, CHUTE_M2, STEP_CHUTE
+
+    md = read_model_description(str(fmus3[0]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    f = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(fmus3[0])),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="axis3")
+    f.instantiate()
+    n, got = 900, []
+    try:
+        f.setString([vr["preset"]], [preset])
+        f.setInt32([vr["frame"], vr["method"]], [frame, method])
+        f.setFloat64([vr["dt"]], [dt])
+        f.enterInitializationMode(startTime=0.0)
+        f.exitInitializationMode()
+        f.setFloat64([vr["wind_speed"], vr["wind_east"], vr["wind_north"]], list(AXIS_WIND))
+        for k in range(n):
+            if k + 1 > STEP_CHUTE:
+                f.setFloat64([vr["chute_cd_area"]], [CHUTE_M2])
+            f.doStep(k * COMM, COMM)
+            got.append(tuple(f.getFloat64([vr[a] for a in AXIS])))
+    finally:
+        f.freeInstance()
+    want = library_axis_rows(RocketParameters(preset=preset, frame=frame, method=method, dt=dt), n)
+    assert_axis_rows(got, want, point_mass=build_model(load_preset(preset)).attitude is None, what=preset)
+
+
+@pytest.mark.parametrize("preset,frame", ME_AXIS_CASES)
+def test_model_exchange_axis_outputs_match_the_library(fmus3, preset, frame):
+    """FMI 3.0 Model Exchange in CVode: test_native_me.test_axis_outputs_in_cvode_match_the_library."""
+    assert_axis_matches_the_library(me_axis_rows(fmus3[0], preset, frame), preset, frame)
 
 
 def test_master3_lands_at_the_in_process_landing_time(fmus3):
@@ -137,7 +168,7 @@ def test_master3_lands_at_the_in_process_landing_time(fmus3):
     from rocketfmu.fmu.master3 import run_coupled3
     from rocketfmu.rocket import build_model, load_preset
 
-    lib = simulate(build_model(load_preset("ndrt-2020").with_overrides(attitude=False)), Settings(frame="pp", method="rk45", rtol=1e-6),
+    lib = simulate(build_model(load_preset("ndrt-2020")), Settings(frame="pp", method="rk45", rtol=1e-6),
                    recovery=NDRT).summary
     got = run_coupled3(fmus3[0], fmus3[1], {"preset": "ndrt-2020"}, NDRT, step_s=0.05)
     assert abs(got.landing_time_s - lib.landing_time_s) <= 1e-5 * lib.landing_time_s, (got, lib.landing_time_s)
@@ -216,14 +247,16 @@ def test_c_host3_model_exchange_rk4_lands_with_the_library(fmus3, platform):
     """host3 --me: fmi3InstantiateModelExchange integrated by the host's own fixed-step RK4 at
     h = 1e-3 s, state events bisected to 1e-10 s, time events ending the step, event iteration
     by fmi3UpdateDiscreteStates.  Against the library's rk45 at rtol = atol = 1e-9
-    (test_native_me.library): apogee and landing time within 1e-4 relative (the ME bound), and
-    the apogee and landing times within 1e-6 s, which only the located events meet (measured on
-    Linux: 1.1e-9 s and 1.5e-9 s; with the step ending at the first grid point past the crossing,
-    no bisection: 6.8e-4 s and 3.0e-5 s)."""
+    (test_native_me.library, with its attitude and ME_WIND): apogee and landing time within 1e-4
+    relative (the ME bound), and the apogee and landing times within 1e-6 s, which only the
+    located events meet (measured on Linux: 5.4e-9 s and 3.9e-7 s; the point mass, before the
+    attitude, with the step ending at the first grid point past the crossing, no bisection:
+    6.8e-4 s and 3.0e-5 s)."""
     vr = {v.name: v.valueReference for v in read_model_description(str(fmus3[0])).modelVariables}
     names = ["apogee", "apogee_time", "landing_time"]
     _, rows = run_host3(platform, fmus3[0], "--me", "--stop", "400", "--step", "1e-3", "--every", "0", "--string",
-                        f"{vr['preset']}=ndrt-2020", "--out", ",".join(str(vr[n]) for n in names))
+                        f"{vr['preset']}=ndrt-2020", "--real", f"{vr['wind_east']}={ME_WIND!r}",
+                        "--out", ",".join(str(vr[n]) for n in names))
     got = dict(zip(names, rows[-1][1:]))
     want = me_library("ndrt-2020", "pp")
     assert rows[-1][0] < 400.0  # stopped at terminateSimulation (landed), not at --stop
@@ -238,13 +271,14 @@ def test_c_host3_model_exchange_rk4_lands_with_the_library(fmus3, platform):
 @pytest.mark.parametrize("frame", [1, 2])
 def test_c_host3_model_exchange_every_preset(fmus3, preset, frame):
     """host3 --me (Linux, h = 1e-3 s) for every preset in both frames within test_native_me's
-    bounds of the library's rk45 at 1e-9: 1e-4 relative for apogee and landing time, 1 ms for the
-    apogee time (measured worst: 2.4e-7 relative, landing 1.6e-5 s off, jot-at in pp)."""
+    bounds of the library's rk45 at 1e-9 (with attitude where the preset has it, in ME_WIND): 1e-4
+    relative for apogee and landing time, 1 ms for the apogee time (measured worst: 1.8e-7
+    relative, apogee time 4.3e-6 s and landing 9.8e-6 s off, mostly-harmless in pp)."""
     vr = {v.name: v.valueReference for v in read_model_description(str(fmus3[0])).modelVariables}
     names = ["apogee", "apogee_time", "landing_time"]
     _, rows = run_host3("linux64", fmus3[0], "--me", "--stop", "400", "--step", "1e-3", "--every", "0",
                         "--string", f"{vr['preset']}={preset}", "--int", f"{vr['frame']}={frame}",
-                        "--out", ",".join(str(vr[n]) for n in names))
+                        "--real", f"{vr['wind_east']}={ME_WIND!r}", "--out", ",".join(str(vr[n]) for n in names))
     got = dict(zip(names, rows[-1][1:]))
     want = me_library(preset, "xy" if frame == 1 else "pp")
     assert rows[-1][0] < 400.0

@@ -111,6 +111,39 @@ def test_c_host_flies_the_era5_ndrt_fmu_as_the_library(native_ndrt_fmus, platfor
     assert_same(got, want, platform)
 
 
+@pytest.mark.parametrize("platform", ["linux64", "win64"])
+def test_c_host_flies_an_attitude_flight_with_the_library_axis(native_fmus, platform):
+    """bella-lui-2020 (attitude: the axis a state that weathercocks) in a 3 m/s wind towards the
+    east, every 10th step's angle of attack, pitch, yaw (deg) and altitude from the C host, on
+    Linux and (the win64 binary) under wine, against RocketModel at the same points: 1e-9
+    (test_native_rocket's bound; yaw on the circle)."""
+    if platform == "win64":
+        wine_env()
+    ident, guid, vr = identity(native_fmus[0])
+    names = ("angle_of_attack", "pitch", "yaw", "altitude")
+    r = run_host(platform, unzipped(native_fmus[0]), ident, guid, "--stop", "20", "--step", "0.05", "--every", "10",
+                 "--string", f"{vr['preset']}=bella-lui-2020", "--real", f"{vr['wind_east']}=3.0",
+                 "--out", ",".join(str(vr[n]) for n in names))
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = [[float(x) for x in ln.split(",")] for ln in r.stdout.strip().splitlines() if ln[:1].isdigit()]
+    from rocketfmu.fmu.slaves import RocketModel
+
+    m = RocketModel(RocketParameters(preset="bella-lui-2020"))
+    checked, top = 0, 0.0
+    for t, *got in rows:
+        if t <= 0.0:
+            continue
+        m.do_step(t, 0.0, 0.0, 3.0, 0.0)
+        o = m.outputs()
+        for name, g in zip(names, got):
+            w = getattr(o, name)
+            gap = abs((g - w + 180.0) % 360.0 - 180.0) if name == "yaw" else abs(g - w)
+            assert gap <= 1e-9 * max(1.0, abs(w)), (platform, name, t, g, w)
+        checked += 1
+        top = max(top, o.angle_of_attack)
+    assert checked >= 30 and top > 1.0, (checked, top)  # the axis met the wind at an angle
+
+
 # ---------------------------------------------------------------------------------------------
 # fault injection
 

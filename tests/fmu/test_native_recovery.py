@@ -33,7 +33,8 @@ from rocketfmu.fmu.master import recovery_from_config
 from rocketfmu.fmu.native import description as D
 from rocketfmu.fmu.native.build import NATIVE_DIR, build_recovery_fmu
 from rocketfmu.fmu.variables import (NATIVE_ROCKET_PARAMETERS, RECOVERY_OUTPUTS, RECOVERY_PARAMETERS,
-                                     ROCKET_INPUTS, ROCKET_OUTPUTS, ROCKET_PARAMETERS)
+                                     ROCKET_ATTITUDE_OUTPUTS, ROCKET_INPUTS, ROCKET_OUTPUTS,
+                                     ROCKET_PARAMETERS)
 
 STEP = 0.05
 VR = {v.name: v.vr for v in D.variables("recovery")}
@@ -236,7 +237,8 @@ def test_description_tables():
         n for n, _, _, _ in ROCKET_PARAMETERS if n in NATIVE_ROCKET_PARAMETERS]
     assert len(NATIVE_ROCKET_PARAMETERS) == sum(v.causality == "parameter" for v in rocket)
     assert [v.name for v in rocket if v.causality == "input"] == [n for n, _, _ in ROCKET_INPUTS]
-    assert [v.name for v in rocket if v.causality == "output"] == [n for n, _, _, _ in ROCKET_OUTPUTS]
+    assert [v.name for v in rocket if v.causality == "output"] == [
+        n for n, _, _, _ in ROCKET_OUTPUTS + ROCKET_ATTITUDE_OUTPUTS]
     text = D.header_text("rocket")
     for v in rocket:
         assert f"#define VR_{v.name} {v.vr} " in text
@@ -261,11 +263,15 @@ def test_rocket_model_description_validates(tmp_path):
     md = read_model_description(str(tmp_path))
     calculated = [v.name for v in md.modelVariables if v.causality == "output" and v.initial == "calculated"]
     # FMI 2.0: the Model Exchange states and their derivatives are initial unknowns too (in order)
-    states = [f"state_{i}" for i in range(1, 8)] + [f"der_state_{i}" for i in range(1, 8)]
+    states = [f"state_{i}" for i in range(1, 14)] + [f"der_state_{i}" for i in range(1, 14)]
     unknowns = [u.variable.name for u in md.initialUnknowns]
     assert sorted(unknowns) == sorted(calculated + states) and "landed" not in calculated
-    assert {u.name for u in md.unitDefinitions} == {u for _, _, u, _ in ROCKET_OUTPUTS if u} | {"m/s", "m2", "deg",
-                                                                                                  "kg/s"}
+    # the outputs' units, the inputs' (m/s, m2), the derivatives' (kg/s; the axis' 1/s, rad/s2) and
+    # the angular velocity's (rad/s)
+    assert {u.name for u in md.unitDefinitions} == {u for _, _, u, _ in ROCKET_OUTPUTS if u} | {
+        "m/s", "m2", "deg", "kg/s", "1/s", "rad/s", "rad/s2"}
+    rad_s2 = next(u for u in md.unitDefinitions if u.name == "rad/s2")
+    assert rad_s2.baseUnit.rad == 1 and rad_s2.baseUnit.s == -2
     deg = next(u for u in md.unitDefinitions if u.name == "deg")
     assert deg.baseUnit.rad == 1 and deg.baseUnit.factor == math.pi / 180
 

@@ -11,9 +11,8 @@ is the tolerance here, leaving room for another libm only.
 
 from __future__ import annotations
 
-import dataclasses
-
 import math
+import shutil
 from ctypes import byref
 from pathlib import Path
 
@@ -25,16 +24,23 @@ from fmpy.validation import validate_fmu
 
 from native_host.native_fixtures import NDRT_ERA5, NDRT_TOML, native_fmus, native_ndrt_fmus  # noqa: F401
 from rocketfmu.fmu.master import _capturing_callbacks, recovery_from_config, run_coupled
+from rocketfmu.fmu.native.rocket_build import build_native_rocket_fmus, host_platform
 from rocketfmu.fmu.slaves import RocketModel, RocketParameters
-from rocketfmu.fmu.variables import NATIVE_ROCKET_PARAMETERS, ROCKET_OUTPUTS
-from rocketfmu.rocket import load_preset, preset_names
+from rocketfmu.fmu.variables import (NATIVE_ROCKET_PARAMETERS, ROCKET_ATTITUDE_OUTPUTS, ROCKET_INPUTS,
+                                     ROCKET_OUTPUTS, ROCKET_PARAMETERS)
+from rocketfmu.rocket import build_model, load_preset, load_rocket, preset_names
 
 COMM = 0.05  # s, the communication step
 TOL = 1e-9
 SUMMARY = ("apogee", "apogee_time", "landing_time", "x", "east", "north")
-REAL_OUTPUTS = [n for n, t, _, _ in ROCKET_OUTPUTS if t == "r"]
+REAL_OUTPUTS = [n for n, t, _, _ in ROCKET_OUTPUTS + ROCKET_ATTITUDE_OUTPUTS if t == "r"]
+AXIS = [n for n, _, _, _ in ROCKET_ATTITUDE_OUTPUTS]  # angle_of_attack, pitch, yaw (deg)
+PRESETS_DIR = Path(__file__).resolve().parents[2] / "src" / "rocketfmu" / "rocket" / "presets"
 INT_OUTPUTS = [n for n, t, _, _ in ROCKET_OUTPUTS if t == "i"]
 BOOL_OUTPUTS = [n for n, t, _, _ in ROCKET_OUTPUTS if t == "b"]
+
+
+ROCKET_PARAMETERS_NATIVE = [row for row in ROCKET_PARAMETERS if row[0] in NATIVE_ROCKET_PARAMETERS]
 
 
 def close(a: float, b: float) -> bool:
@@ -47,9 +53,8 @@ def assert_summary(got: dict, want: dict, what=""):
 
 
 def library_flight(params: RocketParameters, wind=(0.0, 0.0, 0.0), t_max=600.0) -> dict:
-    """The library's flight stepped at k * COMM until landing: the summary outputs (SI).  As the point
-    mass (attitude false): the native FMU has no attitude yet (fmu.native.rocketdata.encode_config)."""
-    m = RocketModel(dataclasses.replace(params, attitude=False))
+    """The library's flight stepped at k * COMM until landing: the summary outputs (SI)."""
+    m = RocketModel(params)
     k = 0
     while not m.state.landed and k * COMM < t_max:
         k += 1
@@ -163,7 +168,25 @@ def test_parameters_are_the_native_set(rocket):
     params = [v.name for v in md.modelVariables if v.causality == "parameter"]
     assert sorted(params) == sorted(NATIVE_ROCKET_PARAMETERS)
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]
-    assert outputs == [n for n, _, _, _ in ROCKET_OUTPUTS] and outputs[-2:] == ["pressure", "temperature"]
+    assert outputs == [n for n, _, _, _ in ROCKET_OUTPUTS + ROCKET_ATTITUDE_OUTPUTS]
+    assert outputs[-5:] == ["pressure", "temperature", "angle_of_attack", "pitch", "yaw"]
+    units = {v.name: (v.unit, v.description) for v in md.modelVariables}
+    for name, _, unit, text in ROCKET_ATTITUDE_OUTPUTS:  # the Python FMU's names, units, descriptions
+        assert units[name] == (unit, text), name
+
+
+def test_the_first_release_value_references_stay_put(rocket):
+    """Regression values: the value references of the native RocketFMU's first release (before the
+    axis' outputs and states): parameters, inputs, outputs from 0 on, then state_1 .. state_7 and
+    their derivatives; what came later is after them."""
+    md = read_model_description(str(rocket))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    first = ([n for n, _, _, _ in ROCKET_PARAMETERS_NATIVE] + [n for n, _, _ in ROCKET_INPUTS]
+             + [n for n, _, _, _ in ROCKET_OUTPUTS] + [f"state_{i}" for i in range(1, 8)]
+             + [f"der_state_{i}" for i in range(1, 8)])
+    assert [vr[n] for n in first] == list(range(len(first)))
+    later = AXIS + [f"state_{i}" for i in range(8, 14)] + [f"der_state_{i}" for i in range(8, 14)]
+    assert [vr[n] for n in later] == list(range(len(first), len(first) + len(later)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -206,14 +229,158 @@ def test_coupled_ndrt_flight_equals_the_python_fmus(native_fmus, rocket_fmu, rec
     rec = recovery_from_config(load_preset("ndrt-2020"))
     params = {"preset": "ndrt-2020"}
     native = run_coupled(native_fmus[0], native_fmus[1], params, rec, step_s=0.01).summary
-    # the Python pair as the point mass: the native FMU has no attitude yet
-    python = run_coupled(rocket_fmu, recovery_fmu, {**params, "attitude": False}, rec, step_s=0.01).summary
+    python = run_coupled(rocket_fmu, recovery_fmu, params, rec, step_s=0.01).summary
     for name in ("apogee_m", "apogee_time_s", "drogue_time_s", "main_time_s", "landing_time_s", "landing_distance_m",
                  "landing_east_m", "landing_north_m", "landing_speed_m_s"):
         a, b = getattr(native, name), getattr(python, name)
         assert a is not None and b is not None, name
         assert close(a, b), (name, a, b)
     assert native.main_time_s > native.drogue_time_s > native.apogee_time_s > 0  # both parachutes opened
+
+
+# ---------------------------------------------------------------------------------------------
+# the axis' outputs (angle_of_attack, pitch, yaw; deg), step by step against the library
+
+#: The angle of attack of a point mass whose axis is its air-relative velocity (thrust along the
+#: path in still air, thrust along the air always): the angle between two parallel vectors,
+#: atan2(sqrt(va^2 - vd^2), vd), which resolves only about sqrt(2^-52) rad = 8.5e-7 deg, so a
+#: last-ulp difference of another libm moves it by about 1e-6 deg (measured: 2e-7 deg): a point
+#: mass' is allowed an absolute 1e-5 deg besides TOL.
+AOA_RESOLUTION_DEG = 1e-5
+#: The host's inputs of the axis flights: a wind (wind_speed, wind_east, wind_north, m/s) from the
+#: pad on, then from STEP_CHUTE on a parachute's drag area (m2), under which the axis is held.
+AXIS_WIND = (2.0, 3.0, -2.0)
+STEP_CHUTE, CHUTE_M2 = 500, 0.5
+
+
+def angle_gap(name: str, a: float, b: float) -> float:
+    """|a - b| in deg; yaw's on the circle (0 and 360 are one azimuth)."""
+    return abs((a - b + 180.0) % 360.0 - 180.0) if name == "yaw" else abs(a - b)
+
+
+def assert_axis_rows(got: list, want: list, point_mass=False, what=""):
+    assert len(got) == len(want), what
+    worst = {}
+    for k, (g, w) in enumerate(zip(got, want)):
+        for name, a, b in zip(AXIS, g, w):
+            allowed = TOL * max(1.0, abs(b))
+            if name == "angle_of_attack" and point_mass:
+                allowed += AOA_RESOLUTION_DEG
+            gap = angle_gap(name, a, b)
+            assert gap <= allowed, (what, name, (k + 1) * COMM, a, b)
+            worst[name] = max(worst.get(name, 0.0), gap)
+    return worst
+
+
+def library_axis_rows(params: RocketParameters, n: int, wind=AXIS_WIND, chute=True) -> list:
+    """RocketModel's axis outputs after each of n steps of COMM, with AXIS_WIND and the parachute
+    from STEP_CHUTE on."""
+    m = RocketModel(params)
+    rows = []
+    for k in range(1, n + 1):
+        cda = CHUTE_M2 if chute and k > STEP_CHUTE else 0.0
+        m.do_step(k * COMM, wind[0], cda, wind[1], wind[2])
+        o = m.outputs()
+        rows.append(tuple(getattr(o, name) for name in AXIS))
+    return rows
+
+
+def fmu_axis_rows(u: Inst, n: int, wind=AXIS_WIND, chute=True) -> list:
+    rows = []
+    u.set({"wind_speed": wind[0], "wind_east": wind[1], "wind_north": wind[2]})
+    for k in range(n):
+        if chute and k + 1 > STEP_CHUTE:
+            u.set({"chute_cd_area": CHUTE_M2})
+        u.f.doStep(k * COMM, COMM)
+        rows.append(tuple(u.f.getReal([u.vr[name] for name in AXIS])))
+    return rows
+
+
+AXIS_CASES = [("ndrt-2020", 1, 2, 0.01), ("bella-lui-2020", 2, 3, 0.05), ("ndrt-2020", 2, 3, 0.05),
+              ("irec", 1, 2, 0.01), ("enterprise", 2, 3, 0.05)]
+
+
+@pytest.mark.parametrize("preset,frame,method,dt", AXIS_CASES)
+def test_axis_outputs_equal_the_library(rocket, preset, frame, method, dt):
+    """Co-Simulation: every step's angle of attack, pitch and yaw in a wind, then under a parachute;
+    ndrt-2020 and bella-lui-2020 with attitude (the state's axis), irec and enterprise the point
+    mass (the rail's axis, then the path's)."""
+    sv = {"preset": preset, "frame": frame, "method": method, "dt": dt}
+    n = 900
+    u = Inst(rocket, params=sv)
+    try:
+        got = fmu_axis_rows(u, n)
+    finally:
+        u.close()
+    want = library_axis_rows(RocketParameters(**sv), n)
+    assert_axis_rows(got, want, point_mass=build_model(load_preset(preset)).attitude is None, what=preset)
+    # not vacuous: the axis moved off the vertical and the air came at an angle
+    assert max(r[0] for r in want) > 1.0 and min(r[1] for r in want) < 80.0, preset
+
+
+# ---------------------------------------------------------------------------------------------
+# an attitude rocket flown as the point mass: [simulation] attitude = false
+
+def point_mass_file(folder: Path, extra: str = "") -> Path:
+    """The ndrt-2020 preset's file with [simulation] attitude = false (and extra lines), beside a
+    copy of the presets' motors folder it names its motor from."""
+    folder.mkdir(parents=True, exist_ok=True)
+    if not (folder / "motors").exists():
+        shutil.copytree(PRESETS_DIR / "motors", folder / "motors")
+    path = folder / "ndrt-2020.toml"
+    path.write_text((PRESETS_DIR / "ndrt-2020.toml").read_text(encoding="utf-8")
+                    + f"\n[simulation]\nattitude = false\n{extra}", encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="module")
+def point_mass_fmus(tmp_path_factory):
+    """The native FMUs of ndrt-2020 with [simulation] attitude = false (this machine's binary)."""
+    d = tmp_path_factory.mktemp("point-mass")
+    path = point_mass_file(d)
+    assert build_model(load_rocket(path)).attitude is None and build_model(load_preset("ndrt-2020")).attitude
+    return path, build_native_rocket_fmus(path, d / "fmu", platforms=(host_platform(),))
+
+
+def test_point_mass_rocket_file_flies_as_the_python_fmu_without_attitude(point_mass_fmus, rocket_fmu,
+                                                                         recovery_fmu):
+    """The coupled flight of the native FMUs of a rocket file with [simulation] attitude = false
+    against the Python FMUs flying the same rocket (the ndrt-2020 preset) with attitude = false."""
+    _, (native_rocket, native_recovery) = point_mass_fmus
+    rec = recovery_from_config(load_preset("ndrt-2020"))
+    tilt = {"launch_angle": 85.0}  # off the vertical: the attitude changes the flight
+    native = run_coupled(native_rocket, native_recovery, tilt, rec, step_s=0.01).summary
+    python = run_coupled(rocket_fmu, recovery_fmu, {"preset": "ndrt-2020", "attitude": False, **tilt}, rec,
+                         step_s=0.01).summary
+    with_attitude = run_coupled(rocket_fmu, recovery_fmu, {"preset": "ndrt-2020", **tilt}, rec, step_s=0.01).summary
+    for name in ("apogee_m", "apogee_time_s", "drogue_time_s", "main_time_s", "landing_time_s", "landing_distance_m",
+                 "landing_east_m", "landing_north_m", "landing_speed_m_s"):
+        a, b = getattr(native, name), getattr(python, name)
+        assert a is not None and b is not None, name
+        assert close(a, b), (name, a, b)
+    # not vacuous: with its attitude the rocket flies otherwise
+    assert abs(with_attitude.landing_distance_m - python.landing_distance_m) > 1.0, (with_attitude, python)
+
+
+@pytest.mark.parametrize("extra", ["", 'thrust_direction = "air"\n'], ids=["thrust-along-path", "thrust-along-air"])
+def test_point_mass_axis_outputs_equal_the_library(point_mass_fmus, tmp_path, extra):
+    """The point mass' axis (core.model.path_angle_of_attack): the rail's, then the path's, or the
+    air's with thrust along the air; in a wind, then under a parachute, and in still air."""
+    path, (fmu, _) = point_mass_fmus
+    if extra:
+        path = point_mass_file(tmp_path, extra)
+        assert build_model(load_rocket(path)).thrust_along_air
+        fmu = build_native_rocket_fmus(path, tmp_path / "fmu", platforms=(host_platform(),))[0]
+    for wind, still in ((AXIS_WIND, False), ((0.0, 0.0, 0.0), True)):
+        u = Inst(fmu, params={})
+        try:
+            got = fmu_axis_rows(u, 800, wind)
+        finally:
+            u.close()
+        want = library_axis_rows(RocketParameters(rocket_file=str(path)), 800, wind)
+        assert_axis_rows(got, want, point_mass=True, what=(extra, wind))
+        if not still and not extra:
+            assert max(r[0] for r in want) > 1.0  # the wind's angle of attack: the path is not the air's
 
 
 # ---------------------------------------------------------------------------------------------

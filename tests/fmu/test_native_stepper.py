@@ -11,8 +11,6 @@ through ctypes, reading the rocket resource file the native FMU build writes (ro
 
 from __future__ import annotations
 
-import dataclasses
-
 import ctypes
 import shutil
 import subprocess
@@ -68,8 +66,7 @@ def fly_native(lib, data: bytes, tmp_path, frame, method, dt, rtol, comm, t_end,
 
 
 def fly_library(params: RocketParameters, comm, t_end, wind=(0.0, 0.0), cda=0.0):
-    # the point mass (attitude false): the native FMU has no attitude yet (rocketdata.encode_config)
-    m = RocketModel(dataclasses.replace(params, attitude=False))
+    m = RocketModel(params)
     rows, step, t = [], 0, 0.0
     while t < t_end:
         step += 1

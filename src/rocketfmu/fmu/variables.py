@@ -84,7 +84,9 @@ ROCKET_OUTPUTS = [
     ("temperature", "r", "K", "Static temperature of the air at the rocket, from the same air as pressure"),
 ]
 
-#: The axis' outputs (issue 23), so far the Python FMU's only: the native kernel has no attitude yet.
+#: The axis' outputs (issue 23), of the Python and the native RocketFMU: appended after the other
+#: outputs (the native FMU: after its first release's variables, fmu.native.description.variables), so
+#: older value references stay put.
 ROCKET_ATTITUDE_OUTPUTS = [
     ("angle_of_attack", "r", "deg", "Angle between the rocket's axis and the air-relative velocity, 0-180. A rocket "
                                     "with attitude (geometry with a CG, or [stability]): its axis is a state that "

@@ -1,7 +1,8 @@
 """The native FMUs' variable tables, generated C headers, modelDescription.xml and resources file.
 
 One source, :mod:`rocketfmu.fmu.variables`: value references are sequential from 0 in the lists'
-order (parameters, inputs, outputs; RocketFMU only has the parameters in NATIVE_ROCKET_PARAMETERS).
+order (parameters, inputs, outputs; RocketFMU only has the parameters in NATIVE_ROCKET_PARAMETERS;
+what later releases added comes after, so older value references stay put: see variables()).
 The C header (``rocket_vars.h`` / ``recovery_vars.h``) gives each a ``VR_<name>`` and carries
 MODEL_INTERFACE, the sha256 of the table: the binary refuses a resources file written for
 another table, so a cached binary and fresh resources cannot disagree silently.
@@ -37,6 +38,9 @@ UNITS = {
     "kg/s": ({"kg": 1, "s": -1}, None),
     "m2": ({"m": 2}, None),
     "deg": ({"rad": 1}, math.pi / 180.0),
+    "1/s": ({"s": -1}, None),
+    "rad/s": ({"rad": 1, "s": -1}, None),
+    "rad/s2": ({"rad": 1, "s": -2}, None),
 }
 
 LOG_CATEGORIES = [
@@ -58,10 +62,18 @@ NDRT_PARACHUTES = {"drogue_cd_area": 0.438, "drogue_delay": 1.0, "main_cd_area":
 
 _TYPE_ELEMENT = {"r": "Real", "i": "Integer", "b": "Boolean", "s": "String"}
 
-#: The RocketFMU's continuous states (Model Exchange), state_1 .. state_7: the stepper's state
-#: vector in the frame the parameter ``frame`` selects (core/model.py, rkcore.h), so one name
-#: means one component of either frame: (xy meaning, pp meaning, unit when both frames share it,
-#: the derivative's unit).  Causality local; each der_state_<i> has derivative="<state_i's index>".
+#: The RocketFMU's continuous states (Model Exchange), state_1 .. state_13: the stepper's state
+#: vector with attitude (core/model.py N_STATE_ATTITUDE, rkcore.h RK_NSA) in the frame the
+#: parameter ``frame`` selects, so one name means one component of either frame: (xy meaning, pp
+#: meaning, unit when both frames share it, the derivative's unit).  The first 7 are the point
+#: mass' (core/model.py N_STATE); the last 6, the rocket's axis and its angular velocity, are the
+#: same in both frames.  Causality local; each der_state_<i> has derivative="<state_i's index>".
+#:
+#: Always 13, whatever the embedded rockets: the model description fixes the count, one FMU
+#: embeds rockets with and without attitude (the shipped presets: ndrt-2020 and bella-lui-2020
+#: have it), and one cached binary serves every build.  A rocket flown without attitude (no data
+#: for it, or [simulation] attitude = false) holds states 8-13 at 0 with derivative 0: they add
+#: nothing to a host integrator's error estimate, and the other 7 are the point mass' own.
 ROCKET_STATES = [
     ("vx: ground velocity along the launch heading (m/s)", "speed: ground speed (m/s)", "m/s", "m/s2"),
     ("vy: vertical ground velocity, + up (m/s)", "flight-path angle above the horizontal (rad)", None, None),
@@ -72,7 +84,35 @@ ROCKET_STATES = [
      "heading angle of the ground velocity from the launch heading, + to the right (rad)", None, None),
     ("cross: position to the right of the heading (m)", "cross: position to the right of the heading (m)", "m",
      "m/s"),
-]
+] + [(text, text, unit, dunit) for text, unit, dunit in (
+    ("nx: the rocket's axis (tail to nose; normalized where used), component along the launch heading",
+     None, "1/s"),
+    ("ny: the rocket's axis, vertical component, + up", None, "1/s"),
+    ("nc: the rocket's axis, component to the right of the heading", None, "1/s"),
+    ("wx: the axis' angular velocity about the launch heading (rad/s; the launch axes heading, up, right are "
+     "right-handed, dn/dt = w x n)", "rad/s", "rad/s2"),
+    ("wy: the axis' angular velocity about the vertical (rad/s)", "rad/s", "rad/s2"),
+    ("wc: the axis' angular velocity about the axis to the right of the heading (rad/s)", "rad/s", "rad/s2"),
+)]
+#: The point mass' states (state_1 .. state_7): the value references of the first release.
+N_POINT_MASS_STATES = 7
+
+
+def _state_rows(first: int, last: int) -> list:
+    """The variable rows of state_<first> .. state_<last> and their derivatives (1-based)."""
+    rows = []
+    for i in range(first, last + 1):
+        xy, pp, u, _ = ROCKET_STATES[i - 1]
+        if i <= N_POINT_MASS_STATES:
+            text = f"Continuous state {i} (Model Exchange): frame xy {xy}; frame pp {pp}"
+        else:
+            text = (f"Continuous state {i} (Model Exchange), both frames: {xy}; 0 with derivative 0 for a rocket "
+                    "flown without attitude")
+        rows.append((f"state_{i}", "r", "local", u, text))
+    rows += [(f"der_state_{i}", "r", "local", ROCKET_STATES[i - 1][3], f"Time derivative of state_{i}")
+             for i in range(first, last + 1)]
+    return rows
+
 
 #: numberOfEventIndicators of each kind (rocket_model.c: liftoff, rail exit, the hold's end, apogee,
 #: landing; recovery_model.c: the vertical velocity (apogee), altitude - main_altitude).
@@ -80,7 +120,10 @@ N_EVENT_INDICATORS = {"rocket": 5, "recovery": 2}
 
 #: The RocketFMU outputs that depend directly on the inputs (the winds, the drag area) besides the
 #: states: those of the forces.  Outputs of events or of the segment only: OUTPUTS_DISCRETE.
-OUTPUTS_ON_INPUTS = ("acceleration", "cd", "mach", "dynamic_pressure", "specific_force")
+#: The axis' outputs too: the angle of attack is the air's, and a point mass with thrust along the
+#: air points its axis (pitch, yaw) along the air-relative velocity.
+OUTPUTS_ON_INPUTS = ("acceleration", "cd", "mach", "dynamic_pressure", "specific_force", "angle_of_attack", "pitch",
+                     "yaw")
 OUTPUTS_DISCRETE = ("thrust", "stage", "landed", "apogee_time", "landing_time", "landing_speed")
 
 
@@ -102,17 +145,20 @@ def _check_kind(kind: str) -> None:
 
 
 def variables(kind: str) -> list[Var]:
-    """The FMU's variables in value-reference order (parameters, inputs, outputs)."""
+    """The FMU's variables in value-reference order: parameters, inputs, outputs (the RocketFMU:
+    then state_1 .. state_7 and their derivatives, the axis' outputs, state_8 .. state_13 and
+    theirs)."""
     _check_kind(kind)
     rows: list[tuple[str, str, str, str | None, str]] = []
     if kind == "rocket":
         rows += [(n, t, "parameter", u, d) for n, t, u, d in V.ROCKET_PARAMETERS if n in V.NATIVE_ROCKET_PARAMETERS]
         rows += [(n, "r", "input", u, d) for n, u, d in V.ROCKET_INPUTS]
         rows += [(n, t, "output", u, d) for n, t, u, d in V.ROCKET_OUTPUTS]
-        rows += [(f"state_{i}", "r", "local", u, f"Continuous state {i} (Model Exchange): frame xy {xy}; frame pp {pp}")
-                 for i, (xy, pp, u, _) in enumerate(ROCKET_STATES, start=1)]
-        rows += [(f"der_state_{i}", "r", "local", du, f"Time derivative of state_{i}")
-                 for i, (_, _, _, du) in enumerate(ROCKET_STATES, start=1)]
+        rows += _state_rows(1, N_POINT_MASS_STATES)
+        # Appended after the first release's variables, so their value references stay put: the
+        # axis' outputs, then the attitude's states (the state vector's order is the states')
+        rows += [(n, t, "output", u, d) for n, t, u, d in V.ROCKET_ATTITUDE_OUTPUTS]
+        rows += _state_rows(N_POINT_MASS_STATES + 1, len(ROCKET_STATES))
     else:
         rows += [(n, "r", "parameter", u, d) for n, u, d, _ in V.RECOVERY_PARAMETERS]
         rows += [(n, "r", "input", u, d) for n, u, d in V.RECOVERY_INPUTS]
@@ -478,4 +524,4 @@ def recovery_resources_text(guid: str, parachutes: dict) -> str:
 __all__ = ["Var", "variables", "interface_hash", "header_name", "header_text", "new_guid", "hex_double",
            "model_description_xml", "model_description_xml3", "indicator_names", "resources_text", "recovery_resources_text", "KINDS", "RESOURCES_FILE",
            "RECOVERY_OUTPUT_STARTS", "NDRT_PARACHUTES", "UNITS", "LOG_CATEGORIES", "ROCKET_STATES",
-           "N_EVENT_INDICATORS"]
+           "N_POINT_MASS_STATES", "N_EVENT_INDICATORS"]

@@ -18,7 +18,7 @@ from xml.sax.saxutils import quoteattr
 from ...core.errors import ConfigError
 from . import description as D
 from .build import CORE_DIR, NATIVE_DIR, build_recovery_fmu, check_fmi, compile_model, package_fmu
-from .rocketdata import encode_config
+from .rocketdata import encode_config, encode_model, native_model
 
 #: The RocketFMU's sources beside the FMI API files: its model, the rocket reader, the physics.
 ROCKET_SOURCES = (NATIVE_DIR / "rocket_model.c", NATIVE_DIR / "rocket_data.c", CORE_DIR / "rkdata.c",
@@ -102,8 +102,8 @@ def build_native_fmus(out_dir, platforms=None, fmi: int = 2) -> tuple[Path, Path
     default = parameter_starts_default()
     text = "Shipped rocket (embedded): " + ", ".join(names)
     rocket = _rocket_fmu(out, "RocketFMU", embedded, default, False, "",
-                         "Multistage point-mass rocket flight (thesis model, in 3-D with the day's wind), compiled: "
-                         "no Python needed", text, STOP_TIME_S, platforms, fmi)
+                         "Multistage rocket flight (thesis model, in 3-D with the day's wind; weathercocking where "
+                         "the rocket has the data), compiled: no Python needed", text, STOP_TIME_S, platforms, fmi)
     recovery = build_recovery_fmu(out, "Recovery", None, platforms, fmi=fmi)
     return rocket, recovery
 
@@ -135,9 +135,11 @@ def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms
               "parachute (drag areas 0) unless its host sets them", file=sys.stderr)
     out = Path(out_dir)
     weather = f", the day's air from {Path(cfg.atmosphere_file).name}" if cfg.atmosphere_file else ""
+    model = native_model(cfg)
     rocket_fmu = _rocket_fmu(
-        out, ident, {ident: encode_config(cfg, cfg.name)}, ident, True, cfg.name,
-        f"{cfg.name}: multistage point-mass rocket flight (thesis model, in 3-D with the day's wind), compiled: no "
+        out, ident, {ident: encode_model(model, cfg, cfg.name)}, ident, True, cfg.name,
+        f"{cfg.name}: multistage rocket flight (thesis model, in 3-D with the day's wind; "
+        f"{'weathercocking' if model.attitude is not None else 'the point mass'}), compiled: no "
         f"Python needed; the rocket embedded{weather}",
         f"This FMU flies its embedded rocket {cfg.name} ({ident}); a preset other than its name is refused", stop,
         platforms, fmi)

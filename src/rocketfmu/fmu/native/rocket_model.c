@@ -2,7 +2,10 @@
  * RocketFMU's model callbacks (model.h) over the C stepper (core/native/rkflight.c): the native twin
  * of rocketfmu.fmu.slaves.RocketModel and the pythonfmu entry script fmu_build/rocketfmu_rocket.py,
  * with the same parameters (the subset of fmu.variables.NATIVE_ROCKET_PARAMETERS), inputs, outputs,
- * messages and doStep semantics, so a host gets the library's numbers.  No physics here.
+ * messages and doStep semantics, so a host gets the library's numbers.  No physics here, but for
+ * the point mass' axis outputs (core.model.path_angle_of_attack, axis_angles: geometry of the
+ * kernel's numbers).  A rocket with attitude (blob v2's attitude block, RkModel.has_att) flies its
+ * axis as the library does: 13 state components (rkflight.c).
  *
  * Resources (rocketfmu-native.txt): presets=<name>,<name>... (each flown from rocket/<name>.rkd),
  * default_preset=<name>, packed=0|1 (1: an FMU of one rocket file; a preset other than its name is
@@ -65,8 +68,12 @@ typedef struct {
     RkFlight f;
     double *aw;
     RkOutputs out;
-    int out_valid;
+    double aoa, pitch, yaw; /* the axis' outputs, rad (core.stepper.Outputs) */
+    int out_valid;            /* OUT_RK: out is the state's; OUT_AXIS: aoa, pitch, yaw are; 0: neither */
 } Rocket;
+
+#define OUT_RK 1
+#define OUT_AXIS 2
 
 #define ERR(r, ...) rk_logf((r)->lg, RK_ERROR, "logStatusError", __VA_ARGS__)
 
@@ -316,14 +323,6 @@ int model_exit_init(void *m)
         r->data = path ? rk_data_load(path, err, sizeof err) : NULL;
         free(path);
         if (!r->data) { ERR(r, "RocketFMU: %s", path ? err : "out of memory"); return RK_ERROR; }
-        if (r->data->model.has_att) {
-            /* Model Exchange exposes the point mass' RK_NS states: a rocket with attitude has RK_NSA */
-            ERR(r, "RocketFMU: rocket data '%s' has attitude, which this native FMU does not fly (build its data "
-                   "with attitude=None)", preset);
-            rk_data_free(r->data);
-            r->data = NULL;
-            return RK_ERROR;
-        }
         strcpy(r->data_preset, preset);
         r->aw = calloc(2 * (size_t)(r->data->model.has_air ? r->data->model.air.n : 1), sizeof(double));
         if (!r->aw) { ERR(r, "RocketFMU: out of memory"); return RK_ERROR; }
@@ -411,13 +410,139 @@ int model_terminated(void *m)
 
 static void me_derivatives(Rocket *r, double *dx);
 
+/* The state index (0-based) of a state_<i> value reference, -1 if none */
+static int state_index(unsigned vr)
+{
+    if (vr >= VR_state_1 && vr <= VR_state_7) return (int)(vr - VR_state_1);
+    if (vr >= VR_state_8 && vr <= VR_state_13) return RK_NS + (int)(vr - VR_state_8);
+    return -1;
+}
+
+static int der_state_index(unsigned vr)
+{
+    if (vr >= VR_der_state_1 && vr <= VR_der_state_7) return (int)(vr - VR_der_state_1);
+    if (vr >= VR_der_state_8 && vr <= VR_der_state_13) return RK_NS + (int)(vr - VR_der_state_8);
+    return -1;
+}
+
+/* Python's float x % y for y > 0 (the sign of y) */
+static double py_mod(double x, double y)
+{
+    double m = fmod(x, y);
+    if (m != 0.0) {
+        if ((y < 0.0) != (m < 0.0)) m += y;
+    } else {
+        m = copysign(0.0, y);
+    }
+    return m;
+}
+
+/* core.model.axis_angles: (pitch, yaw) rad of an axis in the launch axes (downrange, up, cross) */
+static void axis_angles(double heading_rad, double nx, double ny, double nc, double *pitch, double *yaw)
+{
+    double hor = hypot(nx, nc);
+    *pitch = atan2(ny, hor);
+    *yaw = py_mod(hor == 0.0 ? heading_rad : heading_rad + atan2(nc, nx), 2.0 * M_PI);
+}
+
+/* The air-relative velocity downrange and cross-range (m/s) at altitude h AGL (m), as the forces
+ * take it (core.model._aero, rkcore.c aero): the inputs' and the rocket's constant wind, plus the
+ * day's wind interpolated in the weather table.  Its vertical component is vy. */
+static void air_velocity(const RkParams *k, double vx, double vc, double h, double *vax, double *vac)
+{
+    double z = k->site + h;
+    if (k->na) {
+        double sidx = (z - k->az0) * k->ainv, fi = 0.0, w0;
+        int ai;
+        if (sidx >= k->alast) ai = -1;
+        else if (sidx > 0.0) { ai = (int)sidx; fi = sidx - (double)ai; }
+        else { ai = 0; fi = 0.0; }
+        if (ai >= 0) {
+            w0 = k->awx[ai];
+            *vax = vx - k->wind - (w0 + (k->awx[ai + 1] - w0) * fi);
+            w0 = k->awc[ai];
+            *vac = vc - k->windc - (w0 + (k->awc[ai + 1] - w0) * fi);
+            return;
+        }
+    }
+    *vax = vx - k->wind;
+    *vac = vc - k->windc;
+}
+
+/* core/model.py kinematics: (vx, vy, vc) m/s of a state in the flight's frame */
+static void velocity_of(int frame, const double *y, double *vx, double *vy, double *vc)
+{
+    if (frame == 0) { *vx = y[0]; *vy = y[1]; *vc = y[5]; return; }
+    {
+        double vh = y[0] * cos(y[1]);
+        *vx = vh * cos(y[5]);
+        *vy = y[0] * sin(y[1]);
+        *vc = vh * sin(y[5]);
+    }
+}
+
+/* core.stepper.FlightStepper.outputs' axis: (angle of attack, pitch, yaw), rad.  With attitude the
+ * state's axis and the forces' angle of attack (the state's cached forces when made for these
+ * inputs, as forces_at); the point mass: core.model.path_angle_of_attack.  0 angle of attack once
+ * landed. */
+static void axis_outputs(Rocket *r)
+{
+    const RkState *st = &r->s.st;
+    const RkFlight *f = &r->f;
+    RkParams p;
+    double vx, vy, vc, vax, vac, va, vg, nx, ny, nc, vd, d;
+    if (f->ns == RK_NSA) {
+        double fr[RK_NF];
+        const RkInputs *in = &r->s.in, *ci = &st->cache_in;
+        if (st->cached && ci->wind == in->wind && ci->cda == in->cda && ci->east == in->east
+            && ci->north == in->north) {
+            memcpy(fr, st->fr, sizeof fr);
+        } else {
+            double dy[RK_NSA];
+            rk_flight_params(f, st->segment, st->on_rail, in, &p);
+            rk_deriv(&p, f->frame, st->t, st->y, dy, fr);
+        }
+        r->aoa = fr[8];
+        axis_angles(f->heading_rad, st->y[7], st->y[8], st->y[9], &r->pitch, &r->yaw);
+    } else {
+        rk_flight_params(f, st->segment, st->on_rail, &r->s.in, &p);
+        velocity_of(f->frame, st->y, &vx, &vy, &vc);
+        air_velocity(&p, vx, vc, st->y[3], &vax, &vac);
+        va = sqrt(vax * vax + vy * vy + vac * vac);
+        vg = sqrt(vx * vx + vy * vy + vc * vc);
+        if (st->on_rail || vg <= 0.0) { nx = p.c0; ny = p.s0; nc = 0.0; }
+        else if (f->m->thrust_air && va > 0.0) { nx = vax / va; ny = vy / va; nc = vac / va; }
+        else { nx = vx / vg; ny = vy / vg; nc = vc / vg; }
+        axis_angles(f->heading_rad, nx, ny, nc, &r->pitch, &r->yaw);
+        if (va <= 0.0) {
+            r->aoa = 0.0;
+        } else {
+            vd = nx * vax + ny * vy + nc * vac;
+            d = va * va - vd * vd;
+            if (!(d > 0.0)) d = 0.0; /* max(0.0, d) */
+            r->aoa = atan2(sqrt(d), vd);
+        }
+    }
+    if (st->landed && st->lifted_off) r->aoa = 0.0; /* on the ground: at rest */
+}
+
 static const RkOutputs *outputs(Rocket *r)
 {
-    if (!r->out_valid) {
+    if (!(r->out_valid & OUT_RK)) {
         rk_outputs(&r->f, &r->s.st, &r->s.in, &r->out);
-        r->out_valid = 1;
+        r->out_valid |= OUT_RK;
     }
     return &r->out;
+}
+
+/* the axis' outputs, made when one is asked for (a host reading others pays nothing for them) */
+static const Rocket *axis(Rocket *r)
+{
+    if (!(r->out_valid & OUT_AXIS)) {
+        axis_outputs(r);
+        r->out_valid |= OUT_AXIS;
+    }
+    return r;
 }
 
 int model_get_real(void *m, unsigned vr, double *value)
@@ -442,16 +567,19 @@ int model_get_real(void *m, unsigned vr, double *value)
     case VR_landing_speed: *value = r->s.landing_speed; return RK_OK;
     default: break;
     }
-    if (vr >= VR_state_1 && vr <= VR_state_7) {
-        *value = r->s.initialized ? r->s.st.y[vr - VR_state_1] : 0.0;
-        return RK_OK;
-    }
-    if (vr >= VR_der_state_1 && vr <= VR_der_state_7) {
-        double dx[RK_NS];
-        if (!r->s.initialized) { *value = 0.0; return RK_OK; }
-        me_derivatives(r, dx);
-        *value = dx[vr - VR_der_state_1];
-        return RK_OK;
+    {
+        /* the states and their derivatives: state_1 .. state_7 (the first release's), state_8 ..
+         * state_13 after the axis' outputs */
+        int i = state_index(vr), der = 0;
+        if (i < 0) { i = der_state_index(vr); der = 1; }
+        if (i >= 0) {
+            double dx[RK_NSA];
+            if (!r->s.initialized) { *value = 0.0; return RK_OK; }
+            if (!der) { *value = r->s.st.y[i]; return RK_OK; }
+            me_derivatives(r, dx);
+            *value = dx[i];
+            return RK_OK;
+        }
     }
     if (!r->s.initialized) {
         /* RocketOutputs() before initialization: zeros */
@@ -459,7 +587,8 @@ int model_get_real(void *m, unsigned vr, double *value)
         case VR_x: case VR_altitude: case VR_vx: case VR_vy: case VR_speed: case VR_flight_angle:
         case VR_acceleration: case VR_mass: case VR_thrust: case VR_cd: case VR_mach: case VR_dynamic_pressure:
         case VR_apogee: case VR_east: case VR_north: case VR_v_east: case VR_v_north: case VR_v_up:
-        case VR_specific_force: case VR_pressure: case VR_temperature:
+        case VR_specific_force: case VR_pressure: case VR_temperature: case VR_angle_of_attack: case VR_pitch:
+        case VR_yaw:
             *value = 0.0;
             return RK_OK;
         default:
@@ -489,6 +618,9 @@ int model_get_real(void *m, unsigned vr, double *value)
         case VR_specific_force: *value = o->specific_force; return RK_OK;
         case VR_pressure: *value = o->pressure; return RK_OK;
         case VR_temperature: *value = o->temperature; return RK_OK;
+        case VR_angle_of_attack: *value = axis(r)->aoa * (180.0 / M_PI); return RK_OK;
+        case VR_pitch: *value = axis(r)->pitch * (180.0 / M_PI); return RK_OK;
+        case VR_yaw: *value = axis(r)->yaw * (180.0 / M_PI); return RK_OK;
         default: break;
         }
     }
@@ -690,7 +822,11 @@ int model_set_state(void *m, const void *buffer)
 /* ---- Model Exchange (model.h) ----
  * The continuous states are the stepper's state vector y (rkcore.h; frame xy: vx, vy, x, altitude,
  * mass, vcross, cross; frame pp: speed, flight-path angle, x, altitude, mass, heading angle,
- * cross), with rk_deriv of the current segment's params: the same equations as the CS stepper.
+ * cross; then in both frames the axis nx, ny, nc and its angular velocity wx, wy, wc rad/s), with
+ * rk_deriv of the current segment's params: the same equations as the CS stepper.  Always RK_NSA
+ * (13) of them: the model description fixes the count and one FMU embeds rockets with and
+ * without attitude; a rocket flown as the point mass (RkFlight ns = RK_NS) holds the last 6 at
+ * 0 with derivative 0 (description.py ROCKET_STATES).
  * The discrete state is RkState's segment, on_rail, moved, past_apogee, landed and rail_exited;
  * it changes only in model_me_event_update:
  *   pad (on_rail, !moved): the derivative moves only the mass; liftoff = RK_G_LIFTOFF >= 0;
@@ -706,7 +842,9 @@ int model_set_state(void *m, const void *buffer)
 #define N_IND 5
 enum { Z_LIFTOFF, Z_LEAVE, Z_RAIL, Z_APOGEE, Z_LANDING };
 
-size_t model_n_states(void *m) { (void)m; return RK_NS; }
+#define N_STATES RK_NSA
+
+size_t model_n_states(void *m) { (void)m; return N_STATES; }
 size_t model_n_indicators(void *m) { (void)m; return N_IND; }
 
 static double g_of(const Rocket *r, const RkParams *p, int kind)
@@ -727,23 +865,21 @@ static void me_derivatives(Rocket *r, double *dx)
 {
     RkState *st = &r->s.st;
     RkParams p;
-    double fr[RK_NF];
-    int j;
-    if (st->landed) {
-        for (j = 0; j < RK_NS; j++) dx[j] = 0.0;
-        return;
-    }
+    double fr[RK_NF] = {0.0};
+    int j, ns = r->f.ns;
+    for (j = 0; j < N_STATES; j++) dx[j] = 0.0; /* a point mass' last 6: held */
+    if (st->landed) return;
     me_params(r, &p);
-    rk_deriv(&p, r->f.frame, st->t, st->y, dx, fr);
+    rk_deriv(&p, r->f.frame, st->t, st->y, dx, fr); /* ns components, RK_NF_OF(ns) forces */
     if (r->s.me) { /* a CS state's cache is the stepper's: left as it is */
-        memcpy(st->k1, dx, RK_NS * sizeof *dx);
-        memcpy(st->fr, fr, RK_NFP * sizeof *fr);
+        memcpy(st->k1, dx, (size_t)ns * sizeof *dx);
+        memcpy(st->fr, fr, sizeof st->fr);
         st->cached = 1;
         st->cache_in = r->s.in;
     }
-    if (st->on_rail && !st->moved) { /* held on the pad: only propellant changes */
+    if (st->on_rail && !st->moved) { /* held on the pad: only propellant changes (the axis too is held) */
         double dm = dx[4];
-        for (j = 0; j < RK_NS; j++) dx[j] = 0.0;
+        for (j = 0; j < N_STATES; j++) dx[j] = 0.0;
         dx[4] = dm;
     }
 }
@@ -786,10 +922,10 @@ int model_me_get_states(void *m, double *x)
 {
     Rocket *r = m;
     if (!r->s.initialized) { /* before initialization: rk_start's state is not made yet */
-        memset(x, 0, RK_NS * sizeof *x);
+        memset(x, 0, N_STATES * sizeof *x);
         return RK_OK;
     }
-    memcpy(x, r->s.st.y, RK_NS * sizeof *x);
+    memcpy(x, r->s.st.y, N_STATES * sizeof *x);
     return RK_OK;
 }
 
@@ -798,7 +934,7 @@ int model_me_set_states(void *m, const double *x)
     Rocket *r = m;
     int j;
     if (need_init(r, "fmi2SetContinuousStates")) return RK_ERROR;
-    for (j = 0; j < RK_NS; j++) {
+    for (j = 0; j < N_STATES; j++) {
         if (!isfinite(x[j])) {
             ERR(r, "RocketFMU: fmi2SetContinuousStates: x[%d] = %.17g refused: states must be finite", j, x[j]);
             return RK_ERROR;
@@ -808,7 +944,12 @@ int model_me_set_states(void *m, const double *x)
         ERR(r, "RocketFMU: fmi2SetContinuousStates: mass x[4] = %.17g kg refused: must be > 0", x[4]);
         return RK_ERROR;
     }
-    memcpy(r->s.st.y, x, RK_NS * sizeof *x);
+    if (r->f.ns == RK_NSA && !(x[7] * x[7] + x[8] * x[8] + x[9] * x[9] > 0.0)) {
+        ERR(r, "RocketFMU: fmi2SetContinuousStates: the axis x[7..9] = (%.17g, %.17g, %.17g) refused: must be a "
+               "nonzero vector (it is normalized where used)", x[7], x[8], x[9]);
+        return RK_ERROR;
+    }
+    memcpy(r->s.st.y, x, N_STATES * sizeof *x);
     r->s.st.cached = 0;
     r->out_valid = 0;
     return RK_OK;
@@ -822,6 +963,10 @@ int model_me_nominals(void *m, double *x)
     if (r->s.par.frame == 2) { x[0] = 100.0; x[1] = 1.0; x[5] = 1.0; }
     else { x[0] = 100.0; x[1] = 100.0; x[5] = 10.0; }
     x[2] = 1000.0; x[3] = 1000.0; x[4] = m0 > 0.0 ? m0 : 1.0; x[6] = 100.0;
+    /* the axis: a unit vector; its angular velocity: rad/s (a weathercocking rocket's pitch
+     * oscillation is of a few rad/s) */
+    x[7] = x[8] = x[9] = 1.0;
+    x[10] = x[11] = x[12] = 1.0;
     return RK_OK;
 }
 
@@ -872,7 +1017,7 @@ static void me_event(Rocket *r, int kind)
 static int heading_to_align(Rocket *r, double *psi)
 {
     RkState *st = &r->s.st;
-    double dx[RK_NS], VH = r->data->model.k.V_HOLD, vh;
+    double dx[RK_NSA], VH = r->data->model.k.V_HOLD, vh;
     if (r->f.frame != 1 || st->on_rail || st->landed) return 0;
     me_derivatives(r, dx);
     vh = st->y[0] * cos(st->y[1]);

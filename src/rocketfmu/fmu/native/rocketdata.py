@@ -5,26 +5,28 @@ from __future__ import annotations
 
 from ...core.blob import LAYOUT, encode
 
-#: What a native build says of a rocket with attitude (format with name=).
-NATIVE_ATTITUDE_NOTE = ("native FMU: {name} flies as the point mass, without attitude: the native kernel has no "
-                        "weathercocking yet, so its ascent drifts downwind (the library and the Python FMU have it)")
-
 
 def encode_config(cfg, name: str | None = None) -> bytes:
     """The resource file of a rocket configuration (rocketfmu.rocket.RocketConfig), flown as the
-    Python FMU flies it with its default parameters, but as the point mass: the native kernel has no
-    attitude (weathercocking) yet, so a rocket that has it flies without it here, and the build says
-    so (NATIVE_ATTITUDE_NOTE)."""
+    Python FMU flies it with its default parameters: with its attitude (weathercocking; blob v2's
+    attitude block) when the rocket file has the data and does not turn it off ([simulation]
+    attitude = false), else as the point mass.  Launch-rod deflection is the FMU's parameter: the
+    model is built without it, the rod's numbers go along."""
+    return encode_model(native_model(cfg), cfg, name)
+
+
+def native_model(cfg):
+    """The FlightModel (rocketfmu.core.model) a native FMU embeds of a rocket configuration: built
+    without launch-rod deflection (the FMU's parameter)."""
     from ...rocket import build_model
 
-    model = build_model(cfg.with_environment(deflection=False))
-    if model.attitude is not None:
-        from ...core.errors import warn
+    return build_model(cfg.with_environment(deflection=False))
 
-        warn(NATIVE_ATTITUDE_NOTE.format(name=name or cfg.name))
-        model = build_model(cfg.with_environment(deflection=False).with_overrides(attitude=False))
+
+def encode_model(model, cfg, name: str | None = None) -> bytes:
+    """The resource file of native_model(cfg), with cfg's launch settings and rod."""
     return encode(model, angle_deg=cfg.angle_deg, heading_deg=cfg.heading_deg, rod_radius_m=cfg.rod_radius_m,
                   rod_modulus_pa=cfg.rod_modulus_pa, name=name or cfg.name)
 
 
-__all__ = ["encode", "encode_config", "LAYOUT", "NATIVE_ATTITUDE_NOTE"]
+__all__ = ["encode", "encode_config", "encode_model", "native_model", "LAYOUT"]
