@@ -182,6 +182,25 @@ def _cg_inertia(att: tuple, m: float) -> tuple[float, float]:
 
 
 @dataclass(frozen=True)
+class AirbrakeDrag:
+    """Air brakes' drag coefficient against deployment level and Mach (issue 24).
+
+    level: the deployment levels of the table's rows, ascending, 0 (closed) .. 1 (fully open);
+    mach: its Mach knots, ascending; cd: the rows concatenated (len(level) * len(mach) values,
+    row k the Cd at level[k] for every Mach), interpolated bilinearly, held past the ends;
+    reference_area_m2: the area the Cd refers to, m^2; override: True when this Cd replaces the
+    rocket's while the brakes are open (level > 0), False when it adds to it.  The level flown is an
+    input (core.stepper.Inputs.airbrake_level), set by a controller between steps.
+    """
+
+    level: tuple
+    mach: tuple
+    cd: tuple
+    reference_area_m2: float
+    override: bool = False
+
+
+@dataclass(frozen=True)
 class FlightModel:
     """A fully specified flight: vehicle, drag, launch and environment (no simulation runs here).
 
@@ -225,6 +244,9 @@ class FlightModel:
     #: The axis' dynamics (weathercocking, core.model.forces_attitude); None: the point mass whose
     #: thrust follows its path (the thesis' model).  One stage only.
     attitude: Attitude | None = None
+    #: The air brakes' drag table (AirbrakeDrag); None: no air brakes.  The deployment level is an
+    #: input (Inputs.airbrake_level), 0 when not set.
+    airbrakes: AirbrakeDrag | None = None
     segments: tuple[Segment, ...] = field(init=False, repr=False, compare=False)
     #: The atmosphere table as the force function reads it, winds turned into the launch axes.
     plane_atmosphere: tuple | None = field(init=False, repr=False, compare=False)

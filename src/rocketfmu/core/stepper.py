@@ -94,13 +94,15 @@ class FlightEvent:
 @dataclass(frozen=True)
 class Inputs:
     """Inputs a host may change between steps: wind along +x (m/s), recovery drag area (m^2),
-    wind towards the east and north (m/s).  The winds add to each other and to the
-    atmosphere's own wind profile."""
+    wind towards the east and north (m/s), the air brakes' deployment level (0 closed .. 1 open;
+    FlightModel.airbrakes gives its drag).  The winds add to each other and to the atmosphere's own
+    wind profile."""
 
     wind_speed_m_s: float = 0.0
     chute_cd_area_m2: float = 0.0
     wind_east_m_s: float = 0.0
     wind_north_m_s: float = 0.0
+    airbrake_level: float = 0.0
 
 
 class FlightState(NamedTuple):
