@@ -25,6 +25,7 @@ nav:
       - simulate: flying.md
       - Launch-day weather: weather.md
       - Recovery: recovery.md
+      - Air brakes: airbrakes.md
   - FMUs: fmus.md
   - Flight logs:
       - Logs, MCAP and viewers: logs.md

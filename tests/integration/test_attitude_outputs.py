@@ -42,7 +42,7 @@ def test_result_arrays(ndrt):
 def test_csv_round_trip(ndrt, tmp_path):
     f = write_csv(ndrt, tmp_path / "ndrt.csv")
     header = next(csv.reader(open(f, newline="")))
-    assert header[-3:] == ["angle_of_attack [deg]", "pitch [deg]", "yaw [deg]"]
+    assert header[-4:-1] == ["angle_of_attack [deg]", "pitch [deg]", "yaw [deg]"]  # the air brakes' level last
     back = read_csv(f)
     for k in ("angle_of_attack", "pitch", "yaw"):
         assert back[k] == pytest.approx(getattr(ndrt, k), abs=1e-12)
@@ -50,7 +50,7 @@ def test_csv_round_trip(ndrt, tmp_path):
 
 def test_csv_written_before_the_attitude_still_reads(ndrt, tmp_path):
     """A file of the release before (no attitude columns) reads, without them."""
-    old = [h for h in csv_header() if not h.split(" [")[0] in ("angle_of_attack", "pitch", "yaw")]
+    old = [h for h in csv_header() if not h.split(" [")[0] in ("angle_of_attack", "pitch", "yaw", "airbrake_level")]
     f = tmp_path / "old.csv"
     with open(f, "w", newline="") as fh:
         w = csv.writer(fh)

@@ -503,3 +503,186 @@ def test_params_and_kernels_are_shared_per_model_and_dropped_with_it():
     del a, b, sa, sb, pa, pb, model
     gc.collect()
     assert key not in stepper_mod._CACHES
+
+
+# ---- air brakes (FlightModel.airbrakes; Params.brake, the 24th field; core.model._aero) ----
+
+def _brake_table(rnd, override: bool):
+    """A random air-brake Cd table: 4 levels (row 0 closed: Cd 0), 5 Mach knots, A_b 2..20 cm^2 x 10."""
+    from rocketfmu.core.model import AirbrakeDrag
+
+    mach = (0.05, 0.4, 0.8, 1.2, 2.0)
+    cd = tuple(0.0 if k == 0 else rnd.uniform(0.1, 1.5) for k in range(4) for _ in mach)
+    return AirbrakeDrag((0.0, 0.3, 0.7, 1.0), mach, cd, rnd.uniform(0.002, 0.02), override)
+
+
+def _brake_level(rnd):
+    # mostly inside the table, some on its last row, past it (held) and closed (no brake term)
+    return rnd.choice([rnd.uniform(0.0, 1.0), rnd.uniform(0.0, 1.0), rnd.uniform(0.0, 1.0), 1.0, 1.4, 0.0])
+
+
+def airbrake_cases(n=240, seed=31):
+    """Random (name, frame, params, t, state) of point masses with air brakes: adding to the rocket's
+    drag and overriding it, in the standard and a windy table's air, a 2-D Cd table, a one-point
+    brake table; on the rail, free, under a parachute."""
+    from rocketfmu.core.model import AirbrakeDrag
+
+    rnd = random.Random(seed)
+    table = _windy_table(rnd)
+    ent = build_model(load_preset("enterprise"))
+    ndrt = replace(build_model(load_preset("ndrt-2020")), attitude=None)
+    mach = (0.01, 0.4, 0.9, 1.0, 1.1, 2.5)
+    rows = tuple(tuple(rnd.uniform(0.3, 0.9) for _ in mach) for _ in range(4))
+    models = {"enterprise add": replace(ent, airbrakes=_brake_table(rnd, False)),
+              "enterprise override": replace(ent, airbrakes=_brake_table(rnd, True), cd_scale=1.2),
+              "ndrt windy add": replace(ndrt, atmosphere=table, heading_rad=0.7, airbrakes=_brake_table(rnd, False)),
+              "ndrt windy override": replace(ndrt, atmosphere=table, airbrakes=_brake_table(rnd, True)),
+              "enterprise 2-D": replace(ent, drag=Table2D(mach, (0.0, 1500.0, 3000.0, 8000.0), rows),
+                                        airbrakes=_brake_table(rnd, False)),
+              "one point": replace(ent, airbrakes=AirbrakeDrag((0.5,), (0.6,), (0.9,), 0.01, False))}
+    names = list(models)
+    for i in range(n):
+        name = names[i % len(names)]
+        m = models[name]
+        seg = rnd.choice(m.segments)
+        p = make_params(m, seg, rnd.random() < 0.3, rnd.uniform(-10, 10), rnd.choice([0.0, 0.0, 0.5]),
+                        rnd.choice([0.0, rnd.uniform(-10, 10)]), rnd.choice([0.0, rnd.uniform(-10, 10)]),
+                        airbrake_level=_brake_level(rnd))
+        frame = rnd.choice(["xy", "pp"])
+        y = _random_state(rnd, frame, 20000.0, 1.0)
+        yield name, frame, p, seg.t_start_s + rnd.uniform(0, 3), y
+
+
+def airbrake_attitude_cases(n=180, seed=37):
+    """As attitude_cases, the models with air brakes (adding, overriding) and a random level."""
+    rnd = random.Random(seed)
+    models = {name + (" override" if ov else " add"): replace(_attitude_model(name), airbrakes=_brake_table(rnd, ov))
+              for name in ("ndrt", "bella", "ndrt windy") for ov in (False, True)}
+    names = list(models)
+    for i in range(n):
+        name = names[i % len(names)]
+        m = models[name]
+        seg = rnd.choice(m.segments)
+        kind = rnd.choice(["rail", "free", "free", "chute"])
+        p = make_params(m, seg, kind == "rail", rnd.uniform(-10, 10), 0.5 if kind == "chute" else 0.0,
+                        rnd.choice([0.0, rnd.uniform(-10, 10)]), rnd.choice([0.0, rnd.uniform(-10, 10)]),
+                        airbrake_level=_brake_level(rnd))
+        frame = rnd.choice(["xy", "pp"])
+        y = _random_state(rnd, frame, 9000.0, 15.0)
+        axis = tuple(rnd.uniform(-1.2, 1.2) for _ in range(3))
+        spin = tuple(rnd.uniform(-3, 3) for _ in range(3))
+        yield name, frame, p, seg.t_start_s + rnd.uniform(0, 3), y + axis + spin
+
+
+def _brake_id(c):
+    return f"{c[0]}-{c[1]}-{'closed' if c[2].brake is None else 'open'}"
+
+
+@pytest.mark.parametrize("case", list(airbrake_cases()), ids=_brake_id)
+def test_airbrake_derivatives_and_forces_agree(case):
+    """Kernel.deriv with air brakes (the 24th field read by _kernel.c) against the pure core: the
+    rates and the 8 forces (the effective Cd among them) to 1e-12."""
+    _, frame, p, t, y = case
+    dy_py, fr_py = DERIVATIVES_AND_FORCES[frame](t, y, p)
+    dy_c, fr_c = accel.kernel(p).deriv(accel.FRAME_IDS[frame], t, y)
+    assert dy_c == pytest.approx(dy_py, rel=1e-12, abs=1e-12)
+    assert fr_c == pytest.approx(fr_py, rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize("case", list(airbrake_attitude_cases()), ids=_brake_id)
+def test_airbrake_attitude_derivatives_and_forces_agree(case):
+    """As above with attitude: 13 rates and 10 forces to 1e-12."""
+    _, frame, p, t, y = case
+    dy_py, fr_py = DERIVATIVES_AND_FORCES_ATTITUDE[frame](t, y, p)
+    dy_c, fr_c = accel.kernel(p, N_STATE_ATTITUDE).deriv(accel.FRAME_IDS[frame], t, y)
+    assert dy_c == pytest.approx(dy_py, rel=1e-12, abs=1e-12)
+    assert fr_c == pytest.approx(fr_py, rel=1e-12, abs=1e-12)
+
+
+def test_airbrake_cases_cover_every_branch():
+    """The random cases reach open and closed brakes, adding and overriding, both frames, with and
+    without attitude, a turning and a held axis, the Mach range's inside and both its ends."""
+    seen = set()
+    for name, frame, p, t, y in airbrake_cases():
+        fr = DERIVATIVES_AND_FORCES[frame](t, y, p)[1]
+        b = p.brake
+        seen.add((frame, "closed" if b is None else ("override" if b[4] else "add")))
+        if b is not None and fr[6] > 0.0:
+            seen.add("below" if fr[5] <= b[1][0] else ("past" if fr[5] >= b[1][-1] else "inside"))
+    for name, frame, p, t, y in airbrake_attitude_cases():
+        if p.brake is not None:
+            seen.add(("attitude", frame, "turning" if p.att is not None else "held"))
+    assert seen >= {(f, k) for f in ("xy", "pp") for k in ("closed", "override", "add")}
+    assert seen >= {"below", "inside", "past"}
+    assert seen >= {("attitude", f, k) for f in ("xy", "pp") for k in ("turning", "held")}
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_airbrake_steps_agree(method):
+    """Kernel.step with air brakes against the tableau's step, point mass and attitude: to 1e-12."""
+    for _, frame, p, t, y in list(airbrake_cases(60, seed=41)):
+        k1 = DERIVATIVES[frame](t, y, p)
+        py = METHODS[method].step(DERIVATIVES[frame], t, y, 0.01, p, k1)
+        c = accel.kernel(p).step(accel.METHOD_IDS[method], accel.FRAME_IDS[frame], t, y, 0.01, k1)
+        assert c[0] == pytest.approx(py[0], rel=1e-12, abs=1e-12)
+    for _, frame, p, t, y in list(airbrake_attitude_cases(60, seed=43)):
+        f = DERIVATIVES_ATTITUDE[frame]
+        k1 = f(t, y, p)
+        py = METHODS[method].step_attitude(f, t, y, 0.01, p, k1)
+        c = accel.kernel(p, N_STATE_ATTITUDE).step(accel.METHOD_IDS[method], accel.FRAME_IDS[frame], t, y, 0.01, k1)
+        assert c[0] == pytest.approx(py[0], rel=1e-12, abs=1e-12)
+
+
+def _fly_inputs(st, inputs, plain: bool, to_apogee: bool):
+    """(rows, events) of a flight under constant inputs, step by step or with run_plain between;
+    to the landing or to the first state past apogee."""
+    rows = array("d")
+    s, ev = st.start()
+    rows.extend((s.t,) + s.y + st._rates(s, inputs)[1] + s[2:8])
+    while not (s.landed or (to_apogee and s.past_apogee)):
+        if plain:
+            n, s = st.run_plain(s, inputs=inputs, record=rows)
+            if n:
+                continue
+        s, e = st.step(s, inputs=inputs)
+        rows.extend((s.t,) + s.y + (s.fr if s.fr is not None else st._rates(s, inputs)[1]) + s[2:8])
+        ev += e
+    return rows, ev
+
+
+def _brake_flight_model(name, attitude):
+    model = replace(_attitude_model(name), airbrakes=_brake_table(random.Random(5), False))
+    return model if attitude else replace(model, attitude=None)
+
+
+@pytest.mark.parametrize("name, attitude", [("ndrt windy", True), ("ndrt windy", False), ("bella", True)])
+@pytest.mark.parametrize("frame", ["pp", "xy"])
+@pytest.mark.parametrize("method, dt", [("rk4", 0.01), ("rk45", None)])
+def test_airbrake_flight_kernel_equals_pure_to_apogee(name, attitude, frame, method, dt):
+    """The ascent with the brakes at a constant level 0.6 (Inputs.airbrake_level): the pure stepper
+    step by step against the kernel's runs of plain steps, every row to 1e-12, the same events.  (To
+    apogee: in these descents under open brakes rk45's step control wanders, and rounding-level
+    differences grow to mm over the fall; the kernel's own single steps against its runs are
+    compared over the whole flight below.)"""
+    model = _brake_flight_model(name, attitude)
+    inputs = Inputs(airbrake_level=0.6)
+    pure, ev1 = _fly_inputs(FlightStepper(model, frame, method, dt, accelerated=False), inputs, False, True)
+    runs, ev2 = _fly_inputs(FlightStepper(model, frame, method, dt), inputs, True, True)
+    assert len(runs) == len(pure)
+    np.testing.assert_allclose(np.frombuffer(runs), np.frombuffer(pure), rtol=1e-12, atol=1e-12)
+    assert [(e.kind, e.time_s) for e in ev2] == [(e.kind, pytest.approx(e.time_s, rel=1e-12)) for e in ev1]
+
+
+@pytest.mark.parametrize("name, attitude", [("ndrt windy", True), ("ndrt windy", False)])
+@pytest.mark.parametrize("frame", ["pp", "xy"])
+@pytest.mark.parametrize("method, dt", [("rk4", 0.01), ("rk45", None)])
+def test_airbrake_flight_compiled_runs_equal_single_steps(name, attitude, frame, method, dt):
+    """The whole flight with the brakes at 0.6: the kernel's runs of plain steps (Kernel.run) give the
+    kernel's single steps' rows to 1e-12 (the same arithmetic), the same events, both land."""
+    model = _brake_flight_model(name, attitude)
+    inputs = Inputs(airbrake_level=0.6)
+    single, ev1 = _fly_inputs(FlightStepper(model, frame, method, dt), inputs, False, False)
+    runs, ev2 = _fly_inputs(FlightStepper(model, frame, method, dt), inputs, True, False)
+    assert len(runs) == len(single)
+    np.testing.assert_allclose(np.frombuffer(runs), np.frombuffer(single), rtol=1e-12, atol=1e-12)
+    assert [(e.kind, e.time_s) for e in ev2] == [(e.kind, pytest.approx(e.time_s, rel=1e-12)) for e in ev1]

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .compare import Track, track_from_simulation
+from ..flight.airbrakes import airbrake_settings
 from ..core.errors import ConfigError
 from ..files import atomic_path
 
@@ -96,7 +97,8 @@ def calibrate(recorded: Track, cfg, fit: tuple[str, ...] = ("cd_scale",)) -> Cal
                                   thrust_scale=base_thrust * vals.get("thrust_scale", 1.0))
 
     def predict(p) -> Track:
-        return track_from_simulation(simulate(build_model(configured(p)), settings))
+        c = configured(p)
+        return track_from_simulation(simulate(build_model(c), settings, airbrakes=airbrake_settings(c)))
 
     def residuals(p):
         tr = predict(p[:-1])
@@ -130,7 +132,8 @@ def calibrate(recorded: Track, cfg, fit: tuple[str, ...] = ("cd_scale",)) -> Cal
         if not lo_p <= v <= hi_p:
             notes.append(f"{name} = {v:.3f} is outside its plausible range {lo_p:g} to {hi_p:g}: check the rocket's "
                          f"mass, motor and drag data and the log before trusting it")
-    best = track_from_simulation(simulate(build_model(configured(sol.x[:-1])), settings))
+    c = configured(sol.x[:-1])
+    best = track_from_simulation(simulate(build_model(c), settings, airbrakes=airbrake_settings(c)))
     from .compare import compare_tracks
     offset = float(sol.x[-1])
     ascent = compare_tracks(best.shifted(offset), recorded).altitude_rmse_m
@@ -143,7 +146,7 @@ def predict_base(cfg) -> Track:
     from ..rocket import build_model
     from ..flight.simulate import settings_for, simulate
 
-    return track_from_simulation(simulate(build_model(cfg), settings_for(cfg)))
+    return track_from_simulation(simulate(build_model(cfg), settings_for(cfg), airbrakes=airbrake_settings(cfg)))
 
 
 #: RocketConfig fields of the launch and environment options and their [launch] keys.
@@ -237,7 +240,7 @@ def check_calibrated(rocket_path: Path, calibrated_path: Path, cal: Calibration)
     if not same:
         raise ConfigError(f"calibrate: the calibrated file would fly {describe_drag(new.drag)} where "
                           f"{rocket_path} flies {describe_drag(orig.drag)}; not written")
-    apogee = simulate(build_model(new), settings_for(new)).summary.apogee_m
+    apogee = simulate(build_model(new), settings_for(new), airbrakes=airbrake_settings(new)).summary.apogee_m
     if not math.isclose(apogee, cal.apogee_m, rel_tol=1e-5):
         raise ConfigError(f"calibrate: the calibrated file predicts apogee {apogee:.2f} m, the fit {cal.apogee_m:.2f} m; "
                           f"not written")

@@ -343,8 +343,10 @@ def simulate_config(cfg, settings=None):
     from ..flight.simulate import settings_for, simulate
 
     settings = settings or settings_for(cfg)
+    from ..flight.airbrakes import airbrake_settings
+
     rec = RecoverySettings(**cfg.recovery.__dict__) if cfg.recovery is not None else None
-    return simulate(build_model(cfg), settings, name=cfg.name, recovery=rec)
+    return simulate(build_model(cfg), settings, name=cfg.name, recovery=rec, airbrakes=airbrake_settings(cfg))
 
 
 @dataclass(frozen=True)

@@ -338,12 +338,15 @@ def _run_library(spec: StudySpec, case: dict) -> dict:
     cfg = _configured(spec, case)
     rec = RecoverySettings(**cfg.recovery.__dict__) if spec.recovery is not False and cfg.recovery is not None \
         else None
+    from ..flight.airbrakes import airbrake_settings
+
+    brakes = airbrake_settings(cfg)  # the rocket file's air brakes fly in every case
     if case.keys() <= LAUNCH_CASE_KEYS:
         model = _base_model(spec)
-        s, _ = simulate_summary(model, settings_for(cfg), recovery=rec, launch=_launch_of(cfg, model))
+        s, _ = simulate_summary(model, settings_for(cfg), recovery=rec, launch=_launch_of(cfg, model), airbrakes=brakes)
     else:
         from ..rocket import build_model
-        s, _ = simulate_summary(build_model(cfg), settings_for(cfg), recovery=rec)
+        s, _ = simulate_summary(build_model(cfg), settings_for(cfg), recovery=rec, airbrakes=brakes)
     return {k: getattr(s, k) for k in OUTPUTS}
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from ..core.errors import ConfigError, DataFileError
 from .compare import Track, compare_tracks, like_recorded, load_side, track_from_simulation
+from ..flight.airbrakes import airbrake_settings
 
 CONFIGS = [("xy", "euler", 0.01), ("xy", "rk4", 0.01), ("xy", "rk45", 0.05),
            ("pp", "euler", 0.01), ("pp", "rk4", 0.01), ("pp", "rk45", 0.05)]
@@ -54,12 +55,14 @@ def validate_flight(folder: Path, time_offset_s: float | None = None) -> FlightR
         model = build_model(cfg)
         offset = time_offset_s if time_offset_s is not None else (cfg.time_offset_s or 0.0)
         for frame, method, dt in CONFIGS:
-            r = simulate(model, Settings(frame=frame, method=method, dt_s=dt, rtol=1e-6), name=cfg.name)
+            r = simulate(model, Settings(frame=frame, method=method, dt_s=dt, rtol=1e-6), name=cfg.name,
+                         airbrakes=airbrake_settings(cfg))
             tr = track_from_simulation(r, label=f"{frame}/{method}").shifted(offset)
             rows.append((tr.label, tr, compare_tracks(tr, rec)))
         if cfg.recovery is not None:
             st = settings_for(cfg)
-            r = simulate(model, st, name=cfg.name, recovery=RecoverySettings(**cfg.recovery.__dict__))
+            r = simulate(model, st, name=cfg.name, recovery=RecoverySettings(**cfg.recovery.__dict__),
+                         airbrakes=airbrake_settings(cfg))
             tr = track_from_simulation(r, label=f"{st.frame}/{st.method} + parachutes").shifted(offset)
             rows.append((tr.label, tr, compare_tracks(tr, rec)))
         if "atmosphere" in m:
@@ -71,7 +74,7 @@ def validate_flight(folder: Path, time_offset_s: float | None = None) -> FlightR
                            ground_pressure_pa=None)
             st = settings_for(wcfg)
             rs = RecoverySettings(**wcfg.recovery.__dict__) if wcfg.recovery is not None else None
-            r = simulate(build_model(wcfg), st, name=cfg.name, recovery=rs)
+            r = simulate(build_model(wcfg), st, name=cfg.name, recovery=rs, airbrakes=airbrake_settings(wcfg))
             label = f"{st.frame}/{st.method}{' + parachutes' if rs else ''}, launch-day weather"
             tr = track_from_simulation(r, label=label).shifted(offset)
             rows.append((tr.label, tr, compare_tracks(tr, rec)))

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from ..rocket import drag_model_text
+from ..flight.airbrakes import airbrake_settings
 from ..rocket.config import attitude_source
 from ..flight.simulate import simulate
 from .options import (add_flight_options, add_recovery_option, add_rocket_options, environment_summary,
@@ -59,6 +60,40 @@ def wind_text(cfg) -> str:
     return f"{cfg.wind_speed_m_s:g} m/s {frm}"
 
 
+def airbrake_dict(cfg, result) -> dict | None:
+    """The air brakes flown, for JSON: the table's settings, the drag's reference area (m^2), the
+    largest level, and from when to when they were open (s: the sample that opened them, the last
+    row flown open); None without air brakes."""
+    a = cfg.airbrakes
+    if a is None:
+        return None
+    import numpy as np
+
+    lv, t = result.airbrake_level, result.t
+    opened = np.flatnonzero(lv > 0.0)
+    drag = result.model.airbrakes
+    return {"drag_file": str(a.drag_file), "override_rocket_drag": a.override_rocket_drag,
+            "reference_area_m2": drag.reference_area_m2 if drag is not None else a.reference_area_m2,
+            "sampling_rate_hz": a.sampling_rate_hz, "max_rate_per_s": a.max_rate_per_s,
+            "deploy_after_burnout": a.deploy_after_burnout, "controller": "schedule",
+            "schedule": [list(p) for p in a.schedule], "max_level": float(lv.max()) if len(lv) else 0.0,
+            "open_from_s": float(t[max(opened[0] - 1, 0)]) if len(opened) else None,
+            "open_until_s": float(t[opened[-1]]) if len(opened) else None}
+
+
+def airbrake_text(cfg, result) -> str | None:
+    """The report's line of the air brakes: their schedule and rates, when they were open, the apogee."""
+    d = airbrake_dict(cfg, result)
+    if d is None:
+        return None
+    pts = ", ".join(f"({t:g} s, {lv:g})" for t, lv in d["schedule"])
+    rate = f", at most {d['max_rate_per_s']:g}/s" if d["max_rate_per_s"] is not None else ""
+    when = (f"open {d['open_from_s']:.2f}-{d['open_until_s']:.2f} s (largest level {d['max_level']:.2f})"
+            if d["open_from_s"] is not None else "never open")
+    apo = result.summary.apogee_m
+    return f"schedule {pts} at {d['sampling_rate_hz']:g} Hz{rate}; {when}; apogee {apo:.2f} m AGL"
+
+
 def summary_dict(cfg, result) -> dict:
     s = result.summary
     atm = result.model.atmosphere
@@ -68,6 +103,7 @@ def summary_dict(cfg, result) -> dict:
     del env["angle_deg"]  # the summary's launch_angle_deg is the one flown (after deflection)
     d = {"rocket": cfg.name, **s.as_dict(), **landing_geodetic(cfg, s), **flight_margins(cfg, result), **env,
          "drag_model": drag_model_text(cfg), "attitude": attitude_source(cfg),
+         "airbrakes": airbrake_dict(cfg, result),
          "frame": result.settings.frame, "method": result.settings.method,
          "dt_s": result.settings.dt_s, "rtol": result.settings.rtol, "samples": int(len(result.t)),
          "stages": [{"stage": i, "total_impulse_ns": st.thrust.total_impulse_ns, "burn_time_s": st.thrust.burn_time_s,
@@ -102,6 +138,8 @@ def run_attachments(cfg) -> dict:
     for st in cfg.stages:
         if st.motor_file is not None and Path(st.motor_file).is_file():
             out[Path(st.motor_file).name] = Path(st.motor_file).read_bytes()
+    if cfg.airbrakes is not None and Path(cfg.airbrakes.drag_file).is_file():
+        out[Path(cfg.airbrakes.drag_file).name] = Path(cfg.airbrakes.drag_file).read_bytes()
     return out
 
 
@@ -113,10 +151,11 @@ def run(args) -> int:
         image_format(args.plot)
     cfg, model, settings = resolve_flight(args)
     inputs = ([("rocket", cfg.path)] + [("motor", st.motor_file) for st in cfg.stages] + [("drag", cfg.drag.file)]
-              + [("atmosphere", cfg.atmosphere_file)])
+              + [("atmosphere", cfg.atmosphere_file)]
+              + [("air-brake drag", cfg.airbrakes.drag_file if cfg.airbrakes is not None else None)])
     refuse_overwriting_inputs(inputs, [("--csv", args.csv), ("--plot", args.plot), ("--out", args.out)])
     recovery = recovery_from_args(cfg, args)
-    result = simulate(model, settings, name=cfg.name, recovery=recovery)
+    result = simulate(model, settings, name=cfg.name, recovery=recovery, airbrakes=airbrake_settings(cfg))
     site = launch_site(cfg)
     outputs = []
     if args.csv:
@@ -158,6 +197,9 @@ def run(args) -> int:
         print(f"  stage {i} motor   {st.thrust.total_impulse_ns:10.1f} N s over {st.thrust.burn_time_s:.3f} s")
     if s.apogee_time_s is not None:
         print(f"  apogee          {s.apogee_m:10.2f} m AGL at {s.apogee_time_s:.3f} s")
+    brake_line = airbrake_text(cfg, result)
+    if brake_line is not None:
+        print(f"  air brakes      {brake_line}")
     if s.drogue_time_s is not None:
         print(f"  drogue          {s.drogue_time_s:10.3f} s, descent {s.descent_rate_drogue_m_s:.2f} m/s")
     if s.main_time_s is not None:

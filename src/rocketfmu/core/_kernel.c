@@ -27,7 +27,7 @@ typedef struct {
     PyObject_HEAD
     RkParams p;
     /* the arrays p borrows, owned here */
-    double *mt, *mf, *dm, *dc, *dz, *arho, *aa, *awx, *awc, *amach, *as0, *as1, *as2;
+    double *mt, *mf, *dm, *dc, *dz, *arho, *aa, *awx, *awc, *amach, *as0, *as1, *as2, *bl, *bm, *bc;
 } Kernel;
 
 /* a state (or a derivative) of n components */
@@ -84,12 +84,15 @@ static void Kernel_dealloc(Kernel *self)
     PyMem_Free(self->mt); PyMem_Free(self->mf); PyMem_Free(self->dm); PyMem_Free(self->dc); PyMem_Free(self->dz);
     PyMem_Free(self->arho); PyMem_Free(self->aa); PyMem_Free(self->awx); PyMem_Free(self->awc);
     PyMem_Free(self->amach); PyMem_Free(self->as0); PyMem_Free(self->as1); PyMem_Free(self->as2);
+    PyMem_Free(self->bl); PyMem_Free(self->bm); PyMem_Free(self->bc);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
-/* Kernel(params[, ns]): params is core.model.Params (22 or 23 fields, in its order; inputs, the 22nd,
- * unused); ns: the state's length, 7 (the point mass: att unused) or 13 (with attitude: the 23rd field,
- * att, None while the axis is held, else Attitude.params()) */
+/* Kernel(params[, ns]): params is core.model.Params (22, 23 or 24 fields, in its order; inputs, the
+ * 22nd, unused); ns: the state's length, 7 (the point mass: att unused) or 13 (with attitude: the 23rd
+ * field, att, None while the axis is held, else Attitude.params()); the 24th, brake: None (no air
+ * brakes, or closed) or AirbrakeDrag.params(level) (level knots, Mach knots, Cd rows, A_brake m^2,
+ * override, level) */
 static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
 {
     PyObject *p, *fast;
@@ -103,13 +106,16 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
     fast = PySequence_Fast(p, "params must be a sequence");
     if (!fast) return -1;
     nfields = PySequence_Fast_GET_SIZE(fast);
-    if (nfields != 22 && nfields != 23) {
+    if (nfields < 22 || nfields > 24) {
         Py_DECREF(fast);
-        PyErr_SetString(PyExc_ValueError, "params must have 22 or 23 fields");
+        PyErr_SetString(PyExc_ValueError, "params must have 22, 23 or 24 fields");
         return -1;
     }
     self->p.ns = ns;
     self->p.has_att = 0;
+    self->p.has_brake = 0;
+    self->p.nbl = self->p.nbm = self->p.brake_override = 0;
+    self->p.brake_area = self->p.brake_level = 0.0;
 #define ITEM(i) PySequence_Fast_GET_ITEM(fast, i)
 #define DBL(i, dst) do { dst = PyFloat_AsDouble(ITEM(i)); if (dst == -1.0 && PyErr_Occurred()) goto fail; } while (0)
     self->p.on_rail = PyObject_IsTrue(ITEM(0));
@@ -154,7 +160,7 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
         }
         self->p.na = n1;
     }
-    if (ns == RK_NSA && nfields == 23 && ITEM(22) != Py_None) {
+    if (ns == RK_NSA && nfields >= 23 && ITEM(22) != Py_None) {
         /* Attitude.params(): (mach, S0, S1, S2, A_ref, m_dry, m_dry x_dry, J_dry, x_prop, k_prop + x_prop^2) */
         PyObject *att = ITEM(22);
         int n1, n2, n3, n4;
@@ -181,6 +187,30 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
         self->p.att_xp = v[4]; self->p.att_kp = v[5];
         self->p.has_att = 1;
     }
+    if (nfields == 24 && ITEM(23) != Py_None) {
+        /* AirbrakeDrag.params(level): (level knots, Mach knots, Cd rows concatenated, A_brake, override, level) */
+        PyObject *br = ITEM(23);
+        int n3, ov;
+        if (!PyTuple_Check(br) || PyTuple_GET_SIZE(br) != 6) {
+            PyErr_SetString(PyExc_ValueError, "air brake params must be a 6-tuple");
+            goto fail;
+        }
+        if (read_array(PyTuple_GET_ITEM(br, 0), &self->bl, &self->p.nbl) < 0 ||
+            read_array(PyTuple_GET_ITEM(br, 1), &self->bm, &self->p.nbm) < 0 ||
+            read_array(PyTuple_GET_ITEM(br, 2), &self->bc, &n3) < 0) goto fail;
+        if (self->p.nbl < 1 || self->p.nbm < 1 || n3 != self->p.nbl * self->p.nbm) {
+            PyErr_SetString(PyExc_ValueError, "air brake Cd table malformed");
+            goto fail;
+        }
+        self->p.brake_area = PyFloat_AsDouble(PyTuple_GET_ITEM(br, 3));
+        if (self->p.brake_area == -1.0 && PyErr_Occurred()) goto fail;
+        ov = PyObject_IsTrue(PyTuple_GET_ITEM(br, 4));
+        if (ov < 0) goto fail;
+        self->p.brake_override = ov;
+        self->p.brake_level = PyFloat_AsDouble(PyTuple_GET_ITEM(br, 5));
+        if (self->p.brake_level == -1.0 && PyErr_Occurred()) goto fail;
+        self->p.has_brake = 1;
+    }
 #undef DBL
 #undef ITEM
     Py_DECREF(fast);
@@ -190,6 +220,7 @@ static int Kernel_init(Kernel *self, PyObject *args, PyObject *kwds)
     self->p.awc = self->awc;
     self->p.att_mach = self->amach; self->p.att_s0 = self->as0; self->p.att_s1 = self->as1;
     self->p.att_s2 = self->as2;
+    self->p.bl = self->bl; self->p.bm = self->bm; self->p.bc = self->bc;
     return 0;
 fail:
     Py_DECREF(fast);

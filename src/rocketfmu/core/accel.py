@@ -49,8 +49,9 @@ def kernel(params, n_state: int = _model.N_STATE):
 
 def flight_model(model):
     """The compiled kernel's whole-flight Model of a FlightModel (core.blob's block), cached with the
-    model; None without the kernel."""
-    if not AVAILABLE:
+    model; None without the kernel, or for a model with air brakes (FlightModel.airbrakes: the blob
+    and rkflight do not carry them; the caller flies the stepper, whose kernel does)."""
+    if not AVAILABLE or getattr(model, "airbrakes", None) is not None:
         return None
     import weakref
 

@@ -41,6 +41,7 @@ _T0 = T0_K
 _INV_T0 = 1.0 / T0_K
 _P0_RHO = P0_PA / R_AIR_J_KG_K
 _A_K = GAMMA_AIR * R_AIR_J_KG_K
+from .errors import ConfigError
 from .tables import Table1D, Table2D, ThrustCurve
 
 #: Mean Earth radius, m (IUGG).  The thesis' Initial_Launch_Conditions.m has 6 376 000 m,
@@ -198,6 +199,40 @@ class AirbrakeDrag:
     cd: tuple
     reference_area_m2: float
     override: bool = False
+
+    def __post_init__(self):
+        lv = tuple(float(v) for v in self.level)
+        mk = tuple(float(v) for v in self.mach)
+        cd = tuple(float(v) for v in self.cd)
+        problems = []
+        if not lv or any(b <= a for a, b in zip(lv, lv[1:])):
+            problems.append(f"level knots {lv} must be one or more, strictly ascending")
+        if not mk or any(b <= a for a, b in zip(mk, mk[1:])):
+            problems.append(f"Mach knots {mk} must be one or more, strictly ascending")
+        if len(cd) != len(lv) * len(mk):
+            problems.append(f"{len(cd)} Cd values, need len(level) * len(mach) = {len(lv) * len(mk)}")
+        if not self.reference_area_m2 > 0.0:
+            problems.append(f"reference_area_m2 = {self.reference_area_m2!r} must be > 0")
+        if problems:
+            raise ConfigError(problems, source="AirbrakeDrag")
+        object.__setattr__(self, "level", lv)
+        object.__setattr__(self, "mach", mk)
+        object.__setattr__(self, "cd", cd)
+        object.__setattr__(self, "reference_area_m2", float(self.reference_area_m2))
+        object.__setattr__(self, "override", bool(self.override))
+
+    def cd_at(self, level: float, mach: float) -> float:
+        """The brakes' Cd (referred to reference_area_m2) at a deployment level and a Mach number:
+        linear in Mach within the two rows about the level, then linear in the level; held past the
+        ends of both (the same interpolation as the flight's, core.model._aero)."""
+        return _cd_rows(self.mach, self.cd, self.level, mach, level)
+
+    def params(self, level: float) -> tuple | None:
+        """Params.brake at a deployment level: None when closed (level <= 0, or NaN), else
+        (level knots, Mach knots, Cd rows concatenated, A_brake m^2, override, level)."""
+        if not level > 0.0:
+            return None
+        return (self.level, self.mach, self.cd, self.reference_area_m2, self.override, float(level))
 
 
 @dataclass(frozen=True)
@@ -360,13 +395,20 @@ class Params(NamedTuple):
     #: Attitude.params() while the axis turns (off the rail, no parachute open); None: the axis is
     #: held (the rail's on it; under a parachute it no longer matters) or the model has none.
     att: tuple | None = None
+    #: The air brakes at the deployment level of these params (AirbrakeDrag.params): (level knots,
+    #: Mach knots, Cd rows concatenated, A_brake m^2, override, level); None: the model has no air
+    #: brakes or they are closed (level 0), and the drag is the rocket's alone.
+    brake: tuple | None = None
 
 
 def make_params(model: FlightModel, seg: Segment, on_rail: bool,
                 wind_speed_m_s: float = 0.0, extra_cd_area_m2: float = 0.0,
-                wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0, inputs=None) -> Params:
+                wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0, inputs=None,
+                airbrake_level: float = 0.0) -> Params:
     """Params of one span; the constant wind is wind_speed_m_s along the azimuth plus an
-    east/north wind (m/s), turned into the launch axes here."""
+    east/north wind (m/s), turned into the launch axes here.  airbrake_level: the air brakes'
+    deployment level (0 closed .. 1 open; levels past the table's rows are held at its ends, a level
+    <= 0 is closed), used when the model has air brakes (FlightModel.airbrakes)."""
     motor = seg.motor
     if model.stage_drag:
         drag = model.stage_drag[seg.stage - 1]
@@ -385,6 +427,7 @@ def make_params(model: FlightModel, seg: Segment, on_rail: bool,
         model.gravity == "constant", model.drag_enabled, cross, model.plane_atmosphere, model.thrust_along_air,
         getattr(drag, "z", ()), inputs,
         model.attitude_params if (not on_rail and not extra_cd_area_m2) else None,
+        model.airbrakes.params(airbrake_level) if model.airbrakes is not None else None,
     )
 
 
@@ -445,7 +488,8 @@ def forces(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: fl
     """Accelerations and aerodynamic quantities at one instant.
 
     Inputs: time s, mass kg, ground velocity downrange, up and cross-range (vc) m/s, altitude
-    above ground m.  Returns (ax, ay, mdot, thrust N, cd, mach, dynamic pressure Pa, ac):
+    above ground m.  Returns (ax, ay, mdot, thrust N, cd, mach, dynamic pressure Pa, ac) (cd with
+    the air brakes open: the effective Cd on the rocket's area, see _aero):
     ax/ay/ac in m/s^2 (downrange, up, cross-range), mdot in kg/s (propellant burnt, >= 0).
 
     Thrust acts along the flight path, the ground-relative velocity (thesis eqs. 2.5-2.6), on
@@ -555,9 +599,19 @@ def _aero(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: flo
     """What forces and forces_attitude share: (thrust N, mdot kg/s, gravity m/s^2, air-relative
     velocity downrange and cross-range m/s (its vertical component is vy), airspeed m/s, Cd
     (scaled), Mach, dynamic pressure Pa, k = q (Cd A + CdA_extra) / (m va) 1/s, the drag
-    acceleration per m/s of airspeed)."""
+    acceleration per m/s of airspeed).
+
+    With the air brakes open (Params.brake, level L > 0) the rocket's drag area Cd A becomes
+    Cd A + Cd_b(L, M) A_b (override False: the brakes add to the rocket) or Cd_b(L, M) A_b alone
+    (override True: the table is the whole vehicle's with the brakes at L); Cd_b is bilinear in the
+    level and Mach (linear in Mach within the two rows about L, then in L; held past the ends;
+    RocketPy's air-brake drag CSV layout: deployment_level, mach, cd), not scaled by cd_scale.  The
+    Cd returned is then the effective one referred to the rocket's area, (drag area) / A, so
+    q Cd A is still the drag.  Closed (brake None) the rocket's drag alone, as without air brakes.
+    Open brakes act wherever the params carry them (on the rail, under a parachute too): closing
+    them is the controller's business."""
     (on_rail, mt, mf, t_ig, thrust_scale, ppi, dm, dc, cd_scale, area, cda_extra, wind, site,
-     c0, s0, const_g, drag_on, windc, atm, thrust_air, dalt, _, _) = p
+     c0, s0, const_g, drag_on, windc, atm, thrust_air, dalt, _, _, brake) = p
     if mt:
         tau = t - t_ig
         if tau < mt[0] or tau > mt[-1]:
@@ -633,7 +687,15 @@ def _aero(t: float, m: float, vx: float, vy: float, h: float, p: Params, vc: flo
             cd = dc[i - 1] + (dc[i] - dc[i - 1]) * (mach - m0) / (dm[i] - m0)
         cd *= cd_scale
         q = 0.5 * rho * va * va
-        k = q * (cd * area + cda_extra) / (m * va) if va > 0.0 else 0.0
+        if brake is None:
+            k = q * (cd * area + cda_extra) / (m * va) if va > 0.0 else 0.0
+        else:
+            bl, bm, bc, ab, override, level = brake
+            cda = _cd_rows(bm, bc, bl, mach, level) * ab
+            if not override:
+                cda = cd * area + cda
+            cd = cda / area
+            k = q * (cda + cda_extra) / (m * va) if va > 0.0 else 0.0
     else:
         mach = cd = q = k = 0.0
     return thrust, mdot, g, vax, vac, va, cd, mach, q, k

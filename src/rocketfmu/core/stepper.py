@@ -372,7 +372,7 @@ class FlightStepper:
             pass
         p = make_params(self.model, self.model.segments[state.segment], state.on_rail,
                         inputs.wind_speed_m_s, inputs.chute_cd_area_m2, inputs.wind_east_m_s,
-                        inputs.wind_north_m_s, inputs)
+                        inputs.wind_north_m_s, inputs, getattr(inputs, "airbrake_level", 0.0))
         if len(self._shared) > 256:  # a host varying its inputs every step
             self._shared.clear()
         try:

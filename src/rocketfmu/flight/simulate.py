@@ -138,6 +138,7 @@ SERIES_UNITS = {
     "dynamic_pressure": "Pa", "acceleration": "m/s2", "stage": "1", "phase": "1", "specific_force": "m/s2",
     "cross": "m", "vcross": "m/s", "east": "m", "north": "m",
     "angle_of_attack": "rad", "pitch": "rad", "yaw": "rad",
+    "airbrake_level": "1",
 }
 
 #: The airspeed (m/s) from which the summary's largest angle of attack counts (rocketpy's flights
@@ -188,6 +189,9 @@ class SimulationResult:
     angle_of_attack: np.ndarray
     pitch: np.ndarray
     yaw: np.ndarray
+    #: The air brakes' deployment level in force at each row (0 closed .. 1 open; the level the
+    #: step ending at the row flew with): the controller's samples (flight.airbrakes); 0 without.
+    airbrake_level: np.ndarray
     events: tuple[FlightEvent, ...]
     summary: Summary
     model: FlightModel = field(repr=False, compare=False)
@@ -203,7 +207,7 @@ class SimulationResult:
 
 def simulate(model: FlightModel, settings: Settings = Settings(), name: str = "", *,
              recovery=None, wind_speed_m_s: float = 0.0, controller=None, wind_east_m_s: float = 0.0,
-             wind_north_m_s: float = 0.0) -> SimulationResult:
+             wind_north_m_s: float = 0.0, airbrakes=None) -> SimulationResult:
     """Fly ``model`` from the pad to landing (or until settings.max_time_s).
 
     recovery: RecoverySettings (rocketfmu.flight.recovery) to fly the whole flight with parachutes,
@@ -211,7 +215,10 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
     wind along +x, m/s; wind_east_m_s / wind_north_m_s: a constant wind towards east / north,
     m/s (all add to the model's atmosphere wind).  controller: a flight.control.Controller (or a
     plain function ``f(outputs, events) -> Inputs | None``) that sets the inputs between steps;
-    see Controller for what simulate asks of it.  It replaces recovery and wind.
+    see Controller for what simulate asks of it.  It replaces recovery and wind.  airbrakes:
+    flight.airbrakes.AirbrakeSettings to fly the air brakes' schedule (the model must have
+    FlightModel.airbrakes, their drag) beside the recovery logic or the controller
+    (flight.airbrakes.CombinedController); the result's airbrake_level is the level flown.
     """
     if not settings.max_time_s > 0:
         raise ConfigError(f"max_time_s {settings.max_time_s!r} must be > 0")
@@ -221,6 +228,20 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
     elif controller is not None:
         from .control import as_controller
         controller = as_controller(controller)
+    from .airbrakes import CombinedController, ScheduleController, burnout_time_s
+
+    # The air brakes' controller (its log gives the result's airbrake_level): given as airbrakes,
+    # or a ScheduleController given as the controller itself.
+    brakes = controller if isinstance(controller, ScheduleController) else None
+    if airbrakes is not None:
+        if model.airbrakes is None:
+            raise ConfigError("simulate: airbrakes given but the model has no air-brake drag table "
+                              "(FlightModel.airbrakes, a rocket file's [airbrakes] drag_file): the level would change "
+                              "nothing")
+        brakes = ScheduleController(airbrakes, burnout_time_s(model), wind_speed_m_s, wind_east_m_s, wind_north_m_s)
+        controller = brakes if controller is None else CombinedController(
+            controller, brakes, Inputs(wind_speed_m_s=wind_speed_m_s, wind_east_m_s=wind_east_m_s,
+                                       wind_north_m_s=wind_north_m_s))
     stepper = FlightStepper(model, settings.frame, settings.method, settings.dt_s, settings.rtol, settings.atol)
     state, events = stepper.start()
     inputs = Inputs(wind_speed_m_s=wind_speed_m_s, wind_east_m_s=wind_east_m_s, wind_north_m_s=wind_north_m_s)
@@ -248,6 +269,8 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
             if ev:
                 events.extend(ev)
         return _pack(stepper, rows, state, events, settings, name, inputs)
+    if brakes is not None:
+        inputs = controller.start(state.t)  # the air brakes' first sample, at the start
     next_time = controller.next_time
     watch = controller.watch_altitude_m
     # A controller that needs no Outputs gets sample(t, altitude, vertical velocity, events): the
@@ -282,7 +305,7 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
                 events.append(stepper.event_at(kind, state))
         if new_inputs is not None and new_inputs is not inputs and new_inputs != inputs:
             inputs = new_inputs
-    return _pack(stepper, rows, state, events, settings, name, inputs)
+    return _pack(stepper, rows, state, events, settings, name, inputs, brakes)
 
 
 _PAD, _RAIL, _POWERED, _COAST, _DESCENT, _LANDED = (int(p) for p in (
@@ -290,9 +313,10 @@ _PAD, _RAIL, _POWERED, _COAST, _DESCENT, _LANDED = (int(p) for p in (
 
 
 def _pack(stepper: FlightStepper, rows, last: FlightState, events, settings: Settings, name: str,
-          inputs: Inputs = Inputs()) -> SimulationResult:
+          inputs: Inputs = Inputs(), brakes=None) -> SimulationResult:
     """The result from the trajectory rows (an array.array('d') of stepper.row_fields rows); inputs:
-    the last inputs (their winds give a point mass' angle of attack)."""
+    the last inputs (their winds give a point mass' angle of attack); brakes: the air brakes'
+    ScheduleController (its log gives airbrake_level) or None."""
     nrow = len(stepper.row_fields)
     r = np.frombuffer(rows, dtype=float).reshape(-1, nrow)
     ns = 13 if stepper.attitude else 7
@@ -335,12 +359,23 @@ def _pack(stepper: FlightStepper, rows, last: FlightState, events, settings: Set
                   mach=frs[:, 5].copy(), dynamic_pressure=frs[:, 6].copy(), acceleration=acc, stage=stage,
                   phase=phase, specific_force=specific, cross=cross.copy(),
                   vcross=vc, east=east, north=north, angle_of_attack=alpha, pitch=pitch, yaw=yaw)
+    arrays["airbrake_level"] = _levels(r[:, 0], brakes)
     for a in arrays.values():
         a.setflags(write=False)
     events = tuple(events)
     summary = _summary(arrays, events, stepper, last, airspeed)
     return SimulationResult(settings=settings, name=name, events=events, summary=summary, model=stepper.model,
                             **arrays)
+
+
+def _levels(t: np.ndarray, brakes) -> np.ndarray:
+    """The air brakes' level in force at each row time (s): the level of the controller's last
+    sample strictly before it (ScheduleController.levels_at, vectorized); zeros without brakes."""
+    if brakes is None or not brakes.log:
+        return np.zeros(len(t))
+    log = np.asarray(brakes.log, dtype=float)
+    i = np.searchsorted(log[:, 0], t, side="left")
+    return np.where(i > 0, log[np.maximum(i - 1, 0), 1], 0.0)
 
 
 def _axial_specific_force(model, altitude, ax, ay, ac, vx, vy, vc, speed, on_rail, past) -> np.ndarray:
@@ -524,7 +559,7 @@ class Launch:
 
 def simulate_summary(model: FlightModel, settings: Settings = Settings(), *, recovery=None,
                      wind_speed_m_s: float = 0.0, wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0,
-                     launch: Launch | None = None) -> tuple[Summary, tuple]:
+                     launch: Launch | None = None, airbrakes=None) -> tuple[Summary, tuple]:
     """``simulate(...).summary`` and its events without the trajectory: the compiled kernel flies the
     whole flight, parachutes and attitude (FlightModel.attitude) included, in one call
     (core/native/rkflight.c rk_simulate, the same steps as simulate's; equal to its summary to
@@ -532,10 +567,12 @@ def simulate_summary(model: FlightModel, settings: Settings = Settings(), *, rec
     where it was (max_angle_of_attack_*: from the trajectory's arrays, None here).
     Without the compiled kernel, simulate() itself.  recovery: RecoverySettings or None; winds m/s
     as simulate's.  launch: the model with these launch values instead (FlightModel's fields, the
-    rest unchanged; dataclasses.replace of the model flies the same).  Returns (summary, events)."""
+    rest unchanged; dataclasses.replace of the model flies the same).  airbrakes: AirbrakeSettings
+    as simulate's (the whole-flight kernel has no air brakes: simulate() flies them).  Returns
+    (summary, events)."""
     from ..core import accel
 
-    kern = accel.flight_model(model) if accel.AVAILABLE else None
+    kern = accel.flight_model(model) if accel.AVAILABLE and airbrakes is None else None
     if kern is None:
         if launch is not None:
             model = replace(model, launch_angle_rad=launch.launch_angle_rad, heading_rad=launch.heading_rad,
@@ -543,7 +580,7 @@ def simulate_summary(model: FlightModel, settings: Settings = Settings(), *, rec
                             thrust_scale=launch.thrust_scale, wind_along_m_s=launch.wind_along_m_s,
                             wind_east_m_s=launch.wind_east_m_s, wind_north_m_s=launch.wind_north_m_s)
         r = simulate(model, settings, recovery=recovery, wind_speed_m_s=wind_speed_m_s, wind_east_m_s=wind_east_m_s,
-                     wind_north_m_s=wind_north_m_s)
+                     wind_north_m_s=wind_north_m_s, airbrakes=airbrakes)
         return r.summary, r.events
     if not settings.max_time_s > 0:
         raise ConfigError(f"max_time_s {settings.max_time_s!r} must be > 0")

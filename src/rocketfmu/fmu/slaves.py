@@ -179,6 +179,10 @@ def build_rocket(params: RocketParameters, presets_dir: str | Path | None = None
         model = build_model(cfg)
     except RocketfmuError as exc:
         raise ConfigError(str(exc), "RocketFMU parameters") from None
+    if model.airbrakes is not None:
+        # No input for the level yet (issue 24): flying them closed would be a silently wrong answer.
+        raise ConfigError(f"rocket {cfg.name!r} has [airbrakes]: the RocketFMU does not fly air brakes yet; fly it "
+                          f"in-process (rocketfmu simulate, compare, sweep, montecarlo)", "RocketFMU parameters")
     method = METHOD_CODES[params.method]
     stepper = FlightStepper(model, FRAME_CODES[params.frame], method, params.dt, rtol=params.rtol,
                             atol=params.rtol)

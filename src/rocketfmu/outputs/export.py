@@ -17,6 +17,9 @@ from ..flight.simulate import SERIES_UNITS, SimulationResult
 CSV_UNITS = {k: ("deg", np.degrees, np.radians) for k in ("flight_angle", "angle_of_attack", "pitch", "yaw")}
 #: Columns appended with the attitude (issue 23): files written before have none.
 _ATTITUDE_COLUMNS = ("angle_of_attack", "pitch", "yaw")
+#: The column appended with the air brakes (issue 24): files written before have none and read
+#: as level 0 (no air brakes).
+_AIRBRAKE_COLUMNS = ("airbrake_level",)
 
 
 def csv_header() -> list[str]:
@@ -26,15 +29,17 @@ def csv_header() -> list[str]:
 def _old_header() -> list[str]:
     """The header of files written before flight_angle was in degrees (read as rad), and before
     the attitude columns."""
-    return [f"{k} [{u}]" for k, u in SERIES_UNITS.items() if k not in _ATTITUDE_COLUMNS]
+    return [f"{k} [{u}]" for k, u in SERIES_UNITS.items() if k not in _ATTITUDE_COLUMNS + _AIRBRAKE_COLUMNS]
 
 
 def _known_headers() -> dict[tuple, tuple[list[str], bool]]:
     """Each header write_csv has written: (its columns, angles in degrees)."""
     full = list(SERIES_UNITS)
-    before = [k for k in full if k not in _ATTITUDE_COLUMNS]
+    no_brakes = [k for k in full if k not in _AIRBRAKE_COLUMNS]
+    before = [k for k in no_brakes if k not in _ATTITUDE_COLUMNS]
     return {tuple(csv_header()): (full, True),
-            tuple(h for h, k in zip(csv_header(), full) if k not in _ATTITUDE_COLUMNS): (before, True),
+            tuple(h for h, k in zip(csv_header(), full) if k in no_brakes): (no_brakes, True),
+            tuple(h for h, k in zip(csv_header(), full) if k in before): (before, True),
             tuple(_old_header()): (before, False)}
 
 
@@ -64,6 +69,8 @@ def read_csv(path: str | Path) -> dict[str, np.ndarray]:
     except ValueError as exc:
         raise DataFileError(path, f"non-numeric cell: {exc}") from None
     out = {k: data[:, i] for i, k in enumerate(keys)}
+    if "airbrake_level" not in out:  # written before the air brakes: none flown
+        out["airbrake_level"] = np.zeros(len(data))
     if converted:
         for k, (_, _, to_si) in CSV_UNITS.items():
             if k in out:

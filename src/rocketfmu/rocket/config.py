@@ -16,7 +16,7 @@ from pathlib import Path
 
 from ..core.errors import ConfigError, DataFileError, RocketfmuError, warn
 from ..core.integrators import METHODS
-from ..core.model import FRAMES, FlightModel, Stage, deflected_launch_angle_deg
+from ..core.model import FRAMES, AirbrakeDrag, FlightModel, Stage, deflected_launch_angle_deg
 from ..core.tables import DRAG_PROFILES, Table1D, Table2D, ThrustCurve
 from .motors import Motor, is_number, read_motor
 
@@ -69,6 +69,29 @@ class RecoveryConfig:
     main_cd_area_m2: float = 0.0
     main_altitude_m: float = 0.0
     main_delay_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class AirbrakesConfig:
+    """The [airbrakes] table (issue 24, phase 1; docs/airbrakes.md).
+
+    drag: the drag_file's table read and checked (core.model.AirbrakeDrag, its reference area
+    and override set by build_model); override_rocket_drag: the table's Cd replaces the rocket's
+    while the brakes are open (level > 0) instead of adding to it; reference_area_m2: the area
+    the table's Cd refers to, m^2 (None: the rocket's, pi d^2 / 4 of stage 1); sampling_rate_hz:
+    the controller's rate, Hz; max_rate_per_s: the actuator's largest change of level per second,
+    1/s (None: unlimited); deploy_after_burnout: the brakes stay closed until the last motor has
+    burnt out; schedule: the controller, ((time from ignition s, level 0..1), ...), linear.
+    """
+
+    drag_file: Path
+    drag: AirbrakeDrag
+    override_rocket_drag: bool = False
+    reference_area_m2: float | None = None
+    sampling_rate_hz: float = 10.0
+    max_rate_per_s: float | None = None
+    deploy_after_burnout: bool = True
+    schedule: tuple[tuple[float, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -132,6 +155,8 @@ class RocketConfig:
     #: [simulation] attitude: True/False as written, None (not written): on whenever the rocket has
     #: the data (attitude_reason).  On, the axis turns under the aerodynamic moments (weathercocking).
     attitude: bool | None = None
+    #: The air brakes ([airbrakes], AirbrakesConfig), or None without them.
+    airbrakes: AirbrakesConfig | None = None
 
     def with_environment(self, **changes) -> "RocketConfig":
         """with_overrides for the launch site and weather: an atmosphere file given here replaces
@@ -157,7 +182,7 @@ class RocketConfig:
 # -- reading --------------------------------------------------------------------
 
 _TOP = {"name", "description", "source", "structure_length_m", "length_m", "launch", "drag", "simulation", "stage",
-        "recovery", "scales", "calibration", "geometry", "stability"}
+        "recovery", "scales", "calibration", "geometry", "stability", "airbrakes"}
 _LAUNCH = {"angle_deg", "rail_length_m", "site_elevation_m", "rod_radius_m", "rod_modulus_pa", "deflection",
            "latitude_deg", "longitude_deg", "heading_deg", "time", "atmosphere", "ground_temperature_k",
            "ground_pressure_pa", "wind_speed_m_s", "wind_direction_deg"}
@@ -167,6 +192,8 @@ _STAGE = {"diameter_m", "structure_mass_kg", "propellant_mass_kg", "average_thru
 _DRAG = {"profile", "cd", "mach", "file", "scale", "power_on", "power_off"}
 _RECOVERY = {"drogue_cd_area_m2", "drogue_delay_s", "main_cd_area_m2", "main_altitude_m", "main_delay_s"}
 _SCALES = {"thrust_scale", "dry_mass_scale"}
+_AIRBRAKES = {"drag_file", "override_rocket_drag", "reference_area_m2", "sampling_rate_hz", "max_rate_per_s",
+              "deploy_after_burnout", "schedule", "target_apogee_m"}
 
 
 def load_rocket(path: str | Path) -> RocketConfig:
@@ -314,6 +341,7 @@ def parse_rocket(data: dict, base_dir: Path | None = None, origin: str = "rocket
         thrust_direction=sim.get("thrust_direction", "path"), geometry=geometry,
         drag_source_given=geometry is not None or bool(set(drag_t) - {"scale"}),
         mass_layout=layout, stability=stability, attitude=attitude,
+        airbrakes=_parse_airbrakes(problems, data, base_dir),
     )
     checked = _check_config(cfg)
     if any(p.startswith("[stability]") for p in problems):
@@ -432,6 +460,161 @@ def _parse_recovery(problems: list, data: dict) -> RecoveryConfig | None:
     _unknown(problems, "[recovery] ", rt, _RECOVERY)
     return RecoveryConfig(**{k: _num(problems, "[recovery] ", k, rt.get(k, 0.0), nonneg=True) or 0.0
                              for k in sorted(_RECOVERY)})
+
+
+def _parse_airbrakes(problems: list, data: dict, base_dir: Path) -> AirbrakesConfig | None:
+    """The [airbrakes] table (None without one): its drag file read and checked, one schedule."""
+    if "airbrakes" not in data:
+        return None
+    w = "[airbrakes] "
+    t = _table(problems, "", data.get("airbrakes"), "[airbrakes]")
+    _unknown(problems, w, t, _AIRBRAKES)  # target_apogee_m is known: it gets its own line below
+    drag = None
+    path = t.get("drag_file")
+    if path is None:
+        problems.append(f"{w}drag_file is missing (a CSV of deployment_level, mach, cd: RocketPy's layout)")
+    elif not isinstance(path, str):
+        problems.append(f"{w}drag_file = {path!r} must be a path string")
+        path = None
+    else:
+        path = _resolve(base_dir, path)
+        if not path.is_file():
+            problems.append(f"{w}drag_file {str(path)!r} not found")
+        else:
+            drag = read_airbrake_drag_csv(path, problems)
+    flags = {}
+    for key, default in (("override_rocket_drag", False), ("deploy_after_burnout", True)):
+        v = t.get(key, default)
+        if not isinstance(v, bool):
+            problems.append(f"{w}{key} = {v!r} must be true or false")
+            v = default
+        flags[key] = v
+    area = _num(problems, w, "reference_area_m2", t.get("reference_area_m2"), positive=True, allow_none=True)
+    rate = _num(problems, w, "sampling_rate_hz", t.get("sampling_rate_hz", 10.0), positive=True) or 10.0
+    max_rate = _num(problems, w, "max_rate_per_s", t.get("max_rate_per_s"), positive=True, allow_none=True)
+    schedule = ()
+    has_schedule, has_target = "schedule" in t, "target_apogee_m" in t
+    if has_schedule and has_target:
+        problems.append(f"{w}schedule and target_apogee_m both given: one controller only (and target_apogee_m, "
+                        f"the built-in apogee controller, is not available yet: give schedule)")
+    elif has_target:
+        problems.append(f"{w}target_apogee_m = {t['target_apogee_m']!r}: the built-in apogee-targeting controller is "
+                        f"not available yet (issue 24, phase 2); give schedule = [[t_s, level], ...] instead")
+    elif not has_schedule:
+        problems.append(f"{w}needs a controller: schedule = [[t_s, level], ...] (time from ignition s, level 0..1)")
+    if has_schedule:
+        schedule = _parse_schedule(problems, t["schedule"])
+    if drag is None:  # its problems are listed; parse_rocket raises
+        return None
+    return AirbrakesConfig(path, drag, **flags, reference_area_m2=area, sampling_rate_hz=rate,
+                           max_rate_per_s=max_rate, schedule=schedule)
+
+
+def _parse_schedule(problems: list, value) -> tuple[tuple[float, float], ...]:
+    """[airbrakes] schedule: [[t_s, level], ...], times >= 0 strictly ascending, levels 0..1."""
+    w = "[airbrakes] schedule"
+    if not isinstance(value, list) or not value:
+        problems.append(f"{w} = {value!r} must be a non-empty list of [t_s, level] pairs")
+        return ()
+    out = []
+    for i, pt in enumerate(value, start=1):
+        if (not isinstance(pt, list) or len(pt) != 2
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pt)):
+            problems.append(f"{w} point {i} = {pt!r} must be [t_s, level], two finite numbers")
+            continue
+        ts, level = float(pt[0]), float(pt[1])
+        if ts < 0:
+            problems.append(f"{w} point {i}: t_s = {pt[0]!r} must be >= 0 (time from ignition)")
+        if not 0.0 <= level <= 1.0:
+            problems.append(f"{w} point {i}: level = {pt[1]!r} must be between 0 and 1")
+        if out and not ts > out[-1][0]:
+            problems.append(f"{w} point {i}: t_s = {pt[0]!r} must be after the previous point's {out[-1][0]:g} s "
+                            f"(times ascending)")
+        out.append((ts, level))
+    return tuple(out)
+
+
+def read_airbrake_drag_csv(path: Path, problems: list) -> AirbrakeDrag | None:
+    """The air brakes' Cd table of a CSV in RocketPy's layout: columns deployment_level, mach, cd,
+    one row per grid point (a header row allowed, # comments and blank lines skipped), read with
+    the csv module.  Checks a full grid (every level at every Mach, once), levels in 0..1 with 0
+    among them, each level's Mach ascending and >= 0, Cd finite and >= 0; appends one line per
+    problem (file, line, value) and returns None when there is any.  reference_area_m2 and
+    override are set by build_model."""
+    import csv
+
+    where = f"[airbrakes] drag_file {path}"
+    bad = len(problems)
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            lines = list(csv.reader(fh))
+    except (OSError, UnicodeDecodeError) as exc:
+        problems.append(f"{where}: cannot be read as text ({exc})")
+        return None
+    points: dict[tuple[float, float], int] = {}
+    values: dict[tuple[float, float], float] = {}
+    last_mach: dict[float, tuple[float, int]] = {}
+    seen_data = False
+    for n, row in enumerate(lines, start=1):
+        row = [c.strip() for c in row]
+        if not row or not any(row) or row[0].startswith("#"):
+            continue
+        try:
+            nums = [float(c) for c in row]
+        except ValueError:
+            if not seen_data:  # the header row
+                seen_data = True
+                continue
+            problems.append(f"{where}, line {n}: {','.join(row)!r} is not three numbers (deployment_level, mach, cd)")
+            continue
+        seen_data = True
+        if len(nums) != 3:
+            problems.append(f"{where}, line {n}: {len(nums)} columns; give three: deployment_level, mach, cd")
+            continue
+        level, mach, cd = nums
+        ok = True
+        if not (math.isfinite(level) and 0.0 <= level <= 1.0):
+            problems.append(f"{where}, line {n}: deployment_level = {row[0]} must be between 0 and 1")
+            ok = False
+        if not (math.isfinite(mach) and mach >= 0.0):
+            problems.append(f"{where}, line {n}: mach = {row[1]} must be a finite number >= 0")
+            ok = False
+        if not (math.isfinite(cd) and cd >= 0.0):
+            problems.append(f"{where}, line {n}: cd = {row[2]} must be a finite number >= 0")
+            ok = False
+        if not ok:
+            continue
+        if (level, mach) in points:
+            problems.append(f"{where}, line {n}: deployment_level {level:g} at mach {mach:g} repeats line "
+                            f"{points[(level, mach)]}")
+            continue
+        prev = last_mach.get(level)
+        if prev is not None and not mach > prev[0]:
+            problems.append(f"{where}, line {n}: mach = {row[1]} after {prev[0]:g} (line {prev[1]}) at "
+                            f"deployment_level {level:g}: Mach must ascend")
+        last_mach[level] = (mach, n)
+        points[(level, mach)] = n
+        values[(level, mach)] = cd
+    if len(problems) > bad:
+        return None
+    if not points:
+        problems.append(f"{where}: no (deployment_level, mach, cd) rows found")
+        return None
+    levels = sorted({k[0] for k in points})
+    machs = sorted({k[1] for k in points})
+    if levels[0] != 0.0:
+        problems.append(f"{where}: the lowest deployment_level is {levels[0]:g}; the table must include level 0 "
+                        f"(closed)")
+    missing = [(lv, m) for lv in levels for m in machs if (lv, m) not in points]
+    if missing:
+        shown = ", ".join(f"level {lv:g} at mach {m:g}" for lv, m in missing[:5])
+        more = f" and {len(missing) - 5} more" if len(missing) > 5 else ""
+        problems.append(f"{where}: not a full grid ({len(levels)} levels x {len(machs)} Mach numbers): no row for "
+                        f"{shown}{more}")
+    if len(problems) > bad:
+        return None
+    cd = tuple(values[(lv, m)] for lv in levels for m in machs)
+    return AirbrakeDrag(tuple(levels), tuple(machs), cd, 1.0, False)
 
 
 def _check_geometry_stages(problems: list, cfg: RocketConfig, origin: str) -> None:
@@ -834,7 +1017,20 @@ def build_model(cfg: RocketConfig, *, thrust: str = "curve", drag_enabled: bool 
         site_elevation_m=cfg.site_elevation_m, cd_scale=d.scale, thrust_scale=cfg.thrust_scale,
         drag_enabled=drag_enabled, gravity=gravity,
         attitude=rocket_attitude(cfg, tuple(stages), tuple(casings)),
+        airbrakes=airbrake_drag(cfg),
     )
+
+
+def airbrake_drag(cfg: RocketConfig) -> AirbrakeDrag | None:
+    """FlightModel.airbrakes of a configuration: its [airbrakes] table with its reference area
+    (given, else the rocket's, pi d^2 / 4 of stage 1's diameter_m) and override; None without."""
+    a = cfg.airbrakes
+    if a is None:
+        return None
+    area = a.reference_area_m2
+    if area is None:
+        area = math.pi / 4.0 * cfg.stages[0].diameter_m ** 2
+    return replace(a.drag, reference_area_m2=area, override=a.override_rocket_drag)
 
 
 def geometry_drag_table(cfg: RocketConfig, stage: int = 0) -> Table2D:

@@ -61,7 +61,9 @@ SCHEMAS = {
                  # appended with the 3-D model (files written before read them as 0)
                  ("cross_m", _D, False), ("vcross_m_s", _D, False), ("east_m", _D, False), ("north_m", _D, False),
                  # appended with the attitude (issue 23; files written before read them as 0)
-                 ("angle_of_attack_rad", _D, False), ("pitch_rad", _D, False), ("yaw_rad", _D, False)],
+                 ("angle_of_attack_rad", _D, False), ("pitch_rad", _D, False), ("yaw_rad", _D, False),
+                 # appended with the air brakes (issue 24; files written before read it as 0: none)
+                 ("airbrake_level", _D, False)],
     "Event": [("t_s", _D, False), ("name", _S, False), ("source", _S, False), ("stage", _I32, False),
               ("altitude_m", _D, False), ("x_m", _D, False), ("speed_m_s", _D, False),
               ("east_m", _D, False), ("north_m", _D, False)],
@@ -447,13 +449,13 @@ def write_simulation(result, path: str | Path, config: dict | None = None, attac
               **(config or {})}
         w.metadata("rocketfmu", md)
         ch = w.channel("/sim/state", "SimState", {"units": "s, m, m, m/s, m/s, m/s, rad, kg, N, 1, 1, Pa, m/s2, 1, 1, "
-                                                           "m/s2, m, m/s, m, m, rad, rad, rad"})
+                                                           "m/s2, m, m/s, m, m, rad, rad, rad, 1"})
         enc = BatchEncoder(SCHEMAS["SimState"])
         cols = [np.asarray(c, dtype=float) for c in (
             result.t, result.x, result.altitude, result.vx, result.vy, result.speed, result.flight_angle, result.mass,
             result.thrust, result.cd, result.mach, result.dynamic_pressure, result.acceleration, result.stage,
             result.phase, result.specific_force, result.cross, result.vcross, result.east, result.north,
-            result.angle_of_attack, result.pitch, result.yaw)]
+            result.angle_of_attack, result.pitch, result.yaw, result.airbrake_level)]
         for i0 in range(0, len(result.t), BATCH):
             part = [c[i0:i0 + BATCH] for c in cols]
             datas = enc.encode(part)

@@ -52,28 +52,36 @@ int rk_bisect_right(const double *xs, int n, double x)
     return lo;
 }
 
-/* Cd of a 2-D table at a Mach number and an altitude h (m AGL): core/model.py _cd_rows */
-static double cd_rows(const RkParams *k, double mach, double h)
+/* A 2-D table of nm Mach knots dm and nz rows at dz (rows concatenated in dc) at (mach, h): linear in
+ * Mach within the two rows about h, then linear in h, held past the ends (core/model.py _cd_rows) */
+static double cd_table(const double *dm, int nm, const double *dc, const double *dz, int nz, double mach, double h)
 {
-    int nm = k->nd, j, r, o;
+    int j, r, o;
     double fm, fz, lo, hi;
-    if (mach <= k->dm[0]) { j = 0; fm = 0.0; }
-    else if (mach >= k->dm[nm - 1]) { j = nm - 1; fm = 0.0; }
-    else { j = (int)rk_bisect_right(k->dm, nm, mach) - 1; fm = (mach - k->dm[j]) / (k->dm[j + 1] - k->dm[j]); }
-    if (h <= k->dz[0]) { r = 0; fz = 0.0; }
-    else if (h >= k->dz[k->nz - 1]) { r = k->nz - 1; fz = 0.0; }
-    else { r = (int)rk_bisect_right(k->dz, k->nz, h) - 1; fz = (h - k->dz[r]) / (k->dz[r + 1] - k->dz[r]); }
+    if (mach <= dm[0]) { j = 0; fm = 0.0; }
+    else if (mach >= dm[nm - 1]) { j = nm - 1; fm = 0.0; }
+    else { j = (int)rk_bisect_right(dm, nm, mach) - 1; fm = (mach - dm[j]) / (dm[j + 1] - dm[j]); }
+    if (h <= dz[0]) { r = 0; fz = 0.0; }
+    else if (h >= dz[nz - 1]) { r = nz - 1; fz = 0.0; }
+    else { r = (int)rk_bisect_right(dz, nz, h) - 1; fz = (h - dz[r]) / (dz[r + 1] - dz[r]); }
     o = r * nm + j;
-    lo = fm != 0.0 ? k->dc[o] + (k->dc[o + 1] - k->dc[o]) * fm : k->dc[o];
+    lo = fm != 0.0 ? dc[o] + (dc[o + 1] - dc[o]) * fm : dc[o];
     if (fz == 0.0) return lo;
     o += nm;
-    hi = fm != 0.0 ? k->dc[o] + (k->dc[o + 1] - k->dc[o]) * fm : k->dc[o];
+    hi = fm != 0.0 ? dc[o] + (dc[o + 1] - dc[o]) * fm : dc[o];
     return lo + (hi - lo) * fz;
+}
+
+/* Cd of a 2-D drag table at a Mach number and an altitude h (m AGL) */
+static double cd_rows(const RkParams *k, double mach, double h)
+{
+    return cd_table(k->dm, k->nd, k->dc, k->dz, k->nz, mach, h);
 }
 
 /* What forces and forces_attitude share (core/model.py _aero): thrust N, mdot kg/s, gravity m/s^2,
  * the air-relative velocity downrange and cross-range (m/s; its vertical component is vy), the
- * airspeed m/s, Cd (scaled), Mach, dynamic pressure Pa, kk = q (Cd A + CdA_extra) / (m va) 1/s. */
+ * airspeed m/s, Cd (scaled; with the air brakes open the effective Cd on the rocket's area), Mach,
+ * dynamic pressure Pa, kk = q (Cd A + CdA_extra) / (m va) 1/s. */
 typedef struct {
     double thrust, mdot, g, vax, vac, va, cd, mach, q, kk;
 } Aero;
@@ -153,7 +161,16 @@ RK_INLINE void aero(const RkParams *k, double t, double m, double vx, double vy,
         }
         cd *= k->cd_scale;
         q = 0.5 * rho * va * va;
-        kk = va > 0.0 ? q * (cd * k->area + k->cda) / (m * va) : 0.0;
+        if (!k->has_brake) {
+            kk = va > 0.0 ? q * (cd * k->area + k->cda) / (m * va) : 0.0;
+        } else {
+            /* the air brakes open: their drag area adds to the rocket's or replaces it; cd reported
+             * as the effective Cd on the rocket's area */
+            double cda = cd_table(k->bm, k->nbm, k->bc, k->bl, k->nbl, mach, k->brake_level) * k->brake_area;
+            if (!k->brake_override) cda = cd * k->area + cda;
+            cd = cda / k->area;
+            kk = va > 0.0 ? q * (cda + k->cda) / (m * va) : 0.0;
+        }
     } else {
         mach = cd = q = kk = 0.0;
     }

@@ -61,6 +61,13 @@ typedef struct {
     /* atmosphere table (FlightModel.plane_atmosphere), na = 0 without one */
     double az0, ainv, alast, aratio;
     const double *arho, *aa, *awx, *awc;
+    /* the air brakes (Params.brake; core/model.py _aero): has_brake 0 when closed or absent (every
+     * front that fills these params sets it), else the Cd table's nbl deployment levels bl, nbm Mach
+     * knots bm and rows bc (nbl * nbm, row k at level bl[k]), the area it refers to (m^2), override
+     * (1: the brakes' drag area replaces the rocket's, 0: adds to it) and the level flown (> 0) */
+    int has_brake, nbl, nbm, brake_override;
+    const double *bl, *bm, *bc;
+    double brake_area, brake_level;
 } RkParams;
 
 /* state events (core/stepper.py _g_liftoff, _g_rail, _vy, _altitude, g_watch, _g_leave) */

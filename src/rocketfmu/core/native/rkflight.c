@@ -106,6 +106,10 @@ static void make_params(const RkFlight *f, int seg_i, int on_rail, const RkInput
     p->drag_on = m->drag_on;
     p->windc = cross;
     p->thrust_air = m->thrust_air;
+    p->has_brake = 0; /* the whole-flight model flies no air brakes (accel.flight_model refuses them) */
+    p->nbl = p->nbm = p->brake_override = 0;
+    p->bl = p->bm = p->bc = NULL;
+    p->brake_area = p->brake_level = 0.0;
     if (m->has_air) {
         p->na = m->air.n;
         p->az0 = m->air.z0;

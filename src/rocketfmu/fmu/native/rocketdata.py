@@ -11,7 +11,8 @@ def encode_config(cfg, name: str | None = None) -> bytes:
     Python FMU flies it with its default parameters: with its attitude (weathercocking; blob v2's
     attitude block) when the rocket file has the data and does not turn it off ([simulation]
     attitude = false), else as the point mass.  Launch-rod deflection is the FMU's parameter: the
-    model is built without it, the rod's numbers go along."""
+    model is built without it, the rod's numbers go along.  A rocket with air brakes is refused
+    (encode_model)."""
     return encode_model(native_model(cfg), cfg, name)
 
 
@@ -24,7 +25,14 @@ def native_model(cfg):
 
 
 def encode_model(model, cfg, name: str | None = None) -> bytes:
-    """The resource file of native_model(cfg), with cfg's launch settings and rod."""
+    """The resource file of native_model(cfg), with cfg's launch settings and rod.  A model with air
+    brakes (FlightModel.airbrakes) is refused with a ConfigError: the native FMU does not fly them
+    yet (the block has no place for them), and dropping them would fly another rocket."""
+    if getattr(model, "airbrakes", None) is not None:
+        from ...core.errors import ConfigError
+
+        raise ConfigError(f"native FMU: rocket {cfg.name!r} has [airbrakes]: the native FMU does not fly air brakes "
+                          "yet; build the Python FMU")
     return encode(model, angle_deg=cfg.angle_deg, heading_deg=cfg.heading_deg, rod_radius_m=cfg.rod_radius_m,
                   rod_modulus_pa=cfg.rod_modulus_pa, name=name or cfg.name)
 
