@@ -4,6 +4,8 @@ It registers the FMI variables and hands every call to the package; no physics h
 The module name is unique (rocketfmu_rocket) so it can share a process with Recovery.
 """
 
+from xml.etree.ElementTree import Element, SubElement
+
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
@@ -11,13 +13,16 @@ from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RocketModel, RocketOutputs, RocketParameters, search_places
 from rocketfmu.fmu.description import (BinaryFastPaths, finish, guarded_set, read_values, rehome_bundle,
                                        report_error, state_from_bytes, state_to_bytes)
-from rocketfmu.fmu.variables import ROCKET_ATTITUDE_OUTPUTS, ROCKET_INPUTS, ROCKET_OUTPUTS, ROCKET_PARAMETERS
+from rocketfmu.fmu.variables import (ROCKET_AIRBRAKE_INPUTS, ROCKET_ATTITUDE_OUTPUTS, ROCKET_INPUTS, ROCKET_OUTPUTS,
+                                     ROCKET_PARAMETERS)
 
 #: pythonfmu's class of each type letter of rocketfmu.fmu.variables.
 _KINDS = {"r": Real, "i": Integer, "b": Boolean, "s": String}
 # (name, pythonfmu class, unit, description); INPUTS: (name, unit, description), all Real.
 PARAMETERS = [(name, _KINDS[t], unit, desc) for name, t, unit, desc in ROCKET_PARAMETERS]
 INPUTS = list(ROCKET_INPUTS)
+#: The air brakes' level (Real, unit 1): registered after the outputs, so their value references stay put.
+LATE_INPUTS = list(ROCKET_AIRBRAKE_INPUTS)
 #: Each output's exact meaning (frame, unit, sign): see rocketfmu.fmu.variables.ROCKET_OUTPUTS.
 OUTPUTS = [(name, _KINDS[t], unit, desc) for name, t, unit, desc in ROCKET_OUTPUTS + ROCKET_ATTITUDE_OUTPUTS]
 
@@ -30,7 +35,7 @@ class RocketFMU(BinaryFastPaths, Fmi2Slave):
     STOP_TIME = 120.0
     author = "rocketfmu"
     description = ("Multistage point-mass rocket flight (thesis model, in 3-D with the day's wind): thrust, drag, "
-                   "mass, position, velocity")
+                   "mass, position, velocity; air brakes driven by the input airbrake_level")
     license = "MIT"
     version = "0.1.0"
 
@@ -47,6 +52,7 @@ class RocketFMU(BinaryFastPaths, Fmi2Slave):
         self.chute_cd_area = 0.0
         self.wind_east = 0.0
         self.wind_north = 0.0
+        self.airbrake_level = 0.0
         for name, kind, _, desc in PARAMETERS:
             if name == "preset" and self.PACKED_ROCKET:
                 label = self.PACKED_NAME.replace("\\", "/").replace('"', "'")
@@ -62,6 +68,9 @@ class RocketFMU(BinaryFastPaths, Fmi2Slave):
             variability = Fmi2Variability.continuous if kind is Real else Fmi2Variability.discrete
             self.register_variable(kind(name, causality=Fmi2Causality.output, variability=variability,
                                         initial=Fmi2Initial.exact, description=desc, getter=self._out_getter(name)))
+        for name, _, desc in LATE_INPUTS:
+            self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                                        description=desc))
 
     def _presets_dir(self):
         # This FMU's own copy of the presets (see rocketfmu.fmu.slaves.build_rocket).
@@ -144,8 +153,20 @@ class RocketFMU(BinaryFastPaths, Fmi2Slave):
         units = {n: u for n, _, u, _ in PARAMETERS + OUTPUTS if u} | {n: u for n, u, _ in INPUTS}
         # No output depends directly on an input: outputs are computed from the state and the
         # inputs in force at the last doStep (so coupling loops through RocketFMU are not algebraic).
-        return finish(super().to_xml(model_options or {}), units, stop_time=self.STOP_TIME, step_size=0.05,
+        root = finish(super().to_xml(model_options or {}), units, stop_time=self.STOP_TIME, step_size=0.05,
                       dependencies={})
+        # The dimensionless unit "1" (airbrake_level): a Unit whose BaseUnit has every exponent 0
+        # (FMI 2.0 section 2.2.2); description.UNITS has only dimensioned units.
+        late = {n: u for n, u, _ in LATE_INPUTS}
+        defs = root.find("UnitDefinitions")
+        for u in sorted(set(late.values()) - {x.get("name") for x in defs.findall("Unit")}):
+            unit = Element("Unit", name=u)
+            SubElement(unit, "BaseUnit")
+            defs.append(unit)
+        for var in root.iter("ScalarVariable"):
+            if var.get("name") in late:
+                var.find("Real").set("unit", late[var.get("name")])
+        return root
 
     def exit_initialization_mode(self):
         import dataclasses
@@ -174,7 +195,7 @@ class RocketFMU(BinaryFastPaths, Fmi2Slave):
             return False
         try:
             self._model.do_step(current_time + step_size - self._start_time, self.wind_speed, self.chute_cd_area,
-                                self.wind_east, self.wind_north)
+                                self.wind_east, self.wind_north, self.airbrake_level)
         except RocketfmuError as exc:
             self.log(f"RocketFMU: {exc}", Fmi2Status.error, category="logStatusError")
             return False
@@ -185,7 +206,8 @@ class RocketFMU(BinaryFastPaths, Fmi2Slave):
         import dataclasses
         return {"model": self._model.get_state() if self._model else None,
                 "out": self._outputs() if self._model else None,
-                "inputs": (self.wind_speed, self.chute_cd_area, self.wind_east, self.wind_north),
+                "inputs": (self.wind_speed, self.chute_cd_area, self.wind_east, self.wind_north,
+                           self.airbrake_level),
                 "params": dataclasses.asdict(self._params),
                 "start_time": self._start_time}
 
@@ -201,7 +223,9 @@ class RocketFMU(BinaryFastPaths, Fmi2Slave):
         if self._model is not None and state["model"] is not None:
             self._model.set_state(state["model"])
         self._out = state["out"]
-        self.wind_speed, self.chute_cd_area, self.wind_east, self.wind_north = state["inputs"]
+        inputs = state["inputs"]  # a state saved before the air brakes' input: 4 values, level 0
+        self.wind_speed, self.chute_cd_area, self.wind_east, self.wind_north = inputs[:4]
+        self.airbrake_level = inputs[4] if len(inputs) > 4 else 0.0
 
     @staticmethod
     def _fmu_state_to_bytes(state):

@@ -180,13 +180,17 @@ def test_every_command_flies_the_rocket_files_brakes(rocket_file):
     assert run_case(StudySpec(str(rocket_file)), {})["apogee_m"] == pytest.approx(braked, rel=1e-12)
 
 
-def test_the_fmus_refuse_air_brakes(rocket_file):
-    """The FMUs have no input for the level yet: they refuse such a rocket in one line rather than
-    fly its brakes closed."""
+def test_what_does_not_drive_the_level_refuses_air_brakes(rocket_file):
+    """The native FMU has no input for the level yet, and our coupled masters (cosim, a study's
+    --fmu cases) do not drive the Python FMU's airbrake_level: each refuses such a rocket in one line
+    rather than fly its brakes closed (tests/fmu/test_fmu_airbrakes.py: the Python FMU's input)."""
+    from rocketfmu.analysis.studies import StudySpec, _run_fmu
+    from rocketfmu.fmu.master import refuse_airbrakes
     from rocketfmu.fmu.native.rocketdata import encode_config
-    from rocketfmu.fmu.slaves import RocketParameters, build_rocket
 
-    with pytest.raises(ConfigError, match=r"has \[airbrakes\]: the RocketFMU does not fly air brakes yet"):
-        build_rocket(RocketParameters(rocket_file=str(rocket_file)))
     with pytest.raises(ConfigError, match="native FMU"):
         encode_config(load_rocket(rocket_file))
+    with pytest.raises(ConfigError, match=r"has \[airbrakes\]; the coupled master does not set"):
+        refuse_airbrakes({"rocket_file": str(rocket_file)})
+    with pytest.raises(ConfigError, match=r"has \[airbrakes\]"):
+        _run_fmu(StudySpec(str(rocket_file), fmu=True), {})

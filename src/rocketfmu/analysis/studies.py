@@ -361,14 +361,15 @@ def _fmu_pair(spec: StudySpec):
 
 
 def _run_fmu(spec: StudySpec, case: dict) -> dict:
-    from ..fmu.master import FmuError, RawReals, raw_step
+    from ..fmu.master import FmuError, RawReals, raw_step, refuse_airbrakes
     from ..flight.recovery import RecoverySettings
     from ..rocket import preset_path
     from ..flight.simulate import settings_for
 
     cfg = _configured(spec, case)
-    rocket, chute = _fmu_pair(spec)
     path = str(Path(spec.rocket).resolve()) if spec.rocket.endswith(".toml") else str(preset_path(spec.rocket))
+    refuse_airbrakes({"rocket_file": path})  # this loop does not drive airbrake_level
+    rocket, chute = _fmu_pair(spec)
     params = {"rocket_file": path, "frame": {"xy": 1, "pp": 2}[cfg.frame],
               "method": {"euler": 1, "rk4": 2, "rk45": 3}[cfg.method], "dt": settings_for(cfg).dt_s,
               "rtol": cfg.rtol, "launch_angle": cfg.angle_deg, "rail_length": cfg.rail_length_m,

@@ -24,6 +24,7 @@ UNITS = {
     "s": {"s": "1"},
     "m2": {"m": "2"},
     "deg": {"rad": "1", "factor": "0.017453292519943295"},
+    "1": {},  # dimensionless (the air brakes' level)
 }
 
 

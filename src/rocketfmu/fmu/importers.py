@@ -38,6 +38,9 @@ def _summary(apogee, apogee_time, drogue_time, main_time, landing_time, x, speed
 def run_libcosim(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params: dict,
                  recovery: RecoverySettings, step_s: float = 0.01, t_max_s: float = 3600.0) -> CoupledSummary:
     """The coupled flight in libcosim's fixed-step algorithm; stops at landing."""
+    from .master import refuse_airbrakes
+
+    refuse_airbrakes(rocket_params)
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -95,6 +98,9 @@ def run_libcosim(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params
 def run_ecos(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params: dict,
              recovery: RecoverySettings, step_s: float = 0.01, t_max_s: float = 3600.0) -> CoupledSummary:
     """The coupled flight in ecos (ecospy); stops at landing."""
+    from .master import refuse_airbrakes
+
+    refuse_airbrakes(rocket_params)
     from ecospy import EcosSimulation, EcosSimulationStructure
 
     with EcosSimulationStructure() as ss:

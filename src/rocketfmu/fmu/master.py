@@ -311,6 +311,26 @@ def _failed(inst: "FmuInstance", name: str, status: int):
     return FmuError(f"{inst.path.name}: {name} returned status {status}. {last}".strip())
 
 
+def refuse_airbrakes(rocket_params: dict) -> None:
+    """ConfigError when rocket_params' rocket_file (a path as the FMU looks for it first: absolute,
+    or relative to the working directory) has [airbrakes]: this master does not drive the Python
+    RocketFMU's airbrake_level input (issue 24), so the brakes would fly closed, a silently wrong
+    flight.  A file that does not load is left to the FMU to report."""
+    path = rocket_params.get("rocket_file")
+    if not path:
+        return
+    from ..rocket import load_rocket
+
+    try:
+        cfg = load_rocket(path)
+    except (RocketfmuError, OSError):
+        return
+    if cfg.airbrakes is not None:
+        raise ConfigError(f"rocket_file = {str(path)!r}: rocket {cfg.name!r} has [airbrakes]; the coupled master does "
+                          "not set the RocketFMU's airbrake_level input yet, so its brakes would fly closed; fly it "
+                          "in-process (rocketfmu simulate) or drive airbrake_level from your own master")
+
+
 def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params: dict,
                 recovery: RecoverySettings, step_s: float = 0.01, wind_speed_m_s: float = 0.0,
                 t_max_s: float = 3600.0, scheme: str = "gauss-seidel", wind_east_m_s: float = 0.0,
@@ -328,6 +348,7 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         raise ConfigError(f"scheme {scheme!r} is not one of gauss-seidel, jacobi")
     jacobi = scheme == "jacobi"
     recovery.validated()
+    refuse_airbrakes(rocket_params)
     rocket = FmuInstance(rocket_fmu, "rocket")
     chute = FmuInstance(recovery_fmu, "recovery")
     try:

@@ -179,10 +179,6 @@ def build_rocket(params: RocketParameters, presets_dir: str | Path | None = None
         model = build_model(cfg)
     except RocketfmuError as exc:
         raise ConfigError(str(exc), "RocketFMU parameters") from None
-    if model.airbrakes is not None:
-        # No input for the level yet (issue 24): flying them closed would be a silently wrong answer.
-        raise ConfigError(f"rocket {cfg.name!r} has [airbrakes]: the RocketFMU does not fly air brakes yet; fly it "
-                          f"in-process (rocketfmu simulate, compare, sweep, montecarlo)", "RocketFMU parameters")
     method = METHOD_CODES[params.method]
     stepper = FlightStepper(model, FRAME_CODES[params.frame], method, params.dt, rtol=params.rtol,
                             atol=params.rtol)
@@ -259,18 +255,26 @@ class RocketModel:
         self.inputs = Inputs()
 
     def do_step(self, t_end: float, wind_speed: float, chute_cd_area: float, wind_east: float = 0.0,
-                wind_north: float = 0.0) -> None:
+                wind_north: float = 0.0, airbrake_level: float = 0.0) -> None:
         """Advance to t_end (s) with internal steps of at most dt; frozen once landed.  Winds in m/s
-        (wind_speed along the launch heading, wind_east/wind_north towards east/north), chute_cd_area m2."""
+        (wind_speed along the launch heading, wind_east/wind_north towards east/north), chute_cd_area m2,
+        airbrake_level the air brakes' deployment level (1: 0 closed .. 1 open, the drag of the rocket's
+        [airbrakes] table, core.stepper.Inputs.airbrake_level), all held from the step's start to t_end."""
         i = self.inputs
         if (wind_speed != i.wind_speed_m_s or chute_cd_area != i.chute_cd_area_m2 or wind_east != i.wind_east_m_s
-                or wind_north != i.wind_north_m_s):
+                or wind_north != i.wind_north_m_s or airbrake_level != i.airbrake_level):
             if not (math.isfinite(wind_speed) and math.isfinite(chute_cd_area) and chute_cd_area >= 0
                     and math.isfinite(wind_east) and math.isfinite(wind_north)):
                 raise ConfigError(f"inputs wind_speed = {wind_speed!r} m/s, wind_east = {wind_east!r} m/s, "
                                   f"wind_north = {wind_north!r} m/s, chute_cd_area = {chute_cd_area!r} m2: "
                                   "need finite numbers, chute_cd_area >= 0")
-            self.inputs = Inputs(wind_speed, chute_cd_area, wind_east, wind_north)
+            if not (math.isfinite(airbrake_level) and 0.0 <= airbrake_level <= 1.0):
+                raise ConfigError(f"input airbrake_level = {airbrake_level!r} must be between 0 (closed) and 1 (open)")
+            if airbrake_level > 0.0 and self.stepper.model.airbrakes is None:
+                # Flown without a drag table the level would be silently ignored.
+                raise ConfigError(f"input airbrake_level = {airbrake_level!r} refused: rocket {self.config.name!r} "
+                                  "has no [airbrakes] table (no drag to fly it with); keep it 0")
+            self.inputs = Inputs(wind_speed, chute_cd_area, wind_east, wind_north, float(airbrake_level))
         if self.state.landed:
             return
         self.state, events = self.stepper.advance(self.state, t_end, self.inputs)

@@ -97,6 +97,17 @@ ROCKET_ATTITUDE_OUTPUTS = [
     ("yaw", "r", "deg", "The axis' azimuth, clockwise from north, 0-360 (the launch heading while vertical)"),
 ]
 
+#: The air brakes' input (issue 24), of the Python RocketFMU only: registered after every other
+#: variable (fmu_build/rocketfmu_rocket.py), so older value references stay put.  The native FMU does
+#: not have it and refuses a rocket with [airbrakes] (fmu.native.rocketdata).  (name, unit, description)
+#: as ROCKET_INPUTS.
+ROCKET_AIRBRAKE_INPUTS = [
+    ("airbrake_level", "1", "Air brakes' deployment level, 0 (closed) to 1 (open), held between communication "
+                            "points: the drag of the rocket file's [airbrakes] table (bilinear in level and Mach). "
+                            "Outside 0..1, not finite, or > 0 for a rocket without [airbrakes]: the step is "
+                            "refused (fmi2Discard) with an error naming the value"),
+]
+
 #: The RocketFMU parameters the native FMU has (its rocket and weather are embedded at build time:
 #: no rocket_file, atmosphere_file, launch time or site; the preset selects among embedded rockets).
 NATIVE_ROCKET_PARAMETERS = ("preset", "frame", "method", "dt", "rtol", "launch_angle", "rail_length", "heading",
