@@ -16,7 +16,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-SUITES = ["bench_flight", "bench_weather", "bench_attitude", "bench_aero", "bench_fmu", "bench_native", "bench_telemetry", "bench_viz", "bench_studies"]
+SUITES = ["bench_flight", "bench_weather", "bench_attitude", "bench_airbrakes", "bench_aero", "bench_fmu", "bench_native", "bench_telemetry", "bench_viz", "bench_studies"]
 
 
 def main(argv=None) -> int:

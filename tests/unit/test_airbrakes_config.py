@@ -1,6 +1,8 @@
-"""The rocket file's [airbrakes] table (issue 24, phase 1): parsing, the drag CSV's checks (one
-line per problem naming file, line and value), build_model's FlightModel.airbrakes, and the
-schedule controller's samples (flight.airbrakes; no flight here, the controller fed by hand)."""
+"""The rocket file's [airbrakes] table (issue 24): parsing, the drag CSV's checks (one line per
+problem naming file, line and value), build_model's FlightModel.airbrakes, the schedule
+controller's samples (flight.airbrakes; no flight here, the controller fed by hand), and phase 2's
+target_apogee_m with its sensors (parsing and checks; the flights are in
+tests/integration/test_airbrake_controller.py)."""
 
 import math
 
@@ -45,6 +47,12 @@ schedule = [[0.0, 0.0], [5.0, 1.0], [10.0, 1.0], [12.0, 0.0]]
 """
 
 
+#: The built-in controller's table without its target (the cases add it).
+TARGET = """[airbrakes]
+drag_file = "brakes.csv"
+"""
+
+
 def write(tmp_path, table=TABLE, grid=GRID):
     (tmp_path / "brakes.csv").write_text(grid)
     p = tmp_path / "rocket.toml"
@@ -82,6 +90,22 @@ def test_parse_given_fields(tmp_path):
     assert (m.reference_area_m2, m.override) == (0.016, True)
 
 
+def test_parse_target_apogee(tmp_path):
+    """target_apogee_m and its sensors: read as given; defaults exact sensors, no seed; no schedule."""
+    cfg = load_rocket(write(tmp_path, TARGET + "target_apogee_m = 2900\n"))
+    a = cfg.airbrakes
+    assert (a.target_apogee_m, a.sensor_noise_m, a.sensor_delay_s, a.seed, a.schedule) == (2900.0, 0.0, 0.0, None, ())
+    (tmp_path / "b").mkdir()
+    b = load_rocket(write(tmp_path / "b", TARGET + "target_apogee_m = 2900.0\nsensor_noise_m = 0.5\n"
+                                            "sensor_delay_s = 0.2\nseed = 42\n")).airbrakes
+    assert (b.target_apogee_m, b.sensor_noise_m, b.sensor_delay_s, b.seed) == (2900.0, 0.5, 0.2, 42)
+    from rocketfmu.flight.airbrakes import airbrake_settings
+
+    s = airbrake_settings(load_rocket(tmp_path / "b" / "rocket.toml"))
+    assert (s.target_apogee_m, s.sensor_noise_m, s.sensor_delay_s, s.seed, s.schedule) == (2900.0, 0.5, 0.2, 42, ())
+    assert airbrake_settings(load_rocket(write(tmp_path))).target_apogee_m is None
+
+
 def test_rows_in_any_order_and_no_header(tmp_path):
     """Rows grouped by Mach instead of level, no header: the same table."""
     lines = GRID.splitlines()[1:]
@@ -108,8 +132,18 @@ BAD_TABLES = [
     (TABLE + "deploy_after_burnout = \"yes\"\n", "[airbrakes] deploy_after_burnout = 'yes' must be true or false"),
     (TABLE + "colour = 3\n", "[airbrakes] unknown field 'colour'"),
     (TABLE + "target_apogee_m = 2900.0\n", "[airbrakes] schedule and target_apogee_m both given"),
-    ('[airbrakes]\ndrag_file = "brakes.csv"\ntarget_apogee_m = 2900.0\n',
-     "[airbrakes] target_apogee_m = 2900.0: the built-in apogee-targeting controller is not available yet"),
+    (TARGET + "target_apogee_m = -5.0\n", "[airbrakes] target_apogee_m = -5.0 must be > 0"),
+    (TARGET + "target_apogee_m = \"high\"\n", "[airbrakes] target_apogee_m = 'high' is not a finite number"),
+    (TARGET + "target_apogee_m = 2900.0\nsensor_noise_m = -0.5\n", "[airbrakes] sensor_noise_m = -0.5 must be >= 0"),
+    (TARGET + "target_apogee_m = 2900.0\nsensor_noise_m = nan\n",
+     "[airbrakes] sensor_noise_m = nan is not a finite number"),
+    (TARGET + "target_apogee_m = 2900.0\nsensor_delay_s = -0.1\n", "[airbrakes] sensor_delay_s = -0.1 must be >= 0"),
+    (TARGET + "target_apogee_m = 2900.0\nseed = 1.5\n", "[airbrakes] seed = 1.5 must be an integer >= 0"),
+    (TARGET + "target_apogee_m = 2900.0\nseed = -3\n", "[airbrakes] seed = -3 must be an integer >= 0"),
+    (TARGET + "target_apogee_m = 2900.0\nseed = true\n", "[airbrakes] seed = True must be an integer >= 0"),
+    (TABLE + "sensor_noise_m = 0.5\n", "[airbrakes] sensor_noise_m = 0.5 applies to the built-in controller only"),
+    (TABLE + "sensor_delay_s = 0.2\n", "[airbrakes] sensor_delay_s = 0.2 applies to the built-in controller only"),
+    (TABLE + "seed = 7\n", "[airbrakes] seed = 7 applies to the built-in controller only"),
     ('[airbrakes]\ndrag_file = "brakes.csv"\n', "[airbrakes] needs a controller: schedule"),
     ('[airbrakes]\nschedule = [[0.0, 1.0]]\n', "[airbrakes] drag_file is missing"),
     ('[airbrakes]\ndrag_file = "nothere.csv"\nschedule = [[0.0, 1.0]]\n', "[airbrakes] drag_file '"),
@@ -262,8 +296,26 @@ def test_combined_with_recovery_merges_inputs():
     (AirbrakeSettings(((0.0, 1.0),), 0.0), "sampling_rate_hz = 0.0 must be a finite number > 0"),
     (AirbrakeSettings(((0.0, 1.0),), 10.0, -1.0), "max_rate_per_s = -1.0 must be a finite number > 0"),
     (AirbrakeSettings(()), "schedule is empty"),
+    (AirbrakeSettings(((0.0, 1.0),), target_apogee_m=3000.0), "schedule and target_apogee_m both given"),
+    (AirbrakeSettings(target_apogee_m=float("nan")), "target_apogee_m = nan must be a finite number > 0"),
+    (AirbrakeSettings(target_apogee_m=0.0), "target_apogee_m = 0.0 must be a finite number > 0"),
+    (AirbrakeSettings(target_apogee_m=3000.0, sensor_noise_m=-1.0), "sensor_noise_m = -1.0 must be a finite number >= 0"),
+    (AirbrakeSettings(target_apogee_m=3000.0, sensor_delay_s=float("inf")),
+     "sensor_delay_s = inf must be a finite number >= 0"),
+    (AirbrakeSettings(target_apogee_m=3000.0, seed=1.5), "seed = 1.5 must be an integer >= 0"),
 ])
 def test_settings_problems(settings, text):
+    """Each bad setting one line; the controller flying them checks them (ApogeeController the
+    target's, refusing them as ScheduleController does its own)."""
     with pytest.raises(ConfigError) as exc:
-        ScheduleController(settings)
+        settings.validated()
     assert len(exc.value.problems) == 1 and exc.value.problems[0].startswith(text), exc.value.problems
+    if settings.target_apogee_m is None:
+        with pytest.raises(ConfigError) as exc:
+            ScheduleController(settings)
+        assert len(exc.value.problems) == 1 and exc.value.problems[0].startswith(text), exc.value.problems
+
+
+def test_schedule_controller_refuses_a_target():
+    with pytest.raises(ConfigError, match="target_apogee_m = 3000.0 is flown by ApogeeController"):
+        ScheduleController(AirbrakeSettings(target_apogee_m=3000.0))

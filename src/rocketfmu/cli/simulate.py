@@ -72,25 +72,46 @@ def airbrake_dict(cfg, result) -> dict | None:
     lv, t = result.airbrake_level, result.t
     opened = np.flatnonzero(lv > 0.0)
     drag = result.model.airbrakes
-    return {"drag_file": str(a.drag_file), "override_rocket_drag": a.override_rocket_drag,
-            "reference_area_m2": drag.reference_area_m2 if drag is not None else a.reference_area_m2,
-            "sampling_rate_hz": a.sampling_rate_hz, "max_rate_per_s": a.max_rate_per_s,
-            "deploy_after_burnout": a.deploy_after_burnout, "controller": "schedule",
-            "schedule": [list(p) for p in a.schedule], "max_level": float(lv.max()) if len(lv) else 0.0,
-            "open_from_s": float(t[max(opened[0] - 1, 0)]) if len(opened) else None,
-            "open_until_s": float(t[opened[-1]]) if len(opened) else None}
+    target = getattr(a, "target_apogee_m", None)
+    out = {"drag_file": str(a.drag_file), "override_rocket_drag": a.override_rocket_drag,
+           "reference_area_m2": drag.reference_area_m2 if drag is not None else a.reference_area_m2,
+           "sampling_rate_hz": a.sampling_rate_hz, "max_rate_per_s": a.max_rate_per_s,
+           "deploy_after_burnout": a.deploy_after_burnout,
+           "controller": "target_apogee" if target is not None else "schedule",
+           "schedule": [list(p) for p in a.schedule] if target is None else None,
+           "max_level": float(lv.max()) if len(lv) else 0.0,
+           "open_from_s": float(t[max(opened[0] - 1, 0)]) if len(opened) else None,
+           "open_until_s": float(t[opened[-1]]) if len(opened) else None}
+    if target is not None:
+        # The built-in controller (flight.airbrakes.ApogeeController): its target and sensors, and
+        # the apogee flown less the target, m.
+        out.update(target_apogee_m=target, sensor_noise_m=a.sensor_noise_m, sensor_delay_s=a.sensor_delay_s,
+                   seed=a.seed, apogee_error_m=float(result.summary.apogee_m - target))
+    return out
 
 
 def airbrake_text(cfg, result) -> str | None:
-    """The report's line of the air brakes: their schedule and rates, when they were open, the apogee."""
+    """The report's line of the air brakes: their schedule (or target apogee and sensors) and rates, when
+    they were open, the apogee (and its miss of a target)."""
     d = airbrake_dict(cfg, result)
     if d is None:
         return None
-    pts = ", ".join(f"({t:g} s, {lv:g})" for t, lv in d["schedule"])
     rate = f", at most {d['max_rate_per_s']:g}/s" if d["max_rate_per_s"] is not None else ""
     when = (f"open {d['open_from_s']:.2f}-{d['open_until_s']:.2f} s (largest level {d['max_level']:.2f})"
             if d["open_from_s"] is not None else "never open")
     apo = result.summary.apogee_m
+    if d["controller"] == "target_apogee":
+        sensors = []
+        if d["sensor_noise_m"]:
+            sensors.append(f"altitude noise {d['sensor_noise_m']:g} m" + (f", seed {d['seed']}" if d["seed"] is not None
+                                                                          else ""))
+        if d["sensor_delay_s"]:
+            sensors.append(f"delay {d['sensor_delay_s']:g} s")
+        sens = f" ({', '.join(sensors)})" if sensors else ""
+        return (f"target apogee {d['target_apogee_m']:.1f} m AGL{sens} at {d['sampling_rate_hz']:g} Hz{rate}; {when}; "
+                f"apogee {apo:.2f} m AGL ({d['apogee_error_m']:+.2f} m, "
+                f"{100.0 * d['apogee_error_m'] / d['target_apogee_m']:+.2f} %)")
+    pts = ", ".join(f"({t:g} s, {lv:g})" for t, lv in d["schedule"])
     return f"schedule {pts} at {d['sampling_rate_hz']:g} Hz{rate}; {when}; apogee {apo:.2f} m AGL"
 
 

@@ -1,18 +1,25 @@
-"""Air-brake control flown in-process (issue 24, phase 1; docs/airbrakes.md): a schedule of the
-deployment level, sampled at the controller's rate and limited by the actuator's rate.
+"""Air-brake control flown in-process (issue 24; docs/airbrakes.md): a schedule of the deployment
+level (phase 1) or the built-in apogee-targeting controller (phase 2), sampled at the controller's
+rate and limited by the actuator's rate.
 
 The level is an input of the flight (core.stepper.Inputs.airbrake_level, 0 closed .. 1 open);
-the rocket's FlightModel.airbrakes gives its drag.  ScheduleController sets it between steps;
-CombinedController flies it beside another controller (the recovery logic), each setting its
-own inputs.  Standard library only.
+the rocket's FlightModel.airbrakes gives its drag.  SampledAirbrakeController holds the rules both
+share (sampling, max rate, closed before burnout, retracted at apogee); ScheduleController follows a
+schedule, ApogeeController predicts the apogee from barometric altitude and vertical velocity and
+chooses the level that meets a target.  CombinedController flies either beside another controller
+(the recovery logic), each setting its own inputs.  Standard library only.
 """
 
 from __future__ import annotations
 
-from bisect import bisect_right
+import math
+import random
+from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, replace
 
-from ..core.errors import ConfigError
+from ..core.atmosphere import density_and_sound_speed
+from ..core.errors import ConfigError, warn
+from ..core.model import gravity_m_s2
 from ..core.stepper import EventKind, Inputs
 from .control import Controller
 from .recovery import DUE_TOLERANCE_S
@@ -28,12 +35,23 @@ class AirbrakeSettings:
     holds the level between samples, Hz.  max_rate_per_s: the actuator's largest change of level
     per second, 1/s (None: it follows the schedule at once).  deploy_after_burnout: the level is
     0 before the last motor's burnout.  From apogee on the level is 0 whatever the settings.
+
+    target_apogee_m: instead of a schedule (one of the two, not both), the built-in controller's
+    target apogee, m AGL (ApogeeController).  Its sensors: sensor_noise_m, the standard deviation
+    of Gaussian noise on the barometric altitude, m (0: exact; > 0: the vertical velocity is then
+    the noisy altitudes' difference over a sampling period); sensor_delay_s, how old the values it
+    acts on are, s (the latest sample at least that old); seed, the noise's random seed (None: a
+    fresh one each flight).
     """
 
-    schedule: tuple[tuple[float, float], ...]
+    schedule: tuple[tuple[float, float], ...] = ()
     sampling_rate_hz: float = 10.0
     max_rate_per_s: float | None = None
     deploy_after_burnout: bool = True
+    target_apogee_m: float | None = None
+    sensor_noise_m: float = 0.0
+    sensor_delay_s: float = 0.0
+    seed: int | None = None
 
     def problems(self) -> list[str]:
         out = []
@@ -45,8 +63,19 @@ class AirbrakeSettings:
             out.append(f"sampling_rate_hz = {self.sampling_rate_hz!r} must be a finite number > 0")
         if self.max_rate_per_s is not None and not (finite(self.max_rate_per_s) and self.max_rate_per_s > 0):
             out.append(f"max_rate_per_s = {self.max_rate_per_s!r} must be a finite number > 0 (or None: unlimited)")
-        if not self.schedule:
-            out.append("schedule is empty: give ((t_s, level), ...)")
+        if self.target_apogee_m is not None:
+            if self.schedule:
+                out.append("schedule and target_apogee_m both given: one controller only")
+            if not (finite(self.target_apogee_m) and self.target_apogee_m > 0):
+                out.append(f"target_apogee_m = {self.target_apogee_m!r} must be a finite number > 0 (m AGL)")
+        elif not self.schedule:
+            out.append("schedule is empty: give ((t_s, level), ...) or target_apogee_m")
+        for key in ("sensor_noise_m", "sensor_delay_s"):
+            v = getattr(self, key)
+            if not (finite(v) and v >= 0):
+                out.append(f"{key} = {v!r} must be a finite number >= 0")
+        if self.seed is not None and (not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0):
+            out.append(f"seed = {self.seed!r} must be an integer >= 0 (or None)")
         prev = None
         for i, pt in enumerate(self.schedule, start=1):
             if len(pt) != 2 or not all(finite(v) for v in pt):
@@ -69,6 +98,8 @@ class AirbrakeSettings:
         """The schedule's level at time t_s (s from ignition): linear between its points, held
         past its ends."""
         sch = self.schedule
+        if not sch:
+            return 0.0
         if t_s <= sch[0][0]:
             return float(sch[0][1])
         if t_s >= sch[-1][0]:
@@ -84,7 +115,9 @@ def airbrake_settings(cfg) -> AirbrakeSettings | None:
     a = getattr(cfg, "airbrakes", None)
     if a is None:
         return None
-    return AirbrakeSettings(a.schedule, a.sampling_rate_hz, a.max_rate_per_s, a.deploy_after_burnout)
+    return AirbrakeSettings(a.schedule, a.sampling_rate_hz, a.max_rate_per_s, a.deploy_after_burnout,
+                            getattr(a, "target_apogee_m", None), getattr(a, "sensor_noise_m", 0.0),
+                            getattr(a, "sensor_delay_s", 0.0), getattr(a, "seed", None))
 
 
 def burnout_time_s(model) -> float:
@@ -93,16 +126,17 @@ def burnout_time_s(model) -> float:
     return next((s.t_start_s for s in model.segments if s.kind == "final"), 0.0)
 
 
-class ScheduleController(Controller):
-    """The air brakes following AirbrakeSettings.schedule, for ``simulate(..., airbrakes=...)``.
+class SampledAirbrakeController(Controller):
+    """The rules every air-brake controller here shares, for ``simulate(..., airbrakes=...)``.
 
     At each sampling instant t_k = k / sampling_rate_hz (next_time() returns it, so a step ends
-    there) the level becomes the schedule's value at t_k, moved at most max_rate_per_s / rate from
-    the previous sample's level; 0 before burnout_time_s when deploy_after_burnout.  At apogee (its
-    event) the brakes retract to 0 at once (not rate-limited: nothing after apogee changes the
-    apogee) and stay closed; sampling stops there.  ``log`` holds (t s, level) of every sample,
-    the level set at t for the steps after it.  One instance flies one flight (it keeps its state);
-    simulate(..., controller=ScheduleController(...)) flies it alone and takes its log too.
+    there) the controller sees the state (observe()) and the level moves towards its demand()
+    (the subclass' choice), at most max_rate_per_s / rate from the previous sample's level; 0
+    before burnout_time_s when deploy_after_burnout.  At apogee (its event, or the vertical
+    velocity turning negative) the brakes retract to 0 at once (not rate-limited: nothing after
+    apogee changes the apogee) and stay closed; sampling stops there.  ``log`` holds (t s, level)
+    of every sample, the level set at t for the steps after it.  One instance flies one flight (it
+    keeps its state); simulate(..., controller=<one of these>) flies it alone and takes its log too.
     """
 
     #: The level changes only at next_time() and at apogee: simulate may let the kernel run between.
@@ -123,6 +157,14 @@ class ScheduleController(Controller):
                       else float("inf"))
         self._vy_seen = 0.0
         self._inputs = Inputs(wind_speed_m_s, 0.0, wind_east_m_s, wind_north_m_s, 0.0)
+
+    def demand(self, tk: float, t: float, altitude_m: float, vertical_velocity_m_s: float) -> float:
+        """The level (0..1) the controller wants at the sampling instant tk (s) from the state at t
+        (s, altitude m AGL, vertical velocity m/s); the rate limit and the burnout rule apply after."""
+        raise NotImplementedError
+
+    def observe(self, t: float, altitude_m: float, vertical_velocity_m_s: float) -> None:
+        """The sensors' reading at a sampling instant (before demand()); nothing by default."""
 
     def _instant(self, k: int) -> float:
         return k / self.settings.sampling_rate_hz
@@ -153,10 +195,11 @@ class ScheduleController(Controller):
         s = self.settings
         while t >= self._instant(self._k) - self.due_tolerance_s:
             tk = self._instant(self._k)
+            self.observe(t, altitude_m, vertical_velocity_m_s)
             if s.deploy_after_burnout and tk < self.burnout_time_s - self.due_tolerance_s:
                 target = 0.0
             else:
-                target = s.level_at(tk)
+                target = self.demand(tk, t, altitude_m, vertical_velocity_m_s)
             # The actuator's rate: at most max_rate_per_s * period from the previous sample's level.
             new = self.level + max(-self._step, min(self._step, target - self.level))
             self._set(t, min(1.0, max(0.0, new)))
@@ -176,12 +219,224 @@ class ScheduleController(Controller):
         ts = [p[0] for p in self.log]
         lv = [p[1] for p in self.log]
         out = []
-        from bisect import bisect_left
-
         for t in times:
             i = bisect_left(ts, t)
             out.append(lv[i - 1] if i > 0 else 0.0)
         return out
+
+
+class ScheduleController(SampledAirbrakeController):
+    """The air brakes following AirbrakeSettings.schedule: at each sample the demand is the
+    schedule's level at the sampling instant (SampledAirbrakeController's rules apply).  Settings
+    with target_apogee_m are ApogeeController's (airbrake_controller picks it) and refused here."""
+
+    def __init__(self, settings: AirbrakeSettings, *args, **kw):
+        if settings.target_apogee_m is not None:
+            raise ConfigError(f"ScheduleController: target_apogee_m = {settings.target_apogee_m!r} is flown by "
+                              f"ApogeeController (flight.airbrakes.airbrake_controller picks it)", "airbrakes")
+        super().__init__(settings, *args, **kw)
+
+    def demand(self, tk, t, altitude_m, vertical_velocity_m_s):
+        return self.settings.level_at(tk)
+
+
+class ApogeeController(SampledAirbrakeController):
+    """The built-in apogee-targeting controller (AirbrakeSettings.target_apogee_m; issue 24 phase 2).
+
+    What it knows is what a flight computer with a barometer has: at each sample the altitude
+    (m AGL) and the vertical velocity (m/s), exact, or with sensor_noise_m the altitude plus
+    Gaussian noise of that standard deviation and the velocity the difference of two successive
+    noisy altitudes over the sampling period (a barometric altimeter's rate); with sensor_delay_s
+    it acts on the latest reading at least that old, and on none taken before burnout.  Besides it knows its rocket: the mass after
+    burnout (the model's last segment), the rocket's Cd(Mach) and area, the brakes' table, the
+    atmosphere and gravity of the model.
+
+    The predictor: a vertical coast with quadratic drag, m dv/dt = -m g - k v^2, whose closed form
+    (integrate v dv / dh = -(g + k v^2 / m) at constant k and g; the ballistic coast with drag,
+    e.g. McCoy, Modern Exterior Ballistics, 1999, or any text's maximum height with quadratic
+    drag) gives the height gained
+
+        h_apo - h = (m / (2 k)) ln(1 + k v^2 / (m g)),   k = 0.5 rho (Cd(M) A + Cd_b(L, M) A_b)
+
+    and, over a layer dh, v^2(h + dh) = (v^2 + m g / k) exp(-2 k dh / m) - m g / k.  One closed
+    form from the current state misses most of what matters: measured on the irec preset at
+    burnout (Mach 2.25) it predicted the apogee 358 m (5 %) high with rho at the start and 1520 m
+    high with rho at mid-climb, because Cd(M) falls from its supersonic value and the air thins
+    over the climb.  So it is applied layer by layer, LAYER_M thick, with k (rho, Cd at the Mach of
+    the vertical speed) and g taken at each layer's middle (its speed from the start's k): the
+    same at burnout within +24 m (0.35 %), +14 m at 10 s, +2 m at 20 s (200 m and 100 m layers
+    agree within 2 m), about 70 us a prediction in Python.  It is chosen over the library's own
+    coast (FlightStepper) for being what a flight computer can run at 10 Hz, and over a single
+    closed form for the numbers above.  With override_rocket_drag the brakes' Cd_b A_b replaces
+    Cd A for L > 0.  Its known biases, which the feedback (a new prediction each sample, the
+    remaining coast ever shorter) works off: the velocity is the vertical one only, so the drag of
+    a tilted path's horizontal speed is missed (prediction high), and Cd is held constant within
+    a layer.
+
+    The level demanded is the one whose predicted apogee meets target_apogee_m, found on the
+    bracket [0, 1] (level_for; the predicted apogee falls as the level rises when the table's Cd_b
+    grows with the level); 0 when even closed brakes fall short, 1 when even full brakes overshoot.  At the first
+    sample after burnout, a target outside the predicted reach [apogee fully open, apogee closed]
+    gets one warning (core.errors.warn) naming that range (``reach_m`` keeps it; measured from the
+    first reading taken after burnout).  ``predictions``
+    keeps (t s, measured altitude m, measured vertical velocity m/s, level demanded, predicted
+    apogee closed m) of every sample after burnout.
+    """
+
+    #: The predictor's layer thickness, m (measured: 100 m and 200 m predict within 2 m of each other).
+    LAYER_M = 200.0
+    #: The level's root is found to this, or the predicted apogee to 1 mm.
+    LEVEL_TOL = 1e-6
+    MAX_ITERATIONS = 60
+
+    def __init__(self, settings: AirbrakeSettings, model, wind_speed_m_s: float = 0.0,
+                 wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0):
+        super().__init__(settings, burnout_time_s(model), wind_speed_m_s, wind_east_m_s, wind_north_m_s)
+        if settings.target_apogee_m is None:
+            raise ConfigError("ApogeeController needs AirbrakeSettings.target_apogee_m", "airbrakes")
+        if model.airbrakes is None:
+            raise ConfigError("ApogeeController: the model has no air-brake drag table (FlightModel.airbrakes)",
+                              "airbrakes")
+        self.model = model
+        self.target_m = float(settings.target_apogee_m)
+        last = next((s for s in model.segments if s.kind == "final"), model.segments[-1])
+        self.mass_kg = last.mass_start_kg
+        self.area_m2 = last.area_m2
+        self._drag = model.stage_drag[last.stage - 1] if model.stage_drag else model.drag
+        self._rng = random.Random(settings.seed)
+        self._readings: list[tuple[float, float, float]] = []  # (t s, altitude m, vertical velocity m/s)
+        self._last_alt = None
+        self.reach_m: tuple[float, float] | None = None
+        self.predictions: list[tuple[float, float, float, float, float]] = []
+
+    def observe(self, t, altitude_m, vertical_velocity_m_s):
+        s = self.settings
+        if s.sensor_noise_m > 0.0:
+            h = altitude_m + self._rng.gauss(0.0, s.sensor_noise_m)
+            v = 0.0 if self._last_alt is None else (h - self._last_alt) / self._period
+            self._last_alt = h
+        else:
+            h, v = altitude_m, vertical_velocity_m_s
+        self._readings.append((t, h, v))
+
+    def reading(self, t: float) -> tuple[float, float, float] | None:
+        """The (time taken s, altitude m, vertical velocity m/s) the controller acts on at t: the
+        latest reading at least sensor_delay_s old; None before the first."""
+        r = self._readings
+        cut = t - self.settings.sensor_delay_s + self.due_tolerance_s
+        i = bisect_right([x[0] for x in r], cut) if self.settings.sensor_delay_s > 0.0 else len(r)
+        return r[i - 1] if i > 0 else None
+
+    def _air(self, h: float) -> tuple[float, float]:
+        z = self.model.site_elevation_m + h
+        if self.model.atmosphere is None:
+            return density_and_sound_speed(z)
+        return self.model.atmosphere.at(z)[2:4]
+
+    def _rocket_cd(self, mach: float, h: float) -> float:
+        d = self._drag
+        cd = d(mach, h) if hasattr(d, "z") else d(mach)
+        return cd * self.model.cd_scale
+
+    def _k_g(self, h: float, v2: float, level: float) -> tuple[float, float]:
+        """k = 0.5 rho (drag area), kg/m, and g, m/s^2, at altitude h (m AGL) and vertical speed^2
+        v2 (m^2/s^2; its Mach gives Cd and Cd_b) with the brakes at level."""
+        rho, a = self._air(h)
+        mach = math.sqrt(v2) / a if v2 > 0.0 else 0.0
+        cda = self._rocket_cd(mach, h) * self.area_m2
+        if level > 0.0:
+            b = self.model.airbrakes
+            cdb = b.cd_at(level, mach) * b.reference_area_m2
+            cda = cdb if b.override else cda + cdb
+        return 0.5 * rho * cda, gravity_m_s2(self.model, h)
+
+    def predict_apogee_m(self, altitude_m: float, vertical_velocity_m_s: float, level: float) -> float:
+        """The apogee (m AGL) of a vertical coast with quadratic drag from this altitude (m AGL) and
+        vertical velocity (m/s) with the brakes held at level: the closed form layer by layer
+        (LAYER_M thick, k and g at each layer's middle; see the class docstring)."""
+        h, v2 = altitude_m, vertical_velocity_m_s * vertical_velocity_m_s
+        if not vertical_velocity_m_s > 0.0:
+            return h
+        m, dh = self.mass_kg, self.LAYER_M
+        while True:
+            k, g = self._k_g(h, v2, level)
+            if k > 0.0:
+                c = m * g / k  # the terminal speed squared, m^2/s^2
+                v2_mid = (v2 + c) * math.exp(-k * dh / m) - c
+                if v2_mid > 0.0:
+                    k, g = self._k_g(h + 0.5 * dh, v2_mid, level)
+            if not k > 0.0:
+                gain = v2 / (2.0 * g)
+                if gain <= dh:
+                    return h + gain
+                v2 -= 2.0 * g * dh
+            else:
+                c = m * g / k
+                gain = m / (2.0 * k) * math.log1p(v2 / c)
+                if gain <= dh:
+                    return h + gain
+                v2 = (v2 + c) * math.exp(-2.0 * k * dh / m) - c
+            h += dh
+
+    def level_for(self, altitude_m: float, vertical_velocity_m_s: float) -> float:
+        """The level in [0, 1] whose predicted apogee meets the target: 0 when even closed brakes
+        fall short, 1 when even full brakes overshoot, else the root of predicted - target on the
+        bracket [0, 1] by regula falsi with the Illinois modification (Dowell and Jarratt, BIT 11,
+        1971: a bisection's guarantee, a secant's speed), to LEVEL_TOL."""
+        target = self.target_m
+        h, v = altitude_m, vertical_velocity_m_s
+        f0 = self.predict_apogee_m(h, v, 0.0) - target
+        if f0 <= 0.0:
+            return 0.0
+        f1 = self.predict_apogee_m(h, v, 1.0) - target
+        if f1 >= 0.0:
+            return 1.0
+        a, b, fa, fb, side = 0.0, 1.0, f0, f1, 0
+        x = 0.5
+        for _ in range(self.MAX_ITERATIONS):
+            x = (a * fb - b * fa) / (fb - fa)
+            fx = self.predict_apogee_m(h, v, x) - target
+            if fx > 0.0:
+                a, fa = x, fx
+                if side == -1:
+                    fb *= 0.5
+                side = -1
+            else:
+                b, fb = x, fx
+                if side == 1:
+                    fa *= 0.5
+                side = 1
+            if b - a < self.LEVEL_TOL or abs(fx) < 1e-3:
+                break
+        return min(1.0, max(0.0, x))
+
+    def demand(self, tk, t, altitude_m, vertical_velocity_m_s):
+        if tk < self.burnout_time_s - self.due_tolerance_s:
+            return 0.0  # its predictor is a coast's: nothing before burnout, whatever deploy_after_burnout
+        r = self.reading(t)
+        if r is None or r[0] < self.burnout_time_s - self.due_tolerance_s:
+            return 0.0  # a reading from the burn (a delay's) is no coast to predict from
+        _, h, v = r
+        if self.reach_m is None:
+            self.reach_m = (self.predict_apogee_m(h, v, 1.0), self.predict_apogee_m(h, v, 0.0))
+            lo, hi = self.reach_m
+            if not lo <= self.target_m <= hi:
+                warn(f"[airbrakes] target_apogee_m = {self.target_m:g} m is out of reach: at burnout ({t:.2f} s) "
+                     f"the predicted apogee is {lo:.1f} m with the brakes fully open and {hi:.1f} m closed "
+                     f"(reachable {lo:.1f}..{hi:.1f} m AGL); the brakes stay "
+                     f"{'fully open' if self.target_m < lo else 'closed'}")
+        level = self.level_for(h, v)
+        self.predictions.append((t, h, v, level, self.predict_apogee_m(h, v, 0.0)))
+        return level
+
+
+def airbrake_controller(settings: AirbrakeSettings, model, wind_speed_m_s: float = 0.0,
+                        wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0) -> SampledAirbrakeController:
+    """The controller of these settings for this model: ApogeeController with target_apogee_m,
+    else ScheduleController."""
+    if settings.target_apogee_m is not None:
+        return ApogeeController(settings, model, wind_speed_m_s, wind_east_m_s, wind_north_m_s)
+    return ScheduleController(settings, burnout_time_s(model), wind_speed_m_s, wind_east_m_s, wind_north_m_s)
 
 
 class CombinedController(Controller):
@@ -190,7 +445,7 @@ class CombinedController(Controller):
     set Inputs.airbrake_level.  Event-driven when both are; the earlier of their next_time()s;
     the first's watched altitude and deployments."""
 
-    def __init__(self, base: Controller, airbrakes: ScheduleController, inputs: Inputs = Inputs()):
+    def __init__(self, base: Controller, airbrakes: SampledAirbrakeController, inputs: Inputs = Inputs()):
         self.base, self.airbrakes = base, airbrakes
         self.event_driven = base.event_driven and airbrakes.event_driven
         self.due_tolerance_s = max(base.due_tolerance_s, airbrakes.due_tolerance_s)
@@ -219,7 +474,7 @@ class CombinedController(Controller):
         return self._inputs
 
     def start(self, t: float = 0.0) -> Inputs:
-        """The air brakes' first sample (ScheduleController.start) with the first's inputs."""
+        """The air brakes' first sample (SampledAirbrakeController.start) with the first's inputs."""
         return self._merge(None, self.airbrakes.start(t))
 
     def __call__(self, outputs, events) -> Inputs:
@@ -230,4 +485,5 @@ class CombinedController(Controller):
                            self.airbrakes.sample(t, altitude_m, vertical_velocity_m_s, events))
 
 
-__all__ = ["AirbrakeSettings", "ScheduleController", "CombinedController", "burnout_time_s"]
+__all__ = ["AirbrakeSettings", "SampledAirbrakeController", "ScheduleController", "ApogeeController",
+           "CombinedController", "airbrake_controller", "airbrake_settings", "burnout_time_s"]

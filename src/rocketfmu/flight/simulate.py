@@ -216,7 +216,7 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
     m/s (all add to the model's atmosphere wind).  controller: a flight.control.Controller (or a
     plain function ``f(outputs, events) -> Inputs | None``) that sets the inputs between steps;
     see Controller for what simulate asks of it.  It replaces recovery and wind.  airbrakes:
-    flight.airbrakes.AirbrakeSettings to fly the air brakes' schedule (the model must have
+    flight.airbrakes.AirbrakeSettings to fly the air brakes' schedule or target apogee (the model must have
     FlightModel.airbrakes, their drag) beside the recovery logic or the controller
     (flight.airbrakes.CombinedController); the result's airbrake_level is the level flown.
     """
@@ -228,17 +228,18 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
     elif controller is not None:
         from .control import as_controller
         controller = as_controller(controller)
-    from .airbrakes import CombinedController, ScheduleController, burnout_time_s
+    from .airbrakes import CombinedController, SampledAirbrakeController, airbrake_controller
 
-    # The air brakes' controller (its log gives the result's airbrake_level): given as airbrakes,
-    # or a ScheduleController given as the controller itself.
-    brakes = controller if isinstance(controller, ScheduleController) else None
+    # The air brakes' controller (its log gives the result's airbrake_level): given as airbrakes
+    # (a schedule or target_apogee_m: flight.airbrakes.airbrake_controller), or an air-brake
+    # controller (ScheduleController, ApogeeController) given as the controller itself.
+    brakes = controller if isinstance(controller, SampledAirbrakeController) else None
     if airbrakes is not None:
         if model.airbrakes is None:
             raise ConfigError("simulate: airbrakes given but the model has no air-brake drag table "
                               "(FlightModel.airbrakes, a rocket file's [airbrakes] drag_file): the level would change "
                               "nothing")
-        brakes = ScheduleController(airbrakes, burnout_time_s(model), wind_speed_m_s, wind_east_m_s, wind_north_m_s)
+        brakes = airbrake_controller(airbrakes, model, wind_speed_m_s, wind_east_m_s, wind_north_m_s)
         controller = brakes if controller is None else CombinedController(
             controller, brakes, Inputs(wind_speed_m_s=wind_speed_m_s, wind_east_m_s=wind_east_m_s,
                                        wind_north_m_s=wind_north_m_s))

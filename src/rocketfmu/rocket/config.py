@@ -81,7 +81,11 @@ class AirbrakesConfig:
     the table's Cd refers to, m^2 (None: the rocket's, pi d^2 / 4 of stage 1); sampling_rate_hz:
     the controller's rate, Hz; max_rate_per_s: the actuator's largest change of level per second,
     1/s (None: unlimited); deploy_after_burnout: the brakes stay closed until the last motor has
-    burnt out; schedule: the controller, ((time from ignition s, level 0..1), ...), linear.
+    burnt out.  The controller, one of: schedule, ((time from ignition s, level 0..1), ...),
+    linear; or target_apogee_m, the built-in apogee-targeting controller's target, m AGL
+    (flight.airbrakes.ApogeeController), with its barometer's sensor_noise_m (the altitude's
+    Gaussian noise, standard deviation m; 0: exact), sensor_delay_s (the readings' age, s) and
+    seed (the noise's random seed, an integer >= 0; None: a fresh one each flight).
     """
 
     drag_file: Path
@@ -92,6 +96,10 @@ class AirbrakesConfig:
     max_rate_per_s: float | None = None
     deploy_after_burnout: bool = True
     schedule: tuple[tuple[float, float], ...] = ()
+    target_apogee_m: float | None = None
+    sensor_noise_m: float = 0.0
+    sensor_delay_s: float = 0.0
+    seed: int | None = None
 
 
 @dataclass(frozen=True)
@@ -193,7 +201,8 @@ _DRAG = {"profile", "cd", "mach", "file", "scale", "power_on", "power_off"}
 _RECOVERY = {"drogue_cd_area_m2", "drogue_delay_s", "main_cd_area_m2", "main_altitude_m", "main_delay_s"}
 _SCALES = {"thrust_scale", "dry_mass_scale"}
 _AIRBRAKES = {"drag_file", "override_rocket_drag", "reference_area_m2", "sampling_rate_hz", "max_rate_per_s",
-              "deploy_after_burnout", "schedule", "target_apogee_m"}
+              "deploy_after_burnout", "schedule", "target_apogee_m", "sensor_noise_m", "sensor_delay_s", "seed"}
+_AIRBRAKES_SENSORS = ("sensor_noise_m", "sensor_delay_s", "seed")
 
 
 def load_rocket(path: str | Path) -> RocketConfig:
@@ -463,12 +472,13 @@ def _parse_recovery(problems: list, data: dict) -> RecoveryConfig | None:
 
 
 def _parse_airbrakes(problems: list, data: dict, base_dir: Path) -> AirbrakesConfig | None:
-    """The [airbrakes] table (None without one): its drag file read and checked, one schedule."""
+    """The [airbrakes] table (None without one): its drag file read and checked, one controller
+    (a schedule, or target_apogee_m with its sensors)."""
     if "airbrakes" not in data:
         return None
     w = "[airbrakes] "
     t = _table(problems, "", data.get("airbrakes"), "[airbrakes]")
-    _unknown(problems, w, t, _AIRBRAKES)  # target_apogee_m is known: it gets its own line below
+    _unknown(problems, w, t, _AIRBRAKES)
     drag = None
     path = t.get("drag_file")
     if path is None:
@@ -493,21 +503,37 @@ def _parse_airbrakes(problems: list, data: dict, base_dir: Path) -> AirbrakesCon
     rate = _num(problems, w, "sampling_rate_hz", t.get("sampling_rate_hz", 10.0), positive=True) or 10.0
     max_rate = _num(problems, w, "max_rate_per_s", t.get("max_rate_per_s"), positive=True, allow_none=True)
     schedule = ()
+    target = None
+    sensors = {"sensor_noise_m": 0.0, "sensor_delay_s": 0.0, "seed": None}
     has_schedule, has_target = "schedule" in t, "target_apogee_m" in t
     if has_schedule and has_target:
-        problems.append(f"{w}schedule and target_apogee_m both given: one controller only (and target_apogee_m, "
-                        f"the built-in apogee controller, is not available yet: give schedule)")
-    elif has_target:
-        problems.append(f"{w}target_apogee_m = {t['target_apogee_m']!r}: the built-in apogee-targeting controller is "
-                        f"not available yet (issue 24, phase 2); give schedule = [[t_s, level], ...] instead")
-    elif not has_schedule:
-        problems.append(f"{w}needs a controller: schedule = [[t_s, level], ...] (time from ignition s, level 0..1)")
+        problems.append(f"{w}schedule and target_apogee_m both given: one controller only (a schedule of levels, or "
+                        f"the built-in controller's target apogee)")
+    elif not has_schedule and not has_target:
+        problems.append(f"{w}needs a controller: schedule = [[t_s, level], ...] (time from ignition s, level 0..1) "
+                        f"or target_apogee_m = <m AGL>")
     if has_schedule:
         schedule = _parse_schedule(problems, t["schedule"])
+    if has_target:
+        target = _num(problems, w, "target_apogee_m", t["target_apogee_m"], positive=True)
+    for key in ("sensor_noise_m", "sensor_delay_s"):
+        if key in t:
+            sensors[key] = _num(problems, w, key, t[key], nonneg=True) or 0.0
+    if "seed" in t:
+        v = t["seed"]
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            problems.append(f"{w}seed = {v!r} must be an integer >= 0")
+        else:
+            sensors["seed"] = v
+    if not has_target:
+        for key in _AIRBRAKES_SENSORS:
+            if key in t:
+                problems.append(f"{w}{key} = {t[key]!r} applies to the built-in controller only: give target_apogee_m "
+                                f"(with a schedule there are no sensors)")
     if drag is None:  # its problems are listed; parse_rocket raises
         return None
     return AirbrakesConfig(path, drag, **flags, reference_area_m2=area, sampling_rate_hz=rate,
-                           max_rate_per_s=max_rate, schedule=schedule)
+                           max_rate_per_s=max_rate, schedule=schedule, target_apogee_m=target, **sensors)
 
 
 def _parse_schedule(problems: list, value) -> tuple[tuple[float, float], ...]:
