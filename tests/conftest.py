@@ -21,6 +21,24 @@ def flightlogs() -> Path:
     return FLIGHTLOGS
 
 
+#: A made-up air-brake table for the tests: Cd 0 closed, 1.2 open at every Mach (a flat plate normal
+#: to the flow has Cd about 1.2, Hoerner, Fluid-Dynamic Drag, 1965, ch. 3), RocketPy's CSV layout.
+AIRBRAKE_GRID = "deployment_level,mach,cd\n0,0,0\n0,2,0\n1,0,1.2\n1,2,1.2\n"
+
+
+@pytest.fixture(scope="session")
+def airbrake_irec_file(tmp_path_factory) -> Path:
+    """The irec preset with that table on 0.02 m^2, open from burnout to apogee ([airbrakes]
+    schedule [[0, 1]]): rocket.toml (returned) beside brakes.csv, one per session."""
+    from rocketfmu.rocket.config import preset_path
+
+    folder = tmp_path_factory.mktemp("airbrakes")
+    (folder / "brakes.csv").write_text(AIRBRAKE_GRID)
+    (folder / "rocket.toml").write_text(preset_path("irec").read_text() + '\n[airbrakes]\ndrag_file = "brakes.csv"\n'
+                                        'reference_area_m2 = 0.02\nschedule = [[0.0, 1.0]]\n')
+    return folder / "rocket.toml"
+
+
 @pytest.fixture(scope="session")
 def psas_export():
     """OpenRocket 13.05's simulation export of PSAS Launch 10 (flightlogs/psas_launch10_2013), as an array."""

@@ -22,9 +22,7 @@ from rocketfmu.flight.airbrakes import AirbrakeSettings, burnout_time_s
 from rocketfmu.flight.simulate import DEFAULT_MAX_STEP_S, DEFAULT_RTOL, Settings, simulate
 from rocketfmu.fmu.master import FmuInstance
 from rocketfmu.fmu.slaves import RocketModel, RocketParameters
-from rocketfmu.rocket.config import preset_path
 
-GRID = "deployment_level,mach,cd\n0,0,0\n0,2,0\n1,0,1.2\n1,2,1.2\n"
 #: The host's schedule (s from ignition, level), linear between points: opens after burnout,
 #: partly closes, opens again (each change lands between communication points' samples).
 SCHEDULE = ((0.0, 0.0), (5.0, 1.0), (9.0, 0.3), (14.0, 0.8))
@@ -33,12 +31,8 @@ PARAMS = {"method": 3, "dt": DEFAULT_MAX_STEP_S, "rtol": DEFAULT_RTOL}
 
 
 @pytest.fixture(scope="module")
-def rocket_file(tmp_path_factory):
-    d = tmp_path_factory.mktemp("fmu_brakes")
-    (d / "brakes.csv").write_text(GRID)
-    (d / "rocket.toml").write_text(preset_path("irec").read_text() + '\n[airbrakes]\ndrag_file = "brakes.csv"\n'
-                                   'reference_area_m2 = 0.02\nschedule = [[0.0, 1.0]]\n')
-    return d / "rocket.toml"
+def rocket_file(airbrake_irec_file):
+    return airbrake_irec_file  # tests/conftest.py: irec with a made-up flat-plate table
 
 
 @pytest.fixture(scope="module")

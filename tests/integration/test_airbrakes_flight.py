@@ -20,17 +20,12 @@ from rocketfmu.flight.simulate import SERIES_UNITS, Settings, simulate
 from rocketfmu.rocket.config import preset_path
 
 BURNOUT_S = 3.95  # the irec preset's burn_time_s
-GRID = "deployment_level,mach,cd\n0,0,0\n0,2,0\n1,0,1.2\n1,2,1.2\n"
 
 
 @pytest.fixture(scope="module")
-def rocket_file(tmp_path_factory):
+def rocket_file(airbrake_irec_file):
     """The irec rocket with the brakes open from burnout to apogee ([airbrakes] schedule [[0, 1]])."""
-    d = tmp_path_factory.mktemp("brakes")
-    (d / "brakes.csv").write_text(GRID)
-    (d / "rocket.toml").write_text(preset_path("irec").read_text() + '\n[airbrakes]\ndrag_file = "brakes.csv"\n'
-                                   'reference_area_m2 = 0.02\nschedule = [[0.0, 1.0]]\n')
-    return d / "rocket.toml"
+    return airbrake_irec_file
 
 
 @pytest.fixture(scope="module")
@@ -142,21 +137,17 @@ def test_csv_written_before_the_brakes_reads(model, tmp_path):
     assert (back["airbrake_level"] == 0.0).all() and np.array_equal(back["altitude"], read_csv(p)["altitude"])
 
 
-def test_cli_simulate_with_brakes(model, tmp_path, capsys):
+def test_cli_simulate_with_brakes(model, rocket_file, capsys):
     from rocketfmu.cli import main
 
-    d = tmp_path
-    (d / "brakes.csv").write_text(GRID)
-    (d / "rocket.toml").write_text(preset_path("irec").read_text() + '\n[airbrakes]\ndrag_file = "brakes.csv"\n'
-                                   'reference_area_m2 = 0.02\nschedule = [[0.0, 1.0]]\n')
-    assert main(["simulate", "--rocket", str(d / "rocket.toml"), "--json"]) == 0
+    assert main(["simulate", "--rocket", str(rocket_file), "--json"]) == 0
     import json
 
     out = json.loads(capsys.readouterr().out)
     assert out["airbrakes"]["schedule"] == [[0.0, 1.0]]
     assert out["airbrakes"]["max_level"] == 1.0
     assert out["apogee_m"] == pytest.approx(fly(model, [(0.0, 1.0)]).summary.apogee_m, rel=1e-12)
-    assert main(["simulate", "--rocket", str(d / "rocket.toml")]) == 0
+    assert main(["simulate", "--rocket", str(rocket_file)]) == 0
     text = capsys.readouterr().out
     assert "air brakes" in text and math.isfinite(out["airbrakes"]["open_from_s"])
 
