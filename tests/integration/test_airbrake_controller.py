@@ -44,6 +44,10 @@ from rocketfmu.flight.simulate import simulate
 from rocketfmu.rocket.config import preset_path
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "airbrakes"
+# irec and the Camoes-like rocket open their brakes near Mach 2.2, past the RocketPy tables' last
+# Mach 1.1: the Cd is held there and simulate warns so (test_airbrakes_flight.py tests that warning);
+# here the controller's accuracy is the subject.
+pytestmark = pytest.mark.filterwarnings("ignore:.*the air brakes flew open at Mach")
 FLAT_PLATE = "deployment_level,mach,cd\n0,0,0\n0,2,0\n1,0,1.2\n1,2,1.2\n"  # made up: see the docstring
 
 CAMOES_BODY = """name = "camoes-like"
@@ -101,6 +105,7 @@ def fly(model, target, **kw):
     c = ApogeeController(AirbrakeSettings(target_apogee_m=target, max_rate_per_s=2.0, **kw), model)
     with warnings.catch_warnings():
         warnings.simplefilter("error", DataWarning)  # a reachable target warns of nothing
+        warnings.filterwarnings("ignore", ".*the air brakes flew open at Mach")  # see pytestmark
         r = simulate(model, controller=c)
     return r, c
 

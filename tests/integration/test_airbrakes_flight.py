@@ -185,3 +185,38 @@ def test_what_does_not_drive_the_level_refuses_air_brakes(rocket_file):
         refuse_airbrakes({"rocket_file": str(rocket_file)})
     with pytest.raises(ConfigError, match=r"has \[airbrakes\]"):
         _run_fmu(StudySpec(str(rocket_file), fmu=True), {})
+
+
+def test_open_past_the_tables_mach_range_warns(tmp_path):
+    """A table that ends at Mach 0.5 on a rocket whose brakes open at Mach 1.5 (irec at burnout):
+    one warning saying by how far the flight left the table, where its Cd was held."""
+    import warnings
+
+    from rocketfmu.core.errors import DataWarning
+
+    (tmp_path / "brakes.csv").write_text("deployment_level,mach,cd\n0,0.1,0\n0,0.5,0\n1,0.1,1.2\n1,0.5,1.2\n")
+    (tmp_path / "rocket.toml").write_text(preset_path("irec").read_text() + '\n[airbrakes]\ndrag_file = "brakes.csv"\n'
+                                          'reference_area_m2 = 0.02\nschedule = [[0.0, 1.0]]\n')
+    cfg = load_rocket(tmp_path / "rocket.toml")
+    from rocketfmu.flight.airbrakes import airbrake_settings
+
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        r = simulate(build_model(cfg), airbrakes=airbrake_settings(cfg), name="irec")
+    msgs = [str(x.message) for x in w if issubclass(x.category, DataWarning)]
+    assert len(msgs) == 1 and "above its last Mach 0.5" in msgs[0] and "held" in msgs[0], msgs
+    hi = float(r.mach[r.airbrake_level > 0].max())
+    assert f"Mach {hi:.3f}, {hi - 0.5:.3f} above" in msgs[0]
+
+
+def test_inside_the_tables_mach_range_no_warning(model):
+    """The same table (Mach 0-2) opened from 12 s on, when irec has slowed below Mach 2: no warning."""
+    import warnings
+
+    from rocketfmu.core.errors import DataWarning
+
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        r = fly(model, [(0.0, 0.0), (12.0, 0.0), (12.1, 1.0)])
+    assert 0.0 < float(r.mach[r.airbrake_level > 0].max()) < 2.0
+    assert not [x for x in w if issubclass(x.category, DataWarning)]

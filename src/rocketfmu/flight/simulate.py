@@ -361,12 +361,36 @@ def _pack(stepper: FlightStepper, rows, last: FlightState, events, settings: Set
                   phase=phase, specific_force=specific, cross=cross.copy(),
                   vcross=vc, east=east, north=north, angle_of_attack=alpha, pitch=pitch, yaw=yaw)
     arrays["airbrake_level"] = _levels(r[:, 0], brakes)
+    _warn_brakes_off_table(stepper.model, arrays, name)
     for a in arrays.values():
         a.setflags(write=False)
     events = tuple(events)
     summary = _summary(arrays, events, stepper, last, airspeed)
     return SimulationResult(settings=settings, name=name, events=events, summary=summary, model=stepper.model,
                             **arrays)
+
+
+def _warn_brakes_off_table(model: FlightModel, arrays: dict, name: str) -> None:
+    """One warning when the air brakes flew open (level > 0) at Mach numbers outside their drag
+    table's, saying by how far: the table's Cd is held at its edge there (core.model._aero)."""
+    table = model.airbrakes
+    if table is None:
+        return
+    open_ = arrays["airbrake_level"] > 0.0
+    if not open_.any():
+        return
+    mach = arrays["mach"][open_]
+    lo, hi = float(mach.min()), float(mach.max())
+    t_lo, t_hi = table.mach[0], table.mach[-1]
+    if lo >= t_lo and hi <= t_hi:
+        return
+    from ..core.errors import warn
+
+    past = [f"Mach {hi:.3f}, {hi - t_hi:.3f} above its last Mach {t_hi:g}"] if hi > t_hi else []
+    if lo < t_lo:
+        past.append(f"Mach {lo:.3f}, {t_lo - lo:.3f} below its first Mach {t_lo:g}")
+    warn(f"{name or 'flight'}: the air brakes flew open at {' and '.join(past)} of their drag table: their Cd was "
+         f"held at the table's edge there")
 
 
 def _levels(t: np.ndarray, brakes) -> np.ndarray:
