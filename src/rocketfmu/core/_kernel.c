@@ -475,6 +475,7 @@ static PyObject *Model_simulate(ModelObj *self, PyObject *args)
     }
     if (rec != Py_None && !PyArg_ParseTuple(rec, "ddddd", &par[0], &par[1], &par[2], &par[3], &par[4])) return NULL;
     wind.cda = 0.0;
+    wind.brake = 0.0; /* the whole-flight model flies its air brakes closed */
     f.awx = self->aw;
     f.awc = self->aw + (self->d->model.has_air ? self->d->model.air.n : 1);
     rk_flight_setup(&f, &self->d->model, frame, method, dt, rtol, atol, angle, heading, rail, cds, ths);

@@ -7,7 +7,8 @@ library's numbers.  The native FMU carries one per rocket in its resources (``*.
 compiled kernel's trajectory-free flight reads the same bytes.  Little-endian IEEE-754 doubles and
 uint32 counts, in the order :data:`LAYOUT` gives.  A model without attitude is written as version 1
 (the point mass' block, as before attitude existed); one with attitude (FlightModel.attitude) as
-version 2, which adds the attitude block.  Binary rather than text: exact, and independent
+version 2, which adds the attitude block; one with air brakes (FlightModel.airbrakes) as version 3,
+version 2's layout and the air-brake table (the level flown is the host's input).  Binary rather than text: exact, and independent
 of a host's C locale (a decimal comma breaks strtod).  Standard library only.
 """
 
@@ -26,6 +27,8 @@ END = b"RKFMUEND"
 VERSION = 1
 #: The version of a block with the attitude block (a model with FlightModel.attitude)
 VERSION_ATTITUDE = 2
+#: The version of a block with the air-brake table (a model with FlightModel.airbrakes)
+VERSION_AIRBRAKES = 3
 #: Segment kinds and event names in the C stepper's numbering (core/native/rkflight.h)
 SEGMENT_KINDS = {"burn": 0, "coast": 1, "wait": 2, "final": 3}
 EVENTS = ("ignition", "liftoff", "rail_exit", "hold_end", "burnout", "separation", "apogee", "landing",
@@ -39,9 +42,10 @@ kg; drag on, constant gravity, thrust along air); drag tables (count; each: Mach
 altitudes, Cd); segments (count; each: kind, stage, drag table, start events (count, codes), t_start, t_end,
 area, mass, t_ignition, propellant per impulse, thrust knots (count, t, F), interior knots (count, t)); air
 (present; count, z0, dz, ratio above, density, sound speed, temperature, pressure, wind east, wind north);
-version 2 only: attitude (present; Mach count, Mach, S0 1/rad, S1 m/rad, S2 m^2/rad, then A_ref m^2, m_dry kg,
-m_dry x_dry kg m, J_dry kg m^2, x_prop m, k_prop + x_prop^2 m^2: core.model.Attitude.params()); name (byte count,
-UTF-8); end magic"""
+versions 2 and 3: attitude (present; Mach count, Mach, S0 1/rad, S1 m/rad, S2 m^2/rad, then A_ref m^2, m_dry
+kg, m_dry x_dry kg m, J_dry kg m^2, x_prop m, k_prop + x_prop^2 m^2: core.model.Attitude.params()); version 3
+only: air brakes (level count, Mach count, levels, Mach, Cd rows level-major, reference area m^2, override 0/1:
+core.model.AirbrakeDrag); name (byte count, UTF-8); end magic"""
 
 
 class _Writer:
@@ -76,7 +80,8 @@ def encode(model: FlightModel, *, angle_deg: float, heading_deg: float, rod_radi
     w = _Writer()
     w.parts.append(MAGIC)
     att = model.attitude_params
-    w.u32(VERSION if att is None else VERSION_ATTITUDE)
+    brakes = model.airbrakes
+    w.u32(VERSION_AIRBRAKES if brakes is not None else VERSION if att is None else VERSION_ATTITUDE)
     w.arr((_atm.G0_M_S2, _model.EARTH_RADIUS_M, _atm.R0_GEOPOTENTIAL_M, _atm.T0_K, _model._INV_T0,
            _model._P0_RHO, _model._A_K, _atm._TROPO_EXP, _atm._G_OVER_R, _atm._RHO_K, _model._V_HOLD))
     layers = _atm._LAYERS
@@ -151,6 +156,16 @@ def encode(model: FlightModel, *, angle_deg: float, heading_deg: float, rod_radi
         for col in (mach, s0, s1, s2):
             w.arr(col)
         w.arr(att[4:])
+    elif brakes is not None:
+        w.u32(0)  # version 3 carries the attitude flag of version 2
+    if brakes is not None:
+        w.u32(len(brakes.level))
+        w.u32(len(brakes.mach))
+        w.arr(brakes.level)
+        w.arr(brakes.mach)
+        w.arr(brakes.cd)
+        w.f64(brakes.reference_area_m2)
+        w.u32(1 if brakes.override else 0)
     raw = name.encode("utf-8")
     w.u32(len(raw))
     w.parts.append(raw)

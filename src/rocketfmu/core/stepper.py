@@ -453,9 +453,16 @@ class FlightStepper:
         reached a little before it.
         """
         p = state.params
-        if not self.accelerated or state.landed or state.k1 is None or _stale(p, inputs):
+        if not self.accelerated or state.landed or state.k1 is None:
             return 0, state
-        self._ops(p)
+        if _stale(p, inputs):
+            # New inputs (a controller's sample): the rates at the state under them, as step()
+            # computes them first; the plain steps from there are the kernel's.
+            p = self._make_params(state, inputs)
+            k1, fr = self._ops(p)[0](state.t, state.y)
+            state = state._replace(k1=k1, fr=fr, params=p)
+        else:
+            self._ops(p)
         seg_i = state.segment
         seg = self.model.segments[seg_i]
         out = self._last_ops[3].run(

@@ -13,6 +13,7 @@
  * without attitude, so those blocks stay as they were) */
 #define VERSION 1u
 #define VERSION_ATTITUDE 2u
+#define VERSION_AIRBRAKES 3u
 /* limits that no real rocket reaches: a corrupted count fails here, not in malloc */
 #define MAX_COUNT 10000000u
 
@@ -115,9 +116,9 @@ RkRocketData *rk_data_parse(const unsigned char *buf, size_t size, const char *p
         return NULL;
     }
     r.p += 8;
-    if ((version = u32(&r, "version")) != VERSION && version != VERSION_ATTITUDE) {
-        snprintf(err, errlen, "%s: rocket data version %u, this FMU reads versions %u and %u", path,
-                 (unsigned)version, VERSION, VERSION_ATTITUDE);
+    if ((version = u32(&r, "version")) != VERSION && version != VERSION_ATTITUDE && version != VERSION_AIRBRAKES) {
+        snprintf(err, errlen, "%s: rocket data version %u, this FMU reads versions %u to %u", path,
+                 (unsigned)version, VERSION, VERSION_AIRBRAKES);
         return NULL;
     }
     d = calloc(1, sizeof *d);
@@ -220,7 +221,7 @@ RkRocketData *rk_data_parse(const unsigned char *buf, size_t size, const char *p
         a->we = arr(&r, na, &b->chunks, "air wind");
         a->wn = arr(&r, na, &b->chunks, "air wind");
     }
-    if (!r.bad && version == VERSION_ATTITUDE) {
+    if (!r.bad && version >= VERSION_ATTITUDE) {
         n = u32(&r, "attitude");
         if (!r.bad && n > 1) { r.bad = 1; r.what = "attitude flag"; }
         m->has_att = !r.bad && n == 1;
@@ -245,6 +246,26 @@ RkRocketData *rk_data_parse(const unsigned char *buf, size_t size, const char *p
                 ok = ok && isfinite(m->att_s0[i]) && isfinite(m->att_s1[i]) && isfinite(m->att_s2[i]);
             if (!ok) { r.bad = 1; r.what = "attitude values"; }
         }
+    }
+    if (!r.bad && version == VERSION_AIRBRAKES) {
+        /* core.model.AirbrakeDrag: level knots, Mach knots, Cd rows (level-major), A_brake m^2, override */
+        uint32_t nl = u32(&r, "air brakes"), nb = u32(&r, "air brakes");
+        if (!r.bad && (nl < 1 || nb < 1 || nl > 4096 || nb > 4096)) { r.bad = 1; r.what = "air-brake table size"; }
+        m->brake_nl = (int)nl;
+        m->brake_nm = (int)nb;
+        m->brake_levels = arr(&r, nl, &b->chunks, "air-brake levels");
+        m->brake_mach = arr(&r, nb, &b->chunks, "air-brake Mach");
+        m->brake_cd = arr(&r, nl * nb, &b->chunks, "air-brake Cd");
+        m->brake_area = f64(&r, "air brakes");
+        n = u32(&r, "air brakes");
+        if (!r.bad) {
+            int ok = increasing(m->brake_levels, m->brake_nl) && increasing(m->brake_mach, m->brake_nm)
+                     && m->brake_area > 0.0 && isfinite(m->brake_area) && n <= 1;
+            for (i = 0; ok && i < nl * nb; i++) ok = isfinite(m->brake_cd[i]);
+            if (!ok) { r.bad = 1; r.what = "air-brake values"; }
+        }
+        m->brake_override = (int)n;
+        m->has_brake = !r.bad;
     }
     n = u32(&r, "name");
     if (!r.bad) {

@@ -106,10 +106,23 @@ static void make_params(const RkFlight *f, int seg_i, int on_rail, const RkInput
     p->drag_on = m->drag_on;
     p->windc = cross;
     p->thrust_air = m->thrust_air;
-    p->has_brake = 0; /* the whole-flight model flies no air brakes (accel.flight_model refuses them) */
-    p->nbl = p->nbm = p->brake_override = 0;
-    p->bl = p->bm = p->bc = NULL;
-    p->brake_area = p->brake_level = 0.0;
+    /* core.model.AirbrakeDrag.params: the brakes act when open (level > 0; NaN is closed) */
+    if (m->has_brake && in->brake > 0.0) {
+        p->has_brake = 1;
+        p->nbl = m->brake_nl;
+        p->nbm = m->brake_nm;
+        p->brake_override = m->brake_override;
+        p->bl = m->brake_levels;
+        p->bm = m->brake_mach;
+        p->bc = m->brake_cd;
+        p->brake_area = m->brake_area;
+        p->brake_level = in->brake;
+    } else {
+        p->has_brake = 0;
+        p->nbl = p->nbm = p->brake_override = 0;
+        p->bl = p->bm = p->bc = NULL;
+        p->brake_area = p->brake_level = 0.0;
+    }
     if (m->has_air) {
         p->na = m->air.n;
         p->az0 = m->air.z0;
@@ -129,7 +142,8 @@ static void make_params(const RkFlight *f, int seg_i, int on_rail, const RkInput
 
 static int same_inputs(const RkInputs *a, const RkInputs *b)
 {
-    return a->wind == b->wind && a->cda == b->cda && a->east == b->east && a->north == b->north;
+    return a->wind == b->wind && a->cda == b->cda && a->east == b->east && a->north == b->north
+           && (a->brake == b->brake || (!(a->brake > 0.0) && !(b->brake > 0.0)));
 }
 
 /* core/model.py kinematics: (vx, vy, vc, x, altitude, c, mass) */

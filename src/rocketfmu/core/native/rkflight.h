@@ -62,11 +62,18 @@ typedef struct {
     int has_att, att_n;
     const double *att_mach, *att_s0, *att_s1, *att_s2;
     double att_aref, att_md, att_m1d, att_jd, att_xp, att_kp;
+    /* FlightModel.airbrakes (has_brake 0: none): AirbrakeDrag's level knots, Mach knots, Cd rows
+     * (level-major, brake_nl * brake_nm), its reference area m^2, override (1: replaces the
+     * rocket's drag while open); the level flown is RkInputs.brake */
+    int has_brake, brake_nl, brake_nm, brake_override;
+    const double *brake_levels, *brake_mach, *brake_cd;
+    double brake_area;
 } RkModel;
 
-/* Host inputs (core/stepper.py Inputs): wind along +x, drag area, wind east, wind north (m/s, m^2) */
+/* Host inputs (core/stepper.py Inputs): wind along +x, drag area, wind east, wind north (m/s, m^2),
+ * the air brakes' deployment level (0 closed .. 1 open; used when the model has air brakes) */
 typedef struct {
-    double wind, cda, east, north;
+    double wind, cda, east, north, brake;
 } RkInputs;
 
 /* A flight: a model with its settings (frame 0 xy / 1 pp, method 0 euler / 1 rk4 / 2 rk45) and the

@@ -41,6 +41,7 @@ UNITS = {
     "1/s": ({"s": -1}, None),
     "rad/s": ({"rad": 1, "s": -1}, None),
     "rad/s2": ({"rad": 1, "s": -2}, None),
+    "1": ({}, None),  # dimensionless (the air brakes' deployment level)
 }
 
 LOG_CATEGORIES = [
@@ -159,6 +160,8 @@ def variables(kind: str) -> list[Var]:
         # axis' outputs, then the attitude's states (the state vector's order is the states')
         rows += [(n, t, "output", u, d) for n, t, u, d in V.ROCKET_ATTITUDE_OUTPUTS]
         rows += _state_rows(N_POINT_MASS_STATES + 1, len(ROCKET_STATES))
+        # then the air brakes' input (issue 24), as in the Python RocketFMU
+        rows += [(n, "r", "input", u, d) for n, u, d in V.ROCKET_AIRBRAKE_INPUTS]
     else:
         rows += [(n, "r", "parameter", u, d) for n, u, d, _ in V.RECOVERY_PARAMETERS]
         rows += [(n, "r", "input", u, d) for n, u, d in V.RECOVERY_INPUTS]

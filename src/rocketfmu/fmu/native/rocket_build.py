@@ -139,7 +139,8 @@ def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms
     rocket_fmu = _rocket_fmu(
         out, ident, {ident: encode_model(model, cfg, cfg.name)}, ident, True, cfg.name,
         f"{cfg.name}: multistage rocket flight (thesis model, in 3-D with the day's wind; "
-        f"{'weathercocking' if model.attitude is not None else 'the point mass'}), compiled: no "
+        f"{'weathercocking' if model.attitude is not None else 'the point mass'}"
+        f"{'; air brakes at the input airbrake_level' if model.airbrakes is not None else ''}), compiled: no "
         f"Python needed; the rocket embedded{weather}",
         f"This FMU flies its embedded rocket {cfg.name} ({ident}); a preset other than its name is refused", stop,
         platforms, fmi)

@@ -370,7 +370,13 @@ int model_do_step(void *m, double t, double h)
     const RkInputs *si = &r->s.set_in;
     if (!r->s.initialized) { ERR(r, "RocketFMU: doStep before a successful initialization"); return RK_ERROR; }
     /* RocketModel.do_step: the inputs set since the last step take effect now */
-    if (si->wind != r->s.in.wind || si->cda != r->s.in.cda || si->east != r->s.in.east || si->north != r->s.in.north) {
+    if (si->brake > 0.0 && !r->data->model.has_brake) {
+        ERR(r, "RocketFMU: input airbrake_level = %.17g refused: rocket %s has no [airbrakes] table (0 only)",
+            si->brake, r->data->name);
+        return RK_DISCARD;
+    }
+    if (si->wind != r->s.in.wind || si->cda != r->s.in.cda || si->east != r->s.in.east || si->north != r->s.in.north
+        || si->brake != r->s.in.brake) {
         r->s.in = *si;
         r->out_valid = 0;
     }
@@ -495,7 +501,7 @@ static void axis_outputs(Rocket *r)
         double fr[RK_NF];
         const RkInputs *in = &r->s.in, *ci = &st->cache_in;
         if (st->cached && ci->wind == in->wind && ci->cda == in->cda && ci->east == in->east
-            && ci->north == in->north) {
+            && ci->north == in->north && ci->brake == in->brake) {
             memcpy(fr, st->fr, sizeof fr);
         } else {
             double dy[RK_NSA];
@@ -562,6 +568,7 @@ int model_get_real(void *m, unsigned vr, double *value)
     case VR_chute_cd_area: *value = r->s.set_in.cda; return RK_OK;
     case VR_wind_east: *value = r->s.set_in.east; return RK_OK;
     case VR_wind_north: *value = r->s.set_in.north; return RK_OK;
+    case VR_airbrake_level: *value = r->s.set_in.brake; return RK_OK;
     case VR_apogee_time: *value = r->s.apogee_time; return RK_OK;
     case VR_landing_time: *value = r->s.landing_time; return RK_OK;
     case VR_landing_speed: *value = r->s.landing_speed; return RK_OK;
@@ -695,6 +702,24 @@ int model_set_real(void *m, unsigned vr, double value, int initialized)
         }
         return RK_OK;
     }
+    case VR_airbrake_level:
+        /* the level the air brakes fly at from the next doStep on (Model Exchange: at once) */
+        if (!(isfinite(value) && value >= 0.0 && value <= 1.0)) {
+            ERR(r, "RocketFMU: input airbrake_level = %.17g must be between 0 (closed) and 1 (open)",
+                value);
+            return RK_ERROR;
+        }
+        if (value > 0.0 && r->s.initialized && r->data && !r->data->model.has_brake) {
+            ERR(r, "RocketFMU: input airbrake_level = %.17g refused: rocket %s has no [airbrakes] table (0 only)",
+                value, r->data->name);
+            return RK_ERROR;
+        }
+        r->s.set_in.brake = value;
+        if (r->s.me && r->s.initialized) {
+            r->s.in = r->s.set_in;
+            r->out_valid = 0;
+        }
+        return RK_OK;
     case VR_dt: dst = &p->dt; name = "dt"; break;
     case VR_rtol: dst = &p->rtol; name = "rtol"; break;
     case VR_launch_angle: dst = &p->launch_angle; name = "launch_angle"; break;

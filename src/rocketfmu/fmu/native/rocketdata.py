@@ -25,14 +25,9 @@ def native_model(cfg):
 
 
 def encode_model(model, cfg, name: str | None = None) -> bytes:
-    """The resource file of native_model(cfg), with cfg's launch settings and rod.  A model with air
-    brakes (FlightModel.airbrakes) is refused with a ConfigError: the native FMU does not fly them
-    yet (the block has no place for them), and dropping them would fly another rocket."""
-    if getattr(model, "airbrakes", None) is not None:
-        from ...core.errors import ConfigError
-
-        raise ConfigError(f"native FMU: rocket {cfg.name!r} has [airbrakes]: the native FMU does not fly air brakes "
-                          "yet; build the Python FMU")
+    """The resource file of native_model(cfg), with cfg's launch settings and rod; a model with air
+    brakes (FlightModel.airbrakes) carries their table (core.blob version 3), flown at the FMU's
+    input airbrake_level."""
     return encode(model, angle_deg=cfg.angle_deg, heading_deg=cfg.heading_deg, rod_radius_m=cfg.rod_radius_m,
                   rod_modulus_pa=cfg.rod_modulus_pa, name=name or cfg.name)
 
