@@ -236,7 +236,9 @@ def test_description_tables():
     assert [v.name for v in rocket if v.causality == "parameter"] == [
         n for n, _, _, _ in ROCKET_PARAMETERS if n in NATIVE_ROCKET_PARAMETERS]
     assert len(NATIVE_ROCKET_PARAMETERS) == sum(v.causality == "parameter" for v in rocket)
-    assert [v.name for v in rocket if v.causality == "input"] == [n for n, _, _ in ROCKET_INPUTS]
+    # the air brakes' input last of all (after the attitude's states: older references stay put)
+    assert [v.name for v in rocket if v.causality == "input"] == [n for n, _, _ in ROCKET_INPUTS] + ["airbrake_level"]
+    assert rocket[-1].name == "airbrake_level"
     assert [v.name for v in rocket if v.causality == "output"] == [
         n for n, _, _, _ in ROCKET_OUTPUTS + ROCKET_ATTITUDE_OUTPUTS]
     text = D.header_text("rocket")
@@ -266,10 +268,10 @@ def test_rocket_model_description_validates(tmp_path):
     states = [f"state_{i}" for i in range(1, 14)] + [f"der_state_{i}" for i in range(1, 14)]
     unknowns = [u.variable.name for u in md.initialUnknowns]
     assert sorted(unknowns) == sorted(calculated + states) and "landed" not in calculated
-    # the outputs' units, the inputs' (m/s, m2), the derivatives' (kg/s; the axis' 1/s, rad/s2) and
-    # the angular velocity's (rad/s)
+    # the outputs' units, the inputs' (m/s, m2, the air brakes' level 1), the derivatives' (kg/s; the
+    # axis' 1/s, rad/s2) and the angular velocity's (rad/s)
     assert {u.name for u in md.unitDefinitions} == {u for _, _, u, _ in ROCKET_OUTPUTS if u} | {
-        "m/s", "m2", "deg", "kg/s", "1/s", "rad/s", "rad/s2"}
+        "m/s", "m2", "1", "deg", "kg/s", "1/s", "rad/s", "rad/s2"}
     rad_s2 = next(u for u in md.unitDefinitions if u.name == "rad/s2")
     assert rad_s2.baseUnit.rad == 1 and rad_s2.baseUnit.s == -2
     deg = next(u for u in md.unitDefinitions if u.name == "deg")

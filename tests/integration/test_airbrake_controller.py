@@ -192,3 +192,89 @@ def test_rocket_file_flies_the_target(tmp_path):
     assert d["apogee_error_m"] == pytest.approx(r.summary.apogee_m - target, abs=1e-9)
     text = airbrake_text(cfg, r)
     assert f"target apogee {target:.1f} m AGL" in text and "apogee" in text
+
+
+# ---------------------------------------------------------------------------------------------
+# the compiled controller (core/native/rkbrake.c) against the Python one
+
+CASES = {
+    "schedule": AirbrakeSettings(((0.0, 0.0), (5.0, 1.0), (9.0, 0.3), (14.0, 0.8)), 10.0, 2.0),
+    "target": AirbrakeSettings((), 10.0, 2.0, target_apogee_m=6770.0),
+    "noise": AirbrakeSettings((), 10.0, 2.0, target_apogee_m=6700.0, sensor_noise_m=2.0, seed=7),
+    "noise+delay": AirbrakeSettings((), 20.0, 1.0, target_apogee_m=6700.0, sensor_noise_m=0.5,
+                                    sensor_delay_s=0.3, seed=3),
+}
+
+
+@pytest.mark.skipif(not __import__("rocketfmu.core.accel", fromlist=["x"]).AVAILABLE,
+                    reason="compiled kernel not built")
+@pytest.mark.parametrize("recovery", [None, RecoverySettings(0.5, 1.0, 10.0, 300.0, 1.0)])
+@pytest.mark.parametrize("case", list(CASES))
+def test_compiled_controller_flies_the_python_controllers_flight(models, monkeypatch, case, recovery):
+    """With the kernel the controller is core/native/rkbrake.c's, sampled between the kernel's steps;
+    the same flight with the Python controller between the same kernel's steps (its compiled twin
+    switched off) is the same to the bit: apogee, landing, every row's level, the log."""
+    import numpy as np
+
+    from rocketfmu.flight import airbrakes as ab
+
+    model = models["irec-calisto"][0]
+    settings = CASES[case]
+    compiled = simulate(model, airbrakes=settings, recovery=recovery)
+    c = ab.airbrake_controller(settings, model)
+    assert c.kernel_brakes() is not None
+    monkeypatch.setattr(ab.SampledAirbrakeController, "_make_compiled", lambda self, *a, **k: None)
+    python = simulate(model, airbrakes=settings, recovery=recovery)
+    assert compiled.summary.apogee_m == python.summary.apogee_m
+    assert compiled.summary.landing_time_s == python.summary.landing_time_s
+    assert np.array_equal(compiled.t, python.t) and np.array_equal(compiled.airbrake_level, python.airbrake_level)
+    assert compiled.airbrake_level.max() > 0.1  # the brakes did open
+
+
+def test_pure_python_flies_the_compiled_controllers_flight(models, tmp_path):
+    """Without the kernel (ROCKETFMU_PURE_PYTHON, as an FMU on a host without the compiled file)
+    every part runs in Python: the noisy, delayed controller's flight agrees with the compiled one
+    to 1e-9 (the same noise: flight.airbrakes.NoiseSource is rkbrake.c's generator)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    path = rocket_file(tmp_path, "irec-calisto", "target_apogee_m = 6700.0\nsensor_noise_m = 0.5\n"
+                       "sensor_delay_s = 0.3\nseed = 3\nsampling_rate_hz = 20\n")
+    script = ("import json, sys, warnings; warnings.simplefilter('ignore')\n"
+              "from rocketfmu import build_model, load_rocket\n"
+              "from rocketfmu.flight.airbrakes import airbrake_settings\n"
+              "from rocketfmu.flight.simulate import simulate\n"
+              "cfg = load_rocket(sys.argv[1]); r = simulate(build_model(cfg), airbrakes=airbrake_settings(cfg))\n"
+              "print(json.dumps([r.summary.apogee_m, float(r.airbrake_level.max()), len(r.t)]))\n")
+    out = {}
+    for mode in ("compiled", "pure"):
+        env = dict(os.environ)
+        env.pop("ROCKETFMU_PURE_PYTHON", None)
+        if mode == "pure":
+            env["ROCKETFMU_PURE_PYTHON"] = "1"
+        r = subprocess.run([sys.executable, "-c", script, str(path)], capture_output=True, text=True, env=env,
+                           timeout=300)
+        assert r.returncode == 0, r.stderr[-2000:]
+        out[mode] = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["pure"][0] == pytest.approx(out["compiled"][0], rel=1e-9)
+    assert out["pure"][1] == pytest.approx(out["compiled"][1], rel=1e-9)
+    assert out["pure"][2] == out["compiled"][2]
+
+
+def test_noise_source_is_splitmix64_box_muller():
+    """flight.airbrakes.NoiseSource: splitmix64's first outputs for seed 0 are those published with
+    the generator (Vigna's reference splitmix64.c: 0xe220a8397b1dcdaf, 0x6e789e6aa1b965f4); the
+    normals have mean 0 and standard deviation 1 (20000 draws: within 4 standard errors)."""
+    from rocketfmu.flight.airbrakes import NoiseSource
+
+    n = NoiseSource(0)
+    u1, u2 = n._next(), n._next()
+    assert u1 == ((0xE220A8397B1DCDAF >> 11) + 0.5) * 2.0 ** -53
+    assert u2 == ((0x6E789E6AA1B965F4 >> 11) + 0.5) * 2.0 ** -53
+    g = NoiseSource(12345)
+    xs = [g.gauss() for _ in range(20000)]
+    mean = sum(xs) / len(xs)
+    sd = math.sqrt(sum((x - mean) ** 2 for x in xs) / (len(xs) - 1))
+    assert abs(mean) < 4 / math.sqrt(len(xs)) and abs(sd - 1.0) < 4 / math.sqrt(2 * len(xs))

@@ -172,16 +172,18 @@ def test_every_command_flies_the_rocket_files_brakes(rocket_file):
 
 
 def test_what_does_not_drive_the_level_refuses_air_brakes(rocket_file):
-    """The native FMU has no input for the level yet, and our coupled masters (cosim, a study's
-    --fmu cases) do not drive the Python FMU's airbrake_level: each refuses such a rocket in one line
-    rather than fly its brakes closed (tests/fmu/test_fmu_airbrakes.py: the Python FMU's input)."""
+    """Our coupled masters without a controller FMU (cosim without --airbrakes, a study's --fmu
+    cases) do not drive the RocketFMU's airbrake_level: each refuses such a rocket in one line rather
+    than fly its brakes closed.  The native FMU's rocket data carries the table (core.blob version
+    3; tests/fmu/test_native_airbrakes.py flies it)."""
     from rocketfmu.analysis.studies import StudySpec, _run_fmu
+    from rocketfmu.core.blob import VERSION_AIRBRAKES
     from rocketfmu.fmu.master import refuse_airbrakes
     from rocketfmu.fmu.native.rocketdata import encode_config
 
-    with pytest.raises(ConfigError, match="native FMU"):
-        encode_config(load_rocket(rocket_file))
-    with pytest.raises(ConfigError, match=r"has \[airbrakes\]; the coupled master does not set"):
+    raw = encode_config(load_rocket(rocket_file))
+    assert int.from_bytes(raw[8:12], "little") == VERSION_AIRBRAKES
+    with pytest.raises(ConfigError, match=r"has \[airbrakes\]"):
         refuse_airbrakes({"rocket_file": str(rocket_file)})
     with pytest.raises(ConfigError, match=r"has \[airbrakes\]"):
         _run_fmu(StudySpec(str(rocket_file), fmu=True), {})

@@ -155,20 +155,43 @@ def test_simulate_summary_falls_back_for_air_brakes():
     assert summary.apogee_m == simulate(model, Settings()).summary.apogee_m
 
 
-def test_native_fmu_refuses_air_brakes(monkeypatch):
-    """encode_config and encode_model (the native rocket FMU's build) name the rocket and say the
-    native FMU does not fly air brakes, rather than dropping them."""
+def test_native_rocket_data_carries_air_brakes():
+    """encode_model (the native rocket FMU's build) writes the table (core.blob version 3); the
+    compiled kernel reads it back: the brakes' Cd it flies equals the table's (the drag at level 1
+    of a whole-flight Model's predictor against the Python one, next test)."""
     from rocketfmu import load_preset
+    from rocketfmu.core import blob
     from rocketfmu.fmu.native import rocketdata
 
-    cfg = load_preset("enterprise")
-    message = (r"native FMU: rocket 'enterprise' has \[airbrakes\]: the native FMU does not fly air brakes yet; "
-               r"build the Python FMU")
-    with pytest.raises(ConfigError, match=message):
-        rocketdata.encode_model(_rocket(brakes=_brakes()), cfg)
-    monkeypatch.setattr(rocketdata, "native_model", lambda c: _rocket(brakes=_brakes()))
-    with pytest.raises(ConfigError, match=message):
-        rocketdata.encode_config(cfg)
+    raw = rocketdata.encode_model(_rocket(brakes=_brakes()), load_preset("enterprise"))
+    assert int.from_bytes(raw[8:12], "little") == blob.VERSION_AIRBRAKES
+    plain = rocketdata.encode_model(_rocket(), load_preset("enterprise"))
+    assert int.from_bytes(plain[8:12], "little") == blob.VERSION  # without brakes: the block as before
+
+
+@pytest.mark.skipif(not accel.AVAILABLE, reason="compiled kernel not built")
+@pytest.mark.parametrize("override", [False, True])
+@pytest.mark.parametrize("h, v, level", [(0.0, 300.0, 0.0), (500.0, 250.0, 0.3), (1500.0, 600.0, 1.0),
+                                         (3000.0, 80.0, 0.55), (100.0, -5.0, 1.0)])
+def test_compiled_predictor_equals_python(override, h, v, level):
+    """The built-in controller's apogee predictor and level solve in C (core/native/rkbrake.c, the
+    kernel's) against the Python statements (ApogeeController.predict_apogee_python, solve without
+    the kernel): equal to 1e-12."""
+    from rocketfmu.flight.airbrakes import AirbrakeSettings, ApogeeController
+
+    model = _rocket(brakes=_brakes(override))
+    c = ApogeeController(AirbrakeSettings((), 10.0, target_apogee_m=1000.0), model)
+    assert c._kern is not None
+    got = c.predict_apogee_m(h, v, level)
+    want = c.predict_apogee_python(h, v, level)
+    assert got == pytest.approx(want, rel=1e-12, abs=1e-9)
+    target = 0.5 * (c.predict_apogee_python(h, v, 1.0) + c.predict_apogee_python(h, v, 0.0))
+    c.target_m = target
+    lc, cc, nc = c.solve(h, v, 0.4)
+    kern, c._kern = c._kern, None
+    lp, cp, np_ = c.solve(h, v, 0.4)
+    c._kern = kern
+    assert (lc, nc) == pytest.approx((lp, np_), rel=1e-12, abs=1e-12) and cc == pytest.approx(cp, rel=1e-12)
 
 
 @pytest.mark.parametrize("kwargs, message", [

@@ -442,7 +442,9 @@ def test_blob_attitude_block_is_optional():
         accel._kernel.Model(nan_s0)
     with pytest.raises(ValueError, match="damaged or truncated"):
         accel._kernel.Model(with_att[:at + 20])
-    with pytest.raises(ValueError, match="version 3"):
+    with pytest.raises(ValueError, match="version 4"):  # versions 1 to 3 only (3: with air brakes)
+        accel._kernel.Model(with_att[:8] + struct.pack("<I", 4) + with_att[12:])
+    with pytest.raises(ValueError, match="damaged or truncated"):  # version 3 needs its air-brake part
         accel._kernel.Model(with_att[:8] + struct.pack("<I", 3) + with_att[12:])
 
 

@@ -15,6 +15,7 @@
 #include "native/rkdata.h"
 #include "native/rkflight.h"
 #include "native/rkrecovery.h"
+#include "native/rkbrake.h"
 
 /* constants and tableaux from core/atmosphere.py, core/model.py, core/integrators.py (configure(),
  * set_tableau()): one block for the process, read by every kernel */
@@ -324,19 +325,233 @@ static PyObject *Kernel_locate(Kernel *self, PyObject *args)
  * array.array('d') that gets, per step, the numbers t, y (ns: 7, or 13 with attitude), forces (8, or
  * 10 with attitude), segment, on_rail, moved, past_apogee, landed, lifted_off (simulate's trajectory
  * rows, stepper.ROW_FIELDS or ROW_FIELDS_ATTITUDE: 22 or 30 numbers). */
+/* ---- Model (the struct; its methods below) and BrakeController ---- */
+typedef struct {
+    PyObject_HEAD
+    RkRocketData *d;
+    double *aw;
+} ModelObj;
+
+static PyTypeObject ModelType;
+
+/* BrakeController: flight/airbrakes.py's sampled controller (rkbrake.c RkBrakeCtl) with its log, for
+ * SampledAirbrakeController to delegate to and Kernel.run to fly between its steps. */
+typedef struct {
+    PyObject_HEAD
+    PyObject *model;    /* the ModelObj whose air-brake table the flight flies */
+    PyObject *believed; /* the ModelObj its predictor uses (what the flight computer believes) */
+    RkBrakeCtl c;
+    RkBrakePredictor pred;
+    double *sch, *ring;
+    double *log; /* (t, level) pairs */
+    Py_ssize_t nlog, caplog;
+    double *pr;  /* (t, h, v, level, closed) of each prediction */
+    Py_ssize_t npr, cappr;
+} BrakeObj;
+
+static PyTypeObject BrakeType;
+
+static void Brake_dealloc(BrakeObj *self)
+{
+    Py_XDECREF(self->model);
+    Py_XDECREF(self->believed);
+    PyMem_Free(self->sch);
+    PyMem_Free(self->ring);
+    PyMem_Free(self->log);
+    PyMem_Free(self->pr);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static int grow(double **a, Py_ssize_t *cap, Py_ssize_t need)
+{
+    Py_ssize_t nc;
+    double *na;
+    if (need <= *cap) return 0;
+    nc = *cap ? *cap * 2 : 256;
+    while (nc < need) nc *= 2;
+    na = PyMem_Realloc(*a, sizeof(double) * (size_t)nc);
+    if (!na) { PyErr_NoMemory(); return -1; }
+    *a = na;
+    *cap = nc;
+    return 0;
+}
+
+/* keep a sample's record: the level log, the prediction */
+static int brake_keep(BrakeObj *self, const RkBrakeSample *r)
+{
+    if (grow(&self->log, &self->caplog, 2 * (self->nlog + 1)) < 0) return -1;
+    self->log[2 * self->nlog] = r->t;
+    self->log[2 * self->nlog + 1] = r->level;
+    self->nlog++;
+    if (r->predicted) {
+        double *q;
+        if (grow(&self->pr, &self->cappr, 5 * (self->npr + 1)) < 0) return -1;
+        q = self->pr + 5 * self->npr;
+        q[0] = r->t; q[1] = r->h; q[2] = r->v; q[3] = r->demand; q[4] = r->closed;
+        self->npr++;
+    }
+    return 0;
+}
+
+/* BrakeController(model, believed, kind, rate_hz, max_rate_per_s (<= 0: none), burnout_s, tol_s, deploy_after_burnout,
+ *                 schedule_t, schedule_level, target_m, noise_m, delay_s, seed, layer_m, level_tol, apogee_tol_m,
+ *                 max_iter) */
+static int Brake_init(BrakeObj *self, PyObject *args, PyObject *kwds)
+{
+    PyObject *model, *believed, *st, *sl;
+    int kind, deploy, max_iter, n1 = 0, n2 = 0, cap;
+    double rate, max_rate, burnout, tol, target, noise, delay, layer, ltol, atol, *a = NULL, *b = NULL;
+    unsigned long long seed;
+    if (!PyArg_ParseTuple(args, "O!O!iddddpOOdddKdddi", &ModelType, &model, &ModelType, &believed, &kind, &rate,
+                          &max_rate, &burnout, &tol, &deploy, &st, &sl, &target, &noise, &delay, &seed, &layer, &ltol,
+                          &atol, &max_iter))
+        return -1;
+    if (!((ModelObj *)model)->d->model.has_brake || !((ModelObj *)believed)->d->model.has_brake) {
+        PyErr_SetString(PyExc_ValueError, "the model block has no air brakes");
+        return -1;
+    }
+    if (!(rate > 0.0) || !(layer > 0.0) || (kind != RK_BRAKE_SCHEDULE && kind != RK_BRAKE_APOGEE)) {
+        PyErr_SetString(PyExc_ValueError, "rate > 0, layer > 0, kind 0 or 1");
+        return -1;
+    }
+    if (read_array(st, &a, &n1) < 0 || read_array(sl, &b, &n2) < 0 || n1 != n2) {
+        PyMem_Free(a); PyMem_Free(b);
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "schedule times and levels differ in length");
+        return -1;
+    }
+    PyMem_Free(self->sch);
+    self->sch = PyMem_Malloc(sizeof(double) * (size_t)(2 * n1 + 2));
+    if (!self->sch) { PyMem_Free(a); PyMem_Free(b); PyErr_NoMemory(); return -1; }
+    if (n1) { memcpy(self->sch, a, sizeof(double) * (size_t)n1); memcpy(self->sch + n1, b, sizeof(double) * (size_t)n1); }
+    PyMem_Free(a); PyMem_Free(b);
+    cap = rk_brake_ring_size(delay, rate);
+    PyMem_Free(self->ring);
+    self->ring = PyMem_Malloc(sizeof(double) * 3 * (size_t)cap);
+    if (!self->ring) { PyErr_NoMemory(); return -1; }
+    Py_INCREF(model);
+    Py_XSETREF(self->model, model);
+    Py_INCREF(believed);
+    Py_XSETREF(self->believed, believed);
+    rk_brake_predictor_setup(&self->pred, &((ModelObj *)believed)->d->model, layer);
+    memset(&self->c, 0, sizeof self->c);
+    self->c.kind = kind; self->c.deploy_after_burnout = deploy; self->c.nsch = n1;
+    self->c.rate = rate; self->c.period = 1.0 / rate;
+    self->c.step = max_rate > 0.0 ? max_rate * self->c.period : INFINITY;
+    self->c.burnout = burnout; self->c.tol = tol;
+    self->c.sch_t = self->sch; self->c.sch_l = self->sch + n1;
+    self->c.target = target; self->c.noise = noise; self->c.delay = delay;
+    self->c.pred = &self->pred; self->c.level_tol = ltol; self->c.apogee_tol = atol; self->c.max_iter = max_iter;
+    self->c.rng = seed;
+    self->c.rt = self->ring; self->c.rh = self->ring + cap; self->c.rv = self->ring + 2 * cap;
+    self->c.cap = cap; self->c.n = 0; self->c.head = cap - 1;
+    self->nlog = self->npr = 0;
+    return 0;
+}
+
+/* SampledAirbrakeController.sample: the apogee rule, then every due instant */
+static int brake_sample(BrakeObj *self, double t, double h, double v, int apogee)
+{
+    RkBrakeSample r;
+    if (rk_brake_apogee(&self->c, t, v, apogee, &r)) return brake_keep(self, &r);
+    while (rk_brake_due(&self->c, t)) {
+        rk_brake_instant_sample(&self->c, t, h, v, &r);
+        if (brake_keep(self, &r) < 0) return -1;
+    }
+    return 0;
+}
+
+/* sample(t, altitude_m, vertical_velocity_m_s, apogee_event) -> the level from now on */
+static PyObject *Brake_sample(BrakeObj *self, PyObject *args)
+{
+    double t, h, v;
+    int apogee;
+    if (!PyArg_ParseTuple(args, "dddp", &t, &h, &v, &apogee)) return NULL;
+    if (brake_sample(self, t, h, v, apogee) < 0) return NULL;
+    return PyFloat_FromDouble(self->c.level);
+}
+
+/* next_time() -> the next sampling instant s, or None once retracted */
+static PyObject *Brake_next_time(BrakeObj *self, PyObject *unused)
+{
+    if (self->c.retracted) Py_RETURN_NONE;
+    return PyFloat_FromDouble(rk_brake_instant(&self->c, self->c.k));
+}
+
+/* state() -> (level, retracted, k, reach: None or (fully open m, closed m, t s)) */
+static PyObject *Brake_state(BrakeObj *self, PyObject *unused)
+{
+    PyObject *reach;
+    if (self->c.reach_set) reach = Py_BuildValue("(ddd)", self->c.reach_lo, self->c.reach_hi, self->c.reach_t);
+    else { reach = Py_None; Py_INCREF(reach); }
+    if (!reach) return NULL;
+    return Py_BuildValue("(diLN)", self->c.level, self->c.retracted, self->c.k, reach);
+}
+
+/* log() -> bytes of (t, level) pairs; predictions() -> bytes of (t, h, v, level, closed) rows */
+static PyObject *Brake_log(BrakeObj *self, PyObject *unused)
+{
+    return PyBytes_FromStringAndSize((const char *)self->log, (Py_ssize_t)sizeof(double) * 2 * self->nlog);
+}
+
+static PyObject *Brake_predictions(BrakeObj *self, PyObject *unused)
+{
+    return PyBytes_FromStringAndSize((const char *)self->pr, (Py_ssize_t)sizeof(double) * 5 * self->npr);
+}
+
+static PyMethodDef Brake_methods[] = {
+    {"sample", (PyCFunction)Brake_sample, METH_VARARGS, "sample(t, h, v, apogee) -> level"},
+    {"next_time", (PyCFunction)Brake_next_time, METH_NOARGS, "the next sampling instant, or None"},
+    {"state", (PyCFunction)Brake_state, METH_NOARGS, "(level, retracted, k, reach)"},
+    {"log", (PyCFunction)Brake_log, METH_NOARGS, "bytes of (t, level) doubles"},
+    {"predictions", (PyCFunction)Brake_predictions, METH_NOARGS, "bytes of (t, h, v, level, closed) doubles"},
+    {NULL}
+};
+
+static PyTypeObject BrakeType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "rocketfmu.core._kernel.BrakeController",
+    .tp_basicsize = sizeof(BrakeObj),
+    .tp_dealloc = (destructor)Brake_dealloc,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Brake_init,
+    .tp_methods = Brake_methods,
+    .tp_doc = "The air-brake controller flown between the kernel's steps (rkbrake.c)",
+};
+
+/* The params p with the air brakes at level (core.model.AirbrakeDrag.params: closed at <= 0) */
+static void brake_params(RkParams *p, const RkModel *m, double level)
+{
+    if (level > 0.0) {
+        p->has_brake = 1;
+        p->nbl = m->brake_nl; p->nbm = m->brake_nm; p->brake_override = m->brake_override;
+        p->bl = m->brake_levels; p->bm = m->brake_mach; p->bc = m->brake_cd;
+        p->brake_area = m->brake_area; p->brake_level = level;
+    } else {
+        p->has_brake = 0;
+        p->nbl = p->nbm = p->brake_override = 0;
+        p->bl = p->bm = p->bc = NULL;
+        p->brake_area = p->brake_level = 0.0;
+    }
+}
+
 static PyObject *Kernel_run(Kernel *self, PyObject *args)
 {
     int method, frame, moved, past, n_max, nk = 0, count, seg_i, j, ns = self->p.ns, nf = RK_NF_OF(ns);
     int row = RK_ROW_LEN(ns);
     double t, y[NSA], k1[NSA], fr[RK_NF], h_next, seg_end, t_limit, t_stop, dt, rtol, atol, watch, max_alt, rail_len, ls;
     double *knots = NULL, *rows = NULL;
-    PyObject *ys, *k1s, *frs, *ks, *rec, *last;
+    PyObject *ys, *k1s, *frs, *ks, *rec, *last, *brakes = Py_None;
     RkRunArgs A;
     RkRunState S;
-    if (!PyArg_ParseTuple(args, "iidOOOddddOdddppddddiiO", &method, &frame, &t, &ys, &k1s, &frs, &h_next, &seg_end,
+    if (!PyArg_ParseTuple(args, "iidOOOddddOdddppddddiiO|O", &method, &frame, &t, &ys, &k1s, &frs, &h_next, &seg_end,
                           &t_limit, &t_stop, &ks, &dt, &rtol, &atol, &moved, &past, &watch, &max_alt, &rail_len,
-                          &ls, &seg_i, &n_max, &rec))
+                          &ls, &seg_i, &n_max, &rec, &brakes))
         return NULL;
+    if (brakes != Py_None && !PyObject_TypeCheck(brakes, &BrakeType)) {
+        PyErr_SetString(PyExc_TypeError, "brakes must be a BrakeController or None");
+        return NULL;
+    }
     if (method < 0 || method > 3 || !TAB[method].set) {
         PyErr_SetString(PyExc_ValueError, "unknown method");
         return NULL;
@@ -374,7 +589,34 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
     S.t = t; S.max_alt = max_alt; S.h_next = h_next;
     for (j = 0; j < ns; j++) { S.y[j] = y[j]; S.k1[j] = k1[j]; }
     for (j = 0; j < nf; j++) S.fr[j] = fr[j];
-    count = rk_run(&self->p, &A, &S);
+    if (brakes == Py_None) count = rk_run(&self->p, &A, &S);
+    else {
+        /* simulate()'s loop with an event-driven air-brake controller, here: each run ends on the
+         * controller's next instant when that comes first (at the instant less its tolerance),
+         * the controller samples there from the state (altitude y[3], vertical velocity k1[3]),
+         * and a new level gives new rates at the state (step() with new inputs) */
+        BrakeObj *b = (BrakeObj *)brakes;
+        const RkModel *bm = &((ModelObj *)b->model)->d->model;
+        RkParams P = self->p;
+        int c;
+        count = 0;
+        for (;;) {
+            double tn = rk_brake_instant(&b->c, b->c.k), old = b->c.level;
+            int at_instant = !b->c.retracted && tn > S.t && tn < t_limit;
+            A.t_limit = at_instant ? tn : t_limit;
+            A.t_stop = at_instant ? tn - b->c.tol : t_stop;
+            A.n_max = n_max - count;
+            A.rows = rows ? rows + row * (size_t)count : NULL;
+            c = rk_run(&P, &A, &S);
+            count += c;
+            if (!c || !at_instant || count >= n_max || !rk_brake_due(&b->c, S.t)) break;
+            if (brake_sample(b, S.t, S.y[3], S.k1[3], 0) < 0) { PyMem_Free(knots); PyMem_Free(rows); return NULL; }
+            if (b->c.level != old) {
+                brake_params(&P, bm, b->c.level);
+                rk_deriv(&P, frame, S.t, S.y, S.k1, S.fr);
+            }
+        }
+    }
     PyMem_Free(knots);
     if (rows) {
         if (count) {
@@ -414,12 +656,7 @@ static PyTypeObject KernelType = {
 };
 
 
-/* ---- Model: a whole flight model (core/blob.py's block) flown without a trajectory ---- */
-typedef struct {
-    PyObject_HEAD
-    RkRocketData *d;
-    double *aw;
-} ModelObj;
+/* ---- Model: a whole flight model (core/blob.py's block) flown without a trajectory (ModelObj above) ---- */
 
 static void Model_dealloc(ModelObj *self)
 {
@@ -510,8 +747,49 @@ static PyObject *Model_simulate(ModelObj *self, PyObject *args)
     return res;
 }
 
+/* brake_predict(layer_m, h, v, level) -> apogee m AGL (flight.airbrakes ApogeeController.predict_apogee_m);
+ * brake_level_for(layer_m, h, v, target, guess, level_tol, apogee_tol, max_iter) -> (level, apogee closed m,
+ * predictions)
+ * (ApogeeController.level_for).  The model must have air brakes. */
+static int brake_predictor(ModelObj *self, double layer_m, RkBrakePredictor *p)
+{
+    if (!self->d->model.has_brake) {
+        PyErr_SetString(PyExc_ValueError, "the model block has no air brakes");
+        return -1;
+    }
+    if (!(layer_m > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "layer_m must be > 0");
+        return -1;
+    }
+    rk_brake_predictor_setup(p, &self->d->model, layer_m);
+    return 0;
+}
+
+static PyObject *Model_brake_predict(ModelObj *self, PyObject *args)
+{
+    double layer, h, v, level;
+    RkBrakePredictor p;
+    if (!PyArg_ParseTuple(args, "dddd", &layer, &h, &v, &level)) return NULL;
+    if (brake_predictor(self, layer, &p) < 0) return NULL;
+    return PyFloat_FromDouble(rk_brake_predict(&p, h, v, level));
+}
+
+static PyObject *Model_brake_level_for(ModelObj *self, PyObject *args)
+{
+    double layer, h, v, target, guess, tol, atol, closed, level;
+    int max_iter, n;
+    RkBrakePredictor p;
+    if (!PyArg_ParseTuple(args, "dddddddi", &layer, &h, &v, &target, &guess, &tol, &atol, &max_iter)) return NULL;
+    if (brake_predictor(self, layer, &p) < 0) return NULL;
+    level = rk_brake_level_for(&p, h, v, target, guess, tol, atol, max_iter, &closed, &n);
+    return Py_BuildValue("(ddi)", level, closed, n);
+}
+
 static PyMethodDef Model_methods[] = {
     {"simulate", (PyCFunction)Model_simulate, METH_VARARGS, "the flight's events and maxima, no trajectory"},
+    {"brake_predict", (PyCFunction)Model_brake_predict, METH_VARARGS, "the air-brake controller's predicted apogee"},
+    {"brake_level_for", (PyCFunction)Model_brake_level_for, METH_VARARGS,
+     "the air-brake controller's level for a target apogee"},
     {NULL}
 };
 
@@ -604,7 +882,7 @@ static struct PyModuleDef moduledef = {
 PyMODINIT_FUNC PyInit__kernel(void)
 {
     PyObject *m;
-    if (PyType_Ready(&KernelType) < 0 || PyType_Ready(&ModelType) < 0) return NULL;
+    if (PyType_Ready(&KernelType) < 0 || PyType_Ready(&ModelType) < 0 || PyType_Ready(&BrakeType) < 0) return NULL;
     m = PyModule_Create(&moduledef);
     if (!m) return NULL;
     Py_INCREF(&KernelType);
@@ -616,6 +894,12 @@ PyMODINIT_FUNC PyInit__kernel(void)
     Py_INCREF(&ModelType);
     if (PyModule_AddObject(m, "Model", (PyObject *)&ModelType) < 0) {
         Py_DECREF(&ModelType);
+        Py_DECREF(m);
+        return NULL;
+    }
+    Py_INCREF(&BrakeType);
+    if (PyModule_AddObject(m, "BrakeController", (PyObject *)&BrakeType) < 0) {
+        Py_DECREF(&BrakeType);
         Py_DECREF(m);
         return NULL;
     }

@@ -49,9 +49,31 @@ def kernel(params, n_state: int = _model.N_STATE):
 
 def flight_model(model):
     """The compiled kernel's whole-flight Model of a FlightModel (core.blob's block), cached with the
-    model; None without the kernel, or for a model with air brakes (FlightModel.airbrakes: the blob
-    and rkflight do not carry them; the caller flies the stepper, whose kernel does)."""
-    if not AVAILABLE or getattr(model, "airbrakes", None) is not None:
+    model; None without the kernel, or for a model with air brakes (FlightModel.airbrakes: its
+    trajectory-free flight has no controller to move them; the caller flies the stepper)."""
+    if getattr(model, "airbrakes", None) is not None:
+        return None
+    return _compiled_model(model)
+
+
+def brake_model(model):
+    """The compiled Model of a FlightModel with air brakes, for the built-in controller's predictor
+    (Model.brake_predict, Model.brake_level_for: core/native/rkbrake.c); None without the kernel or
+    without air brakes."""
+    if getattr(model, "airbrakes", None) is None:
+        return None
+    return _compiled_model(model)
+
+
+def brake_controller(*args):
+    """The compiled air-brake controller (core/native/rkbrake.c through _kernel.BrakeController):
+    args as flight.airbrakes.SampledAirbrakeController._make_compiled passes them; None without
+    the kernel."""
+    return _kernel.BrakeController(*args) if AVAILABLE else None
+
+
+def _compiled_model(model):
+    if not AVAILABLE:
         return None
     import weakref
 

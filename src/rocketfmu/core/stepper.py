@@ -439,7 +439,7 @@ class FlightStepper:
 
     def run_plain(self, state: FlightState, t_limit: float = math.inf, inputs: Inputs = _NO_INPUTS,
                   watch_altitude_m: float | None = None, record=None, max_steps: int = 1 << 30,
-                  t_stop: float | None = None) -> tuple[int, FlightState]:
+                  t_stop: float | None = None, brakes=None) -> tuple[int, FlightState]:
         """As many consecutive plain steps from ``state`` as the compiled kernel takes in one call:
         the steps :meth:`step` would take, their states equal to its states.  Returns (number of
         steps, last state); (0, state) when there is no kernel or nothing plain to take.
@@ -450,7 +450,10 @@ class FlightStepper:
         what is special.  record: an ``array.array('d')`` that receives each step's trajectory row
         (:attr:`row_fields`: ROW_FIELDS, with attitude ROW_FIELDS_ATTITUDE), or None.  t_stop: stop
         once a step ends at or after it (s; default t_limit), for a caller that treats t_limit as
-        reached a little before it.
+        reached a little before it.  brakes: a compiled air-brake controller
+        (flight.airbrakes' kernel_brakes()) the kernel samples at its instants between the steps,
+        the level it sets flown at once; the last state's params are then those of the inputs with
+        the controller's last level.
         """
         p = state.params
         if not self.accelerated or state.landed or state.k1 is None:
@@ -469,10 +472,17 @@ class FlightStepper:
             self._mid, self._fid, state.t, state.y, state.k1, state.fr, state.h_next_s, seg.t_end_s, t_limit,
             t_limit if t_stop is None else t_stop, seg.knots, self.dt_s or 0.0, self.rtol, self.atol, state.moved,
             state.past_apogee, math.nan if watch_altitude_m is None else watch_altitude_m, state.max_altitude_m,
-            self._rail_len, self._ls, seg_i, max_steps, record)
+            self._rail_len, self._ls, seg_i, max_steps, record, brakes)
         if out is None:
             return 0, state
         n, (t, y, ma, hn, k, fr) = out
+        if brakes is not None:
+            level = brakes.state()[0]
+            if level != getattr(inputs, "airbrake_level", 0.0):
+                # the kernel's rates are for the controller's last level: so are the params
+                i = inputs
+                p = self._make_params(state, Inputs(i.wind_speed_m_s, i.chute_cd_area_m2, i.wind_east_m_s,
+                                                    i.wind_north_m_s, level))
         return n, tuple.__new__(FlightState, (t, y, seg_i, state.on_rail, state.moved, state.past_apogee, False, True,
                                               ma, hn, k, fr, p))
 

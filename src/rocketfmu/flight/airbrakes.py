@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import math
 import random
+import struct
 from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, replace
 
+from ..core import accel
 from ..core.atmosphere import density_and_sound_speed
 from ..core.errors import ConfigError, warn
 from ..core.model import gravity_m_s2
@@ -126,6 +128,36 @@ def burnout_time_s(model) -> float:
     return next((s.t_start_s for s in model.segments if s.kind == "final"), 0.0)
 
 
+class NoiseSource:
+    """The sensors' Gaussian noise: splitmix64 (Steele, Lea and Flood, "Fast splittable
+    pseudorandom number generators", OOPSLA 2014) for uniforms in (0, 1), Box-Muller for a standard
+    normal from two of them.  The compiled controller (core/native/rkbrake.c rk_noise_gauss) draws
+    the same numbers, so a seed flies the same flight with and without the kernel, and in the FMUs."""
+
+    _MASK = (1 << 64) - 1
+
+    def __init__(self, seed: int):
+        self.state = int(seed) & self._MASK
+
+    def _next(self) -> float:
+        self.state = z = (self.state + 0x9E3779B97F4A7C15) & self._MASK
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & self._MASK
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & self._MASK
+        z ^= z >> 31
+        return ((z >> 11) + 0.5) * 2.0 ** -53
+
+    def gauss(self) -> float:
+        """A standard normal draw."""
+        u1 = self._next()
+        u2 = self._next()
+        return math.sqrt(-2.0 * math.log(u1)) * math.cos(6.283185307179586 * u2)
+
+
+def fresh_seed() -> int:
+    """A seed for a flight whose settings give none (seed None): from the operating system."""
+    return random.SystemRandom().getrandbits(64)
+
+
 class SampledAirbrakeController(Controller):
     """The rules every air-brake controller here shares, for ``simulate(..., airbrakes=...)``.
 
@@ -137,6 +169,11 @@ class SampledAirbrakeController(Controller):
     apogee changes the apogee) and stay closed; sampling stops there.  ``log`` holds (t s, level)
     of every sample, the level set at t for the steps after it.  One instance flies one flight (it
     keeps its state); simulate(..., controller=<one of these>) flies it alone and takes its log too.
+
+    Given the flight's model (with air brakes) and the compiled kernel, the controller is the
+    kernel's (core/native/rkbrake.c, the same statements): these methods delegate to it, and
+    simulate lets the kernel sample it between its steps (kernel_brakes()), so a controller costs
+    little more than the flight.  Without them it runs here, with the same numbers.
     """
 
     #: The level changes only at next_time() and at apogee: simulate may let the kernel run between.
@@ -144,19 +181,60 @@ class SampledAirbrakeController(Controller):
     due_tolerance_s = DUE_TOLERANCE_S
     needs_outputs = False
 
+    #: The controller's kind in the compiled kernel (rkbrake.h RK_BRAKE_SCHEDULE, RK_BRAKE_APOGEE)
+    KIND = 0
+
     def __init__(self, settings: AirbrakeSettings, burnout_time_s: float = 0.0, wind_speed_m_s: float = 0.0,
-                 wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0):
+                 wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0, model=None):
         self.settings = settings.validated()
         self.burnout_time_s = float(burnout_time_s)
         self.level = 0.0
         self.retracted = False  # apogee seen
-        self.log: list[tuple[float, float]] = []
+        self._log: list[tuple[float, float]] = []
         self._k = 0  # the next sampling instant's index
+        self._c = None  # the compiled controller (make_compiled)
         self._period = 1.0 / settings.sampling_rate_hz
         self._step = (settings.max_rate_per_s * self._period if settings.max_rate_per_s is not None
                       else float("inf"))
         self._vy_seen = 0.0
         self._inputs = Inputs(wind_speed_m_s, 0.0, wind_east_m_s, wind_north_m_s, 0.0)
+
+    def _compiled_ok(self) -> bool:
+        # a subclass of a team's own (its own demand()) runs here
+        return type(self).demand in (ScheduleController.demand, ApogeeController.demand) and \
+            type(self).observe in (SampledAirbrakeController.observe, ApogeeController.observe)
+
+    def _make_compiled(self, model, predictor_model, target_m: float = 0.0, noise_m: float = 0.0,
+                       delay_s: float = 0.0, seed: int = 0) -> None:
+        """The kernel's controller of these settings, flying model's table and predicting with
+        predictor_model's (None without the kernel: this one runs in Python)."""
+        flown = accel.brake_model(model)
+        believed = accel.brake_model(predictor_model)
+        if flown is None or believed is None:
+            return
+        s = self.settings
+        self._c = accel.brake_controller(
+            flown, believed, self.KIND, s.sampling_rate_hz, s.max_rate_per_s or 0.0, self.burnout_time_s,
+            self.due_tolerance_s, s.deploy_after_burnout, tuple(p[0] for p in s.schedule),
+            tuple(p[1] for p in s.schedule), target_m, noise_m, delay_s, seed, ApogeeController.LAYER_M,
+            ApogeeController.LEVEL_TOL, ApogeeController.APOGEE_TOL_M, ApogeeController.MAX_ITERATIONS)
+
+    def kernel_brakes(self):
+        """The compiled controller simulate hands the kernel's runs, or None (this one runs here)."""
+        return self._c
+
+    def next_time_besides_kernel(self) -> float | None:
+        """next_time() but for what the kernel samples itself: None with the compiled controller."""
+        return None if self._c is not None else self.next_time()
+
+    @property
+    def log(self) -> list[tuple[float, float]]:
+        """(t s, level) of every sample, the level set at t for the steps after it."""
+        if self._c is not None:
+            raw = self._c.log()
+            v = struct.unpack(f"<{len(raw) // 8}d", raw)
+            return list(zip(v[0::2], v[1::2]))
+        return self._log
 
     def demand(self, tk: float, t: float, altitude_m: float, vertical_velocity_m_s: float) -> float:
         """The level (0..1) the controller wants at the sampling instant tk (s) from the state at t
@@ -171,6 +249,8 @@ class SampledAirbrakeController(Controller):
 
     def next_time(self) -> float | None:
         """The next sampling instant, s; None once the brakes have retracted at apogee."""
+        if self._c is not None:
+            return self._c.next_time()
         return None if self.retracted else self._instant(self._k)
 
     def start(self, t: float = 0.0) -> Inputs:
@@ -183,6 +263,9 @@ class SampledAirbrakeController(Controller):
 
     def sample(self, t: float, altitude_m: float, vertical_velocity_m_s: float, events) -> Inputs:
         """The level for the steps after this state (time s, altitude m AGL, vertical velocity m/s)."""
+        if self._c is not None:
+            return self._synced(self._c.sample(t, altitude_m, vertical_velocity_m_s,
+                                               any(e.kind is EventKind.APOGEE for e in events)))
         if self.retracted:
             return self._inputs
         apogee = any(e.kind is EventKind.APOGEE for e in events) or (
@@ -206,18 +289,29 @@ class SampledAirbrakeController(Controller):
             self._k += 1
         return self._inputs
 
-    def _set(self, t: float, level: float) -> None:
-        self.log.append((t, level))
+    def _synced(self, level: float) -> Inputs:
+        """The inputs after the compiled controller set level (its state mirrored here)."""
         if level != self.level:
             self.level = level
-            self._inputs = replace(self._inputs, airbrake_level=level)
+            i = self._inputs
+            self._inputs = Inputs(i.wind_speed_m_s, i.chute_cd_area_m2, i.wind_east_m_s, i.wind_north_m_s, level)
+        self.retracted = bool(self._c.state()[1]) if not self.retracted else True
+        return self._inputs
+
+    def _set(self, t: float, level: float) -> None:
+        self._log.append((t, level))
+        if level != self.level:
+            self.level = level
+            i = self._inputs  # Inputs(...) directly: dataclasses.replace costs as much again
+            self._inputs = Inputs(i.wind_speed_m_s, i.chute_cd_area_m2, i.wind_east_m_s, i.wind_north_m_s, level)
 
     def levels_at(self, times) -> list[float]:
         """The level in force at each of these times (s): the level of the last sample strictly
         before it (a trajectory row at a sampling instant holds the state the step before flew
         to), 0 before the first."""
-        ts = [p[0] for p in self.log]
-        lv = [p[1] for p in self.log]
+        log = self.log
+        ts = [p[0] for p in log]
+        lv = [p[1] for p in log]
         out = []
         for t in times:
             i = bisect_left(ts, t)
@@ -235,6 +329,9 @@ class ScheduleController(SampledAirbrakeController):
             raise ConfigError(f"ScheduleController: target_apogee_m = {settings.target_apogee_m!r} is flown by "
                               f"ApogeeController (flight.airbrakes.airbrake_controller picks it)", "airbrakes")
         super().__init__(settings, *args, **kw)
+        model = kw.get("model")
+        if model is not None and self._compiled_ok():
+            self._make_compiled(model, model)
 
     def demand(self, tk, t, altitude_m, vertical_velocity_m_s):
         return self.settings.level_at(tk)
@@ -265,7 +362,9 @@ class ApogeeController(SampledAirbrakeController):
     over the climb.  So it is applied layer by layer, LAYER_M thick, with k (rho, Cd at the Mach of
     the vertical speed) and g taken at each layer's middle (its speed from the start's k): the
     same at burnout within +24 m (0.35 %), +14 m at 10 s, +2 m at 20 s (200 m and 100 m layers
-    agree within 2 m), about 70 us a prediction in Python.  It is chosen over the library's own
+    agree within 2 m), about 70 us a prediction in Python, about 1 us in the compiled kernel
+    (core/native/rkbrake.c, the same statements; used when the kernel is built, as the flight's
+    kernel is, and equal to the Python predictor to rounding).  It is chosen over the library's own
     coast (FlightStepper) for being what a flight computer can run at 10 Hz, and over a single
     closed form for the numbers above.  With override_rocket_drag the brakes' Cd_b A_b replaces
     Cd A for L > 0.  Its known biases, which the feedback (a new prediction each sample, the
@@ -275,7 +374,9 @@ class ApogeeController(SampledAirbrakeController):
 
     The level demanded is the one whose predicted apogee meets target_apogee_m, found on the
     bracket [0, 1] (level_for; the predicted apogee falls as the level rises when the table's Cd_b
-    grows with the level); 0 when even closed brakes fall short, 1 when even full brakes overshoot.  At the first
+    grows with the level), the last sample's demand tried first (it moves little from one sample to
+    the next: about 3 predictions a sample instead of 12); 0 when even closed brakes fall short, 1
+    when even full brakes overshoot.  At the first
     sample after burnout, a target outside the predicted reach [apogee fully open, apogee closed]
     gets one warning (core.errors.warn) naming that range (``reach_m`` keeps it; measured from the
     first reading taken after burnout).  ``predictions``
@@ -285,46 +386,98 @@ class ApogeeController(SampledAirbrakeController):
 
     #: The predictor's layer thickness, m (measured: 100 m and 200 m predict within 2 m of each other).
     LAYER_M = 200.0
-    #: The level's root is found to this, or the predicted apogee to 1 mm.
+    #: The level's root is found to this, or the predicted apogee to APOGEE_TOL_M of the target.
     LEVEL_TOL = 1e-6
+    #: m: far below the predictor's own error (metres), a prediction less a sample than 1 mm
+    APOGEE_TOL_M = 0.01
     MAX_ITERATIONS = 60
 
+    KIND = 1
+
     def __init__(self, settings: AirbrakeSettings, model, wind_speed_m_s: float = 0.0,
-                 wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0):
+                 wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0, predictor_model=None):
+        """model: the flight's FlightModel (its brakes' table is flown); predictor_model: what the
+        flight computer believes of the rocket, for its predictor (default model): a Monte Carlo
+        that disperses the brakes' Cd flies a scaled table and predicts with the nominal one."""
         super().__init__(settings, burnout_time_s(model), wind_speed_m_s, wind_east_m_s, wind_north_m_s)
         if settings.target_apogee_m is None:
             raise ConfigError("ApogeeController needs AirbrakeSettings.target_apogee_m", "airbrakes")
-        if model.airbrakes is None:
-            raise ConfigError("ApogeeController: the model has no air-brake drag table (FlightModel.airbrakes)",
-                              "airbrakes")
-        self.model = model
+        believed = predictor_model if predictor_model is not None else model
+        for m in (model, believed):
+            if m.airbrakes is None:
+                raise ConfigError("ApogeeController: the model has no air-brake drag table (FlightModel.airbrakes)",
+                                  "airbrakes")
+        self.model = believed
         self.target_m = float(settings.target_apogee_m)
-        last = next((s for s in model.segments if s.kind == "final"), model.segments[-1])
+        last = next((s for s in believed.segments if s.kind == "final"), believed.segments[-1])
         self.mass_kg = last.mass_start_kg
         self.area_m2 = last.area_m2
-        self._drag = model.stage_drag[last.stage - 1] if model.stage_drag else model.drag
-        self._rng = random.Random(settings.seed)
+        self._drag = believed.stage_drag[last.stage - 1] if believed.stage_drag else believed.drag
+        self.seed = settings.seed if settings.seed is not None else fresh_seed()
+        self._rng = NoiseSource(self.seed)
         self._readings: list[tuple[float, float, float]] = []  # (t s, altitude m, vertical velocity m/s)
+        self._reading_times: list[float] = []
         self._last_alt = None
-        self.reach_m: tuple[float, float] | None = None
-        self.predictions: list[tuple[float, float, float, float, float]] = []
+        self._last_demand = 0.0
+        self._kern = accel.brake_model(believed)  # the compiled predictor, or None (pure Python)
+        self._reach_m: tuple[float, float] | None = None
+        self._predictions: list[tuple[float, float, float, float, float]] = []
+        self._warned = False
+        if self._compiled_ok():
+            self._make_compiled(model, believed, self.target_m, settings.sensor_noise_m, settings.sensor_delay_s,
+                                self.seed)
+
+    @property
+    def reach_m(self) -> tuple[float, float] | None:
+        """(predicted apogee fully open, closed), m, from the first reading after burnout; None before."""
+        if self._c is not None:
+            r = self._c.state()[3]
+            return None if r is None else (r[0], r[1])
+        return self._reach_m
+
+    @property
+    def predictions(self) -> list[tuple[float, float, float, float, float]]:
+        """(t s, measured altitude m, measured vertical velocity m/s, level demanded, predicted
+        apogee closed m) of every sample after burnout."""
+        if self._c is not None:
+            raw = self._c.predictions()
+            v = struct.unpack(f"<{len(raw) // 8}d", raw)
+            return [tuple(v[i:i + 5]) for i in range(0, len(v), 5)]
+        return self._predictions
+
+    def _synced(self, level: float) -> Inputs:
+        inputs = super()._synced(level)
+        if not self._warned:
+            r = self._c.state()[3]
+            if r is not None:
+                self._warn_reach(r[0], r[1], r[2])
+        return inputs
+
+    def _warn_reach(self, lo: float, hi: float, t: float) -> None:
+        self._warned = True
+        if not lo <= self.target_m <= hi:
+            warn(f"[airbrakes] target_apogee_m = {self.target_m:g} m is out of reach: at burnout ({t:.2f} s) "
+                 f"the predicted apogee is {lo:.1f} m with the brakes fully open and {hi:.1f} m closed "
+                 f"(reachable {lo:.1f}..{hi:.1f} m AGL); the brakes stay "
+                 f"{'fully open' if self.target_m < lo else 'closed'}")
 
     def observe(self, t, altitude_m, vertical_velocity_m_s):
         s = self.settings
         if s.sensor_noise_m > 0.0:
-            h = altitude_m + self._rng.gauss(0.0, s.sensor_noise_m)
+            h = altitude_m + s.sensor_noise_m * self._rng.gauss()
             v = 0.0 if self._last_alt is None else (h - self._last_alt) / self._period
             self._last_alt = h
         else:
             h, v = altitude_m, vertical_velocity_m_s
         self._readings.append((t, h, v))
+        self._reading_times.append(t)
 
     def reading(self, t: float) -> tuple[float, float, float] | None:
         """The (time taken s, altitude m, vertical velocity m/s) the controller acts on at t: the
         latest reading at least sensor_delay_s old; None before the first."""
         r = self._readings
         cut = t - self.settings.sensor_delay_s + self.due_tolerance_s
-        i = bisect_right([x[0] for x in r], cut) if self.settings.sensor_delay_s > 0.0 else len(r)
+        i = bisect_right(self._reading_times, cut) if self.settings.sensor_delay_s > 0.0 else len(r)
         return r[i - 1] if i > 0 else None
 
     def _air(self, h: float) -> tuple[float, float]:
@@ -354,6 +507,12 @@ class ApogeeController(SampledAirbrakeController):
         """The apogee (m AGL) of a vertical coast with quadratic drag from this altitude (m AGL) and
         vertical velocity (m/s) with the brakes held at level: the closed form layer by layer
         (LAYER_M thick, k and g at each layer's middle; see the class docstring)."""
+        if self._kern is not None:
+            return self._kern.brake_predict(self.LAYER_M, altitude_m, vertical_velocity_m_s, level)
+        return self.predict_apogee_python(altitude_m, vertical_velocity_m_s, level)
+
+    def predict_apogee_python(self, altitude_m: float, vertical_velocity_m_s: float, level: float) -> float:
+        """predict_apogee_m in Python (the compiled kernel's twin, and the path without it)."""
         h, v2 = altitude_m, vertical_velocity_m_s * vertical_velocity_m_s
         if not vertical_velocity_m_s > 0.0:
             return h
@@ -378,24 +537,56 @@ class ApogeeController(SampledAirbrakeController):
                 v2 = (v2 + c) * math.exp(-2.0 * k * dh / m) - c
             h += dh
 
-    def level_for(self, altitude_m: float, vertical_velocity_m_s: float) -> float:
+    def level_for(self, altitude_m: float, vertical_velocity_m_s: float, guess: float = 0.0) -> float:
         """The level in [0, 1] whose predicted apogee meets the target: 0 when even closed brakes
         fall short, 1 when even full brakes overshoot, else the root of predicted - target on the
-        bracket [0, 1] by regula falsi with the Illinois modification (Dowell and Jarratt, BIT 11,
-        1971: a bisection's guarantee, a secant's speed), to LEVEL_TOL."""
-        target = self.target_m
+        bracket by regula falsi with the Illinois modification (Dowell and Jarratt, BIT 11, 1971: a
+        bisection's guarantee, a secant's speed), to LEVEL_TOL or APOGEE_TOL_M of the target.  guess
+        (inside (0, 1): the last sample's level) is tried first: the apogee below the target there
+        gives the bracket [0, guess] without a prediction at 1, above it [guess, 1] (measured on irec
+        with the Calisto table: 821 predictions over a flight's 270 samples, against 1122 from the
+        bracket [0, 1] to 1 mm)."""
+        return self.solve(altitude_m, vertical_velocity_m_s, guess)[0]
+
+    def solve(self, altitude_m: float, vertical_velocity_m_s: float, guess: float = 0.0) -> tuple[float, float, int]:
+        """(level_for's level, the predicted apogee with the brakes closed m, the predictions made):
+        in the compiled kernel when built (core/native/rkbrake.c rk_brake_level_for), else here."""
+        if self._kern is not None:
+            return self._kern.brake_level_for(self.LAYER_M, altitude_m, vertical_velocity_m_s, self.target_m, guess,
+                                              self.LEVEL_TOL, self.APOGEE_TOL_M, self.MAX_ITERATIONS)
+        predict, target, tol = self.predict_apogee_python, self.target_m, self.APOGEE_TOL_M
         h, v = altitude_m, vertical_velocity_m_s
-        f0 = self.predict_apogee_m(h, v, 0.0) - target
+        closed = predict(h, v, 0.0)
+        f0 = closed - target
         if f0 <= 0.0:
-            return 0.0
-        f1 = self.predict_apogee_m(h, v, 1.0) - target
-        if f1 >= 0.0:
-            return 1.0
-        a, b, fa, fb, side = 0.0, 1.0, f0, f1, 0
+            return 0.0, closed, 1
+        n = 1
+        bracket = None
+        if 0.0 < guess < 1.0:
+            # the last sample's level first: below it the bracket [0, guess] needs no prediction at 1
+            fg = predict(h, v, guess) - target
+            n += 1
+            if abs(fg) < tol:
+                return guess, closed, n
+            if fg < 0.0:
+                bracket = (0.0, guess, f0, fg)
+            else:
+                a, fa = guess, fg
+        else:
+            a, fa = 0.0, f0
+        if bracket is None:
+            f1 = predict(h, v, 1.0) - target
+            n += 1
+            if f1 >= 0.0:
+                return 1.0, closed, n
+            bracket = (a, 1.0, fa, f1)
+        a, b, fa, fb = bracket
+        side = 0
         x = 0.5
         for _ in range(self.MAX_ITERATIONS):
             x = (a * fb - b * fa) / (fb - fa)
-            fx = self.predict_apogee_m(h, v, x) - target
+            fx = predict(h, v, x) - target
+            n += 1
             if fx > 0.0:
                 a, fa = x, fx
                 if side == -1:
@@ -406,9 +597,9 @@ class ApogeeController(SampledAirbrakeController):
                 if side == 1:
                     fa *= 0.5
                 side = 1
-            if b - a < self.LEVEL_TOL or abs(fx) < 1e-3:
+            if b - a < self.LEVEL_TOL or abs(fx) < tol:
                 break
-        return min(1.0, max(0.0, x))
+        return min(1.0, max(0.0, x)), closed, n
 
     def demand(self, tk, t, altitude_m, vertical_velocity_m_s):
         if tk < self.burnout_time_s - self.due_tolerance_s:
@@ -417,26 +608,25 @@ class ApogeeController(SampledAirbrakeController):
         if r is None or r[0] < self.burnout_time_s - self.due_tolerance_s:
             return 0.0  # a reading from the burn (a delay's) is no coast to predict from
         _, h, v = r
-        if self.reach_m is None:
-            self.reach_m = (self.predict_apogee_m(h, v, 1.0), self.predict_apogee_m(h, v, 0.0))
-            lo, hi = self.reach_m
-            if not lo <= self.target_m <= hi:
-                warn(f"[airbrakes] target_apogee_m = {self.target_m:g} m is out of reach: at burnout ({t:.2f} s) "
-                     f"the predicted apogee is {lo:.1f} m with the brakes fully open and {hi:.1f} m closed "
-                     f"(reachable {lo:.1f}..{hi:.1f} m AGL); the brakes stay "
-                     f"{'fully open' if self.target_m < lo else 'closed'}")
-        level = self.level_for(h, v)
-        self.predictions.append((t, h, v, level, self.predict_apogee_m(h, v, 0.0)))
+        if self._reach_m is None:
+            self._reach_m = (self.predict_apogee_m(h, v, 1.0), self.predict_apogee_m(h, v, 0.0))
+            self._warn_reach(*self._reach_m, t)
+        level, closed, _ = self.solve(h, v, self._last_demand)
+        self._last_demand = level
+        self._predictions.append((t, h, v, level, closed))
         return level
 
 
 def airbrake_controller(settings: AirbrakeSettings, model, wind_speed_m_s: float = 0.0,
-                        wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0) -> SampledAirbrakeController:
-    """The controller of these settings for this model: ApogeeController with target_apogee_m,
-    else ScheduleController."""
+                        wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0,
+                        predictor_model=None) -> SampledAirbrakeController:
+    """The controller of these settings for this model: ApogeeController with target_apogee_m
+    (predictor_model: what its predictor believes, default model), else ScheduleController."""
     if settings.target_apogee_m is not None:
-        return ApogeeController(settings, model, wind_speed_m_s, wind_east_m_s, wind_north_m_s)
-    return ScheduleController(settings, burnout_time_s(model), wind_speed_m_s, wind_east_m_s, wind_north_m_s)
+        return ApogeeController(settings, model, wind_speed_m_s, wind_east_m_s, wind_north_m_s,
+                                predictor_model=predictor_model)
+    return ScheduleController(settings, burnout_time_s(model), wind_speed_m_s, wind_east_m_s, wind_north_m_s,
+                              model=model if model.airbrakes is not None else None)
 
 
 class CombinedController(Controller):
@@ -455,6 +645,13 @@ class CombinedController(Controller):
 
     def next_time(self) -> float | None:
         a, b = self.base.next_time(), self.airbrakes.next_time()
+        return b if a is None else a if b is None else min(a, b)
+
+    def kernel_brakes(self):
+        return self.airbrakes.kernel_brakes()
+
+    def next_time_besides_kernel(self) -> float | None:
+        a, b = self.base.next_time_besides_kernel(), self.airbrakes.next_time_besides_kernel()
         return b if a is None else a if b is None else min(a, b)
 
     def watch_altitude_m(self) -> float | None:
@@ -485,5 +682,5 @@ class CombinedController(Controller):
                            self.airbrakes.sample(t, altitude_m, vertical_velocity_m_s, events))
 
 
-__all__ = ["AirbrakeSettings", "SampledAirbrakeController", "ScheduleController", "ApogeeController",
+__all__ = ["AirbrakeSettings", "NoiseSource", "SampledAirbrakeController", "ScheduleController", "ApogeeController",
            "CombinedController", "airbrake_controller", "airbrake_settings", "burnout_time_s"]

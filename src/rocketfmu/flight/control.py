@@ -58,6 +58,16 @@ class Controller:
         """The event kinds that happened at the last state seen (recorded by simulate); () by default."""
         return ()
 
+    def kernel_brakes(self):
+        """A compiled air-brake controller (core._kernel.BrakeController) that the kernel samples
+        itself between its steps, or None (the default): simulate then ends its runs on
+        next_time_besides_kernel() only.  flight.airbrakes' controllers return theirs."""
+        return None
+
+    def next_time_besides_kernel(self) -> float | None:
+        """next_time() less what kernel_brakes() samples in the kernel; next_time() by default."""
+        return self.next_time()
+
 
 class FunctionController(Controller):
     """A plain function ``f(outputs, events) -> Inputs | None`` as a Controller."""

@@ -207,7 +207,7 @@ class SimulationResult:
 
 def simulate(model: FlightModel, settings: Settings = Settings(), name: str = "", *,
              recovery=None, wind_speed_m_s: float = 0.0, controller=None, wind_east_m_s: float = 0.0,
-             wind_north_m_s: float = 0.0, airbrakes=None) -> SimulationResult:
+             wind_north_m_s: float = 0.0, airbrakes=None, airbrake_belief=None) -> SimulationResult:
     """Fly ``model`` from the pad to landing (or until settings.max_time_s).
 
     recovery: RecoverySettings (rocketfmu.flight.recovery) to fly the whole flight with parachutes,
@@ -219,6 +219,8 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
     flight.airbrakes.AirbrakeSettings to fly the air brakes' schedule or target apogee (the model must have
     FlightModel.airbrakes, their drag) beside the recovery logic or the controller
     (flight.airbrakes.CombinedController); the result's airbrake_level is the level flown.
+    airbrake_belief: the FlightModel the built-in apogee controller's predictor believes (default
+    model): a Monte Carlo of the brakes' Cd flies a scaled table against the nominal one.
     """
     if not settings.max_time_s > 0:
         raise ConfigError(f"max_time_s {settings.max_time_s!r} must be > 0")
@@ -239,7 +241,8 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
             raise ConfigError("simulate: airbrakes given but the model has no air-brake drag table "
                               "(FlightModel.airbrakes, a rocket file's [airbrakes] drag_file): the level would change "
                               "nothing")
-        brakes = airbrake_controller(airbrakes, model, wind_speed_m_s, wind_east_m_s, wind_north_m_s)
+        brakes = airbrake_controller(airbrakes, model, wind_speed_m_s, wind_east_m_s, wind_north_m_s,
+                                     predictor_model=airbrake_belief)
         controller = brakes if controller is None else CombinedController(
             controller, brakes, Inputs(wind_speed_m_s=wind_speed_m_s, wind_east_m_s=wind_east_m_s,
                                        wind_north_m_s=wind_north_m_s))
@@ -282,13 +285,24 @@ def simulate(model: FlightModel, settings: Settings = Settings(), name: str = ""
     # steps between them in one run and hands it the run's last state.
     plain = stepper.run_plain if stepper.accelerated and controller.event_driven else None
     due_tol = controller.due_tolerance_s
+    # A compiled air-brake controller is sampled by the kernel itself, between its steps: a run
+    # ends on the other due times only (the same steps and samples as ending it on each instant).
+    kb = controller.kernel_brakes() if plain is not None else None
+    run_due = controller.next_time_besides_kernel if kb is not None else next_time
     while not state.landed and state.t < t_max:
         t_due = next_time()
         limit = t_max if t_due is None or t_due <= state.t else min(t_max, t_due)
         n = 0
         if plain is not None:
             # The run ends where the controller counts its due time as reached.
-            n, state = plain(state, limit, inputs, watch(), rows, t_stop=limit - due_tol if limit < t_max else limit)
+            if kb is not None:
+                t_run = run_due()
+                run_limit = t_max if t_run is None or t_run <= state.t else min(t_max, t_run)
+                n, state = plain(state, run_limit, inputs, watch(), rows,
+                                 t_stop=run_limit - due_tol if run_limit < t_max else run_limit, brakes=kb)
+            else:
+                n, state = plain(state, limit, inputs, watch(), rows,
+                                 t_stop=limit - due_tol if limit < t_max else limit)
             ev = []
         if not n:
             state, ev = step(state, limit, inputs, watch())
@@ -584,7 +598,7 @@ class Launch:
 
 def simulate_summary(model: FlightModel, settings: Settings = Settings(), *, recovery=None,
                      wind_speed_m_s: float = 0.0, wind_east_m_s: float = 0.0, wind_north_m_s: float = 0.0,
-                     launch: Launch | None = None, airbrakes=None) -> tuple[Summary, tuple]:
+                     launch: Launch | None = None, airbrakes=None, airbrake_belief=None) -> tuple[Summary, tuple]:
     """``simulate(...).summary`` and its events without the trajectory: the compiled kernel flies the
     whole flight, parachutes and attitude (FlightModel.attitude) included, in one call
     (core/native/rkflight.c rk_simulate, the same steps as simulate's; equal to its summary to
@@ -593,8 +607,8 @@ def simulate_summary(model: FlightModel, settings: Settings = Settings(), *, rec
     Without the compiled kernel, simulate() itself.  recovery: RecoverySettings or None; winds m/s
     as simulate's.  launch: the model with these launch values instead (FlightModel's fields, the
     rest unchanged; dataclasses.replace of the model flies the same).  airbrakes: AirbrakeSettings
-    as simulate's (the whole-flight kernel has no air brakes: simulate() flies them).  Returns
-    (summary, events)."""
+    and airbrake_belief as simulate's (the whole-flight kernel has no air brakes: simulate() flies
+    them, its kernel sampling the compiled controller).  Returns (summary, events)."""
     from ..core import accel
 
     kern = accel.flight_model(model) if accel.AVAILABLE and airbrakes is None else None
@@ -605,7 +619,7 @@ def simulate_summary(model: FlightModel, settings: Settings = Settings(), *, rec
                             thrust_scale=launch.thrust_scale, wind_along_m_s=launch.wind_along_m_s,
                             wind_east_m_s=launch.wind_east_m_s, wind_north_m_s=launch.wind_north_m_s)
         r = simulate(model, settings, recovery=recovery, wind_speed_m_s=wind_speed_m_s, wind_east_m_s=wind_east_m_s,
-                     wind_north_m_s=wind_north_m_s, airbrakes=airbrakes)
+                     wind_north_m_s=wind_north_m_s, airbrakes=airbrakes, airbrake_belief=airbrake_belief)
         return r.summary, r.events
     if not settings.max_time_s > 0:
         raise ConfigError(f"max_time_s {settings.max_time_s!r} must be > 0")

@@ -72,6 +72,11 @@ static double cd_table(const double *dm, int nm, const double *dc, const double 
     return lo + (hi - lo) * fz;
 }
 
+double rk_cd_table(const double *dm, int nm, const double *dc, const double *dz, int nz, double mach, double h)
+{
+    return cd_table(dm, nm, dc, dz, nz, mach, h);
+}
+
 /* Cd of a 2-D drag table at a Mach number and an altitude h (m AGL) */
 static double cd_rows(const RkParams *k, double mach, double h)
 {

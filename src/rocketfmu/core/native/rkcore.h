@@ -32,6 +32,11 @@ typedef struct {
     int na[RK_MAXS], ai[RK_MAXS][RK_MAXS], nb, bi[RK_MAXS], ne, ei[RK_MAXS + 1];
 } RkTableau;
 
+/* A table of nm Mach knots dm and nz rows at dz (rows concatenated in dc) at (mach, h): linear in
+ * Mach within the two rows about h, then linear in h, held past the ends (core/model.py _cd_rows;
+ * the air brakes' table with its levels as the rows) */
+double rk_cd_table(const double *dm, int nm, const double *dc, const double *dz, int nz, double mach, double h);
+
 /* Fill a tableau's index lists once its coefficients are set (every front calls it). */
 void rk_tableau_prepare(RkTableau *tb);
 

@@ -11,8 +11,8 @@ def encode_config(cfg, name: str | None = None) -> bytes:
     Python FMU flies it with its default parameters: with its attitude (weathercocking; blob v2's
     attitude block) when the rocket file has the data and does not turn it off ([simulation]
     attitude = false), else as the point mass.  Launch-rod deflection is the FMU's parameter: the
-    model is built without it, the rod's numbers go along.  A rocket with air brakes is refused
-    (encode_model)."""
+    model is built without it, the rod's numbers go along.  A rocket with air brakes carries their
+    table (encode_model)."""
     return encode_model(native_model(cfg), cfg, name)
 
 
