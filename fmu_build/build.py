@@ -1,4 +1,4 @@
-"""Build recipe of RocketFMU.fmu and Recovery.fmu (pythonfmu 0.7).
+"""Build recipe of RocketFMU.fmu, Recovery.fmu and AirbrakeController.fmu (pythonfmu 0.7).
 
     python fmu_build/build.py [--out DIR]      (or: rocketfmu fmu build [--out DIR])
 
@@ -17,7 +17,8 @@ import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-ENTRY_SCRIPTS = {"RocketFMU": HERE / "rocketfmu_rocket.py", "Recovery": HERE / "rocketfmu_recovery.py"}
+ENTRY_SCRIPTS = {"RocketFMU": HERE / "rocketfmu_rocket.py", "Recovery": HERE / "rocketfmu_recovery.py",
+                 "AirbrakeController": HERE / "rocketfmu_controller.py"}
 
 
 def bundle_name() -> str:
@@ -44,7 +45,7 @@ def entry_script(template: Path, dest: Path, stem: str | None = None, text: str 
     """An entry script importing the bundled package; its module name carries the version too."""
     bundle = bundle_name()
     text = text if text is not None else template.read_text()
-    text = text.replace("from rocketfmu.", f"from {bundle}.").replace('"rocketfmu", "rocket", "presets"', f'"{bundle}", "rocket", "presets"')
+    text = text.replace("from rocketfmu.", f"from {bundle}.")
     out = dest / f"{stem or template.stem}_{bundle.removeprefix('rocketfmu_fmu_')}.py"
     out.write_text(text)
     return out
@@ -140,6 +141,10 @@ def pack_rocket(toml: Path, dest: Path) -> Path:
         if table is not None and dc is not None and "file" in table and dc.file is not None:
             shutil.copy(dc.file, folder / Path(dc.file).name)
             table["file"] = Path(dc.file).name
+    brakes = doc.get("airbrakes")
+    if brakes is not None and cfg.airbrakes is not None and "drag_file" in brakes:  # the brakes' drag table
+        shutil.copy(cfg.airbrakes.drag_file, folder / Path(cfg.airbrakes.drag_file).name)
+        brakes["drag_file"] = Path(cfg.airbrakes.drag_file).name
     if cfg.atmosphere_file is not None:  # the day's weather travels with the rocket
         shutil.copy(cfg.atmosphere_file, folder / Path(cfg.atmosphere_file).name)
         doc["launch"]["atmosphere"] = Path(cfg.atmosphere_file).name
@@ -148,14 +153,18 @@ def pack_rocket(toml: Path, dest: Path) -> Path:
     return target
 
 
-def build_rocket_fmu(toml: Path, name: str | None, out: Path) -> tuple[Path, Path]:
-    """The FMUs of one rocket: (DIR/<Name>.fmu, DIR/<Name>Recovery.fmu).
+def build_rocket_fmu(toml: Path, name: str | None, out: Path) -> tuple[Path, ...]:
+    """The FMUs of one rocket: (DIR/<Name>.fmu, DIR/<Name>Recovery.fmu), and
+    DIR/<Name>AirbrakeController.fmu when the rocket file has [airbrakes].
 
     <Name>.fmu is RocketFMU's entry script under the model's name, the rocket packed in its
     resources (the default of rocket_file), a default experiment past the predicted landing.
     <Name>Recovery.fmu is the Recovery FMU whose parameters start at the rocket's [recovery]
     (zero drag areas, no parachute, without one: a warning says so), so the pair flies the rocket
-    file's parachutes without the host setting them; a host may still set other values."""
+    file's parachutes without the host setting them; a host may still set other values.
+    <Name>AirbrakeController.fmu is the Controller FMU with the same packed rocket (its
+    [airbrakes]: the schedule or the target, the rates and sensors; deploy_after_burnout's start
+    value is the file's)."""
     import re
 
     from rocketfmu.fmu.loader import compile_loader
@@ -189,16 +198,45 @@ def build_rocket_fmu(toml: Path, name: str | None, out: Path) -> tuple[Path, Pat
             raise RuntimeError(f"{ENTRY_SCRIPTS['Recovery']}: no 'PARACHUTES = {{...}}' to set")
         rtext = rtext.replace('description = "Parachute recovery:', f'description = "{label} parachute recovery:')
         rscript = entry_script(ENTRY_SCRIPTS["Recovery"], tmp, f"rocketfmu_{rec_ident.lower()}", rtext)
+        jobs = [(script, ident, [pkg, packed.parent]), (rscript, rec_ident, [pkg])]
+        if cfg.airbrakes is not None:
+            ctl_ident = f"{ident}AirbrakeController"
+            jobs.append((entry_script(ENTRY_SCRIPTS["AirbrakeController"], tmp, f"rocketfmu_{ctl_ident.lower()}",
+                                      controller_text(cfg, ctl_ident, packed.name)), ctl_ident, [pkg, packed.parent]))
         loader = compile_loader(tmp)
         staging = Path(tempfile.mkdtemp(prefix=".fmu-build-", dir=out))
         try:
-            made = [(_one_fmu(script, ident, [pkg, packed.parent], staging, loader), out / f"{ident}.fmu"),
-                    (_one_fmu(rscript, rec_ident, [pkg], staging, loader), out / f"{rec_ident}.fmu")]
+            made = [(_one_fmu(s, i, files, staging, loader), out / f"{i}.fmu") for s, i, files in jobs]
             for src, target in made:
-                src.replace(target)  # both built before either replaces an older one
+                src.replace(target)  # all built before any replaces an older one
         finally:
             shutil.rmtree(staging, ignore_errors=True)
-    return out / f"{ident}.fmu", out / f"{rec_ident}.fmu"
+    return tuple(out / f"{i}.fmu" for _, i, _ in jobs)
+
+
+def controller_text(cfg, ident: str, packed_name: str) -> str:
+    """The Controller FMU's entry script for a packed rocket (cfg, its [airbrakes]): the class named
+    ident, its rocket, its deploy_after_burnout, and a description saying what it flies."""
+    import re
+
+    a = cfg.airbrakes
+    label = cfg.name.replace("\\", "/").replace('"', "'")
+    text = _renamed(ENTRY_SCRIPTS["AirbrakeController"], "AirbrakeController", ident)
+    text = re.sub(r'PACKED_ROCKET = ""', f'PACKED_ROCKET = "rocket/{packed_name}"', text, count=1)
+    text = re.sub(r'PACKED_NAME = ""', lambda m: f"PACKED_NAME = {cfg.name!r}", text, count=1)
+    text = re.sub(r"DEPLOY_AFTER_BURNOUT = True", f"DEPLOY_AFTER_BURNOUT = {bool(a.deploy_after_burnout)!r}", text,
+                  count=1)
+    if a.target_apogee_m is not None:
+        what = f"flies its built-in apogee-targeting controller to {a.target_apogee_m:g} m AGL"
+    else:
+        what = ("flies its schedule, time-based (the inputs only detect apogee; target_apogee > 0 flies the built-in "
+                "controller instead)")
+    new, n = re.subn(r'description = \(".*?"\)\n', lambda m: f'description = ("{label} air-brake controller '
+                     f'(rocketfmu\'s built-in): {what}; samples at {a.sampling_rate_hz:g} Hz")\n', text, count=1,
+                     flags=re.S)
+    if not n:
+        raise RuntimeError(f"{ENTRY_SCRIPTS['AirbrakeController']}: no 'description = (...)' to set")
+    return new
 
 
 def _renamed(template: Path, cls: str, ident: str) -> str:

@@ -9,8 +9,7 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RecoveryModel
-from rocketfmu.fmu.description import (BinaryFastPaths, finish, guarded_set, read_values, rehome_bundle,
-                                       report_error, state_from_bytes, state_to_bytes)
+from rocketfmu.fmu.description import (BinaryFastPaths, GuardedAccess, finish, rehome_bundle, report_error)
 from rocketfmu.flight.recovery import RecoverySettings
 from rocketfmu.fmu.variables import RECOVERY_INPUTS, RECOVERY_OUTPUTS, RECOVERY_PARAMETERS
 
@@ -23,7 +22,8 @@ INPUTS = list(RECOVERY_INPUTS)
 OUTPUTS = [(name, _KINDS[t], unit, desc) for name, t, unit, desc in RECOVERY_OUTPUTS]
 
 
-class Recovery(BinaryFastPaths, Fmi2Slave):
+class Recovery(GuardedAccess, BinaryFastPaths, Fmi2Slave):
+    FMU_NAME = "Recovery"
     #: The parameters' start values (m2, s, m).  The generic Recovery.fmu carries NDRT 2020's
     #: parachutes (the ndrt-2020 preset's [recovery]; a host sets a rocket's own, as 'rocketfmu
     #: cosim' does from the rocket file); the Recovery FMU of 'rocketfmu fmu build --rocket F'
@@ -68,24 +68,6 @@ class Recovery(BinaryFastPaths, Fmi2Slave):
         return (self._model.cd_area, drogue is not None, main is not None, -1.0 if drogue is None else drogue,
                 -1.0 if main is None else main, -1.0 if apogee is None else apogee)
 
-    def get_real(self, vrs):
-        return read_values(self, Real, vrs, float, super().get_real)
-
-    def set_real(self, vrs, values):
-        guarded_set(self, Real, vrs, values, "Recovery")
-
-    def set_boolean(self, vrs, values):
-        guarded_set(self, Boolean, vrs, values, "Recovery")
-
-    def get_boolean(self, vrs):
-        return read_values(self, Boolean, vrs, bool, super().get_boolean)
-
-    def get_integer(self, vrs):
-        return read_values(self, Integer, vrs, int, super().get_integer)
-
-    def get_string(self, vrs):
-        return read_values(self, String, vrs, str, super().get_string)
-
     def to_xml(self, model_options=None):
         units = {n: u for n, u, _, _ in PARAMETERS} | {n: u for n, u, _ in INPUTS}
         units |= {n: u for n, _, u, _ in OUTPUTS if u}
@@ -120,11 +102,3 @@ class Recovery(BinaryFastPaths, Fmi2Slave):
         if self._model is not None and state["model"] is not None:
             self._model.set_state(state["model"])
         self.altitude, self.vertical_velocity = state["inputs"]
-
-    @staticmethod
-    def _fmu_state_to_bytes(state):
-        return state_to_bytes(state)
-
-    @staticmethod
-    def _fmu_state_from_bytes(data):
-        return state_from_bytes(data)

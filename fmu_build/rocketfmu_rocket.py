@@ -11,8 +11,8 @@ from pythonfmu.enums import Fmi2Status
 
 from rocketfmu.core.errors import RocketfmuError
 from rocketfmu.fmu.slaves import RocketModel, RocketOutputs, RocketParameters, search_places
-from rocketfmu.fmu.description import (BinaryFastPaths, finish, guarded_set, read_values, rehome_bundle,
-                                       report_error, state_from_bytes, state_to_bytes)
+from rocketfmu.fmu.description import (BinaryFastPaths, GuardedAccess, RocketFileParameters,
+                                       finish, read_values, rehome_bundle, report_error)
 from rocketfmu.fmu.variables import (ROCKET_AIRBRAKE_INPUTS, ROCKET_ATTITUDE_OUTPUTS, ROCKET_INPUTS, ROCKET_OUTPUTS,
                                      ROCKET_PARAMETERS)
 
@@ -27,11 +27,14 @@ LATE_INPUTS = list(ROCKET_AIRBRAKE_INPUTS)
 OUTPUTS = [(name, _KINDS[t], unit, desc) for name, t, unit, desc in ROCKET_OUTPUTS + ROCKET_ATTITUDE_OUTPUTS]
 
 
-class RocketFMU(BinaryFastPaths, Fmi2Slave):
+class RocketFMU(RocketFileParameters, GuardedAccess, BinaryFastPaths, Fmi2Slave):
+    FMU_NAME = "RocketFMU"
     #: An FMU of one rocket ('rocketfmu fmu build --rocket'): its TOML in the resources, the default
     #: of rocket_file; and the default experiment's stop time (s).  Set in the generated script.
     PACKED_ROCKET = ""
     PACKED_NAME = ""  # that rocket's name: the preset parameter's only accepted value
+    PACKED_TAIL = ("set rocket_file for another rocket file, or use the RocketFMU of 'rocketfmu fmu build' for "
+                   "the presets")
     STOP_TIME = 120.0
     author = "rocketfmu"
     description = ("Multistage point-mass rocket flight (thesis model, in 3-D with the day's wind): thrust, drag, "
@@ -72,30 +75,8 @@ class RocketFMU(BinaryFastPaths, Fmi2Slave):
             self.register_variable(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
                                         description=desc))
 
-    def _presets_dir(self):
-        # This FMU's own copy of the presets (see rocketfmu.fmu.slaves.build_rocket).
-        import os
-        return os.path.join(self.resources, "rocketfmu", "rocket", "presets") if self.resources else None
-
     def _param_getter(self, name):
         return lambda: getattr(self._params, name)
-
-    def _param_setter(self, name):
-        def setter(v):
-            if self._model is not None:
-                # Fixed parameters: the model was built from them at initialization.
-                report_error(self, f"RocketFMU: parameter {name} is fixed; it can be set only before "
-                                   f"initialization (value {v!r} ignored, {getattr(self._params, name)!r} stays)")
-                return
-            if name == "preset" and self.PACKED_ROCKET and str(v).strip().casefold() not in (
-                    self.PACKED_NAME.casefold(), type(self).__name__.casefold()):
-                # This FMU flies its packed rocket; a preset would be silently ignored.
-                report_error(self, f"RocketFMU: preset = {v!r} refused: this FMU embeds rocket {self.PACKED_NAME!r} "
-                                   f"(resources/{self.PACKED_ROCKET}) and flies it; set rocket_file for another "
-                                   "rocket file, or use the RocketFMU of 'rocketfmu fmu build' for the presets")
-                return
-            setattr(self._params, name, v)
-        return setter
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         # The flight starts at the experiment's start time: model time = host time - startTime.
@@ -127,27 +108,6 @@ class RocketFMU(BinaryFastPaths, Fmi2Slave):
             except KeyError:
                 pass
         return read_values(self, Real, vrs, float, super().get_real)
-
-    def get_boolean(self, vrs):
-        return read_values(self, Boolean, vrs, bool, super().get_boolean)
-
-    def set_real(self, vrs, values):
-        guarded_set(self, Real, vrs, values, "RocketFMU")
-
-    def set_integer(self, vrs, values):
-        guarded_set(self, Integer, vrs, values, "RocketFMU")
-
-    def set_boolean(self, vrs, values):
-        guarded_set(self, Boolean, vrs, values, "RocketFMU")
-
-    def set_string(self, vrs, values):
-        guarded_set(self, String, vrs, values, "RocketFMU")
-
-    def get_integer(self, vrs):
-        return read_values(self, Integer, vrs, int, super().get_integer)
-
-    def get_string(self, vrs):
-        return read_values(self, String, vrs, str, super().get_string)
 
     def to_xml(self, model_options=None):
         units = {n: u for n, _, u, _ in PARAMETERS + OUTPUTS if u} | {n: u for n, u, _ in INPUTS}
@@ -226,11 +186,3 @@ class RocketFMU(BinaryFastPaths, Fmi2Slave):
         inputs = state["inputs"]  # a state saved before the air brakes' input: 4 values, level 0
         self.wind_speed, self.chute_cd_area, self.wind_east, self.wind_north = inputs[:4]
         self.airbrake_level = inputs[4] if len(inputs) > 4 else 0.0
-
-    @staticmethod
-    def _fmu_state_to_bytes(state):
-        return state_to_bytes(state)
-
-    @staticmethod
-    def _fmu_state_from_bytes(data):
-        return state_from_bytes(data)

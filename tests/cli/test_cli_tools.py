@@ -23,7 +23,8 @@ def test_validate_cli_empty_folder(tmp_path, capsys):
 def test_fmu_build_cli(tmp_path, capsys):
     assert main(["fmu", "build", "--out", str(tmp_path)]) == 0
     lines = capsys.readouterr().out.split()
-    assert lines == [str(tmp_path / "RocketFMU.fmu"), str(tmp_path / "Recovery.fmu")]
+    assert lines == [str(tmp_path / "RocketFMU.fmu"), str(tmp_path / "Recovery.fmu"),
+                     str(tmp_path / "AirbrakeController.fmu")]
     names = zipfile.ZipFile(tmp_path / "RocketFMU.fmu").namelist()
     assert "modelDescription.xml" in names and "resources/rocketfmu_fmu_0_1_0/core/stepper.py" in names
     assert "resources/rocketfmu_fmu_0_1_0/rocket/presets/ndrt-2020.toml" in names

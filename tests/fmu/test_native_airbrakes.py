@@ -19,7 +19,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
-from rocketfmu import build_model, load_rocket
+from rocketfmu import ConfigError, build_model, load_rocket
 from rocketfmu.core import blob
 from rocketfmu.flight.airbrakes import AirbrakeSettings, burnout_time_s
 from rocketfmu.flight.simulate import Settings, simulate
@@ -213,3 +213,77 @@ def test_model_exchange_flies_the_level(native, model, level):
     assert apogee == pytest.approx(s.max_altitude_m, rel=1e-6)
     closed = 6920.6  # the closed-brake apogee (the Python FMU's test above)
     assert (apogee > closed - 1.0) if level == 0.0 else (apogee < 0.7 * closed)
+
+
+# ---------------------------------------------------------------------------------------------
+# coupled: the native rocket with the Controller FMU
+
+@pytest.fixture(scope="module")
+def target_file(rocket_file, tmp_path_factory):
+    """The air-brake rocket flying the built-in controller (target 5500 m, between its fully open
+    3732.6 m and closed 6920.6 m) with parachutes (made up: a drogue at apogee + 1 s, a main at 300 m)."""
+    import shutil
+
+    d = tmp_path_factory.mktemp("native_target")
+    shutil.copy(rocket_file.parent / "brakes.csv", d / "brakes.csv")
+    text = rocket_file.read_text().replace("schedule = [[0.0, 1.0]]\n", "max_rate_per_s = 2.0\ntarget_apogee_m = 5500.0\n")
+    text += ("\n[recovery]\ndrogue_cd_area_m2 = 0.5\ndrogue_delay_s = 1.0\nmain_cd_area_m2 = 5.0\n"
+             "main_altitude_m = 300.0\nmain_delay_s = 0.5\n")
+    (d / "target.toml").write_text(text)
+    return d / "target.toml"
+
+
+@pytest.fixture(scope="module")
+def native_target(target_file, tmp_path_factory):
+    return build_native_rocket_fmus(target_file, tmp_path_factory.mktemp("native_target_fmus"), "TargetRocket",
+                                    ("linux64",))
+
+
+def test_native_rocket_with_the_controller_fmu_flies_the_python_fmus_flight(fmus, native_target, target_file):
+    """Rocket + Recovery + Controller in our master: the native rocket and recovery with the
+    (Python) AirbrakeController.fmu fly the Python FMUs' coupled flight: the apogee to 1e-9, the
+    landing time to 1e-9, the level series the same."""
+    from rocketfmu.fmu.master import controller_fmu_path, recovery_from_config, run_coupled
+
+    ctl = controller_fmu_path(fmus[0].parent)
+    rec = recovery_from_config(load_rocket(target_file))
+    params = {"frame": 2, "method": 2, "dt": 0.01}
+    nat = run_coupled(*native_target, dict(params), rec, step_s=0.01, controller_fmu=ctl,
+                      controller_params={"rocket_file": str(target_file)})
+    py = run_coupled(fmus[0], fmus[1], {"rocket_file": str(target_file), **params}, rec, step_s=0.01,
+                     controller_fmu=ctl)
+    assert nat.summary.apogee_m == pytest.approx(py.summary.apogee_m, rel=1e-9)
+    assert nat.summary.landing_time_s == pytest.approx(py.summary.landing_time_s, rel=1e-9)
+    assert np.allclose(nat.airbrake_level, py.airbrake_level, rtol=0, atol=1e-9)
+    assert abs(nat.summary.apogee_m - 5500.0) < 0.01 * 5500.0 and nat.airbrake_level.max() > 0.1
+
+
+def test_native_rocket_with_brakes_refused_without_a_controller(native_target):
+    """The native FMU of an air-brake rocket flies its embedded table: our master without a
+    Controller FMU would fly it closed, so it refuses, naming the FMU and the rocket."""
+    from rocketfmu.flight.recovery import RecoverySettings
+    from rocketfmu.fmu.master import packed_airbrakes, run_coupled
+
+    assert packed_airbrakes(native_target[0]) == "TargetRocket"
+    with pytest.raises(ConfigError, match=r"TargetRocket\.fmu: its rocket 'TargetRocket' has \[airbrakes\]"):
+        run_coupled(*native_target, {}, RecoverySettings())
+
+
+def test_cosim_native_airbrakes(fmus, target_file, tmp_path, capsys):
+    """rocketfmu cosim --native --airbrakes: the native rocket and recovery with the Controller FMU,
+    the same apogee as cosim --airbrakes with the Python FMUs; --controller-fmu names the controller."""
+    import json
+
+    from rocketfmu.cli import main
+    from rocketfmu.fmu.master import controller_fmu_path
+
+    ctl = controller_fmu_path(fmus[0].parent)
+    assert main(["cosim", "--rocket", str(target_file), "--airbrakes", "--native", "--fmu-dir", str(tmp_path),
+                 "--controller-fmu", str(ctl), "--json"]) == 0
+    nat = json.loads(capsys.readouterr().out)
+    assert main(["cosim", "--rocket", str(target_file), "--airbrakes", "--fmu-dir", str(fmus[0].parent),
+                 "--json"]) == 0
+    py = json.loads(capsys.readouterr().out)
+    assert nat["fmu"] == "native" and py["fmu"] == "python"
+    assert nat["apogee_m"] == pytest.approx(py["apogee_m"], rel=1e-9)
+    assert nat["airbrakes"]["max_level"] == pytest.approx(py["airbrakes"]["max_level"], abs=1e-9)

@@ -1,4 +1,5 @@
-"""``rocketfmu cosim``: RocketFMU coupled with Recovery.fmu, stepped by an fmpy master."""
+"""``rocketfmu cosim``: RocketFMU coupled with Recovery.fmu (and, with --airbrakes, the Controller
+FMU AirbrakeController.fmu), stepped by an fmpy master."""
 
 from __future__ import annotations
 
@@ -31,6 +32,13 @@ def add_parser(sub) -> None:
                         f"{DEFAULT_NATIVE_FMU_DIR})")
     p.add_argument("--native", action="store_true",
                    help="fly the compiled native FMUs (no Python inside; built for this rocket and its options)")
+    p.add_argument("--airbrakes", action="store_true",
+                   help="couple AirbrakeController.fmu too (the built-in air-brake controller as an FMU, flying the "
+                        "rocket file's [airbrakes]: its schedule or target apogee); a rocket with [airbrakes] needs it")
+    p.add_argument("--controller-fmu", type=Path, metavar="FILE.fmu",
+                   help="with --airbrakes: this Controller FMU instead of ours (a team's own: inputs altitude and "
+                        "vertical_velocity, output airbrake_level; its rocket_file parameter, if it has one, is set "
+                        "to the rocket's); default AirbrakeController.fmu (the Python one beside --native's FMUs)")
     p.add_argument("--scheme", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
                    help="coupling: gauss-seidel (default: a deployment acts in the step it is decided) or jacobi "
                         "(both FMUs on each other's last outputs, as parallel masters)")
@@ -76,6 +84,19 @@ def flown_environment(flown) -> dict:
 
 def run(args) -> int:
     cfg = load_config(args)
+    if args.controller_fmu is not None:
+        if not args.airbrakes:
+            raise ConfigError(f"--controller-fmu {str(args.controller_fmu)!r} goes with --airbrakes")
+        if not args.controller_fmu.is_file():
+            raise ConfigError(f"--controller-fmu {str(args.controller_fmu)!r}: no such file")
+    if args.airbrakes:
+        if cfg.airbrakes is None:
+            where = args.rocket if args.rocket else f"preset {args.preset or args.default_preset}"
+            raise ConfigError(f"--airbrakes: rocket {cfg.name!r} ({where}) has no [airbrakes] table: nothing for the "
+                              "Controller FMU to control")
+    elif cfg.airbrakes is not None:
+        how = "give --airbrakes to couple the Controller FMU (AirbrakeController.fmu) that sets them"
+        raise ConfigError(f"rocket {cfg.name!r} has [airbrakes]: its brakes would fly closed; {how}")
     recovery = recovery_from_config(cfg, drogue_cd_area_m2=args.drogue_cd_area, drogue_delay_s=args.drogue_delay,
                                     main_cd_area_m2=args.main_cd_area, main_altitude_m=args.main_altitude,
                                     main_delay_s=args.main_delay)
@@ -88,10 +109,18 @@ def run(args) -> int:
     params = {"frame": {"xy": 1, "pp": 2}[args.frame], "method": {"euler": 1, "rk4": 2, "rk45": 3}[args.method],
               "dt": args.dt}
     env = environment_overrides(args)
-    if args.native:
-        return _report(args, cfg, recovery, ballistic, cfg.with_environment(**env), params, native=True)
-    rocket_fmu, recovery_fmu = ensure_fmus(args.fmu_dir or DEFAULT_FMU_DIR)
     source = str(Path(args.rocket).resolve()) if args.rocket else str(preset_path(args.preset or args.default_preset))
+    if args.native:
+        # The native rocket flies its embedded [airbrakes] table at its airbrake_level input; the
+        # Controller FMU is the Python one (there is no native controller yet), knowing the same file.
+        controller = None
+        if args.airbrakes:
+            controller = args.controller_fmu or ensure_fmus(DEFAULT_FMU_DIR, controller=True)[2]
+        return _report(args, cfg, recovery, ballistic, cfg.with_environment(**env), params, native=True,
+                       controller=(controller, source) if controller else None)
+    fmus = ensure_fmus(args.fmu_dir or DEFAULT_FMU_DIR, controller=args.airbrakes and args.controller_fmu is None)
+    if args.controller_fmu is not None:
+        fmus = (*fmus[:2], args.controller_fmu)
     params["rocket_file"] = source
     if env["ground_temperature_k"] is not None or env["ground_pressure_pa"] is not None:
         raise ConfigError("--ground-temperature/--ground-pressure: RocketFMU has no such parameters; give them in "
@@ -107,20 +136,40 @@ def run(args) -> int:
     if env.get("attitude") is not None:
         params["attitude"] = bool(env["attitude"])
     flown = cfg.with_environment(**env)  # what the FMU flies: the rocket file's [launch] under the options
-    return _report(args, cfg, recovery, ballistic, flown, params, fmus=(rocket_fmu, recovery_fmu))
+    return _report(args, cfg, recovery, ballistic, flown, params, fmus=fmus)
 
 
-def _report(args, cfg, recovery, ballistic, flown, params, fmus=None, native=False) -> int:
-    """Fly the coupled pair and report it.  native: the compiled FMUs of the flown configuration
-    (its launch, day and weather embedded, so only frame, method and step are parameters)."""
+def _report(args, cfg, recovery, ballistic, flown, params, fmus=None, native=False, controller=None) -> int:
+    """Fly the coupled pair (with --airbrakes, and the Controller FMU) and report it.  native: the
+    compiled FMUs of the flown configuration (its launch, day and weather embedded, so only frame,
+    method and step are parameters); controller: (Controller FMU, its rocket_file) beside them."""
     if native:
         fmus = native_fmus_for(flown, args.fmu_dir or DEFAULT_NATIVE_FMU_DIR)
         inputs = (0.0, 0.0, 0.0)  # the flown wind is the embedded rocket's own
+        if controller is not None:
+            fmus = (*fmus, controller[0])
     else:
         inputs = wind_inputs(cfg, flown)
+    brakes = {}
+    if len(fmus) > 2:  # --airbrakes: the Controller FMU knows the same rocket file, its [airbrakes] as written
+        from fmpy import read_model_description
+
+        has_file = any(v.name == "rocket_file" for v in read_model_description(str(fmus[2])).modelVariables)
+        rocket_file = controller[1] if controller is not None else params["rocket_file"]
+        brakes = {"controller_fmu": fmus[2], "controller_params": {"rocket_file": rocket_file} if has_file else {}}
     result = run_coupled(fmus[0], fmus[1], params, recovery, step_s=args.step, scheme=args.scheme,
-                         wind_speed_m_s=inputs[0], wind_east_m_s=inputs[1], wind_north_m_s=inputs[2])
+                         wind_speed_m_s=inputs[0], wind_east_m_s=inputs[1], wind_north_m_s=inputs[2], **brakes)
     s = result.summary
+    airbrakes = None
+    if result.controller is not None:
+        c = result.controller
+        target = c.get("target", -1.0)
+        airbrakes = {"controller": "target_apogee" if c.get("mode") == 2 else "schedule",
+                     "target_apogee_m": target if target is not None and target > 0 else None,
+                     "apogee_error_m": s.apogee_m - target if target is not None and target > 0 else None,
+                     "max_level": float(result.airbrake_level.max()),
+                     "predicted_apogee_m": c.get("predicted_apogee") if c.get("predicted_apogee", -1.0) >= 0 else None,
+                     "sampling_rate_hz": cfg.airbrakes.sampling_rate_hz, "max_rate_per_s": cfg.airbrakes.max_rate_per_s}
     environment = flown_environment(flown)
     if args.out:
         from ..telemetry import write_coupled
@@ -129,15 +178,24 @@ def _report(args, cfg, recovery, ballistic, flown, params, fmus=None, native=Fal
         print(json.dumps({"rocket": cfg.name, "fmu": "native" if native else "python", **s.as_dict(),
                           "step_s": args.step, **environment,
                           "ballistic": ballistic,
-                          **{f"recovery_{k}": v for k, v in recovery.__dict__.items()}}))
+                          **{f"recovery_{k}": v for k, v in recovery.__dict__.items()},
+                          **({"airbrakes": airbrakes} if airbrakes is not None else {})}))
         return 0
     kind = "native " if native else ""
-    print(f"{cfg.name}: coupled flight ({kind}RocketFMU + Recovery, fmpy, step {args.step} s)")
+    ctl = " + AirbrakeController" if airbrakes is not None else ""
+    print(f"{cfg.name}: coupled flight ({kind}RocketFMU + Recovery{ctl}, fmpy, step {args.step} s)")
     wind_from = (f"from {environment['wind_direction_deg']:g} deg" if environment["wind_direction_deg"] is not None
                  else "along the launch heading")
     print(f"  wind     {environment['wind_speed_m_s']:10.2f} m/s {wind_from} (added to the atmosphere's)")
     print(f"  atmosphere {environment['atmosphere']}")
     print(f"  apogee   {s.apogee_m:10.2f} m AGL at {s.apogee_time_s if s.apogee_time_s is not None else float('nan'):.3f} s")
+    if airbrakes is not None:
+        if airbrakes["target_apogee_m"] is not None:
+            what = (f"target {airbrakes['target_apogee_m']:.1f} m AGL (apogee {airbrakes['apogee_error_m']:+.2f} m, "
+                    f"{100 * airbrakes['apogee_error_m'] / airbrakes['target_apogee_m']:+.2f} %)")
+        else:
+            what = "the rocket file's schedule"
+        print(f"  air brakes {what}; largest level {airbrakes['max_level']:.3f}")
     if ballistic:
         print("  parachutes none: ballistic flight")
     for label, value in (("drogue", s.drogue_time_s), ("main", s.main_time_s), ("landing", s.landing_time_s)):

@@ -1,20 +1,24 @@
-"""``rocketfmu fmu build``: build RocketFMU.fmu and Recovery.fmu (pythonfmu, or compiled C with --native)."""
+"""``rocketfmu fmu build``: build RocketFMU.fmu, Recovery.fmu and AirbrakeController.fmu (pythonfmu), or the
+native RocketFMU.fmu and Recovery.fmu (compiled C with --native)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from ..fmu.master import DEFAULT_FMU_DIR, DEFAULT_NATIVE_FMU_DIR, build_fmus
+from ..fmu.master import DEFAULT_FMU_DIR, DEFAULT_NATIVE_FMU_DIR, build_fmus, controller_fmu_path
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("fmu", help="FMU tools", description="FMI 2.0 co-simulation FMUs of the model.")
     fsub = p.add_subparsers(dest="fmu_command", metavar="ACTION")
     fsub.required = True
-    b = fsub.add_parser("build", help="build RocketFMU.fmu and Recovery.fmu, or the FMUs of your rocket",
-                        description="Build RocketFMU.fmu and Recovery.fmu with pythonfmu; with --rocket, a "
-                                    "self-contained FMU of that rocket file (its TOML, motor and drag files inside) "
-                                    "and NAMERecovery.fmu, the Recovery FMU with that file's [recovery] parachutes.")
+    b = fsub.add_parser("build", help="build RocketFMU.fmu, Recovery.fmu and AirbrakeController.fmu, or the FMUs of "
+                                      "your rocket",
+                        description="Build RocketFMU.fmu, Recovery.fmu and AirbrakeController.fmu (the built-in "
+                                    "air-brake controller) with pythonfmu; with --rocket, a self-contained FMU of that "
+                                    "rocket file (its TOML, motor and drag files inside), NAMERecovery.fmu, the "
+                                    "Recovery FMU with that file's [recovery] parachutes, and, when the file has "
+                                    "[airbrakes], NAMEAirbrakeController.fmu knowing that rocket.")
     b.add_argument("--out", type=Path, help=f"output folder (default {DEFAULT_FMU_DIR}, with --native "
                                             f"{DEFAULT_NATIVE_FMU_DIR})")
     b.add_argument("--native", action="store_true",
@@ -27,7 +31,8 @@ def add_parser(sub) -> None:
                    help="with --native: the FMI version, 2 (default) or 3 (FMI 3.0: Co-Simulation with event mode and "
                         "early return at apogee and the parachutes' times, and Model Exchange)")
     b.add_argument("--rocket", type=Path, metavar="FILE.toml",
-                   help="build the FMUs of this rocket: NAME.fmu and NAMERecovery.fmu (its [recovery])")
+                   help="build the FMUs of this rocket: NAME.fmu and NAMERecovery.fmu (its [recovery]), and "
+                        "NAMEAirbrakeController.fmu when it has [airbrakes]")
     b.add_argument("--name", help="the FMU's model name and identifier (default from the rocket's name)")
     b.set_defaults(func=run_build)
 
@@ -64,4 +69,5 @@ def run_build(args) -> int:
         raise ConfigError("--name goes with --rocket (the name of the FMU of that rocket)")
     for path in build_fmus(args.out):
         print(path)
+    print(controller_fmu_path(args.out))
     return 0

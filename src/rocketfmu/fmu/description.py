@@ -25,6 +25,8 @@ UNITS = {
     "m2": {"m": "2"},
     "deg": {"rad": "1", "factor": "0.017453292519943295"},
     "1": {},  # dimensionless (the air brakes' level)
+    "Hz": {"s": "-1"},  # the Controller FMU's sampling rate
+    "1/s": {"s": "-1"},  # its actuator's rate (level per second)
 }
 
 
@@ -142,6 +144,90 @@ def input_map(slave) -> list[tuple[int, str]]:
 
     return [(vr, v.name) for vr, v in slave.vars.items()
             if v.causality == Fmi2Causality.input and type(v) is Real and "." not in v.name]
+
+
+class GuardedAccess:
+    """Mixin for an entry script's slave (before pythonfmu's Fmi2Slave): its typed get and set
+    through read_values and guarded_set, every refused value an error message naming FMU_NAME,
+    and its FMU state as bytes (state_to_bytes).  A slave overrides what it does otherwise (the
+    RocketFMU's get_real reads its outputs' tuple)."""
+
+    #: The FMU's name in its error messages.
+    FMU_NAME = "FMU"
+
+    def get_real(self, vrs):
+        from pythonfmu import Real
+        return read_values(self, Real, vrs, float, super().get_real)
+
+    def get_integer(self, vrs):
+        from pythonfmu import Integer
+        return read_values(self, Integer, vrs, int, super().get_integer)
+
+    def get_boolean(self, vrs):
+        from pythonfmu import Boolean
+        return read_values(self, Boolean, vrs, bool, super().get_boolean)
+
+    def get_string(self, vrs):
+        from pythonfmu import String
+        return read_values(self, String, vrs, str, super().get_string)
+
+    def set_real(self, vrs, values):
+        from pythonfmu import Real
+        guarded_set(self, Real, vrs, values, self.FMU_NAME)
+
+    def set_integer(self, vrs, values):
+        from pythonfmu import Integer
+        guarded_set(self, Integer, vrs, values, self.FMU_NAME)
+
+    def set_boolean(self, vrs, values):
+        from pythonfmu import Boolean
+        guarded_set(self, Boolean, vrs, values, self.FMU_NAME)
+
+    def set_string(self, vrs, values):
+        from pythonfmu import String
+        guarded_set(self, String, vrs, values, self.FMU_NAME)
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        return state_to_bytes(state)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        return state_from_bytes(data)
+
+
+class RocketFileParameters:
+    """Mixin for an entry script's slave that flies a rocket (RocketFMU, AirbrakeController): its
+    presets' folder in the FMU's resources, and parameters fixed once initialized (self._model
+    set), with a packed rocket's FMU (PACKED_ROCKET, PACKED_NAME) refusing another preset.
+    PACKED_TAIL: what its refusal suggests instead."""
+
+    PACKED_ROCKET = ""
+    PACKED_NAME = ""
+    PACKED_TAIL = "set rocket_file for another rocket file"
+
+    def _presets_dir(self):
+        # This FMU's own copy of the presets (see rocketfmu.fmu.slaves.build_rocket), under the
+        # bundled package's name (fmu_build/build.py bundle_name), which is this module's.
+        import os
+        return os.path.join(self.resources, __name__.split(".")[0], "rocket", "presets") if self.resources else None
+
+    def _param_setter(self, name):
+        def setter(v):
+            if self._model is not None:
+                # Fixed parameters: the model was built from them at initialization.
+                report_error(self, f"{self.FMU_NAME}: parameter {name} is fixed; it can be set only before "
+                                   f"initialization (value {v!r} ignored, {getattr(self._params, name)!r} stays)")
+                return
+            if name == "preset" and self.PACKED_ROCKET and str(v).strip().casefold() not in (
+                    self.PACKED_NAME.casefold(), type(self).__name__.casefold()):
+                # This FMU flies its packed rocket; a preset would be silently ignored.
+                report_error(self, f"{self.FMU_NAME}: preset = {v!r} refused: this FMU embeds rocket "
+                                   f"{self.PACKED_NAME!r} (resources/{self.PACKED_ROCKET}) and flies it; "
+                                   f"{self.PACKED_TAIL}")
+                return
+            setattr(self._params, name, v)
+        return setter
 
 
 class BinaryFastPaths:

@@ -1,9 +1,13 @@
-"""The coupled flight: RocketFMU and Recovery.fmu stepped together by an fmpy master.
+"""The coupled flight: RocketFMU and Recovery.fmu (and an air-brake Controller FMU) stepped
+together by an fmpy master.
 
 Wiring: rocket ``altitude`` and ``vy`` -> recovery ``altitude`` and ``vertical_velocity``;
 recovery ``cd_area`` -> rocket ``chute_cd_area``.  Each communication step the recovery
 FMU reads the rocket's outputs at the step start, then the rocket steps with the drag
-area the recovery FMU decided (a Gauss-Seidel order, recovery first).
+area the recovery FMU decided (a Gauss-Seidel order, recovery first).  With a Controller FMU
+(AirbrakeController.fmu, or a team's own): rocket ``altitude`` and ``vy`` -> its ``altitude``
+and ``vertical_velocity``, its ``airbrake_level`` -> the rocket's ``airbrake_level``, stepped
+beside the recovery FMU before the rocket (run_coupled).
 
 The same flight in-process: ``simulate(model, settings, recovery=RecoverySettings(...))``.
 """
@@ -46,8 +50,10 @@ def fmu_build_dir() -> Path:
 
 
 def build_fmus(out_dir: str | Path = DEFAULT_FMU_DIR) -> tuple[Path, Path]:
-    """Build RocketFMU.fmu and Recovery.fmu into out_dir, in a fresh interpreter (pythonfmu imports
-    the entry scripts, and a process that imported them would run those instead of the bundled ones)."""
+    """Build RocketFMU.fmu, Recovery.fmu and AirbrakeController.fmu (controller_fmu_path) into
+    out_dir, in a fresh interpreter (pythonfmu imports the entry scripts, and a process that imported
+    them would run those instead of the bundled ones).  Returns (RocketFMU.fmu, Recovery.fmu), the pair
+    every caller couples; the Controller FMU is beside them."""
     out_dir = Path(out_dir)
     script = fmu_build_dir() / "build.py"
     r = subprocess.run([sys.executable, str(script), "--out", str(out_dir)], capture_output=True, text=True)
@@ -57,10 +63,16 @@ def build_fmus(out_dir: str | Path = DEFAULT_FMU_DIR) -> tuple[Path, Path]:
     return out_dir / "RocketFMU.fmu", out_dir / "Recovery.fmu"
 
 
-def build_rocket_fmu(rocket: str | Path, out_dir: str | Path, name: str | None = None) -> tuple[Path, Path]:
+def controller_fmu_path(fmu_dir: str | Path = DEFAULT_FMU_DIR) -> Path:
+    """Where build_fmus puts the Controller FMU: fmu_dir/AirbrakeController.fmu."""
+    return Path(fmu_dir) / "AirbrakeController.fmu"
+
+
+def build_rocket_fmu(rocket: str | Path, out_dir: str | Path, name: str | None = None) -> tuple[Path, ...]:
     """Build the FMUs of one rocket file into out_dir (fmu_build/build.py --rocket), in a fresh
     interpreter as build_fmus: (<Name>.fmu, <Name>Recovery.fmu, whose parameters start at the
-    rocket's [recovery]).  The build's warnings go to stderr."""
+    rocket's [recovery]), and <Name>AirbrakeController.fmu when the file has [airbrakes] (the
+    Controller FMU knowing that rocket).  The build's warnings go to stderr."""
     args = [sys.executable, str(fmu_build_dir() / "build.py"), "--out", str(out_dir), "--rocket", str(rocket)]
     if name:
         args += ["--name", name]
@@ -72,8 +84,7 @@ def build_rocket_fmu(rocket: str | Path, out_dir: str | Path, name: str | None =
     for line in r.stderr.splitlines():
         if line.startswith("warning:"):
             print(f"rocketfmu: {line}", file=sys.stderr)
-    rocket_path, recovery_path = r.stdout.strip().splitlines()[-2:]
-    return Path(rocket_path), Path(recovery_path)
+    return tuple(Path(line) for line in r.stdout.strip().splitlines() if line.endswith(".fmu"))
 
 
 def model_identifier(text: str) -> str:
@@ -113,12 +124,16 @@ def native_fmus_for(cfg: RocketConfig, fmu_dir: str | Path = DEFAULT_NATIVE_FMU_
     return build_native_rocket_fmus(cfg, fmu_dir, platforms=(host_platform(),))
 
 
-def ensure_fmus(fmu_dir: str | Path = DEFAULT_FMU_DIR, rebuild: bool = False) -> tuple[Path, Path]:
+def ensure_fmus(fmu_dir: str | Path = DEFAULT_FMU_DIR, rebuild: bool = False,
+                controller: bool = False) -> tuple[Path, ...]:
+    """(RocketFMU.fmu, Recovery.fmu) in fmu_dir, built there when missing (or rebuild); with
+    controller, (RocketFMU.fmu, Recovery.fmu, AirbrakeController.fmu), the three built when any is
+    missing (a folder built before the Controller FMU existed gets it)."""
     fmu_dir = Path(fmu_dir)
-    rocket, recovery = fmu_dir / "RocketFMU.fmu", fmu_dir / "Recovery.fmu"
-    if rebuild or not (rocket.is_file() and recovery.is_file()):
-        return build_fmus(fmu_dir)
-    return rocket, recovery
+    rocket, recovery, ctl = fmu_dir / "RocketFMU.fmu", fmu_dir / "Recovery.fmu", controller_fmu_path(fmu_dir)
+    if rebuild or not (rocket.is_file() and recovery.is_file() and (ctl.is_file() or not controller)):
+        build_fmus(fmu_dir)
+    return (rocket, recovery, ctl) if controller else (rocket, recovery)
 
 
 def _capturing_callbacks(sink: list):
@@ -206,12 +221,16 @@ class FmuInstance:
         try:
             self.fmu.exitInitializationMode()
         except Exception as exc:  # fmpy raises FMICallException; the FMU logged why
+            self._refused = True  # fmi2Error: only fmi2FreeInstance (and reset) are allowed now
             why = next((m for m in reversed(self.logs) if "error" in m.split(":", 1)[0]), str(exc))
             raise FmuError(f"{self.path.name} rejected its parameters: {why.split(': ', 2)[-1]}") from None
 
     def close(self) -> None:
+        """fmi2Terminate (not after a refused initialization: the FMU is then in its error state,
+        which allows only fmi2FreeInstance), fmi2FreeInstance, and the unzipped folder removed."""
         try:
-            self.fmu.terminate()
+            if not getattr(self, "_refused", False):
+                self.fmu.terminate()
         finally:
             self.fmu.freeInstance()
             if self._own_unzip:
@@ -246,6 +265,12 @@ class CoupledResult:
     summary: CoupledSummary
     step_s: float
     params: dict = field(repr=False)
+    #: With a Controller FMU: the air brakes' level (1) at each point, the level the step ending
+    #: there flew with (0 at the start), as simulate's airbrake_level; None without one.
+    airbrake_level: np.ndarray | None = None
+    #: With a Controller FMU: its outputs at the end (CONTROLLER_OUTPUTS: predicted_apogee m,
+    #: target m (-1: a schedule), mode 1 schedule / 2 target, retracted) and its parameters; else None.
+    controller: dict | None = None
 
 
 def recovery_from_config(cfg: RocketConfig, **overrides) -> RecoverySettings:
@@ -311,13 +336,53 @@ def _failed(inst: "FmuInstance", name: str, status: int):
     return FmuError(f"{inst.path.name}: {name} returned status {status}. {last}".strip())
 
 
-def refuse_airbrakes(rocket_params: dict) -> None:
+def packed_airbrakes(rocket_fmu: str | Path, preset: str | None = None) -> str | None:
+    """The name of the rocket with air brakes that a RocketFMU flies of its own (no rocket_file set),
+    or None: a native FMU's rocket data of version 3 (core.blob, the [airbrakes] table embedded; of
+    the preset given, or its only rocket), a Python FMU's packed rocket file with [airbrakes]."""
+    import tomllib
+    import zipfile
+
+    from ..core.blob import VERSION_AIRBRAKES
+
+    try:
+        with zipfile.ZipFile(rocket_fmu) as z:
+            names = [n for n in z.namelist() if n.startswith("resources/rocket/")]
+            blobs = [n for n in names if n.endswith(".rkd")]
+            for n in blobs:
+                stem = Path(n).stem
+                if len(blobs) > 1 and (preset or "").casefold() != stem.casefold():
+                    continue
+                if int.from_bytes(z.read(n)[8:12], "little") == VERSION_AIRBRAKES:
+                    return stem
+            for n in names:
+                if n.count("/") == 2 and n.endswith(".toml"):
+                    try:
+                        doc = tomllib.loads(z.read(n).decode("utf-8"))
+                    except (tomllib.TOMLDecodeError, UnicodeDecodeError):
+                        continue
+                    if "airbrakes" in doc:
+                        return str(doc.get("name", Path(n).stem))
+    except (OSError, zipfile.BadZipFile):
+        return None  # the FMU's own loading reports it
+    return None
+
+
+def refuse_airbrakes(rocket_params: dict, rocket_fmu: str | Path | None = None) -> None:
     """ConfigError when rocket_params' rocket_file (a path as the FMU looks for it first: absolute,
-    or relative to the working directory) has [airbrakes]: this master does not drive the Python
-    RocketFMU's airbrake_level input (issue 24), so the brakes would fly closed, a silently wrong
-    flight.  A file that does not load is left to the FMU to report."""
+    or relative to the working directory) has [airbrakes], or without a rocket_file when rocket_fmu
+    flies its own rocket with air brakes (packed_airbrakes), and no Controller FMU drives the
+    RocketFMU's airbrake_level input (issue 24): the brakes would fly closed, a silently wrong
+    flight.  run_coupled calls it without a controller_fmu.  A file that does not load is left to
+    the FMU to report."""
     path = rocket_params.get("rocket_file")
     if not path:
+        name = packed_airbrakes(rocket_fmu, rocket_params.get("preset")) if rocket_fmu is not None else None
+        if name is not None:
+            raise ConfigError(f"{Path(rocket_fmu).name}: its rocket {name!r} has [airbrakes]; the coupled master does "
+                              "not set the RocketFMU's airbrake_level input without a Controller FMU, so its brakes "
+                              "would fly closed; couple AirbrakeController.fmu (rocketfmu cosim --airbrakes, "
+                              "run_coupled(..., controller_fmu=...)) or drive airbrake_level from your own master")
         return
     from ..rocket import load_rocket
 
@@ -327,20 +392,36 @@ def refuse_airbrakes(rocket_params: dict) -> None:
         return
     if cfg.airbrakes is not None:
         raise ConfigError(f"rocket_file = {str(path)!r}: rocket {cfg.name!r} has [airbrakes]; the coupled master does "
-                          "not set the RocketFMU's airbrake_level input yet, so its brakes would fly closed; fly it "
-                          "in-process (rocketfmu simulate) or drive airbrake_level from your own master")
+                          "not set the RocketFMU's airbrake_level input without a Controller FMU, so its brakes "
+                          "would fly closed; couple AirbrakeController.fmu (rocketfmu cosim --airbrakes, "
+                          "run_coupled(..., controller_fmu=...)), fly it in-process (rocketfmu simulate) or drive "
+                          "airbrake_level from your own master")
 
 
 def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params: dict,
                 recovery: RecoverySettings, step_s: float = 0.01, wind_speed_m_s: float = 0.0,
                 t_max_s: float = 3600.0, scheme: str = "gauss-seidel", wind_east_m_s: float = 0.0,
-                wind_north_m_s: float = 0.0) -> CoupledResult:
-    """Step both FMUs with fmpy until the rocket reports ``landed``.
+                wind_north_m_s: float = 0.0, controller_fmu: str | Path | None = None,
+                controller_params: dict | None = None) -> CoupledResult:
+    """Step the FMUs with fmpy until the rocket reports ``landed``.
 
     scheme: 'gauss-seidel' (Recovery steps first on the rocket's outputs at t, the rocket then
     steps with Recovery's new drag area: a deployment acts in the step it is decided) or 'jacobi'
     (both step on each other's outputs at t, as parallel masters do: a deployment reaches the
     rocket one communication step later).
+
+    controller_fmu: an air-brake Controller FMU (AirbrakeController.fmu, or a team's own with the
+    same ports: inputs ``altitude`` (m AGL) and ``vertical_velocity`` (m/s, + up), output
+    ``airbrake_level`` (0..1)), wired rocket ``altitude``, ``vy`` -> its inputs and its
+    ``airbrake_level`` -> the rocket's ``airbrake_level``; controller_params its parameters by FMI
+    name (default: the rocket's rocket_file, or preset).  Gauss-Seidel order: Recovery, then the
+    Controller, each on the rocket's outputs at t (neither depends on the other), then the rocket
+    with both new outputs: a level decided at t flies [t, t + step], as simulate's sample at the
+    end of a step ending on t.  Jacobi: the Controller steps on the rocket's outputs at t too, and
+    the rocket flies the level the Controller output before that step (decided at t - step).
+    Without a controller_fmu a rocket_file with [airbrakes] is refused (refuse_airbrakes).  The
+    container of fmu-manipulation-toolbox flies the same Gauss-Seidel order with its FMUs in the
+    order Recovery, Controller, Rocket and '-sequential'.
     """
     if not (step_s > 0 and math.isfinite(step_s)):
         raise ConfigError(f"step {step_s!r} s must be a positive number of seconds")
@@ -348,14 +429,29 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         raise ConfigError(f"scheme {scheme!r} is not one of gauss-seidel, jacobi")
     jacobi = scheme == "jacobi"
     recovery.validated()
-    refuse_airbrakes(rocket_params)
+    if controller_fmu is None:
+        refuse_airbrakes(rocket_params, rocket_fmu)
+    elif controller_params is None:
+        controller_params = ({"rocket_file": rocket_params["rocket_file"]} if rocket_params.get("rocket_file")
+                             else {"preset": rocket_params.get("preset", "enterprise")})
     rocket = FmuInstance(rocket_fmu, "rocket")
     chute = FmuInstance(recovery_fmu, "recovery")
+    brain = None
     try:
+        if controller_fmu is not None:
+            brain = FmuInstance(controller_fmu, "controller")
         rocket.initialize(0.0, rocket_params)
         chute.initialize(0.0, {"drogue_cd_area": recovery.drogue_cd_area_m2, "drogue_delay": recovery.drogue_delay_s,
                                "main_cd_area": recovery.main_cd_area_m2, "main_altitude": recovery.main_altitude_m,
                                "main_delay": recovery.main_delay_s})
+        if brain is not None:
+            brain.initialize(0.0, controller_params)
+            b_in, b_out = RawReals(brain, ("altitude", "vertical_velocity")), RawReals(brain, ("airbrake_level",))
+            lvl_in = RawReals(rocket, ("airbrake_level",))
+            b_in_vr, b_in_val, b_out_vr, b_out_val, lvl_vr = b_in.refs, b_in.values, b_out.refs, b_out.values, \
+                lvl_in.refs
+            b_get, b_set, b_step = (_raw(brain, n) for n in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
+            b_c = brain.fmu.component
         # fmpy's fmi2* functions with the arrays of RawReals, called in line below: a method call
         # per FMI call would cost a tenth of the 10 ms communication step.
         out, rec_in = RawReals(rocket, ROCKET_OUTPUTS), RawReals(chute, ("altitude", "vertical_velocity"))
@@ -376,9 +472,11 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         rows = bytearray(out_val)
         areas = [0.0]
         times = [0.0]
+        levels = [0.0]
         t = 0.0
         n = 0
         area_set = 0.0
+        level_set = 0.0
         while t < t_max_s:
             rec_in_val[0], rec_in_val[1] = out_val[i_alt], out_val[i_vy]
             # Each status is checked in line (> 1: fmi2Discard, fmi2Error, fmi2Fatal): a wrapper
@@ -396,6 +494,22 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
                 if (st := r_set(r_c, chute_in_vr, 1, area_val)) > 1:
                     raise _failed(rocket, "fmi2SetReal", st)
                 area_set = area
+            if brain is not None:
+                b_in_val[0], b_in_val[1] = rec_in_val[0], rec_in_val[1]
+                if (st := b_set(b_c, b_in_vr, 2, b_in_val)) > 1:
+                    raise _failed(brain, "fmi2SetReal", st)
+                if jacobi and (st := b_get(b_c, b_out_vr, 1, b_out_val)) > 1:  # the level output at t
+                    raise _failed(brain, "fmi2GetReal", st)
+                if (st := b_step(b_c, t, step_s, 1)) > 1:
+                    raise _failed(brain, "fmi2DoStep", st)
+                if not jacobi and (st := b_get(b_c, b_out_vr, 1, b_out_val)) > 1:
+                    raise _failed(brain, "fmi2GetReal", st)
+                level = b_out_val[0]
+                if level != level_set:
+                    if (st := r_set(r_c, lvl_vr, 1, b_out_val)) > 1:
+                        raise _failed(rocket, "fmi2SetReal", st)
+                    level_set = level
+                levels.append(level)
             if (st := r_step(r_c, t, step_s, 1)) > 1:
                 raise _failed(rocket, "fmi2DoStep", st)
             n += 1
@@ -414,9 +528,22 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         apogee = rocket.fmu.getReal([rocket.vr("apogee")])[0]
         # The impact speed: once landed the speed output is 0 (the rocket at rest).
         landing_speed = rocket.fmu.getReal([rocket.vr("landing_speed")])[0]
+        controller = None
+        if brain is not None:
+            controller = {"params": dict(controller_params)}
+            for name, v in brain.vars.items():
+                if v.causality == "output" and name != "airbrake_level":
+                    get = {"Real": brain.fmu.getReal, "Integer": brain.fmu.getInteger,
+                           "Boolean": brain.fmu.getBoolean}.get(v.type)
+                    if get is not None:
+                        controller[name] = get([v.valueReference])[0]
     finally:
-        rocket.close()
-        chute.close()
+        try:
+            rocket.close()
+            chute.close()
+        finally:
+            if brain is not None:
+                brain.close()
     data = np.frombuffer(rows, dtype=float).reshape(-1, n_out)
     series = {name: data[:, i] for i, name in enumerate(ROCKET_OUTPUTS) if name != "landing_time"}
     landed = landing_time >= 0
@@ -428,4 +555,5 @@ def run_coupled(rocket_fmu: str | Path, recovery_fmu: str | Path, rocket_params:
         landing_speed_m_s=landing_speed if landed else None,
         landing_east_m=float(series["east"][-1]) if landed else None,
         landing_north_m=float(series["north"][-1]) if landed else None)
-    return CoupledResult(np.array(times), series, np.array(areas), summary, step_s, dict(rocket_params))
+    return CoupledResult(np.array(times), series, np.array(areas), summary, step_s, dict(rocket_params),
+                         np.array(levels) if brain is not None else None, controller)

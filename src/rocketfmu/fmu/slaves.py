@@ -327,5 +327,190 @@ class RecoveryModel:
         self.state = saved
 
 
-__all__ = ["RocketParameters", "RocketModel", "RocketOutputs", "RecoveryModel", "build_rocket", "find_file",
-           "search_places", "Phase"]
+@dataclass
+class ControllerParameters:
+    """AirbrakeController FMU parameters (fmu.variables.CONTROLLER_PARAMETERS; SI).  Sentinels take
+    the rocket file's [airbrakes] values: target_apogee and sampling_rate <= 0; max_rate,
+    sensor_noise, sensor_delay and seed < 0; deploy_after_burnout None.  max_rate 0: unlimited."""
+
+    preset: str = "enterprise"
+    rocket_file: str = ""
+    target_apogee: float = -1.0  # m AGL
+    sampling_rate: float = -1.0  # Hz
+    max_rate: float = -1.0  # 1/s
+    sensor_noise: float = -1.0  # m
+    sensor_delay: float = -1.0  # s
+    seed: int = -1
+    deploy_after_burnout: bool | None = None
+
+
+#: The Controller FMU's modes (its output mode).
+MODE_SCHEDULE, MODE_TARGET = 1, 2
+
+
+def controller_settings(params: ControllerParameters, cfg):
+    """(AirbrakeSettings, mode) of the parameters over the rocket configuration's [airbrakes]
+    (flight.airbrakes.airbrake_settings); every problem collected into one ConfigError."""
+    from ..flight.airbrakes import AirbrakeSettings, airbrake_settings
+
+    base = airbrake_settings(cfg)
+    if base is None:
+        raise ConfigError(f"rocket {cfg.name!r} has no [airbrakes] table (no brakes to control): set rocket_file "
+                          "to a rocket file with one", "AirbrakeController parameters")
+    problems = []
+    for name in ("target_apogee", "sampling_rate", "max_rate", "sensor_noise", "sensor_delay"):
+        if not _finite(getattr(params, name)):
+            problems.append(f"{name} = {getattr(params, name)!r} must be a finite number")
+    seed = params.seed
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        problems.append(f"seed = {seed!r} must be an integer (>= 0; < 0: the rocket file's)")
+    if problems:
+        raise ConfigError(problems, "AirbrakeController parameters")
+    changes = {}
+    if params.target_apogee > 0:
+        changes.update(target_apogee_m=float(params.target_apogee), schedule=())
+    if params.sampling_rate > 0:
+        changes["sampling_rate_hz"] = float(params.sampling_rate)
+    if params.max_rate >= 0:
+        changes["max_rate_per_s"] = float(params.max_rate) if params.max_rate > 0 else None
+    if params.deploy_after_burnout is not None:
+        changes["deploy_after_burnout"] = bool(params.deploy_after_burnout)
+    target = changes.get("target_apogee_m", base.target_apogee_m)
+    for name, field_ in (("sensor_noise", "sensor_noise_m"), ("sensor_delay", "sensor_delay_s")):
+        v = getattr(params, name)
+        if v >= 0:
+            if target is None and v > 0:
+                problems.append(f"{name} = {v!r} applies to the built-in controller only: rocket {cfg.name!r} flies "
+                                "a schedule (set target_apogee > 0 to fly the built-in controller)")
+            changes[field_] = float(v)
+    if seed >= 0:
+        changes["seed"] = int(seed)
+    if problems:
+        raise ConfigError(problems, "AirbrakeController parameters")
+    settings = replace(base, **changes)
+    if settings.target_apogee_m is not None and settings.seed is None and settings.sensor_noise_m > 0:
+        import random
+
+        # A fresh seed, drawn once per initialization: the instance is then deterministic, so a
+        # restored FMU state replays the same noise.
+        settings = replace(settings, seed=random.SystemRandom().randrange(2**31))
+    p = settings.problems()
+    if p:
+        raise ConfigError(p, "AirbrakeController parameters")
+    return settings, MODE_TARGET if settings.target_apogee_m is not None else MODE_SCHEDULE
+
+
+class AirbrakeControllerModel:
+    """The Controller FMU's model instance: flight.airbrakes' controller of the rocket file's
+    [airbrakes] (ScheduleController, or ApogeeController with a target; airbrake_controller),
+    sampled at communication points.
+
+    do_step(t, altitude, vertical_velocity): the controller samples every sampling instant
+    t_k <= t (within TIME_TOLERANCE) with the inputs at t, exactly as simulate calls
+    SampledAirbrakeController.sample at the end of a step that ends on t_k; the level then holds
+    for the communication step.  A communication point within the tolerance of an instant is that
+    instant (a host's accumulated n * h is not exactly k / rate).  With a communication step that
+    divides the sampling period every instant is a communication point and the controller sees what
+    the in-process one sees; a coarser step samples each instant late, with the inputs at t (with
+    noise, two instants sampled at one t give a velocity of pure noise: keep the step a divisor).
+    Apogee: the first sample with the vertical velocity < 0 after a positive one (simulate's
+    controller retracts at the apogee event itself, up to a communication step earlier).
+    """
+
+    #: s, relative to max(1, |t|): a communication point this close to a sampling instant is that instant.
+    TIME_TOLERANCE = 1e-9
+
+    def __init__(self, params: ControllerParameters, presets_dir: str | Path | None = None, search=None):
+        from ..flight.airbrakes import airbrake_controller
+
+        self.params = params
+        rp = RocketParameters(preset=params.preset, rocket_file=params.rocket_file)
+        try:
+            self.config, stepper = build_rocket(rp, presets_dir, search)
+        except ConfigError as exc:
+            raise ConfigError(exc.problems, "AirbrakeController parameters") from None
+        self.model = stepper.model
+        self.settings, self.mode = controller_settings(params, self.config)
+        self._make = lambda: airbrake_controller(self.settings, self.model)
+        self.warnings: list[str] = []
+        self.reset()
+
+    def reset(self) -> None:
+        self.controller = self._make()
+        self._calls: list[tuple[float, float, float]] = []  # every sample taken (get_state)
+
+    @property
+    def level(self) -> float:
+        """The level in force (1: 0 closed .. 1 open)."""
+        return self.controller.level
+
+    @property
+    def target(self) -> float:
+        """The target apogee flown (m AGL), -1 with a schedule."""
+        return self.settings.target_apogee_m if self.mode == MODE_TARGET else -1.0
+
+    @property
+    def predicted_apogee(self) -> float:
+        """The apogee predicted with the brakes closed at the last sample (m AGL), -1 before one."""
+        p = getattr(self.controller, "predictions", None)
+        return float(p[-1][4]) if p else -1.0
+
+    @property
+    def retracted(self) -> bool:
+        return self.controller.retracted
+
+    def sample_time(self, t: float) -> float:
+        """t (s) snapped to the sampling instant k / rate within TIME_TOLERANCE * max(1, |t|)."""
+        rate = self.settings.sampling_rate_hz
+        k = round(t * rate)
+        tk = k / rate
+        return tk if abs(t - tk) <= self.TIME_TOLERANCE * max(1.0, abs(t)) else t
+
+    def do_step(self, t: float, altitude: float, vertical_velocity: float) -> None:
+        """Sample at the communication point t (s) with the inputs there (m AGL, m/s, + up); the
+        controller's warnings (a target out of reach) are kept in ``warnings`` for the host."""
+        if not (math.isfinite(altitude) and math.isfinite(vertical_velocity)):
+            raise ConfigError(f"inputs altitude = {altitude!r} m, vertical_velocity = {vertical_velocity!r} m/s: need "
+                              "finite numbers")
+        import warnings
+
+        call = (self.sample_time(t), float(altitude), float(vertical_velocity))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            self.controller.sample(*call, ())
+        self._calls.append(call)
+        self.warnings.extend(str(w.message) for w in caught)
+
+    def outputs(self) -> tuple:
+        """(airbrake_level, predicted_apogee, target, mode, retracted): CONTROLLER_OUTPUTS' order."""
+        return (self.level, self.predicted_apogee, self.target, self.mode, self.retracted)
+
+    def get_state(self) -> tuple:
+        """The controller's state as the samples it took: ((t s, altitude m, vertical velocity m/s),
+        ...).  The controller is deterministic (its noise from a fixed seed: one is drawn at
+        initialization when the file has none), so replaying them rebuilds it whatever its internals
+        (its predictor may hold compiled objects that cannot be copied)."""
+        return tuple(self._calls)
+
+    def set_state(self, saved: tuple) -> None:
+        """Rebuild the controller of a saved state: a fresh one replaying its samples (or only the
+        samples past the current ones when the saved state continues them), warnings silenced (they
+        were given the first time).  Costs one sample's time per sample replayed."""
+        import warnings
+
+        saved = tuple(saved)
+        n = len(self._calls)
+        if len(saved) >= n and saved[:n] == tuple(self._calls):
+            todo = saved[n:]
+        else:
+            self.reset()
+            todo = saved
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for t, altitude, vertical_velocity in todo:
+                self.controller.sample(t, altitude, vertical_velocity, ())
+        self._calls = list(saved)
+
+__all__ = ["RocketParameters", "RocketModel", "RocketOutputs", "RecoveryModel", "ControllerParameters",
+           "AirbrakeControllerModel", "controller_settings", "MODE_SCHEDULE", "MODE_TARGET", "build_rocket",
+           "find_file", "search_places", "Phase"]

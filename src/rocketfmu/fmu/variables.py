@@ -97,9 +97,9 @@ ROCKET_ATTITUDE_OUTPUTS = [
     ("yaw", "r", "deg", "The axis' azimuth, clockwise from north, 0-360 (the launch heading while vertical)"),
 ]
 
-#: The air brakes' input (issue 24), of the Python RocketFMU only: registered after every other
-#: variable (fmu_build/rocketfmu_rocket.py), so older value references stay put.  The native FMU does
-#: not have it and refuses a rocket with [airbrakes] (fmu.native.rocketdata).  (name, unit, description)
+#: The air brakes' input (issue 24): in the Python RocketFMU registered after every other
+#: variable (fmu_build/rocketfmu_rocket.py), so older value references stay put; the native RocketFMU's
+#: too, after its attitude states (fmu.native.description.variables).  (name, unit, description)
 #: as ROCKET_INPUTS.
 ROCKET_AIRBRAKE_INPUTS = [
     ("airbrake_level", "1", "Air brakes' deployment level, 0 (closed) to 1 (open), held between communication "
@@ -130,4 +130,52 @@ RECOVERY_OUTPUTS = [
     ("drogue_time", "r", "s", "Drogue deployment time (-1 before it)"),
     ("main_time", "r", "s", "Main deployment time (-1 before it)"),
     ("apogee_time", "r", "s", "Detected apogee time (-1 before it)"),
+]
+
+
+#: The Controller FMU (AirbrakeController.fmu, issue 24): the built-in air-brake controller of
+#: flight.airbrakes as an FMU, an adapter over fmu.slaves.AirbrakeControllerModel.  Sentinels (-1)
+#: take the rocket file's [airbrakes] value.  (name, type, unit, description)
+CONTROLLER_PARAMETERS = [
+    ("preset", "s", None, "Shipped rocket the controller knows (the same names as RocketFMU's); the presets have no "
+                          "[airbrakes]: set rocket_file"),
+    ("rocket_file", "s", None, "Path to the rocket TOML file with an [airbrakes] table (the RocketFMU's rocket_file); "
+                               "overrides preset when not empty. Relative: the working directory first, then the "
+                               "FMU's resources. What the controller knows of its rocket is this file as built: mass "
+                               "after burnout, Cd(Mach), area, the brakes' table, the site and atmosphere (not the "
+                               "RocketFMU's scales, site or weather parameters)"),
+    ("target_apogee", "r", "m", "The built-in apogee-targeting controller's target apogee, m AGL, when > 0 (also on a "
+                                "rocket file that flies a schedule: the target replaces it); <= 0 (default -1): the "
+                                "rocket file's target_apogee_m, or its schedule when it has one"),
+    ("sampling_rate", "r", "Hz", "Samples at t = k / sampling_rate and holds the level between; <= 0 (default -1): "
+                                 "the rocket file's sampling_rate_hz"),
+    ("max_rate", "r", "1/s", "The actuator's largest change of level per second (at most max_rate / sampling_rate a "
+                             "sample); 0: unlimited; < 0 (default -1): the rocket file's max_rate_per_s (unlimited "
+                             "when it has none)"),
+    ("sensor_noise", "r", "m", "Standard deviation of Gaussian noise on the altitude reading (the vertical velocity "
+                               "is then the difference of two noisy altitudes over the sampling period); 0: exact; "
+                               "< 0 (default -1): the rocket file's sensor_noise_m. Built-in controller only"),
+    ("sensor_delay", "r", "s", "Age of the reading the controller acts on (the latest at least this old); < 0 "
+                               "(default -1): the rocket file's sensor_delay_s. Built-in controller only"),
+    ("seed", "i", None, "The noise's random seed (>= 0); < 0 (default -1): the rocket file's seed, or a fresh one at "
+                        "each initialization when it has none"),
+    ("deploy_after_burnout", "b", None, "Keep the brakes closed until the last motor burns out. Not set by the host: "
+                                        "the rocket file's deploy_after_burnout (the FMU of 'fmu build --rocket F': "
+                                        "F's value is the start value)"),
+]
+#: (name, unit, description), Real.
+CONTROLLER_INPUTS = [
+    ("altitude", "m", "Altitude above ground level (the pad), + up: RocketFMU's altitude"),
+    ("vertical_velocity", "m/s", "Vertical velocity, + up: RocketFMU's vy"),
+]
+CONTROLLER_OUTPUTS = [
+    ("airbrake_level", "r", "1", "Air brakes' deployment level, 0 (closed) to 1 (open), decided at the sampling "
+                                 "instants and held between them: RocketFMU's airbrake_level"),
+    ("predicted_apogee", "r", "m", "Built-in controller: the apogee predicted at the last sample with the brakes "
+                                   "closed (m AGL); -1 before the first prediction after burnout and with a schedule"),
+    ("target", "r", "m", "The target apogee flown, m AGL; -1 when flying a schedule"),
+    ("mode", "i", None, "What the controller flies: 1 = the rocket file's schedule (time-based: the inputs serve "
+                        "apogee detection only), 2 = the built-in apogee-targeting controller"),
+    ("retracted", "b", None, "True once apogee was seen (the vertical velocity turned negative): the brakes are "
+                             "closed from then on"),
 ]
