@@ -80,15 +80,6 @@ def fly(fmu_path, h_s: float, t_end_s: float, levels):
         f.close()
 
 
-def close_refused(f) -> None:
-    """Close an instance a refused call left in the error state (fmi2Terminate then fails; close
-    frees it all the same)."""
-    try:
-        f.close()
-    except FMICallException:
-        pass
-
-
 def test_the_rocket_data_carries_the_table(model):
     """The block is version 3 with the table's numbers (level and Mach knots, Cd rows, area, override)."""
     raw = blob.encode(model, angle_deg=90.0, heading_deg=0.0, rod_radius_m=None, rod_modulus_pa=0.0, name="x")
@@ -119,8 +110,20 @@ def test_native_equals_simulate_with_the_schedule(native, model, h_s, max_rate):
     assert apogee_time == pytest.approx(r.summary.apogee_time_s, abs=1e-9)
 
 
+def close_refused(f) -> None:
+    """Close an instance a refused call left in the error state (fmi2Terminate then fails; close
+    frees it all the same)."""
+    try:
+        f.close()
+    except FMICallException:
+        pass
+
+
 @pytest.mark.parametrize("level", [1.5, -0.1, math.nan, math.inf])
 def test_level_outside_0_1_refused(native, level):
+    """Refused at fmi2SetReal (fmi2Error) with one line naming the value, as the native FMU's other
+    inputs are (the Python RocketFMU refuses at the step; FMI 2.0 allows no setReal after a step's
+    fmi2Discard, so either ends the run)."""
     f = FmuInstance(native, "bad")
     try:
         f.initialize(0.0, dict(PARAMS))
@@ -131,13 +134,23 @@ def test_level_outside_0_1_refused(native, level):
         close_refused(f)
 
 
-def test_level_without_airbrakes_refused(plain_native):
-    """A rocket without [airbrakes]: a level > 0 would be silently ignored, so it is refused; 0 flies."""
+@pytest.mark.parametrize("when", ["after initialization", "before"])
+def test_level_without_airbrakes_refused(plain_native, when):
+    """A rocket without [airbrakes]: a level > 0 would be silently ignored, so it is refused (set
+    after initialization: at once; before: at the first step, fmi2Discard); 0 flies."""
     f = FmuInstance(plain_native, "plain")
     try:
-        f.initialize(0.0, dict(PARAMS))
-        with pytest.raises(FMICallException):
+        if when == "before":
+            f.fmu.setupExperiment(startTime=0.0)
             f.fmu.setReal([f.vr("airbrake_level")], [0.5])
+            f.fmu.enterInitializationMode()
+            f.fmu.exitInitializationMode()
+            with pytest.raises(FMICallException):
+                f.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.0)
+        else:
+            f.initialize(0.0, dict(PARAMS))
+            with pytest.raises(FMICallException):
+                f.fmu.setReal([f.vr("airbrake_level")], [0.5])
         assert any("airbrake_level = 0.5 refused: rocket" in m and "has no [airbrakes] table" in m for m in f.logs)
     finally:
         close_refused(f)

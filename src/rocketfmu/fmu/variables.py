@@ -104,8 +104,9 @@ ROCKET_ATTITUDE_OUTPUTS = [
 ROCKET_AIRBRAKE_INPUTS = [
     ("airbrake_level", "1", "Air brakes' deployment level, 0 (closed) to 1 (open), held between communication "
                             "points: the drag of the rocket file's [airbrakes] table (bilinear in level and Mach). "
-                            "Outside 0..1, not finite, or > 0 for a rocket without [airbrakes]: the step is "
-                            "refused (fmi2Discard) with an error naming the value"),
+                            "Outside 0..1, not finite, or > 0 for a rocket without [airbrakes]: refused with an "
+                            "error naming the value (the Python FMU at the step, fmi2Discard; the native one at "
+                            "fmi2SetReal, as its other inputs)"),
 ]
 
 #: The RocketFMU parameters the native FMU has (its rocket and weather are embedded at build time:

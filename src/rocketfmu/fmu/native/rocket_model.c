@@ -370,7 +370,7 @@ int model_do_step(void *m, double t, double h)
     const RkInputs *si = &r->s.set_in;
     if (!r->s.initialized) { ERR(r, "RocketFMU: doStep before a successful initialization"); return RK_ERROR; }
     /* RocketModel.do_step: the inputs set since the last step take effect now */
-    if (si->brake > 0.0 && !r->data->model.has_brake) {
+    if (si->brake > 0.0 && !r->data->model.has_brake) { /* set before initialization */
         ERR(r, "RocketFMU: input airbrake_level = %.17g refused: rocket %s has no [airbrakes] table (0 only)",
             si->brake, r->data->name);
         return RK_DISCARD;
@@ -703,10 +703,11 @@ int model_set_real(void *m, unsigned vr, double value, int initialized)
         return RK_OK;
     }
     case VR_airbrake_level:
-        /* the level the air brakes fly at from the next doStep on (Model Exchange: at once) */
+        /* the level the air brakes fly at from the next doStep on (Model Exchange: at once); a bad
+         * one is refused here, as the other inputs are (FMI 2.0 allows no setReal after a step's
+         * fmi2Discard, so the Python RocketFMU's refusal at doStep would end the run the same) */
         if (!(isfinite(value) && value >= 0.0 && value <= 1.0)) {
-            ERR(r, "RocketFMU: input airbrake_level = %.17g must be between 0 (closed) and 1 (open)",
-                value);
+            ERR(r, "RocketFMU: input airbrake_level = %.17g must be between 0 (closed) and 1 (open)", value);
             return RK_ERROR;
         }
         if (value > 0.0 && r->s.initialized && r->data && !r->data->model.has_brake) {
