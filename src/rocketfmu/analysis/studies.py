@@ -12,6 +12,16 @@ north), ``wind_speed`` (m/s) and ``wind_direction`` (deg, where the wind blows f
 it, a tailwind along the heading).  The flight is 3-D, so the landing points come out of the
 physics: a dispersed wind makes the elongated landing ellipse a real wind would.  With an
 atmosphere file, ``StudySpec.draw_weather`` draws one of the reanalysis file's times per case.
+
+A rocket file with an [airbrakes] table flies its brakes in every case, and four more keys disperse
+them (issue 24; valid only for such a rocket): ``airbrake_target`` (m AGL, the built-in
+controller's target_apogee_m), ``airbrake_noise`` (m, its sensor_noise_m), ``airbrake_delay`` (s,
+its sensor_delay_s) and ``airbrake_cd_scale`` (a factor on the brakes' Cd table).  For a rocket
+whose brakes target an apogee, each row also has ``airbrake_target_m`` and ``apogee_error_m``
+(apogee - target, m), and the summary an ``airbrakes`` block (airbrake_summary).  When its
+controller has noise and ``airbrake_noise`` is a case key (or the file gives no seed), each case
+flies its own noise seed, case_seed(StudySpec.seed, case index), recorded as the row's
+``airbrake_seed``: a rerun with the same seed gives the same table, whatever the workers.
 """
 
 from __future__ import annotations
@@ -34,7 +44,26 @@ PARAMS = {
     "wind_speed": "constant wind, m/s (added to the atmosphere's)",
     "wind_direction": "where that wind blows from, deg clockwise from north",
     "heading": "launch azimuth, deg clockwise from north",
+    "airbrake_target": "the air brakes' target apogee, m AGL ([airbrakes] target_apogee_m)",
+    "airbrake_noise": "the air-brake controller's altitude noise, m ([airbrakes] sensor_noise_m; below 0 flies as 0)",
+    "airbrake_delay": "the air-brake controller's reading delay, s ([airbrakes] sensor_delay_s; below 0 flies as 0)",
+    "airbrake_cd_scale": "a factor on the air brakes' Cd table (below 0 flies as 0)",
 }
+#: The case keys of a rocket file's air brakes (PARAMS): valid only for a rocket with [airbrakes].
+AIRBRAKE_CASE_KEYS = ("airbrake_target", "airbrake_noise", "airbrake_delay", "airbrake_cd_scale")
+#: Of those, the built-in apogee controller's (refused for a rocket whose brakes fly a schedule).
+AIRBRAKE_CONTROLLER_KEYS = ("airbrake_target", "airbrake_noise", "airbrake_delay")
+#: Air-brake keys whose value is >= 0: a drawn negative value flies as 0 (a normal distribution's
+#: tail: counted in the summary's airbrakes block); a sweep's negative value or a uniform
+#: distribution reaching below 0 is refused.
+AIRBRAKE_NONNEGATIVE_KEYS = ("airbrake_noise", "airbrake_delay", "airbrake_cd_scale")
+#: The extra outputs of a rocket whose brakes target an apogee: the target flown, m AGL, and the
+#: apogee's error, apogee_m - airbrake_target_m, m.
+AIRBRAKE_OUTPUTS = ("airbrake_target_m", "apogee_error_m")
+#: The output of a study that gives each case's controller its own noise seed (StudySpec.case_seeds).
+SEED_OUTPUT = "airbrake_seed"
+#: The airbrakes summary's band: the fraction of flights whose apogee is within this of their target, m.
+WITHIN_M = 30.0
 OUTPUTS = ("apogee_m", "apogee_time_s", "landing_distance_m", "landing_time_s", "max_speed_m_s", "max_mach",
            "max_acceleration_m_s2", "landing_east_m", "landing_north_m", "apogee_east_m", "apogee_north_m")
 
@@ -61,6 +90,10 @@ def parse_range(spec: str) -> list[float]:
     except ValueError:
         raise ConfigError(f"--param {spec!r}: malformed range (START:STOP:STEP with a step towards STOP, "
                           "or a comma-separated list of numbers)") from None
+    if name == "airbrake_target" and not all(v > 0 and math.isfinite(v) for v in values):
+        raise ConfigError(f"--param {spec!r}: airbrake_target values must be finite numbers > 0 (m AGL)")
+    if name in AIRBRAKE_NONNEGATIVE_KEYS and not all(v >= 0 and math.isfinite(v) for v in values):
+        raise ConfigError(f"--param {spec!r}: {name} values must be finite numbers >= 0")
     return values
 
 
@@ -87,6 +120,12 @@ def parse_distribution(spec: str) -> tuple[str, Distribution]:
     if kind not in ("normal", "uniform") or (kind == "normal" and b < 0) or (kind == "uniform" and b < a):
         raise ConfigError(f"--disperse {spec!r}: expected {name}=normal:MEAN,SIGMA (SIGMA >= 0) or "
                           f"{name}=uniform:LOW,HIGH (LOW <= HIGH)")
+    if name == "airbrake_target" and not (a > 0 and math.isfinite(a) and math.isfinite(b)):
+        raise ConfigError(f"--disperse {spec!r}: airbrake_target's {'LOW' if kind == 'uniform' else 'MEAN'} must be "
+                          f"a finite number > 0 (m AGL)")
+    if name in AIRBRAKE_NONNEGATIVE_KEYS and kind == "uniform" and not a >= 0:
+        raise ConfigError(f"--disperse {spec!r}: {name} is >= 0, so a uniform distribution's LOW must be >= 0 (a "
+                          f"normal distribution's draws below 0 fly as 0)")
     return name, Distribution(kind, a, b)
 
 
@@ -200,6 +239,13 @@ class StudySpec:
     #: once by run_study into fmu_dir; fmu_paths then names them for the workers.
     native: bool = False
     fmu_paths: tuple = ()
+    #: The study's seed (Monte Carlo's --seed): with case_seeds, each case's air-brake controller
+    #: noise seed is case_seed(seed, case index).  None: run_study picks a fresh one when needed.
+    seed: int | None = None
+    #: Set by run_study when the study's air-brake controller has noise (the file's sensor_noise_m
+    #: > 0 or airbrake_noise a case key) and either airbrake_noise is a case key or the file gives
+    #: no seed: each case then flies its own seed (the row's airbrake_seed), not the file's.
+    case_seeds: bool = False
 
 
 #: Case keys the native RocketFMU has a parameter or input for (the rest is embedded at build time).
@@ -247,8 +293,70 @@ def effective_case(case: dict) -> dict:
     return case
 
 
+def file_airbrakes(spec: StudySpec):
+    """The study's rocket's air brakes (flight.airbrakes.AirbrakeSettings of its [airbrakes]), or None."""
+    from ..flight.airbrakes import airbrake_settings
+
+    return airbrake_settings(base_config(spec))
+
+
+def output_names(spec: StudySpec) -> tuple:
+    """A study's outputs: OUTPUTS, then AIRBRAKE_OUTPUTS for a rocket whose brakes target an
+    apogee, then SEED_OUTPUT when each case flies its own noise seed (StudySpec.case_seeds)."""
+    key = ("outputs", spec)
+    if key not in _CACHE:
+        names = OUTPUTS
+        brakes = file_airbrakes(spec)
+        if brakes is not None and brakes.target_apogee_m is not None:
+            names += AIRBRAKE_OUTPUTS
+        if spec.case_seeds:
+            names += (SEED_OUTPUT,)
+        _CACHE[key] = names
+    return _CACHE[key]
+
+
+def case_seed(seed: int, index: int) -> int:
+    """The air-brake controller's noise seed of case ``index`` (0, 1, ...) of a study seeded ``seed``:
+    the first 32-bit word of numpy's SeedSequence([seed, index]) (an integer 0..2**32-1;
+    ``numpy.random.SeedSequence([seed, index]).generate_state(1)[0]`` recomputes it).  It is the
+    rocket file's [airbrakes] seed that re-flies that case alone."""
+    return int(np.random.SeedSequence([int(seed), int(index)]).generate_state(1)[0])
+
+
+def case_airbrakes(brakes, case: dict):
+    """The air-brake settings (flight.airbrakes.AirbrakeSettings) a case flies: the rocket file's
+    with the case's airbrake_target (target_apogee_m, m AGL), airbrake_noise (sensor_noise_m, m),
+    airbrake_delay (sensor_delay_s, s) and airbrake_seed (seed); a negative noise or delay (a
+    normal distribution's tail) flies as 0.  brakes None (no [airbrakes]) with an air-brake key is
+    a ConfigError."""
+    keys = [k for k in AIRBRAKE_CASE_KEYS if k in case]
+    if brakes is None:
+        if keys:
+            raise ConfigError(f"{', '.join(keys)}: the rocket has no [airbrakes] table")
+        return None
+    ch = {}
+    if "airbrake_target" in case:
+        ch["target_apogee_m"] = float(case["airbrake_target"])
+    if "airbrake_noise" in case:
+        ch["sensor_noise_m"] = max(0.0, float(case["airbrake_noise"]))
+    if "airbrake_delay" in case:
+        ch["sensor_delay_s"] = max(0.0, float(case["airbrake_delay"]))
+    if case.get(SEED_OUTPUT) is not None:
+        ch["seed"] = int(case[SEED_OUTPUT])
+    return replace(brakes, **ch) if ch else brakes
+
+
+def scaled_airbrakes(table, factor: float):
+    """The brakes' drag table (core.model.AirbrakeDrag) with every Cd times factor (>= 0; a
+    negative factor flies as 0): the case key airbrake_cd_scale.  factor 1 gives the same numbers."""
+    k = max(0.0, float(factor))
+    return replace(table, cd=tuple(c * k for c in table.cd))
+
+
 def run_case(spec: StudySpec, case: dict) -> dict:
-    """Fly one case; the row holds the case's inputs, the summary outputs and an error (or None)."""
+    """Fly one case; the row holds the case's inputs, the summary outputs (output_names) and an
+    error (or None)."""
+    names = output_names(spec)
     row = dict(case)
     case = effective_case(case)
     try:
@@ -256,9 +364,9 @@ def run_case(spec: StudySpec, case: dict) -> dict:
         row.update(out)
         row["error"] = None
     except Exception as exc:  # a failing case is reported in its row; the study goes on
-        row.update({k: math.nan for k in OUTPUTS})
+        row.update({k: math.nan for k in names if k not in case})
         row["error"] = f"{type(exc).__name__}: {exc}"
-    for k in OUTPUTS:
+    for k in names:
         if row.get(k) is None:
             row[k] = math.nan
     return row
@@ -303,6 +411,9 @@ def _configured(spec: StudySpec, case: dict):
 #: Case keys that leave the flight model as it is but for its launch values (flight.simulate.Launch):
 #: their flights share one compiled model of the study's rocket.
 LAUNCH_CASE_KEYS = NATIVE_CASE_KEYS
+#: Case keys whose flights share the study's compiled model: the launch values, and the air brakes'
+#: (the controller's settings, or the model's airbrakes table replaced by a scaled copy).
+SHARED_MODEL_CASE_KEYS = LAUNCH_CASE_KEYS | frozenset(AIRBRAKE_CASE_KEYS) | {SEED_OUTPUT}
 
 
 def _base_model(spec: StudySpec):
@@ -340,14 +451,26 @@ def _run_library(spec: StudySpec, case: dict) -> dict:
         else None
     from ..flight.airbrakes import airbrake_settings
 
-    brakes = airbrake_settings(cfg)  # the rocket file's air brakes fly in every case
-    if case.keys() <= LAUNCH_CASE_KEYS:
+    # the rocket file's air brakes fly in every case, with the case's air-brake keys
+    brakes = case_airbrakes(airbrake_settings(cfg), case)
+    shared = case.keys() <= SHARED_MODEL_CASE_KEYS
+    if shared:
         model = _base_model(spec)
-        s, _ = simulate_summary(model, settings_for(cfg), recovery=rec, launch=_launch_of(cfg, model), airbrakes=brakes)
     else:
         from ..rocket import build_model
-        s, _ = simulate_summary(build_model(cfg), settings_for(cfg), recovery=rec, airbrakes=brakes)
-    return {k: getattr(s, k) for k in OUTPUTS}
+        model = build_model(cfg)
+    if "airbrake_cd_scale" in case:
+        model = replace(model, airbrakes=scaled_airbrakes(model.airbrakes, case["airbrake_cd_scale"]))
+    # The built-in controller's predictor believes the rocket file's nominal rocket: every dispersed
+    # input (the brakes' Cd, the rocket's, thrust, mass, wind) is one its flight computer does not know.
+    belief = _base_model(spec) if brakes is not None and brakes.target_apogee_m is not None else None
+    s, _ = simulate_summary(model, settings_for(cfg), recovery=rec, launch=_launch_of(cfg, model) if shared else None,
+                            airbrakes=brakes, airbrake_belief=belief)
+    out = {k: getattr(s, k) for k in OUTPUTS}
+    if brakes is not None and brakes.target_apogee_m is not None:
+        out["airbrake_target_m"] = float(brakes.target_apogee_m)
+        out["apogee_error_m"] = s.apogee_m - out["airbrake_target_m"]
+    return out
 
 
 def _fmu_pair(spec: StudySpec):
@@ -463,11 +586,14 @@ def _run_chunk(task):
     cases.  Compact: the inputs stay with the caller, which has them."""
     spec, start, cases = task
     spec = _WORKER_SPEC if spec is None else spec
-    outputs = np.empty((len(OUTPUTS), len(cases)))
+    names = output_names(spec)
+    outputs = np.empty((len(names), len(cases)))
     errors = []
     for j, case in enumerate(cases):
+        if spec.case_seeds:  # its own noise seed, from the study's seed and the case's index
+            case = {**case, SEED_OUTPUT: float(case_seed(spec.seed, start + j))}
         row = run_case(spec, case)
-        outputs[:, j] = [math.nan if row.get(k) is None else row[k] for k in OUTPUTS]
+        outputs[:, j] = [math.nan if row.get(k) is None else row[k] for k in names]
         if row.get("error") is not None:
             errors.append((j, row["error"]))
     return start, outputs, errors
@@ -477,15 +603,15 @@ def _run_chunk_ray(spec, start, cases):
     return _run_chunk((spec, start, cases))
 
 
-def _rows_of(start: int, cases, outputs: np.ndarray, errors: list) -> list[dict]:
-    """run_case's rows of a chunk's result, with their case index first."""
+def _rows_of(start: int, cases, outputs: np.ndarray, errors: list, names=OUTPUTS) -> list[dict]:
+    """run_case's rows of a chunk's result, with their case index first (names: the outputs')."""
     err = dict(errors)
-    return [{"case": start + j, **case, **dict(zip(OUTPUTS, out)), "error": err.get(j)}
+    return [{"case": start + j, **case, **dict(zip(names, out)), "error": err.get(j)}
             for j, (case, out) in enumerate(zip(cases, outputs.T.tolist()))]
 
 
-def _columns_of(start: int, cases, outputs: np.ndarray, errors: list) -> dict:
-    """A chunk's result as table columns (case, the inputs, OUTPUTS, error)."""
+def _columns_of(start: int, cases, outputs: np.ndarray, errors: list, names=OUTPUTS) -> dict:
+    """A chunk's result as table columns (case, the inputs, the outputs (names), error)."""
     n = outputs.shape[1]
     cols = {"case": np.arange(start, start + n, dtype=np.int64)}
     if isinstance(cases, Cases):
@@ -494,7 +620,7 @@ def _columns_of(start: int, cases, outputs: np.ndarray, errors: list) -> dict:
     else:
         for k in dict.fromkeys(k for c in cases for k in c):
             cols[k] = [c.get(k) for c in cases]
-    cols.update(zip(OUTPUTS, outputs))
+    cols.update(zip(names, outputs))
     err = [None] * n
     for j, e in errors:
         err[j] = e
@@ -553,8 +679,8 @@ def run_study(spec: StudySpec, cases, out: str | Path | None = None, workers: in
     are all kept: for large studies, stream_study and summarize_table."""
     rows: list = [None] * len(cases)
 
-    def keep(start, part, outputs, errors):
-        rows[start:start + outputs.shape[1]] = _rows_of(start, part, outputs, errors)
+    def keep(start, part, outputs, errors, names):
+        rows[start:start + outputs.shape[1]] = _rows_of(start, part, outputs, errors, names)
 
     _drive(spec, cases, out, workers, engine, address, progress, keep)
     return rows
@@ -573,8 +699,35 @@ def stream_study(spec: StudySpec, cases, out: str | Path, workers: int | None = 
     return _drive(spec, cases, out, workers, engine, address, progress, None)
 
 
+def _airbrakes_prepared(spec: StudySpec, names: set) -> StudySpec:
+    """The air-brake case keys checked against the study's rocket (each problem one ConfigError
+    line), and case_seeds set (with a fresh seed when the spec has none) when its controller has
+    noise and airbrake_noise is a case key or the file gives no seed."""
+    keys = [k for k in AIRBRAKE_CASE_KEYS if k in names]
+    brakes = file_airbrakes(spec)
+    if keys and brakes is None:
+        raise ConfigError(f"{', '.join(keys)}: rocket {spec.rocket!r} has no [airbrakes] table; the air-brake "
+                          f"keys ({', '.join(AIRBRAKE_CASE_KEYS)}) disperse a rocket file's air brakes")
+    ctl = [k for k in keys if k in AIRBRAKE_CONTROLLER_KEYS]
+    if ctl and brakes.target_apogee_m is None:
+        raise ConfigError(f"{', '.join(ctl)}: rocket {spec.rocket!r} flies its air brakes on a schedule "
+                          f"([airbrakes] schedule), and {', '.join(ctl)} {'is' if len(ctl) == 1 else 'are'} the "
+                          f"built-in apogee controller's (give the file target_apogee_m instead of schedule); a "
+                          f"schedule's brakes may disperse airbrake_cd_scale")
+    if brakes is not None and brakes.target_apogee_m is not None and not spec.case_seeds:
+        dispersed = "airbrake_noise" in names
+        if (dispersed or brakes.sensor_noise_m > 0.0) and (dispersed or brakes.seed is None):
+            if spec.seed is not None and (not isinstance(spec.seed, int) or isinstance(spec.seed, bool) or spec.seed < 0):
+                raise ConfigError(f"--seed {spec.seed!r}: the seed of the air brakes' noise must be an integer >= 0")
+            seed = spec.seed if spec.seed is not None else int(np.random.SeedSequence().entropy)
+            spec = replace(spec, case_seeds=True, seed=seed)
+    return spec
+
+
 def _prepared(spec: StudySpec, names: set) -> StudySpec:
-    """The spec the workers get: with FMUs, built once here, before the workers start."""
+    """The spec the workers get: the air-brake keys checked (_airbrakes_prepared); with FMUs,
+    built once here, before the workers start."""
+    spec = _airbrakes_prepared(spec, names)
     if spec.fmu and spec.native:
         from ..fmu.master import native_fmus_for
 
@@ -605,6 +758,7 @@ def _drive(spec, cases, out, workers, engine, address, progress, on_rows) -> int
     def part(start):
         return cases.chunk(start, min(n, start + chunk)) if columnar else cases[start:start + chunk]
 
+    names_out = output_names(spec)
     bar = Progress(n) if progress else None
     sink = open_sink(out) if out is not None else None
     finished: dict = {}  # start -> (outputs, errors) of chunks finished before an earlier one
@@ -613,9 +767,9 @@ def _drive(spec, cases, out, workers, engine, address, progress, on_rows) -> int
     def emit(start, outputs, errors):
         p = part(start)
         if sink is not None:
-            sink.write_columns(_columns_of(start, p, outputs, errors))
+            sink.write_columns(_columns_of(start, p, outputs, errors, names_out))
         if on_rows is not None:
-            on_rows(start, p, outputs, errors)
+            on_rows(start, p, outputs, errors, names_out)
 
     complete = False
     try:
@@ -633,7 +787,7 @@ def _drive(spec, cases, out, workers, engine, address, progress, on_rows) -> int
             if not complete and sink is not None:
                 # interrupted: the chunks finished out of order are finished rows too
                 for start in sorted(finished):
-                    sink.write_columns(_columns_of(start, part(start), *finished[start]))
+                    sink.write_columns(_columns_of(start, part(start), *finished[start], names_out))
         except Exception:  # noqa: BLE001 - the interruption, not this, is the study's error
             pass
         if bar:
@@ -1051,6 +1205,42 @@ def _ellipses(east: np.ndarray, north: np.ndarray) -> list[dict] | None:
     return out
 
 
+def airbrake_summary(apogee_m, target_m, error_m, clipped: dict | None = None) -> dict | None:
+    """The apogee's spread about the air brakes' target, over the flights with all three finite
+    (None without a target column: a rocket whose brakes do not target an apogee).
+
+    apogee_m, target_m (airbrake_target_m) and error_m (apogee_error_m = apogee - target), m:
+    one value per flight.  Returns target_m (the target's mean: the target itself unless
+    dispersed) and target_std_m, mean_error_m and error_std_m, apogee_mean_m and apogee_std_m
+    (standard deviations with ddof = 1, as _stats'; 0 for one flight), within_m (WITHIN_M) and
+    fraction_within (the share of flights with |error| <= within_m), n (the flights counted) and,
+    when a normal distribution drew values below 0 for an air-brake key that is >= 0, clipped_to_zero
+    {key: flights} (those flew with 0)."""
+    if target_m is None or error_m is None:
+        return None
+    a, t, e = (np.asarray(v, dtype=float) for v in (apogee_m, target_m, error_m))
+    ok = np.isfinite(a) & np.isfinite(t) & np.isfinite(e)
+    if not ok.all():
+        a, t, e = a[ok], t[ok], e[ok]
+    n = len(e)
+
+    def std(v):
+        return float(v.std(ddof=1)) if len(v) > 1 else 0.0
+
+    out = {}
+    if n:
+        fixed = t.min() == t.max()  # not dispersed: the target itself, not its mean's rounding
+        out.update(target_m=float(t[0]) if fixed else float(t.mean()), target_std_m=0.0 if fixed else std(t),
+                   mean_error_m=float(e.mean()), error_std_m=std(e),
+                   apogee_mean_m=float(a.mean()), apogee_std_m=std(a))
+    out.update(within_m=WITHIN_M, fraction_within=float(np.mean(np.abs(e) <= WITHIN_M)) if n else math.nan, n=int(n))
+    if clipped:
+        out["clipped_to_zero"] = {k: int(v) for k, v in clipped.items() if v}
+        if not out["clipped_to_zero"]:
+            del out["clipped_to_zero"]
+    return out
+
+
 def _summary(flights: int, failed: int, parts) -> dict:
     """{'flights', 'failed', then each (key, value) of parts that is not None}; parts may be a
     generator, so that each statistic's arrays go before the next one's are read."""
@@ -1064,17 +1254,26 @@ def _summary(flights: int, failed: int, parts) -> dict:
 def summarize(rows: list[dict]) -> dict:
     """Flights, failures, the apogee's, landing radius' (m from the pad) and landing time's mean,
     standard deviation and percentiles, and the 1-, 2- and 3-sigma ellipses of the landing
-    points (east/north covariance, m) over the flights that did not fail."""
+    points (east/north covariance, m) over the flights that did not fail; for a rocket whose air
+    brakes target an apogee (rows with apogee_error_m), 'airbrakes' (airbrake_summary)."""
     ok = [r for r in rows if r["error"] is None]
     col = {k: np.array([r.get(k, math.nan) for r in ok], dtype=float)
            for k in ("apogee_m", "landing_east_m", "landing_north_m", "landing_time_s")}
     for r, v in zip(ok, np.hypot(col["landing_east_m"], col["landing_north_m"]).tolist()):
         r.setdefault("landing_radius_m", v)  # distance of the landing point from the pad, m
     radius = np.array([r["landing_radius_m"] for r in ok], dtype=float)
+
+    def brakes():
+        if not any("apogee_error_m" in r for r in rows):
+            return None
+        cols = [np.array([r.get(k, math.nan) for r in ok], dtype=float) for k in ("airbrake_target_m", "apogee_error_m")]
+        clipped = {k: sum(1 for r in ok if r.get(k, 0.0) < 0.0) for k in AIRBRAKE_NONNEGATIVE_KEYS}
+        return airbrake_summary(col["apogee_m"], *cols, clipped)
+
     return _summary(len(rows), len(rows) - len(ok), [
         ("apogee_m", _stats(col["apogee_m"])), ("landing_radius_m", _stats(radius)),
         ("landing_time_s", _stats(col["landing_time_s"])),
-        ("landing_ellipses", _ellipses(col["landing_east_m"], col["landing_north_m"]))])
+        ("landing_ellipses", _ellipses(col["landing_east_m"], col["landing_north_m"])), ("airbrakes", brakes())])
 
 
 def summarize_table(path: str | Path, show_errors: int = 3) -> tuple[dict, list[dict]]:
@@ -1107,7 +1306,14 @@ def summarize_table(path: str | Path, show_errors: int = 3) -> tuple[dict, list[
     def ellipses():
         return _ellipses(column("landing_east_m"), column("landing_north_m"))
 
+    def brakes():
+        if "apogee_error_m" not in table.names:
+            return None
+        clipped = {k: int(np.sum(column(k) < 0.0)) for k in AIRBRAKE_NONNEGATIVE_KEYS if k in table.names}
+        return airbrake_summary(column("apogee_m"), column("airbrake_target_m"), column("apogee_error_m"), clipped)
+
     summary = _summary(n, int(failed.sum()), ((k, f()) for k, f in (
         ("apogee_m", lambda: _stats(column("apogee_m"))), ("landing_radius_m", radius),
-        ("landing_time_s", lambda: _stats(column("landing_time_s"))), ("landing_ellipses", ellipses))))
+        ("landing_time_s", lambda: _stats(column("landing_time_s"))), ("landing_ellipses", ellipses),
+        ("airbrakes", brakes))))
     return summary, errors

@@ -44,13 +44,17 @@ def add_parser(sub) -> None:
     _common(s)
     s.add_argument("--param", action="append", default=[], metavar="NAME=START:STOP:STEP|V1,V2,...",
                    help="a swept parameter (repeatable)")
+    s.add_argument("--seed", type=int, help="with air brakes whose controller has noise: the seed of each flight's "
+                                            "noise (default: a fresh one, recorded in each row's airbrake_seed)")
     add_recovery_option(s)
     s.set_defaults(func=run_sweep)
     m = sub.add_parser("montecarlo", help="Monte Carlo dispersion",
                        description=f"Fly N cases drawn from --disperse distributions. Parameters: {names}.")
     _common(m)
     m.add_argument("-n", type=int, required=True, help="number of flights")
-    m.add_argument("--seed", type=int, help="random seed (the same rows for any number of workers)")
+    m.add_argument("--seed", type=int, help="random seed (the same rows for any number of workers; with air brakes "
+                                            "whose controller has noise, each flight's noise seed comes from it and "
+                                            "the case's index)")
     m.add_argument("--disperse", action="append", default=[], metavar="NAME=normal:MEAN,SIGMA|uniform:LOW,HIGH")
     add_recovery_option(m)
     m.add_argument("--plot", type=Path, help="PNG: apogee histogram and landing ellipses (default next to -o)")
@@ -126,13 +130,33 @@ def _report(args, summary: dict, errors: list[dict], extra: dict, spec=None) -> 
         print(f"  landing {e['sigma']}-sigma ellipse: centre {e['center_east_m']:.1f} m E {e['center_north_m']:.1f} m N, "
               f"semi-axes {e['semi_major_m']:.1f} x {e['semi_minor_m']:.1f} m, major axis at "
               f"{e['major_axis_bearing_deg']:.1f} deg")
+    b = summary.get("airbrakes")
+    if b is not None:
+        print(f"  {airbrakes_line(b)}")
     for k, v in extra.items():
         print(f"  {k}: {v}")
     return code
 
 
+def airbrakes_line(b: dict) -> str:
+    """The summary's airbrakes block (analysis.studies.airbrake_summary) as one line."""
+    if not b.get("n"):
+        return "air brakes: no flight with a finite apogee error"
+    target = (f"target {b['target_m']:.1f} m" if b["target_std_m"] == 0.0 else
+              f"target mean {b['target_m']:.1f} m (std {b['target_std_m']:.1f})")
+    line = (f"air brakes: {target}; apogee - target mean {b['mean_error_m']:+.2f} m, std {b['error_std_m']:.2f} m; "
+            f"apogee std {b['apogee_std_m']:.2f} m; {100.0 * b['fraction_within']:.1f} % within "
+            f"{b['within_m']:g} m of the target ({b['n']} flights)")
+    clipped = b.get("clipped_to_zero")
+    if clipped:
+        line += "; drawn below 0, flown as 0: " + ", ".join(f"{k} {v}" for k, v in clipped.items())
+    return line
+
+
 def run_sweep(args) -> int:
-    spec = _spec(args)
+    from dataclasses import replace
+
+    spec = replace(_spec(args), seed=args.seed)
     if not args.param:
         raise ConfigError("give at least one --param NAME=START:STOP:STEP or NAME=V1,V2,...")
     params = {}
@@ -145,7 +169,9 @@ def run_sweep(args) -> int:
 
 
 def run_montecarlo(args) -> int:
-    spec = _spec(args)
+    from dataclasses import replace
+
+    spec = replace(_spec(args), seed=args.seed)  # the seed of each case's air-brake noise, too
     dists = dict(parse_distribution(d) for d in args.disperse)
     cases = monte_carlo_columns(dists, args.n, args.seed)
     if spec.draw_weather:
