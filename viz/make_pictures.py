@@ -16,7 +16,10 @@ Every picture comes from flightlogs/ and the shipped presets, with fixed seeds:
   ERA5 weather: apogees and the landing zone (plot_dispersion);
 - weathercock.png the ascent's drift (docs/weather.md): ground tracks of NDRT 2020 in its ERA5 air and
   of Bella Lui in a steady 8 m/s westerly, with attitude, as the point mass (attitude = false) and
-  rocketpy 1.13's 6-DOF and 3-DOF flights (tests/data/rocketpy_6dof).
+  rocketpy 1.13's 6-DOF and 3-DOF flights (tests/data/rocketpy_6dof);
+- airbrakes.png   the apogee-targeting air brakes (docs/airbrakes.md): the irec preset with RocketPy's
+  Calisto brake table, its target 150 m below the closed-brake apogee, exact and noisy barometer:
+  altitude (with and without brakes, the target) and the deployment level against time.
 
 The matplotlib pictures are made by the CLI itself (in-process), so they are what a user gets.
 The Rerun pictures are recordings written with rocketfmu.outputs.rerun.log_tracks under a
@@ -131,6 +134,153 @@ def weathercock(out: Path, tmp: Path) -> Path:
         ax.grid(alpha=0.3)
     axes[0].legend(loc="lower right", fontsize=8)
     fig.suptitle("Ground tracks, pad (+) to landing; triangles: apogee")
+    fig.tight_layout()
+    with atomic_path(out) as tmp_out:
+        fig.savefig(tmp_out, dpi=110, format="png")
+    plt.close(fig)
+    return out
+
+
+#: The air-brake picture: RocketPy's Calisto brake table (tests/data/README.md) on the irec preset,
+#: its area (m^2, RocketPy's Calisto example: pi 0.0635^2), the target below the closed-brake apogee
+#: (m), the controller's rate (Hz) and actuator (1/s), the noisy barometer's std (m) and seed.
+AIRBRAKE_TABLE = ROOT / "tests" / "data" / "airbrakes" / "calisto_air_brakes_cd.csv"
+AIRBRAKE_AREA_M2, AIRBRAKE_BELOW_M, AIRBRAKE_HZ, AIRBRAKE_RATE = 0.012668, 150.0, 10.0, 2.0
+AIRBRAKE_NOISE_M, AIRBRAKE_SEED = 2.0, 1
+
+
+def airbrake_flights(tmp: Path):
+    """The irec preset with the Calisto brakes flown three ways: closed (simulate without air-brake
+    settings: level 0 throughout), the built-in controller with exact readings, and with
+    AIRBRAKE_NOISE_M of barometer noise; returns (target apogee m AGL, [(label, result), ...])."""
+    from rocketfmu import build_model, load_rocket
+    from rocketfmu.flight.airbrakes import AirbrakeSettings
+    from rocketfmu.flight.simulate import settings_for, simulate
+    from rocketfmu.rocket.config import preset_path
+
+    # The file's schedule only makes the [airbrakes] table valid: each flight below gives its own settings.
+    rocket = tmp / "irec_airbrakes.toml"
+    rocket.write_text(preset_path("irec").read_text() + f'\n[airbrakes]\ndrag_file = "{AIRBRAKE_TABLE.as_posix()}"\n'
+                      f"reference_area_m2 = {AIRBRAKE_AREA_M2}\nschedule = [[0.0, 0.0]]\n")
+    cfg = load_rocket(rocket)
+    model, settings = build_model(cfg), settings_for(cfg)
+    closed = simulate(model, settings, name="closed")
+    target = closed.summary.apogee_m - AIRBRAKE_BELOW_M
+    flights = [("brakes closed", closed)]
+    noisy = f"apogee controller, barometer noise {AIRBRAKE_NOISE_M:g} m (seed {AIRBRAKE_SEED})"
+    for label, noise in (("apogee controller, exact barometer", 0.0), (noisy, AIRBRAKE_NOISE_M)):
+        brakes = AirbrakeSettings(sampling_rate_hz=AIRBRAKE_HZ, max_rate_per_s=AIRBRAKE_RATE, target_apogee_m=target,
+                                  sensor_noise_m=noise, seed=AIRBRAKE_SEED if noise else None)
+        flights.append((label, simulate(model, settings, name=label, airbrakes=brakes)))
+    return target, flights
+
+
+def airbrakes(out: Path, tmp: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from rocketfmu.files import atomic_path
+    from rocketfmu.outputs.plots import AIRBRAKE_LABEL
+
+    target, flights = airbrake_flights(tmp)
+    styles = [dict(color="0.45", lw=1.6, ls=":"), dict(color="C0", lw=2.0, zorder=3),
+              dict(color="C1", lw=1.0, alpha=0.85)]
+    fig, (ax_h, ax_l) = plt.subplots(2, 1, figsize=(10, 7), sharex=True, height_ratios=(2.0, 1.0))
+    t_end = max(r.summary.apogee_time_s for _, r in flights) + 4.0
+    burnout = flights[0][1].event("burnout").time_s
+    for (label, r), st in zip(flights, styles):
+        keep = r.t <= t_end
+        apo = r.summary.apogee_m
+        ax_h.plot(r.t[keep], r.altitude[keep], label=f"{label}: apogee {apo:.1f} m"
+                  + (f" ({apo - target:+.1f} m)" if r is not flights[0][1] else ""), **st)
+        if r is not flights[0][1]:
+            ax_l.plot(r.t[keep], np.asarray(r.airbrake_level)[keep], drawstyle="steps-pre", **st)
+    ax_h.axhline(target, color="k", lw=1.0, ls="--", label=f"target apogee {target:.1f} m")
+    for ax in (ax_h, ax_l):
+        ax.axvline(burnout, color="tab:red", lw=0.8, ls="--")
+        ax.grid(alpha=0.3)
+    ax_h.annotate("burnout", (burnout, 0.02), xycoords=("data", "axes fraction"), xytext=(3, 0),
+                  textcoords="offset points", color="tab:red", fontsize=8)
+    # The upper climb, where the three part (150 m in 6.9 km).
+    top = max(r.summary.apogee_m for _, r in flights)
+    ax_h.set_ylim(top - 2500.0, top + 80.0)
+    ax_h.set(ylabel="altitude AGL (m)",
+             title=f"irec preset with RocketPy's Calisto air brakes ({AIRBRAKE_AREA_M2} m², {AIRBRAKE_HZ:g} Hz, "
+                   f"at most {AIRBRAKE_RATE:g}/s): target {AIRBRAKE_BELOW_M:.0f} m below the closed apogee")
+    ax_h.title.set_fontsize(10)
+    ax_h.legend(loc="lower right", fontsize=8)
+    ax_l.set(xlabel="time since ignition (s)", ylabel=AIRBRAKE_LABEL, ylim=(-0.05, 1.05),
+             xlim=(0.0, t_end))
+    fig.tight_layout()
+    with atomic_path(out) as tmp_out:
+        fig.savefig(tmp_out, dpi=110, format="png")
+    plt.close(fig)
+    return out
+
+
+#: The Monte Carlo of the apogee controller: flights, seed, and the dispersions (analysis.studies syntax)
+AIRBRAKE_MC_N, AIRBRAKE_MC_SEED = 400, 1
+AIRBRAKE_MC = {"cd_scale": "normal:1,0.05", "airbrake_cd_scale": "normal:1,0.1", "airbrake_noise": "normal:0.3,0.1"}
+
+
+def airbrake_montecarlo_rows(tmp: Path):
+    """The Monte Carlo of docs/airbrakes.md: the irec preset with the Calisto brakes and the apogee
+    controller (target AIRBRAKE_BELOW_M below the closed apogee), AIRBRAKE_MC dispersed, through
+    rocketfmu montecarlo's machinery; and the same rocket's Cd dispersed with the brakes closed.
+    Returns (target m, controller rows, closed rows, the controller's summary)."""
+    from rocketfmu.analysis.studies import StudySpec, monte_carlo_columns, parse_distribution, run_study, summarize
+
+    target, flights = airbrake_flights(tmp)
+    closed_file = tmp / "irec_airbrakes.toml"
+    ctl_file = tmp / "irec_airbrakes_target.toml"
+    ctl_file.write_text(closed_file.read_text().replace(
+        "schedule = [[0.0, 0.0]]\n", f"max_rate_per_s = {AIRBRAKE_RATE}\ntarget_apogee_m = {target!r}\n"))
+    dists = dict(parse_distribution(f"{k}={v}") for k, v in AIRBRAKE_MC.items())
+    ctl = run_study(StudySpec(str(ctl_file), seed=AIRBRAKE_MC_SEED),
+                    monte_carlo_columns(dists, AIRBRAKE_MC_N, AIRBRAKE_MC_SEED), workers=1, progress=False)
+    closed = run_study(StudySpec(str(closed_file)), monte_carlo_columns({"cd_scale": dists["cd_scale"]}, AIRBRAKE_MC_N,
+                                                                          AIRBRAKE_MC_SEED), workers=1, progress=False)
+    return target, ctl, closed, summarize(ctl)
+
+
+def airbrakes_montecarlo(out: Path, tmp: Path) -> Path:
+    import warnings
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from rocketfmu.files import atomic_path
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # each flight's "open past the table's Mach" (docs say so once)
+        target, ctl, closed, summary = airbrake_montecarlo_rows(tmp)
+    a = summary["airbrakes"]
+    e_ctl = np.array([r["apogee_m"] for r in ctl]) - target
+    e_closed = np.array([r["apogee_m"] for r in closed]) - target
+    fig, ax = plt.subplots(figsize=(10, 4.6))
+    bins = np.arange(np.floor(min(e_ctl.min(), e_closed.min()) / 20.0) * 20.0,
+                     np.ceil(max(e_ctl.max(), e_closed.max()) / 20.0) * 20.0 + 20.0, 20.0)
+    ax.axvspan(-a["within_m"], a["within_m"], color="tab:green", alpha=0.12,
+               label=f"within {a['within_m']:g} m of the target")
+    ax.hist(e_closed, bins=bins, color="0.6", alpha=0.8,
+            label=f"brakes closed: mean {e_closed.mean():+.1f} m, std {e_closed.std(ddof=1):.1f} m")
+    ax.hist(e_ctl, bins=bins, color="C0", alpha=0.85,
+            label=f"apogee controller: mean {a['mean_error_m']:+.1f} m, std {a['error_std_m']:.1f} m, "
+                  f"{100 * a['fraction_within']:.1f} % within {a['within_m']:g} m")
+    ax.axvline(0.0, color="k", lw=1.0, ls="--")
+    disp = ", ".join(f"{k} {v.split(':')[0]}({v.split(':')[1]})" for k, v in AIRBRAKE_MC.items())
+    ax.set(xlabel=f"apogee - target (m); target {target:.1f} m AGL", ylabel="flights",
+           title=f"irec with the Calisto air brakes, {AIRBRAKE_MC_N} flights (rocketfmu montecarlo, seed "
+                 f"{AIRBRAKE_MC_SEED}): {disp}")
+    ax.title.set_fontsize(9)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
     fig.tight_layout()
     with atomic_path(out) as tmp_out:
         fig.savefig(tmp_out, dpi=110, format="png")
@@ -281,6 +431,7 @@ PICTURES = {
     "rerun-map": (rerun_map, True),
     "montecarlo": (montecarlo, False),
     "weathercock": (weathercock, False),
+    "airbrakes": (airbrakes, False),
 }
 
 

@@ -31,7 +31,8 @@ SIGMA1, SIGMA2, SIGMA3 = (44, 160, 44), (255, 127, 14), (214, 39, 40)
 
 #: Pixel size (width, height) of each picture: figsize x 110 dpi (plots.py), the viewer's screen.
 SIZES = {"trajectory": (1650, 880), "comparison": (1210, 1100), "montecarlo": (1320, 550),
-         "rerun-2d": (1600, 1000), "rerun-3d": (1600, 1000), "rerun-map": (1600, 1000), "weathercock": (1210, 572)}
+         "rerun-2d": (1600, 1000), "rerun-3d": (1600, 1000), "rerun-map": (1600, 1000), "weathercock": (1210, 572),
+         "airbrakes": (1100, 770)}
 RERUN = ("rerun-2d", "rerun-3d", "rerun-map")
 #: The matplotlib figures may differ from the committed ones on this share of pixels at most
 #: (antialiasing of another FreeType); a changed figure differs on far more.

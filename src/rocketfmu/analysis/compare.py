@@ -52,6 +52,9 @@ class Track:
     #: False for a log that ends before apogee (telemetry's FlightLog.shows_apogee): its highest
     #: sample is no apogee, and nothing is compared with it.
     shows_apogee: bool = True
+    #: A prediction with air brakes: the deployment level in force at each sample (0 closed .. 1
+    #: open); None without brakes (logs carry none).
+    airbrake_level: np.ndarray | None = None
 
     def shifted(self, dt_s: float) -> "Track":
         """The same track dt_s seconds later: a time offset (s) fitted by calibrate, applied."""
@@ -184,6 +187,7 @@ def track_from_simulation(result, label: str | None = None, site: tuple | None =
                  result.acceleration, result.x, tuple((e.time_s - t0, e.kind.value) for e in result.events),
                  land.time_s - t0 if land else None, land.x_m if land else None,
                  specific_force=result.specific_force, acceleration_kind="kinematic", utc_liftoff_ns=utc,
+                 airbrake_level=result.airbrake_level if result.model.airbrakes is not None else None,
                  **_predicted_geometry(result.east, result.north, site))
 
 

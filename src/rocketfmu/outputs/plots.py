@@ -23,10 +23,34 @@ _EVENT_STYLE = {"rail_exit": "tab:green", "burnout": "tab:red", "separation": "t
                 "landing": "k"}
 
 
+#: The air-brake level axis' label (the level is 0 closed .. 1 open, no unit).
+AIRBRAKE_LABEL = "air-brake level\n(0 closed, 1 open)"
+
+
+def has_airbrakes(result: SimulationResult) -> bool:
+    """Whether a result's rocket has air brakes (its model's FlightModel.airbrakes, a rocket file's
+    [airbrakes] table): its plots and recordings then show the deployment level."""
+    return getattr(result.model, "airbrakes", None) is not None
+
+
 def plot_flight(result: SimulationResult, path: str | Path) -> Path:
-    """Figure: trajectory (downrange against altitude), ground track (east against north, to
-    scale, pad and landing marked), and altitude, speed, acceleration and Mach against time,
-    with the events marked."""
+    """Write flight_figure(result) as an image (its format by the extension: IMAGE_FORMATS)."""
+    fig = flight_figure(result)  # selects the Agg backend before pyplot is imported here
+    import matplotlib.pyplot as plt
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format=image_format(path))
+    plt.close(fig)
+    return Path(path)
+
+
+def flight_figure(result: SimulationResult):
+    """A matplotlib Figure (the caller closes it): trajectory (downrange against altitude),
+    ground track (east against north, to scale, pad and landing marked), and altitude, speed,
+    acceleration and Mach against time, with the events marked.  A rocket with air brakes
+    (has_airbrakes) gets, under the altitude and on its time axis, an axis of the deployment level
+    in force (SimulationResult.airbrake_level, 0..1, drawn as steps: each row's level is the one
+    the step ending there flew with)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -34,6 +58,13 @@ def plot_flight(result: SimulationResult, path: str | Path) -> Path:
 
     fig, axes = plt.subplots(2, 3, figsize=(15, 8), constrained_layout=True)
     (ax_tr, ax_gt, ax_alt), (ax_v, ax_a, ax_m) = axes
+    ax_lvl = None
+    if has_airbrakes(result):
+        # The altitude's cell split in two, altitude above the level, one time axis.
+        cell = ax_alt.get_subplotspec().subgridspec(2, 1, height_ratios=(2.2, 1.0), hspace=0.0)
+        ax_alt.remove()
+        ax_alt = fig.add_subplot(cell[0])
+        ax_lvl = fig.add_subplot(cell[1], sharex=ax_alt)
     ax_tr.plot(result.x, result.altitude, lw=1.4)
     ax_tr.set(xlabel="downrange x along the heading (m)", ylabel="altitude AGL (m)", title="trajectory")
     # The panel spans the data (5 % margins), each axis on its own scale: true to scale, a
@@ -59,6 +90,20 @@ def plot_flight(result: SimulationResult, path: str | Path) -> Path:
         ax.grid(alpha=0.3)
     ax_tr.grid(alpha=0.3)
     ax_gt.grid(alpha=0.3)
+    time_axes = [ax_alt, ax_v, ax_a, ax_m]
+    if ax_lvl is not None:
+        lv = np.asarray(result.airbrake_level, dtype=float)
+        ax_lvl.plot(result.t, lv, lw=1.2, color="tab:purple", drawstyle="steps-pre")
+        ax_lvl.set(xlabel="time since ignition (s)", ylabel=AIRBRAKE_LABEL, ylim=(-0.05, 1.05), yticks=(0.0, 0.5, 1.0))
+        ax_lvl.yaxis.label.set_fontsize(9)
+        ax_lvl.grid(alpha=0.3)
+        ax_alt.set_xlabel("")
+        ax_alt.tick_params(labelbottom=False)
+        opened = np.flatnonzero(lv > 0.0)
+        note = (f"open {result.t[max(opened[0] - 1, 0)]:.2f}-{result.t[opened[-1]]:.2f} s, largest {lv.max():.2f}"
+                if len(opened) else "never open")
+        ax_lvl.text(0.99, 0.92, note, transform=ax_lvl.transAxes, ha="right", va="top", fontsize=8)
+        time_axes.append(ax_lvl)
     seen = set()
     for e in result.events:
         color = _EVENT_STYLE.get(e.kind.value)
@@ -68,7 +113,7 @@ def plot_flight(result: SimulationResult, path: str | Path) -> Path:
         seen.add(e.kind.value)
         ax_tr.plot(e.x_m, e.altitude_m, "o", color=color, ms=5, label=label)
         ax_gt.plot(e.east_m, e.north_m, "o", color=color, ms=5)
-        for ax in (ax_alt, ax_v, ax_a, ax_m):
+        for ax in time_axes:
             ax.axvline(e.time_s, color=color, lw=0.8, ls="--")
     ax_tr.legend(loc="best", fontsize=8)
     s = result.summary
@@ -80,10 +125,7 @@ def plot_flight(result: SimulationResult, path: str | Path) -> Path:
     fig.suptitle(f"{result.name or 'flight'} — {result.settings.frame}/{result.settings.method}: apogee "
                  f"{s.apogee_m:.1f} m at {s.apogee_time_s or 0:.2f} s, max speed {s.max_speed_m_s:.1f} m/s"
                  + (f"\n{atm.description}" if atm is not None else ""))
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format=image_format(path))
-    plt.close(fig)
-    return Path(path)
+    return fig
 
 
 #: Colour families: predictions in blues, recordings in oranges (the same in every view).

@@ -5,6 +5,8 @@ Entities, per flight: ``/sim`` for the prediction (``/sim/<label>`` when there a
 the same flight id or the same UTC liftoff within 2 s, share ``/flight/<flight>/<label>``):
 
 - ``altitude``, ``vertical_velocity``, ``acceleration``: scalars against time;
+- ``airbrake_level``: the air brakes' deployment level (0 closed .. 1 open) against time, for a
+  flight with air brakes only (a Track whose ``airbrake_level`` is set; :func:`airbrake_level`);
 - ``path`` (the flight path in 3-D, east/north/up in m about the pad), ``marker`` (a point moving
   with the time cursor), ``event_points`` (burnout, apogee, deployments, landing, labelled);
 - ``geo/path``, ``geo/marker``, ``geo/events``: the same on the map (WGS84), where the flight has
@@ -101,6 +103,19 @@ def entity_roots(tracks: list[Track]) -> list[str]:
     return roots
 
 
+#: The entity (under a flight's root) and the view title of the air brakes' level.
+AIRBRAKE_ENTITY = "airbrake_level"
+AIRBRAKE_VIEW = "Air-brake level (0 closed, 1 open)"
+
+
+def airbrake_level(track: Track) -> np.ndarray | None:
+    """A track's air-brake deployment level per sample (0..1), or None for a flight without air
+    brakes: the track's ``airbrake_level`` (None, or absent, when it has none); nothing is logged or
+    laid out for a flight without brakes."""
+    level = getattr(track, "airbrake_level", None)
+    return None if level is None else np.asarray(level, dtype=float)
+
+
 def _has_geo(t: Track) -> bool:
     return t.latitude is not None and t.longitude is not None and bool(np.isfinite(t.latitude).any())
 
@@ -120,11 +135,13 @@ def map_zoom(lat_lons, panel_px: float = 400.0) -> float:
     return float(np.clip(math.log2(156_543.0 * math.cos(math.radians(mid)) * panel_px / span_m) - 1.0, 2.0, 18.0))
 
 
-def blueprint(tracks: list[Track], cursor_s: float | None = None):
+def blueprint(tracks: list[Track], cursor_s: float | None = None, airbrakes: bool | None = None):
     """Plots, the 3-D flight paths, the map, the events and the metrics, in one layout.
 
     cursor_s: hold the time cursor near this time (s from liftoff) by looping playback over a
     0.4 s selection there (for pictures taken headless: the viewer has no "go to time").
+    airbrakes: add a time plot of the air brakes' level under the others (None: when a track has
+    a level, airbrake_level).
     """
     import rerun as rr
     import rerun.blueprint as rrb
@@ -152,13 +169,16 @@ def blueprint(tracks: list[Track], cursor_s: float | None = None):
         panel.update(time_selection=AbsoluteTimeRange(ns, ns + 1_000_000_000), loop_mode="Selection",
                      play_state="Playing", playback_speed=40.0)
     geo = [r for r, t in zip(roots, tracks) if _has_geo(t)]
+    plots = [plot("Altitude (m AGL)", "altitude"),
+             plot("Vertical velocity (m/s)", "vertical_velocity"),
+             plot("Acceleration as the altimeter measures it (m/s²)", "acceleration")]
+    if airbrakes is None:
+        airbrakes = any(airbrake_level(t) is not None for t in tracks)
+    if airbrakes:
+        plots.append(airbrake_view(tracks, full))
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(
-                plot("Altitude (m AGL)", "altitude"),
-                plot("Vertical velocity (m/s)", "vertical_velocity"),
-                plot("Acceleration as the altimeter measures it (m/s²)", "acceleration"),
-            ),
+            rrb.Vertical(*plots, row_shares=[3, 3, 3, 2] if airbrakes else None),
             rrb.Vertical(
                 rrb.Horizontal(
                     rrb.Spatial3DView(name="Flight paths: m east, north, up from the pad", origin="/",
@@ -177,6 +197,16 @@ def blueprint(tracks: list[Track], cursor_s: float | None = None):
         rrb.TimePanel(**panel),
         collapse_panels=True,
     )
+
+
+def airbrake_view(tracks: list[Track], axis_x=None):
+    """The time plot of the air brakes' level of every track's root (0..1 on its own axis)."""
+    import rerun.blueprint as rrb
+
+    kw = {} if axis_x is None else {"axis_x": axis_x}
+    return rrb.TimeSeriesView(name=AIRBRAKE_VIEW, contents=[f"{r}/{AIRBRAKE_ENTITY}" for r in entity_roots(tracks)],
+                              axis_y=rrb.ScalarAxis(range=(-0.05, 1.05), zoom_lock=True),
+                              plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightTop), **kw)
 
 
 def flights_markdown(tracks: list[Track]) -> str:
@@ -240,7 +270,7 @@ def log_tracks(rec, tracks: list[Track], pairs: list[tuple[str, Metrics]]) -> in
         t = np.asarray(track.t, dtype=float)
         idx = _time_indexes(track, t)
         for name, values in (("altitude", track.altitude), ("vertical_velocity", track.vertical_velocity),
-                             ("acceleration", track.acceleration)):
+                             ("acceleration", track.acceleration), (AIRBRAKE_ENTITY, airbrake_level(track))):
             if values is None:
                 continue
             v = np.asarray(values, dtype=float)
