@@ -221,19 +221,22 @@ def airbrakes(out: Path, tmp: Path) -> Path:
     return out
 
 
-#: The Monte Carlo of the apogee controller: flights, seed, and the dispersions (analysis.studies syntax)
-AIRBRAKE_MC_N, AIRBRAKE_MC_SEED = 400, 1
+#: The Monte Carlo of the apogee controller: flights, seed, how far below the closed apogee its target
+#: is (m: about two standard deviations of the closed-brake apogee under these dispersions, so most
+#: flights can reach it), and the dispersions (analysis.studies syntax)
+AIRBRAKE_MC_N, AIRBRAKE_MC_SEED, AIRBRAKE_MC_BELOW_M = 400, 1, 500.0
 AIRBRAKE_MC = {"cd_scale": "normal:1,0.05", "airbrake_cd_scale": "normal:1,0.1", "airbrake_noise": "normal:0.3,0.1"}
 
 
 def airbrake_montecarlo_rows(tmp: Path):
     """The Monte Carlo of docs/airbrakes.md: the irec preset with the Calisto brakes and the apogee
-    controller (target AIRBRAKE_BELOW_M below the closed apogee), AIRBRAKE_MC dispersed, through
+    controller (target AIRBRAKE_MC_BELOW_M below the closed apogee), AIRBRAKE_MC dispersed, through
     rocketfmu montecarlo's machinery; and the same rocket's Cd dispersed with the brakes closed.
     Returns (target m, controller rows, closed rows, the controller's summary)."""
     from rocketfmu.analysis.studies import StudySpec, monte_carlo_columns, parse_distribution, run_study, summarize
 
     target, flights = airbrake_flights(tmp)
+    target = flights[0][1].summary.apogee_m - AIRBRAKE_MC_BELOW_M
     closed_file = tmp / "irec_airbrakes.toml"
     ctl_file = tmp / "irec_airbrakes_target.toml"
     ctl_file.write_text(closed_file.read_text().replace(
@@ -263,24 +266,29 @@ def airbrakes_montecarlo(out: Path, tmp: Path) -> Path:
     a = summary["airbrakes"]
     e_ctl = np.array([r["apogee_m"] for r in ctl]) - target
     e_closed = np.array([r["apogee_m"] for r in closed]) - target
-    fig, ax = plt.subplots(figsize=(10, 4.6))
-    bins = np.arange(np.floor(min(e_ctl.min(), e_closed.min()) / 20.0) * 20.0,
-                     np.ceil(max(e_ctl.max(), e_closed.max()) / 20.0) * 20.0 + 20.0, 20.0)
-    ax.axvspan(-a["within_m"], a["within_m"], color="tab:green", alpha=0.12,
-               label=f"within {a['within_m']:g} m of the target")
+    fig, (ax, az) = plt.subplots(1, 2, figsize=(11, 4.8), width_ratios=(1.6, 1.0))
+    lo = np.floor(min(e_ctl.min(), e_closed.min()) / 25.0) * 25.0
+    hi = np.ceil(max(e_ctl.max(), e_closed.max()) / 25.0) * 25.0 + 25.0
+    bins = np.arange(lo, hi, 25.0)
+    w = a["within_m"]
+    for axis in (ax, az):
+        axis.axvspan(-w, w, color="tab:green", alpha=0.12, label=f"within {w:g} m of the target")
+        axis.axvline(0.0, color="k", lw=1.0, ls="--")
+        axis.grid(alpha=0.3)
     ax.hist(e_closed, bins=bins, color="0.6", alpha=0.8,
             label=f"brakes closed: mean {e_closed.mean():+.1f} m, std {e_closed.std(ddof=1):.1f} m")
     ax.hist(e_ctl, bins=bins, color="C0", alpha=0.85,
-            label=f"apogee controller: mean {a['mean_error_m']:+.1f} m, std {a['error_std_m']:.1f} m, "
-                  f"{100 * a['fraction_within']:.1f} % within {a['within_m']:g} m")
-    ax.axvline(0.0, color="k", lw=1.0, ls="--")
+            label=f"apogee controller: mean {a['mean_error_m']:+.1f} m, std {a['error_std_m']:.1f} m")
+    ax.set(xlabel=f"apogee - target (m); target {target:.1f} m AGL", ylabel="flights")
+    ax.legend(loc="upper right", fontsize=8)
+    zb = np.arange(-2.0 * w, 2.0 * w + 1.0, 2.0)
+    az.hist(np.clip(e_ctl, zb[0], zb[-1]), bins=zb, color="C0", alpha=0.85)
+    az.set(xlabel="apogee - target (m), controller (ends: beyond)", ylabel="flights",
+           title=f"{100 * a['fraction_within']:.1f} % within {w:g} m", xlim=(zb[0], zb[-1]))
+    az.title.set_fontsize(9)
     disp = ", ".join(f"{k} {v.split(':')[0]}({v.split(':')[1]})" for k, v in AIRBRAKE_MC.items())
-    ax.set(xlabel=f"apogee - target (m); target {target:.1f} m AGL", ylabel="flights",
-           title=f"irec with the Calisto air brakes, {AIRBRAKE_MC_N} flights (rocketfmu montecarlo, seed "
-                 f"{AIRBRAKE_MC_SEED}): {disp}")
-    ax.title.set_fontsize(9)
-    ax.legend(loc="upper left", fontsize=8)
-    ax.grid(alpha=0.3)
+    fig.suptitle(f"irec with the Calisto air brakes, {AIRBRAKE_MC_N} flights (rocketfmu montecarlo, seed "
+                 f"{AIRBRAKE_MC_SEED}), target {AIRBRAKE_MC_BELOW_M:.0f} m below the closed apogee\n{disp}", fontsize=9)
     fig.tight_layout()
     with atomic_path(out) as tmp_out:
         fig.savefig(tmp_out, dpi=110, format="png")
@@ -432,6 +440,7 @@ PICTURES = {
     "montecarlo": (montecarlo, False),
     "weathercock": (weathercock, False),
     "airbrakes": (airbrakes, False),
+    "airbrakes-montecarlo": (airbrakes_montecarlo, False),
 }
 
 

@@ -21,12 +21,12 @@ origin in tests/data/README.md):
 
 What noise does (measured on irec with the flat-plate table of test_airbrakes_flight.py, target
 150 m below the no-brake apogee, 8 seeds each, max_rate_per_s 2): exact readings -0.02 %; altitude
-noise of 0.1 / 0.3 / 0.5 / 1.0 m rms gives -0.30 / -0.63 / -0.92 / -1.50 % (spread across seeds
-within +-0.1 %): a bias low, not scatter.  The velocity is the difference of two noisy altitudes
+noise of 0.1 / 0.3 / 0.5 / 1.0 m rms gives -0.30 / -0.61 / -0.90 / -1.48 % (standard deviation
+across seeds 0.01 to 0.10 %): a bias low, not scatter.  The velocity is the difference of two noisy altitudes
 0.1 s apart (rms sqrt(2) sigma / 0.1 s, 7 m/s at 0.5 m), the demanded level swings with it and is
 clipped at 0 when the needed level is small, so on average the brakes open more than needed.  The
 further the target from the no-brake apogee, the smaller the relative bias (1000 m below: -0.11
-to -0.45 % for the same noises).  A delay of 0.1-0.5 s changes the apogee by < 0.001 %: along a
+to -0.41 % for the same noises).  A delay of 0.1-0.5 s changes the apogee by < 0.001 %: along a
 coast the predicted apogee of an older reading is nearly that of the current one.
 """
 
@@ -114,7 +114,7 @@ def fly(model, target, **kw):
 @pytest.mark.parametrize("noise_m, seed", [(0.0, None), (0.3, 20261217)])
 def test_reaches_target_within_1_percent(models, name, noise_m, seed):
     """A target 150 m below the no-brake apogee is met within 1 % (the brief's bound); exact
-    readings measured within 0.05 %, 0.3 m of noise within about 0.7 % (biased low: docstring)."""
+    readings measured within 0.05 %, 0.3 m of noise within 0.31 % (low on irec and Camoes, high on ndrt)."""
     model, free = models[name]
     target = free - 150.0
     r, c = fly(model, target, sensor_noise_m=noise_m, seed=seed)

@@ -86,7 +86,7 @@ def test_cd_scale_is_unknown_to_the_controller(target_file):
     predicts with: it believes the rocket file's nominal rocket (studies._run_library's
     airbrake_belief), so its predictions are off and its feedback works them off, nearly: the
     apogee differs from the nominal case's and still meets the target within 30 m (measured on
-    the flat-plate irec, target 6770.6 m: -0.8 m nominal, Cd 0.7 and 1.3 within 2 m of it)."""
+    the flat-plate irec, target 6770.6 m: -1.5 m nominal, -0.2 m at Cd 0.7, -3.1 m at 1.3)."""
     rows = fly(target_file, [{}, {"airbrake_cd_scale": 0.7}, {"airbrake_cd_scale": 1.3}])
     assert all(r["error"] is None for r in rows)
     for r in rows[1:]:

@@ -32,7 +32,7 @@ SIGMA1, SIGMA2, SIGMA3 = (44, 160, 44), (255, 127, 14), (214, 39, 40)
 #: Pixel size (width, height) of each picture: figsize x 110 dpi (plots.py), the viewer's screen.
 SIZES = {"trajectory": (1650, 880), "comparison": (1210, 1100), "montecarlo": (1320, 550),
          "rerun-2d": (1600, 1000), "rerun-3d": (1600, 1000), "rerun-map": (1600, 1000), "weathercock": (1210, 572),
-         "airbrakes": (1100, 770)}
+         "airbrakes": (1100, 770), "airbrakes-montecarlo": (1210, 528)}
 RERUN = ("rerun-2d", "rerun-3d", "rerun-map")
 #: The matplotlib figures may differ from the committed ones on this share of pixels at most
 #: (antialiasing of another FreeType); a changed figure differs on far more.
@@ -126,6 +126,21 @@ def test_weathercock(regenerate):
     img = _same_size_as_committed(regenerate("weathercock"), "weathercock")
     assert _count(img, TAB_BLUE) > 500, "the attitude's tracks are missing"
     _current(img, "weathercock")
+
+
+def test_airbrakes(regenerate):
+    """docs/airbrakes.md's flights: the controller's altitude (blue) and its level."""
+    img = _same_size_as_committed(regenerate("airbrakes"), "airbrakes")
+    assert _count(img, TAB_BLUE) > 500, "the controller's flight is missing"
+    _current(img, "airbrakes")
+
+
+def test_airbrakes_montecarlo(regenerate):
+    """docs/airbrakes.md's Monte Carlo: the controller's apogee errors (blue) against the closed ones."""
+    img = _same_size_as_committed(regenerate("airbrakes-montecarlo"), "airbrakes-montecarlo")
+    bars = tuple(round(0.85 * c + 0.15 * 255) for c in TAB_BLUE)  # tab:blue at alpha 0.85 on white
+    assert _count(img, bars) > 2000, "the controller's histogram is missing"
+    _current(img, "airbrakes-montecarlo")
 
 
 def test_montecarlo(regenerate):
