@@ -44,13 +44,25 @@ def run(quick: bool = False):
         for _ in range(block):
             run_case(spec, cases[next(it) % len(cases)])
 
+    # The same cases with rk45's largest step 1 s instead of the default 0.05 s (montecarlo --dt 1):
+    # the summary's events are located exactly either way; the flight's numbers move by <= 2e-4
+    # (docs/speed.md).  Nine tenths of a default flight is the kernel's own stepping.
+    spec_dt1 = StudySpec("ndrt-2020", dt_s=1.0)
+
+    def ours_dt1():
+        for _ in range(block):
+            run_case(spec_dt1, cases[next(it) % len(cases)])
+
     rocketpy_fly = build(parachutes=True, weather=True)
-    t = interleaved({"ours": ours, "rocketpy": rocketpy_fly}, repeat=3 if quick else 7)
-    per_flight, rp = t["ours"] / block, t["rocketpy"]
+    t = interleaved({"ours": ours, "ours_dt1": ours_dt1, "rocketpy": rocketpy_fly}, repeat=3 if quick else 7)
+    per_flight, rp, per_dt1 = t["ours"] / block, t["rocketpy"], t["ours_dt1"] / block
     rows = [dict(name="NDRT dispersion flight (chutes, ERA5 + dispersed wind), core time", value=per_flight * 1e3,
                  unit="ms", target="<= rocketpy 3-DOF / 500",
                  note=f"rocketpy 1.13 3-DOF {rp * 1e3:.0f} ms: ratio {rp / per_flight:.0f}x (goal 500x)",
-                 **{"pass": rp / per_flight >= 500})]
+                 **{"pass": rp / per_flight >= 500}),
+            dict(name="the same with --dt 1 (rk45's largest step 1 s), core time", value=per_dt1 * 1e3, unit="ms",
+                 target="<= rocketpy 3-DOF / 500", note=f"ratio {rp / per_dt1:.0f}x (goal 500x)",
+                 **{"pass": rp / per_dt1 >= 500})]
     n = 2000 if quick else 10000
     big = monte_carlo_columns(NDRT_DISPERSE, n, seed=2)
     wall = timed(lambda: stream_study(spec, big, tmp / "big.parquet", workers=2, progress=False))

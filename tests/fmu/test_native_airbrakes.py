@@ -43,9 +43,10 @@ def model(rocket_file):
 def native(rocket_file, tmp_path_factory):
     """The native FMUs of the air-brake rocket (linux64: the schedule's numbers do not depend on the
     platform; the win64 binary is tried under wine with the other native FMUs)."""
-    rocket, _ = build_native_rocket_fmus(rocket_file, tmp_path_factory.mktemp("native_brakes"), "BrakeRocket",
-                                         ("linux64",))
-    return rocket
+    made = build_native_rocket_fmus(rocket_file, tmp_path_factory.mktemp("native_brakes"), "BrakeRocket",
+                                    ("linux64",))
+    assert len(made) == 3 and made[2].name == "BrakeRocketAirbrakeController.fmu"  # [airbrakes]: its controller
+    return made[0]
 
 
 @pytest.fixture(scope="module")
@@ -53,9 +54,10 @@ def plain_native(tmp_path_factory):
     """The native FMU of a rocket without [airbrakes] (the irec preset)."""
     from rocketfmu.rocket.config import preset_path
 
-    rocket, _ = build_native_rocket_fmus(preset_path("irec"), tmp_path_factory.mktemp("native_plain"), "Plain",
-                                         ("linux64",))
-    return rocket
+    made = build_native_rocket_fmus(preset_path("irec"), tmp_path_factory.mktemp("native_plain"), "Plain",
+                                    ("linux64",))
+    assert len(made) == 2  # no [airbrakes]: no controller
+    return made[0]
 
 
 def fly(fmu_path, h_s: float, t_end_s: float, levels):
@@ -254,14 +256,15 @@ def native_target(target_file, tmp_path_factory):
 
 def test_native_rocket_with_the_controller_fmu_flies_the_python_fmus_flight(fmus, native_target, target_file):
     """Rocket + Recovery + Controller in our master: the native rocket and recovery with the
-    (Python) AirbrakeController.fmu fly the Python FMUs' coupled flight: the apogee to 1e-9, the
-    landing time to 1e-9, the level series the same."""
+    Python AirbrakeController.fmu fly the Python FMUs' coupled flight: the apogee to 1e-9, the
+    landing time to 1e-9, the level series the same (the native controller:
+    tests/fmu/test_native_controller.py)."""
     from rocketfmu.fmu.master import controller_fmu_path, recovery_from_config, run_coupled
 
     ctl = controller_fmu_path(fmus[0].parent)
     rec = recovery_from_config(load_rocket(target_file))
     params = {"frame": 2, "method": 2, "dt": 0.01}
-    nat = run_coupled(*native_target, dict(params), rec, step_s=0.01, controller_fmu=ctl,
+    nat = run_coupled(*native_target[:2], dict(params), rec, step_s=0.01, controller_fmu=ctl,
                       controller_params={"rocket_file": str(target_file)})
     py = run_coupled(fmus[0], fmus[1], {"rocket_file": str(target_file), **params}, rec, step_s=0.01,
                      controller_fmu=ctl)
@@ -279,12 +282,12 @@ def test_native_rocket_with_brakes_refused_without_a_controller(native_target):
 
     assert packed_airbrakes(native_target[0]) == "TargetRocket"
     with pytest.raises(ConfigError, match=r"TargetRocket\.fmu: its rocket 'TargetRocket' has \[airbrakes\]"):
-        run_coupled(*native_target, {}, RecoverySettings())
+        run_coupled(*native_target[:2], {}, RecoverySettings())
 
 
 def test_cosim_native_airbrakes(fmus, target_file, tmp_path, capsys):
-    """rocketfmu cosim --native --airbrakes: the native rocket and recovery with the Controller FMU,
-    the same apogee as cosim --airbrakes with the Python FMUs; --controller-fmu names the controller."""
+    """rocketfmu cosim --native --airbrakes: the native rocket, recovery and controller, or with
+    --controller-fmu the Python one: the same apogee as cosim --airbrakes with the Python FMUs."""
     import json
 
     from rocketfmu.cli import main
@@ -294,9 +297,14 @@ def test_cosim_native_airbrakes(fmus, target_file, tmp_path, capsys):
     assert main(["cosim", "--rocket", str(target_file), "--airbrakes", "--native", "--fmu-dir", str(tmp_path),
                  "--controller-fmu", str(ctl), "--json"]) == 0
     nat = json.loads(capsys.readouterr().out)
+    assert main(["cosim", "--rocket", str(target_file), "--airbrakes", "--native", "--fmu-dir", str(tmp_path),
+                 "--json"]) == 0
+    all_native = json.loads(capsys.readouterr().out)
     assert main(["cosim", "--rocket", str(target_file), "--airbrakes", "--fmu-dir", str(fmus[0].parent),
                  "--json"]) == 0
     py = json.loads(capsys.readouterr().out)
     assert nat["fmu"] == "native" and py["fmu"] == "python"
     assert nat["apogee_m"] == pytest.approx(py["apogee_m"], rel=1e-9)
     assert nat["airbrakes"]["max_level"] == pytest.approx(py["airbrakes"]["max_level"], abs=1e-9)
+    assert all_native["apogee_m"] == pytest.approx(py["apogee_m"], rel=1e-9)
+    assert all_native["airbrakes"]["max_level"] == pytest.approx(py["airbrakes"]["max_level"], abs=1e-9)

@@ -111,13 +111,11 @@ def run(args) -> int:
     env = environment_overrides(args)
     source = str(Path(args.rocket).resolve()) if args.rocket else str(preset_path(args.preset or args.default_preset))
     if args.native:
-        # The native rocket flies its embedded [airbrakes] table at its airbrake_level input; the
-        # Controller FMU is the Python one (there is no native controller yet), knowing the same file.
-        controller = None
-        if args.airbrakes:
-            controller = args.controller_fmu or ensure_fmus(DEFAULT_FMU_DIR, controller=True)[2]
+        # The native rocket flies its embedded [airbrakes] table at its airbrake_level input, the
+        # native AirbrakeController (built with them) sets it, or --controller-fmu's.
+        controller = (args.controller_fmu, source) if args.airbrakes and args.controller_fmu else None
         return _report(args, cfg, recovery, ballistic, cfg.with_environment(**env), params, native=True,
-                       controller=(controller, source) if controller else None)
+                       controller=controller, airbrakes=args.airbrakes)
     fmus = ensure_fmus(args.fmu_dir or DEFAULT_FMU_DIR, controller=args.airbrakes and args.controller_fmu is None)
     if args.controller_fmu is not None:
         fmus = (*fmus[:2], args.controller_fmu)
@@ -139,15 +137,20 @@ def run(args) -> int:
     return _report(args, cfg, recovery, ballistic, flown, params, fmus=fmus)
 
 
-def _report(args, cfg, recovery, ballistic, flown, params, fmus=None, native=False, controller=None) -> int:
+def _report(args, cfg, recovery, ballistic, flown, params, fmus=None, native=False, controller=None,
+            airbrakes=False) -> int:
     """Fly the coupled pair (with --airbrakes, and the Controller FMU) and report it.  native: the
     compiled FMUs of the flown configuration (its launch, day and weather embedded, so only frame,
-    method and step are parameters); controller: (Controller FMU, its rocket_file) beside them."""
+    method and step are parameters; with airbrakes its native AirbrakeController); controller:
+    (Controller FMU, its rocket_file) instead."""
     if native:
-        fmus = native_fmus_for(flown, args.fmu_dir or DEFAULT_NATIVE_FMU_DIR)
+        built = native_fmus_for(flown, args.fmu_dir or DEFAULT_NATIVE_FMU_DIR)
         inputs = (0.0, 0.0, 0.0)  # the flown wind is the embedded rocket's own
+        fmus = built[:2]
         if controller is not None:
             fmus = (*fmus, controller[0])
+        elif airbrakes:
+            fmus = (*fmus, built[2])
     else:
         inputs = wind_inputs(cfg, flown)
     brakes = {}
@@ -155,7 +158,7 @@ def _report(args, cfg, recovery, ballistic, flown, params, fmus=None, native=Fal
         from fmpy import read_model_description
 
         has_file = any(v.name == "rocket_file" for v in read_model_description(str(fmus[2])).modelVariables)
-        rocket_file = controller[1] if controller is not None else params["rocket_file"]
+        rocket_file = controller[1] if controller is not None else params.get("rocket_file")
         brakes = {"controller_fmu": fmus[2], "controller_params": {"rocket_file": rocket_file} if has_file else {}}
     result = run_coupled(fmus[0], fmus[1], params, recovery, step_s=args.step, scheme=args.scheme,
                          wind_speed_m_s=inputs[0], wind_east_m_s=inputs[1], wind_north_m_s=inputs[2], **brakes)

@@ -116,9 +116,10 @@ def rocket_fmu_defaults(cfg: RocketConfig) -> tuple[float, dict, bool]:
     return float(math.ceil(land * 1.1 + 5.0)), parachutes, rec is not None
 
 
-def native_fmus_for(cfg: RocketConfig, fmu_dir: str | Path = DEFAULT_NATIVE_FMU_DIR) -> tuple[Path, Path]:
+def native_fmus_for(cfg: RocketConfig, fmu_dir: str | Path = DEFAULT_NATIVE_FMU_DIR) -> tuple[Path, ...]:
     """The native FMUs of a rocket configuration, built into fmu_dir (its launch site, day and
-    weather embedded as given; the binaries come from the toolchain's cache after the first build)."""
+    weather embedded as given; the binaries come from the toolchain's cache after the first build):
+    rocket and recovery, and its AirbrakeController third when it has [airbrakes]."""
     from .native.rocket_build import build_native_rocket_fmus, host_platform
 
     return build_native_rocket_fmus(cfg, fmu_dir, platforms=(host_platform(),))
@@ -136,24 +137,54 @@ def ensure_fmus(fmu_dir: str | Path = DEFAULT_FMU_DIR, rebuild: bool = False,
     return (rocket, recovery, ctl) if controller else (rocket, recovery)
 
 
+#: sink of each live _capturing_callbacks, by the key its componentEnvironment carries
+_SINKS: dict = {}
+_SINK_KEYS = iter(range(1, 1 << 62))
+_DISPATCH = None
+
+
+def _dispatcher():
+    """The one logger all our callbacks share (made once, alive for the process).  fmpy formats a
+    message in C and calls the last logger given to its addLoggerProxy (one global slot), so
+    each instance's own Python logger would take every instance's messages, and once freed be
+    called by the next FMU that logs (fmpy's own default callbacks included): a crash.  This one
+    routes each message by its componentEnvironment to its instance's sink, and the rest (fmpy's
+    default callbacks, a freed instance's) to fmpy's own printLogMessage."""
+    global _DISPATCH
+    if _DISPATCH is None:
+        from fmpy.fmi2 import fmi2CallbackLoggerTYPE, printLogMessage
+
+        names = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+
+        def log(env, instance, status, category, message):
+            sink = _SINKS.get(env or 0)
+            if sink is None:
+                printLogMessage(env, instance, status, category, message)
+                return
+            text = message.decode("utf-8", "replace") if message else ""
+            sink.append(f"{names.get(status, status)}: {(category or b'').decode()}: {text}")
+
+        _DISPATCH = fmi2CallbackLoggerTYPE(log)
+    return _DISPATCH
+
+
 def _capturing_callbacks(sink: list):
-    """fmi2CallbackFunctions whose logger appends 'status: category: message' lines to sink."""
+    """fmi2CallbackFunctions whose logger appends 'status: category: message' lines to sink (kept
+    referenced while the FMU lives; the sink is dropped with them)."""
+    import weakref
     from ctypes import byref
 
     from fmpy import calloc, free
-    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                           fmi2CallbackLoggerTYPE)
+    from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions
 
-    names = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
-
-    def log(env, instance, status, category, message):
-        text = message.decode("utf-8", "replace") if message else ""
-        sink.append(f"{names.get(status, status)}: {(category or b'').decode()}: {text}")
-
+    key = next(_SINK_KEYS)
+    _SINKS[key] = sink
     cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(log)
+    cb.logger = _dispatcher()
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    cb.componentEnvironment = key
+    weakref.finalize(cb, _SINKS.pop, key, None)
     try:
         from fmpy.logging import addLoggerProxy
         addLoggerProxy(byref(cb))

@@ -35,6 +35,11 @@ FMI3_OF_PLATFORM = {"linux64": ("x86_64-linux",), "win64": ("x86_64-windows",),
 
 #: The Recovery FMU's sources beside the API files: its model and the recovery logic.
 RECOVERY_SOURCES = (NATIVE_DIR / "recovery_model.c", CORE_DIR / "rkrecovery.c")
+#: The native AirbrakeController's sources: its model, the rocket reader (its rocket's data block for
+#: the predictor), the physics' tables and the controller (core/native/rkbrake.c)
+CONTROLLER_SOURCES = (NATIVE_DIR / "controller_model.c", NATIVE_DIR / "rocket_data.c", CORE_DIR / "rkdata.c",
+                      CORE_DIR / "rkcore.c", CORE_DIR / "rkflight.c", CORE_DIR / "rkrecovery.c",
+                      CORE_DIR / "rkbrake.c")
 
 #: The FMI 2.0 API file, the version-free helpers both API files use and the resources reader.
 API_SOURCES = (NATIVE_DIR / "fmi2Functions.c", NATIVE_DIR / "common.c", NATIVE_DIR / "resources.c")
@@ -224,5 +229,30 @@ def build_recovery_fmu(out_dir, name: str = "Recovery", parachutes: dict | None 
         return package_fmu(out_dir / f"{name}.fmu", name, xml, libs, {D.RESOURCES_FILE: resources_txt})
 
 
-__all__ = ["check_fmi", "binary_folders", "FMI3_TARGETS", "FMI3_OF_PLATFORM", "API3_SOURCES", "package_fmu", "compile_model", "compile_library", "build_recovery_fmu", "fmi2_include_dir",
+def build_controller_fmu(out_dir, name: str, rocket_data: bytes, settings, description: str,
+                         platforms=("linux64",), stop_time_s: float = 120.0, fmi: int = 2) -> Path:
+    """Build <out_dir>/<name>.fmu, the native AirbrakeController of one rocket; returns its path.
+
+    rocket_data: the rocket's block (core.blob version 3: the predictor's rocket and the brakes'
+    table, as its native RocketFMU embeds it); settings: the rocket file's [airbrakes]
+    (flight.airbrakes.AirbrakeSettings), which its parameters' -1 take.  fmi: 2 or 3."""
+    fmi = check_fmi(fmi)
+    guid = D.new_guid()
+    resources_txt = D.controller_resources_text(guid, f"rocket/{name}.rkd", settings)
+    starts = {"target_apogee": -1.0, "sampling_rate": -1.0, "max_rate": -1.0, "sensor_noise": -1.0,
+              "sensor_delay": -1.0, "seed": -1, "deploy_after_burnout": bool(settings.deploy_after_burnout)}
+    xml_fn = D.model_description_xml if fmi == 2 else D.model_description_xml3
+    token = {"guid": guid} if fmi == 2 else {"instantiation_token": guid}
+    xml = xml_fn("controller", model_name=name, model_identifier=name, **token, description=description,
+                 parameter_starts=starts, output_starts=D.CONTROLLER_OUTPUT_STARTS, stop_time_s=stop_time_s,
+                 step_size_s=0.01)
+    out_dir = Path(out_dir)
+    with tempfile.TemporaryDirectory(prefix="rocketfmu-controller-") as tmp:
+        libs = compile_model("controller", CONTROLLER_SOURCES, platforms, tmp, name, extra_include_dirs=[CORE_DIR],
+                             fmi=fmi)
+        return package_fmu(out_dir / f"{name}.fmu", name, xml, libs,
+                           {D.RESOURCES_FILE: resources_txt, f"rocket/{name}.rkd": rocket_data})
+
+
+__all__ = ["build_controller_fmu", "CONTROLLER_SOURCES", "check_fmi", "binary_folders", "FMI3_TARGETS", "FMI3_OF_PLATFORM", "API3_SOURCES", "package_fmu", "compile_model", "compile_library", "build_recovery_fmu", "fmi2_include_dir",
            "SHARED_EXT", "API_SOURCES", "NATIVE_DIR", "CORE_DIR", "RECOVERY_SOURCES"]

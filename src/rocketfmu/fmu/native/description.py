@@ -21,7 +21,8 @@ from xml.sax.saxutils import quoteattr
 from .. import variables as V
 
 #: FMU kinds: the C header's name and the resources file's ``model=`` value.
-KINDS = {"rocket": ("rocket_vars.h", "RocketFMU"), "recovery": ("recovery_vars.h", "Recovery")}
+KINDS = {"rocket": ("rocket_vars.h", "RocketFMU"), "recovery": ("recovery_vars.h", "Recovery"),
+         "controller": ("controller_vars.h", "AirbrakeController")}
 
 RESOURCES_FILE = "rocketfmu-native.txt"
 
@@ -42,6 +43,7 @@ UNITS = {
     "rad/s": ({"rad": 1, "s": -1}, None),
     "rad/s2": ({"rad": 1, "s": -2}, None),
     "1": ({}, None),  # dimensionless (the air brakes' deployment level)
+    "Hz": ({"s": -1}, None),
 }
 
 LOG_CATEGORIES = [
@@ -117,7 +119,7 @@ def _state_rows(first: int, last: int) -> list:
 
 #: numberOfEventIndicators of each kind (rocket_model.c: liftoff, rail exit, the hold's end, apogee,
 #: landing; recovery_model.c: the vertical velocity (apogee), altitude - main_altitude).
-N_EVENT_INDICATORS = {"rocket": 5, "recovery": 2}
+N_EVENT_INDICATORS = {"rocket": 5, "recovery": 2, "controller": 0}
 
 #: The RocketFMU outputs that depend directly on the inputs (the winds, the drag area) besides the
 #: states: those of the forces.  Outputs of events or of the segment only: OUTPUTS_DISCRETE.
@@ -162,6 +164,12 @@ def variables(kind: str) -> list[Var]:
         rows += _state_rows(N_POINT_MASS_STATES + 1, len(ROCKET_STATES))
         # then the air brakes' input (issue 24), as in the Python RocketFMU
         rows += [(n, "r", "input", u, d) for n, u, d in V.ROCKET_AIRBRAKE_INPUTS]
+    elif kind == "controller":
+        # the Python AirbrakeController's variables but its rocket's (embedded at build time)
+        rows += [(n, t, "parameter", u, d) for n, t, u, d in V.CONTROLLER_PARAMETERS
+                 if n not in ("preset", "rocket_file")]
+        rows += [(n, "r", "input", u, d) for n, u, d in V.CONTROLLER_INPUTS]
+        rows += [(n, t, "output", u, d) for n, t, u, d in V.CONTROLLER_OUTPUTS]
     else:
         rows += [(n, "r", "parameter", u, d) for n, u, d, _ in V.RECOVERY_PARAMETERS]
         rows += [(n, "r", "input", u, d) for n, u, d in V.RECOVERY_INPUTS]
@@ -507,6 +515,32 @@ def resources_text(kind: str, guid: str, extra: dict | None = None) -> str:
     return head + "".join(f"{k}={t}\n" for k, t in pairs)
 
 
+#: The native AirbrakeController's outputs after initialization: the level closed, no prediction
+#: yet, not retracted (its target and mode are calculated: they follow the parameters).
+CONTROLLER_OUTPUT_STARTS = {"airbrake_level": 0.0, "predicted_apogee": -1.0, "retracted": False}
+
+
+def controller_resources_text(guid: str, rocket_file: str, settings) -> str:
+    """The native AirbrakeController's resources file: its rocket's data file (rocket=) and the rocket
+    file's [airbrakes] (flight.airbrakes.AirbrakeSettings) as file.<setting> and schedule.*; the
+    parameters' -1 takes them (as the Python FMU's)."""
+    s = settings
+    extra = {"rocket": rocket_file,
+             "file.target_apogee": float(s.target_apogee_m) if s.target_apogee_m is not None else -1.0,
+             "file.sampling_rate": float(s.sampling_rate_hz),
+             "file.max_rate": float(s.max_rate_per_s) if s.max_rate_per_s is not None else 0.0,
+             "file.sensor_noise": float(s.sensor_noise_m), "file.sensor_delay": float(s.sensor_delay_s),
+             "file.seed": float(s.seed) if s.seed is not None else -1.0,
+             "file.deploy_after_burnout": 1.0 if s.deploy_after_burnout else 0.0,
+             "schedule.n": float(len(s.schedule))}
+    if len(s.schedule) > 256:
+        raise ValueError(f"[airbrakes] schedule: {len(s.schedule)} points; the native controller takes at most 256")
+    for i, (t, level) in enumerate(s.schedule):
+        extra[f"schedule.t.{i}"] = float(t)
+        extra[f"schedule.level.{i}"] = float(level)
+    return resources_text("controller", guid, extra)
+
+
 def recovery_resources_text(guid: str, parachutes: dict) -> str:
     """The Recovery FMU's resources file: the parameters' start values as start.<name>."""
     names = [n for n, _, _, _ in V.RECOVERY_PARAMETERS]
@@ -526,5 +560,5 @@ def recovery_resources_text(guid: str, parachutes: dict) -> str:
 
 __all__ = ["Var", "variables", "interface_hash", "header_name", "header_text", "new_guid", "hex_double",
            "model_description_xml", "model_description_xml3", "indicator_names", "resources_text", "recovery_resources_text", "KINDS", "RESOURCES_FILE",
-           "RECOVERY_OUTPUT_STARTS", "NDRT_PARACHUTES", "UNITS", "LOG_CATEGORIES", "ROCKET_STATES",
-           "N_POINT_MASS_STATES", "N_EVENT_INDICATORS"]
+           "RECOVERY_OUTPUT_STARTS", "CONTROLLER_OUTPUT_STARTS", "controller_resources_text", "NDRT_PARACHUTES",
+           "UNITS", "LOG_CATEGORIES", "ROCKET_STATES", "N_POINT_MASS_STATES", "N_EVENT_INDICATORS"]

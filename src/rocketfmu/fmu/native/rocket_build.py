@@ -17,7 +17,7 @@ from xml.sax.saxutils import quoteattr
 
 from ...core.errors import ConfigError
 from . import description as D
-from .build import CORE_DIR, NATIVE_DIR, build_recovery_fmu, check_fmi, compile_model, package_fmu
+from .build import CORE_DIR, NATIVE_DIR, build_controller_fmu, build_recovery_fmu, check_fmi, compile_model, package_fmu
 from .rocketdata import encode_config, encode_model, native_model
 
 #: The RocketFMU's sources beside the FMI API files: its model, the rocket reader, the physics.
@@ -116,9 +116,11 @@ def parameter_starts_default() -> str:
 
 
 def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms=None,
-                             fmi: int = 2) -> tuple[Path, Path]:
+                             fmi: int = 2) -> tuple[Path, ...]:
     """The native FMUs of one rocket: (out_dir/<Name>.fmu, out_dir/<Name>Recovery.fmu), the Recovery
-    FMU's parameters starting at its [recovery] (zeros without one, with a warning).
+    FMU's parameters starting at its [recovery] (zeros without one, with a warning); a rocket with
+    [airbrakes] gets out_dir/<Name>AirbrakeController.fmu too, third: its built-in controller (or
+    schedule) with the same rocket data.
 
     rocket: a rocket file, or a RocketConfig (a file under command-line options: its launch site,
     day and weather are embedded as given)."""
@@ -136,8 +138,9 @@ def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms
     out = Path(out_dir)
     weather = f", the day's air from {Path(cfg.atmosphere_file).name}" if cfg.atmosphere_file else ""
     model = native_model(cfg)
+    data = encode_model(model, cfg, cfg.name)
     rocket_fmu = _rocket_fmu(
-        out, ident, {ident: encode_model(model, cfg, cfg.name)}, ident, True, cfg.name,
+        out, ident, {ident: data}, ident, True, cfg.name,
         f"{cfg.name}: multistage rocket flight (thesis model, in 3-D with the day's wind; "
         f"{'weathercocking' if model.attitude is not None else 'the point mass'}"
         f"{'; air brakes at the input airbrake_level' if model.airbrakes is not None else ''}), compiled: no "
@@ -145,7 +148,19 @@ def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms
         f"This FMU flies its embedded rocket {cfg.name} ({ident}); a preset other than its name is refused", stop,
         platforms, fmi)
     recovery_fmu = build_recovery_fmu(out, f"{ident}Recovery", parachutes, platforms, stop_time_s=stop, fmi=fmi)
-    return rocket_fmu, recovery_fmu
+    if model.airbrakes is None:
+        return rocket_fmu, recovery_fmu
+    from ...flight.airbrakes import airbrake_settings
+
+    s = airbrake_settings(cfg)
+    what = (f"its built-in apogee-targeting controller to {s.target_apogee_m:g} m AGL" if s.target_apogee_m is not None
+            else "its [airbrakes] schedule")
+    controller = build_controller_fmu(
+        out, f"{ident}AirbrakeController", data, s,
+        f"{cfg.name}: the air brakes' controller, compiled (no Python needed): flies {what}, sampled at "
+        f"{s.sampling_rate_hz:g} Hz; inputs altitude and vertical_velocity, output airbrake_level", platforms,
+        stop_time_s=stop, fmi=fmi)
+    return rocket_fmu, recovery_fmu, controller
 
 
 def check_platforms(names) -> tuple[str, ...]:
