@@ -295,3 +295,18 @@ print("done")
     r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, (r.returncode, r.stderr[-3000:])
     assert "done" in r.stdout and "is out of reach" in r.stdout + r.stderr
+
+
+def test_fmi3_flies_the_fmi2_levels(trio, noisy_file, tmp_path):
+    """--fmi 3: the same controller in FMI 3.0 Co-Simulation and Model Exchange (fmpy) gives the FMI
+    2.0 binary's levels, the inputs held (exact readings)."""
+    from fmpy import simulate_fmu
+
+    made = build_native_rocket_fmus(noisy_file, tmp_path, "Noisy3", ("linux64",), fmi=3)
+    held = {"altitude": 2500.0, "vertical_velocity": 450.0, "sensor_noise": 0.0}
+    want = simulate_fmu(str(trio[2]), stop_time=6.0, output_interval=0.1, start_values=held,
+                        output=["airbrake_level"])["airbrake_level"]
+    for kind in ("CoSimulation", "ModelExchange"):
+        got = simulate_fmu(str(made[2]), fmi_type=kind, stop_time=6.0, output_interval=0.1, start_values=held,
+                           output=["airbrake_level"], **({"solver": "Euler"} if kind == "ModelExchange" else {}))
+        assert got["airbrake_level"][-1] == want[-1] > 0.0, kind
