@@ -1,7 +1,8 @@
 """Peak memory of `rocketfmu montecarlo` against the number of flights (issue 27).
 
 Each size runs in its own process (2 workers, the cheap preset intro, two dispersed inputs:
-16 bytes a flight of draws); printed: the driver's peak RSS (ru_maxrss) and wall time.  The
+16 bytes a flight of draws); printed: the driver's peak RSS (VmHWM on Linux, else ru_maxrss) and
+wall time.  The
 workers' memory does not depend on the study's size (a chunk of at most 250 cases at a time).
 
     .venv/bin/python bench/study_memory.py 10000 1000000     # 10^6 flights: some minutes on 2 cores
@@ -25,8 +26,15 @@ _CHILD = textwrap.dedent("""
         code = main(["montecarlo", "--preset", "intro", "-n", n, "--seed", "1", "--workers", "2",
                      "--disperse", "cd_scale=normal:1,0.05", "--disperse", "wind_speed=uniform:0,8",
                      "-o", out, "--json"])
-        print(json.dumps({"code": code, "wall_s": time.perf_counter() - t0,
-                          "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+        # VmHWM: this process image's peak RSS.  ru_maxrss survives exec on Linux, so a child of a
+        # big parent (bench/run.py after its other suites) would report the parent's size.
+        peak = None
+        try:
+            with open("/proc/self/status") as f:
+                peak = next(int(ln.split()[1]) / 1024 for ln in f if ln.startswith("VmHWM:"))
+        except (OSError, StopIteration):
+            peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        print(json.dumps({"code": code, "wall_s": time.perf_counter() - t0, "maxrss_mb": peak}))
 """)
 
 
