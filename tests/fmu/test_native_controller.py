@@ -310,3 +310,21 @@ def test_fmi3_flies_the_fmi2_levels(trio, noisy_file, tmp_path):
         got = simulate_fmu(str(made[2]), fmi_type=kind, stop_time=6.0, output_interval=0.1, start_values=held,
                            output=["airbrake_level"], **({"solver": "Euler"} if kind == "ModelExchange" else {}))
         assert got["airbrake_level"][-1] == want[-1] > 0.0, kind
+
+
+def test_a_schedule_too_long_for_the_native_controller_is_refused_before_writing(airbrake_irec_file, tmp_path,
+                                                                                  capsys):
+    """The native controller holds at most 256 schedule points: a longer schedule is one line,
+    exit 2, and no FMU written (not the rocket's and recovery's without their controller)."""
+    from rocketfmu.cli import main
+
+    shutil.copy(airbrake_irec_file.parent / "brakes.csv", tmp_path / "brakes.csv")
+    points = ", ".join(f"[{i * 0.1:.1f}, {min(1.0, i / 300):.4f}]" for i in range(300))
+    (tmp_path / "long.toml").write_text(airbrake_irec_file.read_text().replace(
+        "schedule = [[0.0, 1.0]]", f"schedule = [{points}]"))
+    out = tmp_path / "out"
+    assert main(["fmu", "build", "--native", "--rocket", str(tmp_path / "long.toml"), "--out", str(out),
+                 "--platform", "linux64"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "schedule has 300 points; the native AirbrakeController takes at most 256" in err[-1]
+    assert not out.exists() or not any(out.iterdir())

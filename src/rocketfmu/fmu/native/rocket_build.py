@@ -130,6 +130,9 @@ def build_native_rocket_fmus(rocket, out_dir, name: str | None = None, platforms
     fmi = check_fmi(fmi)
     platforms = tuple(platforms or default_platforms())
     cfg = rocket if hasattr(rocket, "stages") else load_rocket(rocket)
+    if cfg.airbrakes is not None and len(cfg.airbrakes.schedule) > 256:  # refused before anything is written
+        raise ConfigError(f"rocket {cfg.name!r}: [airbrakes] schedule has {len(cfg.airbrakes.schedule)} points; the "
+                          "native AirbrakeController takes at most 256 (thin the schedule, or build the Python FMUs)")
     ident = model_identifier(name or cfg.name)
     stop, parachutes, has_recovery = rocket_fmu_defaults(cfg)
     if not has_recovery:
