@@ -250,3 +250,21 @@ def test_distributions_out_of_the_keys_range_refused(spec, match):
 def test_sweep_values_out_of_range_refused(spec, match):
     with pytest.raises(ConfigError, match=match):
         parse_range(spec)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_warning_every_flight_gives_is_shown_once_a_process(target_file, tmp_path, workers):
+    """Every flight of this rocket opens its brakes past the table's last Mach (a warning with its
+    own numbers each time): the study shows the first of the kind once per process (the driver
+    with 1 worker, each worker with 2), saying the others are not repeated, instead of a line a
+    flight.  In a fresh process: the test's own warning filters would hide them."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "rocketfmu.cli", "montecarlo", "--rocket", str(target_file), "-n", "12",
+                        "--seed", "1", "--workers", str(workers), "--disperse", "cd_scale=normal:1,0.05",
+                        "-o", str(tmp_path / "mc.parquet")], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    lines = [ln for ln in r.stderr.splitlines() if "the air brakes flew open at Mach" in ln]
+    assert 1 <= len(lines) <= workers, r.stderr
+    assert all("the study's other warnings of this kind are not repeated" in ln for ln in lines)

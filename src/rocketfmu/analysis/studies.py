@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import sys
 import time
 from dataclasses import dataclass, replace
@@ -577,6 +578,47 @@ _WORKER_SPEC: StudySpec | None = None
 def _init_worker(spec: StudySpec) -> None:
     global _WORKER_SPEC
     _WORKER_SPEC = spec
+    once_per_kind()
+
+
+class once_per_kind:
+    """Warnings shown once per kind: a study's flights warn alike with other numbers (the air brakes
+    open past their table's Mach, a target out of reach), which would print one line a flight.  The
+    first of each kind (its text with the numbers taken out) is shown, saying that the others are
+    not; later ones are dropped.  Installed for good in a worker process (_init_worker, the Ray
+    task's first call), for a study's duration in-process (a context manager)."""
+
+    _NUMBER = re.compile(r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?")
+
+    def __init__(self):
+        import warnings
+
+        self._warnings = warnings
+        self._saved = warnings.showwarning
+        if getattr(self._saved, "_rocketfmu_once", False):
+            self._saved = None  # already installed (a worker): nothing to do or undo
+            return
+        seen: set = set()
+        show = self._saved
+
+        def showwarning(message, category, filename, lineno, file=None, line=None):
+            key = (category, self._NUMBER.sub("#", str(message)))
+            if key in seen:
+                return
+            seen.add(key)
+            show(f"{message} (the study's other warnings of this kind are not repeated)", category, filename, lineno,
+                 file, line)
+
+        showwarning._rocketfmu_once = True
+        warnings.showwarning = showwarning
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self._saved is not None:
+            self._warnings.showwarning = self._saved
+        return False
 
 
 def _run_chunk(task):
@@ -600,6 +642,7 @@ def _run_chunk(task):
 
 
 def _run_chunk_ray(spec, start, cases):
+    once_per_kind()  # the Ray worker's process: for good
     return _run_chunk((spec, start, cases))
 
 
@@ -772,6 +815,7 @@ def _drive(spec, cases, out, workers, engine, address, progress, on_rows) -> int
             on_rows(start, p, outputs, errors, names_out)
 
     complete = False
+    quiet = once_per_kind()  # the in-process flights' warnings (workers = 1), for this study
     try:
         for start, outputs, errors in _iter_results(spec, ((s, part(s)) for s in range(0, n, chunk)), workers,
                                                     engine, address):
@@ -790,6 +834,7 @@ def _drive(spec, cases, out, workers, engine, address, progress, on_rows) -> int
                     sink.write_columns(_columns_of(start, part(start), *finished[start], names_out))
         except Exception:  # noqa: BLE001 - the interruption, not this, is the study's error
             pass
+        quiet.__exit__(None, None, None)
         if bar:
             bar.close()
         if sink is not None:
