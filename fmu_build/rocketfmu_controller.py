@@ -102,6 +102,11 @@ class AirbrakeController(RocketFileParameters, GuardedAccess, BinaryFastPaths, F
             return
         self._out = self._model.outputs()
 
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        # The flight starts at the experiment's start time: the controller's times (its instants,
+        # the burnout, the schedule) are from there, as the RocketFMU's model time.
+        self._start_time = float(start_time or 0.0)
+
     def do_step(self, current_time, step_size):
         # No exception may leave do_step (pythonfmu makes it fmi2Fatal): logged, the step refused.
         if self._model is None:
@@ -109,7 +114,8 @@ class AirbrakeController(RocketFileParameters, GuardedAccess, BinaryFastPaths, F
                      category="logStatusError")
             return False
         try:
-            self._model.do_step(current_time, self.altitude, self.vertical_velocity)
+            self._model.do_step(current_time - getattr(self, "_start_time", 0.0), self.altitude,
+                                self.vertical_velocity)
         except Exception as exc:  # noqa: BLE001 - reported to the host, the step refused
             self.log(f"AirbrakeController: {exc}", Fmi2Status.error, category="logStatusError")
             return False

@@ -308,3 +308,29 @@ def test_cosim_native_airbrakes(fmus, target_file, tmp_path, capsys):
     assert nat["airbrakes"]["max_level"] == pytest.approx(py["airbrakes"]["max_level"], abs=1e-9)
     assert all_native["apogee_m"] == pytest.approx(py["apogee_m"], rel=1e-9)
     assert all_native["airbrakes"]["max_level"] == pytest.approx(py["airbrakes"]["max_level"], abs=1e-9)
+
+
+def test_model_exchange_refuses_a_level_on_a_rocket_without_brakes(plain_native):
+    """A level > 0 set before initialization on a rocket without [airbrakes]: Model Exchange refuses
+    it when it starts, as Co-Simulation's first step does (it was flown closed, silently)."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Model
+
+    from rocketfmu.fmu.master import _capturing_callbacks
+
+    md = read_model_description(str(plain_native))
+    vr = {x.name: x.valueReference for x in md.modelVariables}
+    logs: list[str] = []
+    cb = _capturing_callbacks(logs)
+    inst = FMU2Model(guid=md.guid, unzipDirectory=extract(str(plain_native)),
+                     modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
+    inst.instantiate(callbacks=cb, loggingOn=True)
+    try:
+        inst.setupExperiment(startTime=0.0)
+        inst.enterInitializationMode()
+        inst.setReal([vr["airbrake_level"]], [0.7])
+        with pytest.raises(FMICallException):
+            inst.exitInitializationMode()
+        assert any("airbrake_level = 0.7 refused: rocket" in m for m in logs), logs
+    finally:
+        inst.freeInstance()

@@ -328,3 +328,66 @@ def test_a_schedule_too_long_for_the_native_controller_is_refused_before_writing
     err = capsys.readouterr().err.strip().splitlines()
     assert "schedule has 300 points; the native AirbrakeController takes at most 256" in err[-1]
     assert not out.exists() or not any(out.iterdir())
+
+
+# ---------------------------------------------------------------------------------------------
+# found in review: each failed before its fix
+
+def test_steps_longer_than_the_period_keep_the_delayed_reading(noisy_file, monkeypatch):
+    """A host stepping 0.5 or 1 s with a 10 Hz controller and a 0.2 s delay: the compiled controller
+    gives the pure-Python one's levels (its readings ring once filled with one step's readings and
+    found none old enough, closing the brakes)."""
+    from rocketfmu import build_model
+    from rocketfmu.flight import airbrakes as ab
+
+    cfg = load_rocket(noisy_file)
+    model = build_model(cfg)
+    settings = ab.airbrake_settings(cfg)
+
+    def levels(h):
+        c = ab.airbrake_controller(settings, model)
+        out = []
+        for t, alt, vy in coast(int(40 / h), h):
+            c.sample(t, alt, vy, ())
+            out.append(c.level)
+        return out, c.kernel_brakes() is not None
+
+    for h in (0.5, 1.0):
+        compiled, used = levels(h)
+        assert used
+        with monkeypatch.context() as mp:
+            mp.setattr(ab.SampledAirbrakeController, "_make_compiled", lambda self, *a, **k: None)
+            python, used = levels(h)
+        assert not used and compiled == python and max(compiled) > 0.5, h
+
+
+def test_a_seed_beyond_32_bits_flies_the_python_controllers_noise(fmus, noisy_file, tmp_path):
+    """A rocket file's seed of 3e9 (studies' case seeds reach 2^32 - 1): the native controller's noise
+    is the Python FMU's (the seed was cast to a 32-bit integer, then drawn afresh)."""
+    text = noisy_file.read_text().replace("seed = 7", "seed = 3000000000")
+    (tmp_path / "brakes.csv").write_text((noisy_file.parent / "brakes.csv").read_text())
+    (tmp_path / "big_seed.toml").write_text(text)
+    made = build_native_rocket_fmus(tmp_path / "big_seed.toml", tmp_path / "fmus", "BigSeed", ("linux64",))
+    steps = coast(3000, 0.01)
+    nat = fly_alone(made[2], steps, 0.01)
+    py = fly_alone(controller_fmu_path(fmus[0].parent), steps, 0.01, params={"rocket_file": str(tmp_path / "big_seed.toml")})
+    assert nat == py
+
+
+@pytest.mark.parametrize("which", ["native", "python"])
+def test_an_experiment_starting_later_flies_the_same_levels(fmus, trio, noisy_file, which):
+    """startTime 10 s: the controller's times (instants, burnout, schedule) count from the start, as
+    the RocketFMU's model time: the levels are those of startTime 0, 10 s later (before, the brakes
+    saw burnout long past at the first step and opened at ignition)."""
+    from fmpy import simulate_fmu
+
+    fmu = trio[2] if which == "native" else controller_fmu_path(fmus[0].parent)
+    held = {"altitude": 2500.0, "vertical_velocity": 450.0, "sensor_noise": 0.0}
+    if which == "python":
+        held["rocket_file"] = str(noisy_file)
+    a = simulate_fmu(str(fmu), start_time=0.0, stop_time=6.0, output_interval=0.1, start_values=held,
+                     output=["airbrake_level"])
+    b = simulate_fmu(str(fmu), start_time=10.0, stop_time=16.0, output_interval=0.1, start_values=held,
+                     output=["airbrake_level"])
+    assert np.array_equal(a["airbrake_level"], b["airbrake_level"]) and a["airbrake_level"][-1] > 0.0
+    assert a["airbrake_level"][int(3.9 / 0.1)] == 0.0  # closed until burnout (3.95 s) in both

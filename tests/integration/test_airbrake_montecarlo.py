@@ -268,3 +268,11 @@ def test_a_warning_every_flight_gives_is_shown_once_a_process(target_file, tmp_p
     lines = [ln for ln in r.stderr.splitlines() if "the air brakes flew open at Mach" in ln]
     assert 1 <= len(lines) <= workers, r.stderr
     assert all("the study's other warnings of this kind are not repeated" in ln for ln in lines)
+
+
+@pytest.mark.parametrize("native", [False, True])
+def test_fmu_studies_refuse_an_air_brake_rocket_in_one_line(target_file, native):
+    """A study's FMU cases do not drive airbrake_level: refused before any flight, one line (the
+    native path once failed unpacking the three FMUs of an air-brake rocket)."""
+    with pytest.raises(ConfigError, match=r"has \[airbrakes\]; a study's FMU cases do not drive"):
+        run_study(StudySpec(str(target_file), fmu=True, native=native), [{}], workers=1, progress=False)

@@ -771,6 +771,10 @@ def _prepared(spec: StudySpec, names: set) -> StudySpec:
     """The spec the workers get: the air-brake keys checked (_airbrakes_prepared); with FMUs,
     built once here, before the workers start."""
     spec = _airbrakes_prepared(spec, names)
+    if spec.fmu and base_config(spec).airbrakes is not None:
+        raise ConfigError(f"--fmu: rocket {base_config(spec).name!r} has [airbrakes]; a study's FMU cases do not "
+                          "drive the RocketFMU's airbrake_level, so its brakes would fly closed: fly the study "
+                          "in-process (without --fmu), which flies its brakes")
     if spec.fmu and spec.native:
         from ..fmu.master import native_fmus_for
 

@@ -216,7 +216,8 @@ class SampledAirbrakeController(Controller):
         self._c = accel.brake_controller(
             flown, believed, self.KIND, s.sampling_rate_hz, s.max_rate_per_s or 0.0, self.burnout_time_s,
             self.due_tolerance_s, s.deploy_after_burnout, tuple(p[0] for p in s.schedule),
-            tuple(p[1] for p in s.schedule), target_m, noise_m, delay_s, seed, ApogeeController.LAYER_M,
+            tuple(p[1] for p in s.schedule), target_m, noise_m, delay_s, int(seed) & NoiseSource._MASK,
+            ApogeeController.LAYER_M,
             ApogeeController.LEVEL_TOL, ApogeeController.APOGEE_TOL_M, ApogeeController.MAX_ITERATIONS)
 
     def kernel_brakes(self):

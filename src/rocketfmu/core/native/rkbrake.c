@@ -222,9 +222,14 @@ static void observe(RkBrakeCtl *c, double t, double h, double v)
         c->last_alt = hh;
         c->has_last_alt = 1;
     }
-    c->head = (c->head + 1) % c->cap;
+    /* several instants sampled at one t (a step longer than the period): the last reading taken at
+     * t stands for them, as flight/airbrakes.py's reading() picks the last of equal times, so the
+     * ring holds one reading per distinct time (and enough of them for the delay) */
+    if (!(c->n > 0 && c->rt[c->head] == t)) {
+        c->head = (c->head + 1) % c->cap;
+        if (c->n < c->cap) c->n++;
+    }
     c->rt[c->head] = t; c->rh[c->head] = hh; c->rv[c->head] = vv;
-    if (c->n < c->cap) c->n++;
 }
 
 /* ApogeeController.reading: the latest reading at least delay old; -1 when none */

@@ -76,7 +76,8 @@ typedef struct {
     RkRocketData *data;
     RkBrakePredictor pred;
     double file_target, file_rate, file_max_rate, file_noise, file_delay, burnout_s;
-    int32_t file_seed, file_deploy, nsch;
+    unsigned long long file_seed; /* the rocket file's seed (its low 64 bits), when file_has_seed */
+    int32_t file_has_seed, file_deploy, nsch;
     double sch[2 * MAX_SCHEDULE];
 } Ctl;
 
@@ -146,8 +147,25 @@ void *model_new(const char *resources, const RkLogger *lg) {
     bad |= res_double(res, "file.max_rate", &r->file_max_rate) != RK_OK;
     bad |= res_double(res, "file.sensor_noise", &r->file_noise) != RK_OK;
     bad |= res_double(res, "file.sensor_delay", &r->file_delay) != RK_OK;
-    bad |= res_double(res, "file.seed", &v) != RK_OK;
-    r->file_seed = (int32_t)v;
+    {
+        /* the seed's decimal digits (exact: a double holds no seed >= 2^53), or "none" */
+        const char *seed = rk_res_get(res, "file.seed");
+        char *end = NULL;
+        if (!seed) {
+            rk_logf(lg, RK_ERROR, "logStatusError", "%s/%s: no file.seed key", resources, RK_RESOURCES_FILE);
+            bad = 1;
+        } else if (strcmp(seed, "none") == 0) {
+            r->file_has_seed = 0;
+        } else {
+            r->file_seed = strtoull(seed, &end, 10);
+            if (!end || *end || seed[0] < '0' || seed[0] > '9') {
+                rk_logf(lg, RK_ERROR, "logStatusError", "%s/%s: file.seed = %s: decimal digits or none", resources,
+                        RK_RESOURCES_FILE, seed);
+                bad = 1;
+            }
+            r->file_has_seed = 1;
+        }
+    }
     bad |= res_double(res, "file.deploy_after_burnout", &v) != RK_OK;
     r->file_deploy = v != 0.0;
     bad |= res_double(res, "schedule.n", &n) != RK_OK;
@@ -238,7 +256,8 @@ int model_exit_init(void *m) {
     size_t head = used;
     int bad = 0, kind;
     double target, rate, max_rate, noise, delay;
-    long long seed;
+    unsigned long long seed = 0;
+    int has_seed;
     bad |= finite_par(r, "target_apogee", p->target_apogee, msg, sizeof msg, &used);
     bad |= finite_par(r, "sampling_rate", p->sampling_rate, msg, sizeof msg, &used);
     bad |= finite_par(r, "max_rate", p->max_rate, msg, sizeof msg, &used);
@@ -254,7 +273,10 @@ int model_exit_init(void *m) {
     max_rate = p->max_rate >= 0.0 ? p->max_rate : r->file_max_rate;
     noise = p->sensor_noise >= 0.0 ? p->sensor_noise : r->file_noise;
     delay = p->sensor_delay >= 0.0 ? p->sensor_delay : r->file_delay;
-    seed = p->seed >= 0 ? p->seed : r->file_seed;
+    /* the parameter (>= 0), else the rocket file's seed */
+    has_seed = p->seed >= 0 || r->file_has_seed;
+    if (p->seed >= 0) seed = (unsigned long long)p->seed;
+    else if (r->file_has_seed) seed = r->file_seed;
     if (kind == RK_BRAKE_SCHEDULE && ((p->sensor_noise > 0.0) || (p->sensor_delay > 0.0))) {
         used += (size_t)snprintf(msg + used, used < sizeof msg ? sizeof msg - used : 0,
                                  "%ssensor_noise and sensor_delay apply to the built-in controller only: rocket %s "
@@ -288,10 +310,10 @@ int model_exit_init(void *m) {
         LOG_ERR(r, "%s", msg);
         return RK_ERROR;
     }
-    if (kind == RK_BRAKE_APOGEE && seed < 0 && noise > 0.0) {
+    if (kind == RK_BRAKE_APOGEE && !has_seed && noise > 0.0) {
         /* a fresh seed, drawn once per initialization (as the Python FMU): the instance is then
          * deterministic, so a restored FMU state goes on with the same noise */
-        seed = (long long)((unsigned long long)time(NULL) ^ ((unsigned long long)(uintptr_t)r >> 4)) & 0x7fffffffLL;
+        seed = ((unsigned long long)time(NULL) ^ ((unsigned long long)(uintptr_t)r >> 4)) & 0x7fffffffull;
     }
     memset(c, 0, sizeof *c);
     c->kind = kind;
@@ -308,7 +330,7 @@ int model_exit_init(void *m) {
     c->level_tol = LEVEL_TOL;
     c->apogee_tol = APOGEE_TOL_M;
     c->max_iter = MAX_ITERATIONS;
-    c->rng = seed >= 0 ? (unsigned long long)seed : 0ull;
+    c->rng = seed;
     c->cap = rk_brake_ring_size(c->delay, rate);
     c->n = 0;
     c->head = c->cap - 1;
@@ -328,12 +350,15 @@ static double sample_time(const RkBrakeCtl *c, double t) {
 }
 
 /* SampledAirbrakeController.sample at t with the inputs: the apogee rule, then every due instant */
+/* t: host time; the controller's times (its instants, the burnout, the schedule) are from ignition,
+ * the experiment's start (model time = host time - start time, as the RocketFMU's) */
 static void sample(Ctl *r, double t) {
     RkBrakeCtl *c = &r->s.c;
     RkBrakeSample rec;
-    t = sample_time(c, t);
+    t = sample_time(c, t - r->s.start_time_s);
     if (rk_brake_apogee(c, t, r->s.vertical_velocity_m_s, 0, &rec)) {
-        rk_logf(r->lg, RK_OK, "logEvents", "AirbrakeController: apogee seen at t = %.6f s: the brakes retract", t);
+        rk_logf(r->lg, RK_OK, "logEvents", "AirbrakeController: apogee seen at t = %.6f s from the start: the brakes "
+                "retract", t);
         return;
     }
     while (rk_brake_due(c, t)) {
@@ -366,7 +391,7 @@ int model_do_step(void *m, double t, double h) {
 double model_cs_next_event_time(void *m) {
     const Ctl *r = (const Ctl *)m;
     if (!r->s.initialized || r->s.c.retracted) return NAN;
-    return rk_brake_instant(&r->s.c, r->s.c.k);
+    return rk_brake_instant(&r->s.c, r->s.c.k) + r->s.start_time_s;
 }
 
 int model_terminated(void *m) {

@@ -530,7 +530,9 @@ def controller_resources_text(guid: str, rocket_file: str, settings) -> str:
              "file.sampling_rate": float(s.sampling_rate_hz),
              "file.max_rate": float(s.max_rate_per_s) if s.max_rate_per_s is not None else 0.0,
              "file.sensor_noise": float(s.sensor_noise_m), "file.sensor_delay": float(s.sensor_delay_s),
-             "file.seed": float(s.seed) if s.seed is not None else -1.0,
+             # the seed exactly, as its decimal digits (any integer >= 0: its low 64 bits, as
+             # flight.airbrakes.NoiseSource takes it); none: the FMU draws one at initialization
+             "file.seed": str(int(s.seed) & 0xFFFFFFFFFFFFFFFF) if s.seed is not None else "none",
              "file.deploy_after_burnout": 1.0 if s.deploy_after_burnout else 0.0,
              "schedule.n": float(len(s.schedule))}
     if len(s.schedule) > 256:

@@ -362,6 +362,18 @@ int model_exit_init(void *m)
     return RK_OK;
 }
 
+/* the input airbrake_level's refusals, its value as Python's repr (as the Python RocketFMU's) */
+static void refuse_level(Rocket *r, double value, int no_table)
+{
+    char num[32];
+    rk_format_double(value, num, sizeof num);
+    if (no_table)
+        ERR(r, "RocketFMU: input airbrake_level = %s refused: rocket %s has no [airbrakes] table (0 only)", num,
+            r->data ? r->data->name : "?");
+    else
+        ERR(r, "RocketFMU: input airbrake_level = %s must be between 0 (closed) and 1 (open)", num);
+}
+
 int model_do_step(void *m, double t, double h)
 {
     Rocket *r = m;
@@ -371,8 +383,7 @@ int model_do_step(void *m, double t, double h)
     if (!r->s.initialized) { ERR(r, "RocketFMU: doStep before a successful initialization"); return RK_ERROR; }
     /* RocketModel.do_step: the inputs set since the last step take effect now */
     if (si->brake > 0.0 && !r->data->model.has_brake) { /* set before initialization */
-        ERR(r, "RocketFMU: input airbrake_level = %.17g refused: rocket %s has no [airbrakes] table (0 only)",
-            si->brake, r->data->name);
+        refuse_level(r, si->brake, 1);
         return RK_DISCARD;
     }
     if (si->wind != r->s.in.wind || si->cda != r->s.in.cda || si->east != r->s.in.east || si->north != r->s.in.north
@@ -707,12 +718,11 @@ int model_set_real(void *m, unsigned vr, double value, int initialized)
          * one is refused here, as the other inputs are (FMI 2.0 allows no setReal after a step's
          * fmi2Discard, so the Python RocketFMU's refusal at doStep would end the run the same) */
         if (!(isfinite(value) && value >= 0.0 && value <= 1.0)) {
-            ERR(r, "RocketFMU: input airbrake_level = %.17g must be between 0 (closed) and 1 (open)", value);
+            refuse_level(r, value, 0);
             return RK_ERROR;
         }
         if (value > 0.0 && r->s.initialized && r->data && !r->data->model.has_brake) {
-            ERR(r, "RocketFMU: input airbrake_level = %.17g refused: rocket %s has no [airbrakes] table (0 only)",
-                value, r->data->name);
+            refuse_level(r, value, 1);
             return RK_ERROR;
         }
         r->s.set_in.brake = value;
@@ -923,6 +933,10 @@ int model_me_begin(void *m)
     RkEvent ev[8];
     int n, i;
     if (need_init(r, "Model Exchange start")) return RK_ERROR;
+    if (r->s.set_in.brake > 0.0 && !r->data->model.has_brake) { /* a level set before initialization */
+        refuse_level(r, r->s.set_in.brake, 1);
+        return RK_ERROR;
+    }
     r->s.me = 1;
     r->s.in = r->s.set_in;
     n = rk_start(&r->f, &r->s.st, ev); /* the same state exit_init made, now with its events */
