@@ -58,11 +58,12 @@ def host_rules(burnout_s: float, h_s: float, max_rate_per_s: float | None = None
 
 def fly_fmu(fmu_path, rocket_file, h_s: float, t_end_s: float, levels=None):
     """The FMU flown to t_end_s with communication step h_s, the level set before each step from
-    levels(t_k, past_apogee) (default host_rules); returns (apogee m, apogee time s, [(t_k, level)])."""
+    levels(t_k, past_apogee) (default host_rules); returns (apogee m, apogee time s, [(t_k, level)]).
+    rocket_file None: the FMU's own rocket (a native FMU's, embedded), levels then given."""
     levels = levels or host_rules(burnout_time_s(build_model(load_rocket(rocket_file))), h_s)
     f = FmuInstance(fmu_path, "brakes")
     try:
-        f.initialize(0.0, {"rocket_file": str(rocket_file), **PARAMS})
+        f.initialize(0.0, {"rocket_file": str(rocket_file), **PARAMS} if rocket_file else dict(PARAMS))
         vr_in, vr_out = f.vr("airbrake_level"), [f.vr("apogee"), f.vr("apogee_time")]
         log, n = [], 0
         apogee, apogee_time = f.fmu.getReal(vr_out)

@@ -26,7 +26,7 @@ from rocketfmu.flight.simulate import Settings, simulate
 from rocketfmu.fmu.master import FmuInstance
 from rocketfmu.fmu.native.rocket_build import build_native_rocket_fmus
 
-from test_fmu_airbrakes import PARAMS, SCHEDULE, fly_library, host_rules
+from test_fmu_airbrakes import PARAMS, SCHEDULE, fly_fmu, fly_library, host_rules
 
 
 @pytest.fixture(scope="module")
@@ -61,25 +61,8 @@ def plain_native(tmp_path_factory):
 
 
 def fly(fmu_path, h_s: float, t_end_s: float, levels):
-    """The native FMU flown to t_end_s with communication step h_s, the level set before each step
-    from levels(t_k, past_apogee); returns (apogee m, apogee time s, [(t_k, level)])."""
-    f = FmuInstance(fmu_path, "brakes")
-    try:
-        f.initialize(0.0, dict(PARAMS))
-        vr_in, vr_out = f.vr("airbrake_level"), [f.vr("apogee"), f.vr("apogee_time")]
-        log, n = [], 0
-        apogee, apogee_time = f.fmu.getReal(vr_out)
-        while n * h_s < t_end_s - 1e-12:
-            t = n * h_s
-            level = levels(t, apogee_time >= 0.0)
-            f.fmu.setReal([vr_in], [level])
-            log.append((t, level))
-            f.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h_s)
-            n += 1
-            apogee, apogee_time = f.fmu.getReal(vr_out)
-        return apogee, apogee_time, log
-    finally:
-        f.close()
+    """The native FMU (its rocket embedded) flown as test_fmu_airbrakes flies the Python one."""
+    return fly_fmu(fmu_path, None, h_s, t_end_s, levels)
 
 
 def test_the_rocket_data_carries_the_table(model):
