@@ -168,7 +168,11 @@ def test_every_command_flies_the_rocket_files_brakes(rocket_file):
     assert simulate_config(cfg).summary.apogee_m == pytest.approx(braked, rel=1e-12)
     assert simulate_summary(model, settings_for(cfg), airbrakes=airbrake_settings(cfg))[0].apogee_m == \
         pytest.approx(braked, rel=1e-12)
-    assert run_case(StudySpec(str(rocket_file)), {})["apogee_m"] == pytest.approx(braked, rel=1e-12)
+    # a study at the other commands' step flies the same flight; at its own default (rk45 without a
+    # largest step, docs/studies.md "Step") the same brakes, within the step's difference
+    assert run_case(StudySpec(str(rocket_file), dt_s=settings_for(cfg).dt_s), {})["apogee_m"] == \
+        pytest.approx(braked, rel=1e-12)
+    assert run_case(StudySpec(str(rocket_file)), {})["apogee_m"] == pytest.approx(braked, rel=1e-3)
 
 
 def test_what_does_not_drive_the_level_refuses_air_brakes(rocket_file):

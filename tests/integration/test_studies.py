@@ -122,6 +122,7 @@ def test_interrupted_run_keeps_finished_rows(tmp_path, monkeypatch):
         return real(spec, case)
 
     monkeypatch.setattr(studies, "run_case", flaky)
+    monkeypatch.setattr(studies, "_batch_flight", lambda spec: None)  # every case through run_case
     cases = [{"angle": a} for a in (85.0, 80.0, 75.0, 65.0, 60.0)]
     with pytest.raises(KeyboardInterrupt):
         run_study(StudySpec("enterprise"), cases, tmp_path / "i.parquet", workers=1, progress=False)
@@ -144,6 +145,7 @@ def test_a_run_that_finishes_nothing_leaves_an_earlier_file_alone(tmp_path, monk
         return {"apogee_m": object()}  # no table can hold it
 
     monkeypatch.setattr(studies, "run_case", stop)
+    monkeypatch.setattr(studies, "_batch_flight", lambda spec: None)  # every case through run_case
     with pytest.raises((KeyboardInterrupt, Exception)):
         run_study(StudySpec("enterprise"), [{"angle": 70.0}], out, workers=1, progress=False)
     assert out.read_bytes() == before and len(read_rows(out)) == 2

@@ -37,6 +37,8 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import ConfigError
+from ..core.model import constant_wind, deflected_launch_angle_deg
+from ..flight.simulate import Launch
 from ..files import format_by_extension, part_path, publish
 
 PARAMS = {
@@ -67,6 +69,8 @@ SEED_OUTPUT = "airbrake_seed"
 WITHIN_M = 30.0
 OUTPUTS = ("apogee_m", "apogee_time_s", "landing_distance_m", "landing_time_s", "max_speed_m_s", "max_mach",
            "max_acceleration_m_s2", "landing_east_m", "landing_north_m", "apogee_east_m", "apogee_north_m")
+#: Numbers a flight of the kernel's Model.simulate_batch returns: OUTPUTS in order, then a status.
+BATCH_OUTPUTS = len(OUTPUTS) + 1
 
 
 # ------------------------------------------------------------------ parsing the CLI's specs
@@ -373,21 +377,18 @@ def run_case(spec: StudySpec, case: dict) -> dict:
     return row
 
 
-def _configured(spec: StudySpec, case: dict):
-    cfg = base_config(spec)
+def _launch_changes(cfg, case: dict) -> dict:
+    """The RocketConfig fields a case's launch keys (LAUNCH_CASE_KEYS) change, as numbers: the
+    drag's scale as "drag_scale" (one rule for _configured and the batch flights' _case_launch)."""
     ch = {}
     if "angle" in case:
         ch["angle_deg"] = case["angle"]
     if "rail_length" in case:
         ch["rail_length_m"] = case["rail_length"]
-    if "site_elevation" in case:
-        ch["site_elevation_m"] = case["site_elevation"]
     if "cd_scale" in case:
-        ch["drag"] = replace(cfg.drag, scale=cfg.drag.scale * case["cd_scale"])
+        ch["drag_scale"] = cfg.drag.scale * case["cd_scale"]
     if "thrust_scale" in case:
         ch["thrust_scale"] = cfg.thrust_scale * case["thrust_scale"]
-    if "dry_mass_scale" in case:
-        ch["dry_mass_scale"] = cfg.dry_mass_scale * case["dry_mass_scale"]
     if "heading" in case:
         ch["heading_deg"] = case["heading"] % 360.0
     if "wind_speed" in case:
@@ -396,6 +397,18 @@ def _configured(spec: StudySpec, case: dict):
             ch["wind_direction_deg"] = (ch.get("heading_deg", cfg.heading_deg)) % 360.0
     if "wind_direction" in case:
         ch["wind_direction_deg"] = case["wind_direction"] % 360.0
+    return ch
+
+
+def _configured(spec: StudySpec, case: dict):
+    cfg = base_config(spec)
+    ch = _launch_changes(cfg, case)
+    if "drag_scale" in ch:
+        ch["drag"] = replace(cfg.drag, scale=ch.pop("drag_scale"))
+    if "site_elevation" in case:
+        ch["site_elevation_m"] = case["site_elevation"]
+    if "dry_mass_scale" in case:
+        ch["dry_mass_scale"] = cfg.dry_mass_scale * case["dry_mass_scale"]
     if "weather_time" in case:
         ch["launch_time"] = case["weather_time"]
     if spec.frame:
@@ -425,27 +438,93 @@ def _base_model(spec: StudySpec):
     return _CACHE[key]
 
 
-def _launch_of(cfg, model):
+def _launch_of(cfg, model, ch: dict | None = None):
     """The Launch values build_model gives cfg (rocket.config.build_model's rules), for a cfg that
-    differs from the model's own only in them."""
-    from ..core.model import constant_wind, deflected_launch_angle_deg
-    from ..flight.simulate import Launch
-
-    angle = cfg.angle_deg
+    differs from the model's own only in them; ch: _launch_changes' fields over cfg's."""
+    ch = ch or {}
+    angle = ch.get("angle_deg", cfg.angle_deg)
+    rail = ch.get("rail_length_m", cfg.rail_length_m)
     if cfg.deflection:
         total = sum(s.structure_mass_kg + s.propellant_mass_kg for s in model.stages)
-        angle = deflected_launch_angle_deg(cfg.angle_deg, total, cfg.rail_length_m, cfg.rod_radius_m,
-                                           cfg.rod_modulus_pa)
-    along, east, north = constant_wind(cfg.wind_speed_m_s, cfg.wind_direction_deg)
-    return Launch(math.radians(angle), math.radians(cfg.heading_deg % 360.0), cfg.rail_length_m, cfg.drag.scale,
-                  cfg.thrust_scale, along, east, north)
+        angle = deflected_launch_angle_deg(angle, total, rail, cfg.rod_radius_m, cfg.rod_modulus_pa)
+    along, east, north = constant_wind(ch.get("wind_speed_m_s", cfg.wind_speed_m_s),
+                                       ch.get("wind_direction_deg", cfg.wind_direction_deg))
+    return Launch(math.radians(angle), math.radians(ch.get("heading_deg", cfg.heading_deg) % 360.0), rail,
+                  ch.get("drag_scale", cfg.drag.scale), ch.get("thrust_scale", cfg.thrust_scale), along, east, north)
+
+
+def _launch_in_range(cfg, ch: dict) -> bool:
+    """Whether _launch_changes' values pass rocket.config's range checks (_check_config's rules for
+    these fields); a case that does not flies through run_case, which reports the problem."""
+    angle = ch.get("angle_deg", cfg.angle_deg)
+    wind = ch.get("wind_speed_m_s", cfg.wind_speed_m_s)
+    direction = ch.get("wind_direction_deg", cfg.wind_direction_deg)
+    return (0.0 <= angle <= 90.0 and ch.get("rail_length_m", cfg.rail_length_m) >= 0.0
+            and ch.get("thrust_scale", cfg.thrust_scale) >= 0.0 and ch.get("drag_scale", cfg.drag.scale) > 0.0
+            and -360.0 <= ch.get("heading_deg", cfg.heading_deg) <= 360.0 and 0.0 <= wind <= 100.0
+            and (direction is None or -360.0 <= direction <= 360.0))
+
+
+def _batch_flight(spec: StudySpec):
+    """(compiled model, its simulate_batch arguments but the launches) when the study's library
+    flights can fly as one kernel call a chunk (Model.simulate_batch): the compiled kernel, a
+    rocket without air brakes, no per-case noise seeds; else None.  Which cases: _case_launch."""
+    key = ("batch", spec)
+    if key not in _CACHE:
+        from ..core import accel
+        from ..core.stepper import FlightStepper
+        from ..flight.recovery import RecoverySettings
+
+        _CACHE[key] = None
+        if not spec.fmu and not spec.case_seeds and accel.AVAILABLE and file_airbrakes(spec) is None:
+            cfg = _configured(spec, {})
+            model = _base_model(spec)
+            kern = accel.flight_model(model)
+            settings = study_settings(cfg)
+            if kern is not None and settings.max_time_s > 0:
+                stepper = FlightStepper(model, settings.frame, settings.method, settings.dt_s, settings.rtol,
+                                        settings.atol)
+                rec = None
+                if spec.recovery is not False and cfg.recovery is not None:
+                    rs = RecoverySettings(**cfg.recovery.__dict__).validated()
+                    rec = (rs.drogue_cd_area_m2, rs.drogue_delay_s, rs.main_cd_area_m2, rs.main_altitude_m,
+                           rs.main_delay_s)
+                _CACHE[key] = (kern, (accel.FRAME_IDS[stepper.frame], accel.METHOD_IDS[settings.method],
+                                      settings.dt_s or 0.0, stepper.rtol, stepper.atol, rec, settings.max_time_s))
+    return _CACHE[key]
+
+
+def _case_launch(spec: StudySpec, case: dict):
+    """The Launch a batch flight of this (effective) case flies, or None when the case must fly
+    through run_case: a key other than the launch keys, or a value out of range."""
+    if not case.keys() <= LAUNCH_CASE_KEYS:
+        return None
+    cfg = base_config(spec)
+    ch = _launch_changes(cfg, case)
+    if not _launch_in_range(cfg, ch):
+        return None
+    return _launch_of(cfg, _base_model(spec), ch)
+
+
+def study_settings(cfg):
+    """The Settings of a study's trajectory-free flight: settings_for(cfg), but rk45 with no largest
+    step unless the file (or --dt) gives one.  The 0.05 s default only sets how densely a
+    trajectory is sampled, and a study keeps none: its events are located exactly and rk45's error
+    control (rtol) sets the steps.  docs/studies.md "Step" gives what this moves (at most 5e-6 of
+    a landing point, 2e-4 of a step-end maximum, against a converged flight)."""
+    from ..flight.simulate import settings_for
+
+    settings = settings_for(cfg)
+    if settings.method == "rk45" and cfg.dt_s is None:
+        settings = replace(settings, dt_s=None)
+    return settings
 
 
 def _run_library(spec: StudySpec, case: dict) -> dict:
     """One case through the library, without a trajectory (flight.simulate.simulate_summary: the
     compiled kernel flies the whole flight in one call; simulate() itself without the kernel)."""
     from ..flight.recovery import RecoverySettings
-    from ..flight.simulate import settings_for, simulate_summary
+    from ..flight.simulate import simulate_summary
 
     cfg = _configured(spec, case)
     rec = RecoverySettings(**cfg.recovery.__dict__) if spec.recovery is not False and cfg.recovery is not None \
@@ -465,7 +544,7 @@ def _run_library(spec: StudySpec, case: dict) -> dict:
     # The built-in controller's predictor believes the rocket file's nominal rocket: every dispersed
     # input (the brakes' Cd, the rocket's, thrust, mass, wind) is one its flight computer does not know.
     belief = _base_model(spec) if brakes is not None and brakes.target_apogee_m is not None else None
-    s, _ = simulate_summary(model, settings_for(cfg), recovery=rec, launch=_launch_of(cfg, model) if shared else None,
+    s, _ = simulate_summary(model, study_settings(cfg), recovery=rec, launch=_launch_of(cfg, model) if shared else None,
                             airbrakes=brakes, airbrake_belief=belief)
     out = {k: getattr(s, k) for k in OUTPUTS}
     if brakes is not None and brakes.target_apogee_m is not None:
@@ -631,7 +710,30 @@ def _run_chunk(task):
     names = output_names(spec)
     outputs = np.empty((len(names), len(cases)))
     errors = []
-    for j, case in enumerate(cases):
+    cases = list(cases)  # a Cases chunk: its rows as dicts
+    batch = _batch_flight(spec)
+    alone = range(len(cases))
+    if batch is not None:
+        # the launch-only cases in one kernel call (the same flights run_case flies, to the bit);
+        # the others, and any the kernel could not fly, through run_case (which reports why)
+        launches, where = [], []
+        for j, case in enumerate(cases):
+            la = _case_launch(spec, effective_case(case))
+            if la is not None:
+                launches.extend((la.launch_angle_rad, la.heading_rad, la.rail_length_m, la.cd_scale, la.thrust_scale,
+                                 la.wind_along_m_s, la.wind_east_m_s, la.wind_north_m_s))
+                where.append(j)
+        if where:
+            kern, args = batch
+            res = np.frombuffer(kern.simulate_batch(*args, np.array(launches).tobytes()))
+            res = res.reshape(len(where), BATCH_OUTPUTS)
+            ok = res[:, -1] == 0.0
+            idx = np.asarray(where)
+            outputs[:, idx[ok]] = res[ok, :len(names)].T
+            done = set(idx[ok].tolist())
+            alone = [j for j in range(len(cases)) if j not in done]
+    for j in alone:
+        case = cases[j]
         if spec.case_seeds:  # its own noise seed, from the study's seed and the case's index
             case = {**case, SEED_OUTPUT: float(case_seed(spec.seed, start + j))}
         row = run_case(spec, case)
@@ -639,6 +741,14 @@ def _run_chunk(task):
         if row.get("error") is not None:
             errors.append((j, row["error"]))
     return start, outputs, errors
+
+
+def run_cases(spec: StudySpec, cases) -> tuple:
+    """Fly cases as a study's worker flies a chunk of them (the launch-only cases in one kernel
+    call, the rest through run_case): (outputs, errors), outputs a float64 array
+    (len(output_names(spec)), len(cases)), errors [(index, text)] of the failed cases."""
+    _, outputs, errors = _run_chunk((spec, 0, cases))
+    return outputs, errors
 
 
 def _run_chunk_ray(spec, start, cases):

@@ -117,11 +117,14 @@ def apply_environment(cfg: RocketConfig, args) -> RocketConfig:
     return cfg.with_environment(**environment_overrides(args))
 
 
-def add_method_options(p: argparse.ArgumentParser) -> None:
-    """--method, --dt, --rtol: one default for every command (simulate.DEFAULT_*)."""
+def add_method_options(p: argparse.ArgumentParser, study: bool = False) -> None:
+    """--method, --dt, --rtol: one default for every command (simulate.DEFAULT_*); a study's rk45
+    flights have no largest step by default (analysis.studies.study_settings)."""
     p.add_argument("--method", choices=("euler", "rk4", "rk45"), help=f"integration method ({DEFAULTS_TEXT})")
     p.add_argument("--dt", type=float, metavar="S", help="the step of euler/rk4 (default 0.01 s), rk45's largest "
-                                                         "step (default 0.05 s)")
+                                                         + ("step (default none in a study: rk45's error control "
+                                                            "alone; the other commands' 0.05 s with --dt 0.05)"
+                                                            if study else "step (default 0.05 s)"))
     p.add_argument("--rtol", type=float, metavar="R", help="rk45 relative tolerance (default 1e-6)")
 
 

@@ -20,7 +20,7 @@ def _common(p) -> None:
     g.add_argument("--preset", metavar="NAME", help="a shipped rocket (default enterprise)")
     g.add_argument("--rocket", type=Path, metavar="FILE.toml")
     p.add_argument("--frame", choices=("xy", "pp"), help="frame (default: the rocket's, else pp)")
-    add_method_options(p)
+    add_method_options(p, study=True)
     p.add_argument("--fmu", action="store_true", help="fly each case through RocketFMU (and Recovery) in fmpy")
     p.add_argument("--fmu-dir", type=Path, help="where the FMUs are (built if missing; default out/fmu, with --native "
                                                 "out/fmu-native)")

@@ -587,6 +587,7 @@ static PyObject *Kernel_run(Kernel *self, PyObject *args)
     A.rtol = rtol; A.atol = atol; A.watch = watch; A.rail_len = rail_len; A.ls = ls; A.rows = rows;
     A.stats = NULL;
     S.t = t; S.max_alt = max_alt; S.h_next = h_next;
+    S.hint = 0; /* the Python stepper's step() tries afresh */
     for (j = 0; j < ns; j++) { S.y[j] = y[j]; S.k1[j] = k1[j]; }
     for (j = 0; j < nf; j++) S.fr[j] = fr[j];
     if (brakes == Py_None) count = rk_run(&self->p, &A, &S);
@@ -747,6 +748,80 @@ static PyObject *Model_simulate(ModelObj *self, PyObject *args)
     return res;
 }
 
+/* The study outputs of a trajectory-free flight (analysis/studies.py OUTPUTS, by flight.simulate
+ * _summary_of's rules: the first apogee and landing events, else the largest altitude and NaN) and
+ * its status: 0, 1 an rk45 step-size underflow, 2 more events than a summary flight keeps. */
+#define RK_BATCH_OUT 12
+static void batch_outputs(const RkSimResult *r, int rc, double *o)
+{
+    const RkEvent *apo = NULL, *land = NULL;
+    int i;
+    for (i = 0; i < RK_BATCH_OUT; i++) o[i] = NAN;
+    if (rc < 0 || r->n_events > RK_SIM_MAX_EVENTS) { o[11] = rc < 0 ? 1.0 : 2.0; return; }
+    for (i = 0; i < r->n_events; i++) {
+        const RkEvent *e = &r->events[i];
+        if (e->kind == RK_EV_APOGEE && !apo) apo = e;
+        if (e->kind == RK_EV_LANDING && !land) land = e;
+    }
+    o[0] = apo ? apo->h : r->stats.max_alt;
+    if (apo) { o[1] = apo->t; o[9] = apo->east; o[10] = apo->north; }
+    if (land) { o[2] = land->x; o[3] = land->t; o[7] = land->east; o[8] = land->north; }
+    o[4] = r->stats.max_speed; o[5] = r->stats.max_mach; o[6] = r->stats.acc_before;
+    o[11] = 0.0;
+}
+
+/* simulate_batch(frame, method, dt, rtol, atol, recovery, t_max, launches) -> bytes
+ * Many flights of one model in one call, each simulate(...)'s with its own launch values and no
+ * extra wind: launches a buffer of n x 8 doubles (launch_angle_rad, heading_rad, rail_length_m,
+ * cd_scale, thrust_scale, and the constant wind along, east, north m/s: flight.simulate.Launch);
+ * returns n x 12 doubles: apogee_m, apogee_time_s, landing_distance_m, landing_time_s,
+ * max_speed_m_s, max_mach, max_acceleration_m_s2, landing_east_m, landing_north_m, apogee_east_m,
+ * apogee_north_m, status (batch_outputs).  The GIL is released for the whole batch. */
+static PyObject *Model_simulate_batch(ModelObj *self, PyObject *args)
+{
+    int frame, method, rc = 0;
+    double dt, rtol, atol, t_max, par[RK_N_RECOVERY];
+    PyObject *rec, *out;
+    Py_buffer buf;
+    Py_ssize_t n, i;
+    RkInputs wind;
+    RkFlight f;
+    RkSimResult *r;
+    double *res;
+    const double *L;
+    if (!PyArg_ParseTuple(args, "iidddOdy*", &frame, &method, &dt, &rtol, &atol, &rec, &t_max, &buf)) return NULL;
+    if (frame < 0 || frame > 1 || method < 0 || method > 2 || buf.len % (Py_ssize_t)(8 * sizeof(double))) {
+        PyBuffer_Release(&buf);
+        PyErr_SetString(PyExc_ValueError, "frame 0..1, method 0..2, launches n x 8 doubles");
+        return NULL;
+    }
+    if (rec != Py_None && !PyArg_ParseTuple(rec, "ddddd", &par[0], &par[1], &par[2], &par[3], &par[4])) {
+        PyBuffer_Release(&buf);
+        return NULL;
+    }
+    n = buf.len / (Py_ssize_t)(8 * sizeof(double));
+    out = PyBytes_FromStringAndSize(NULL, n * RK_BATCH_OUT * (Py_ssize_t)sizeof(double));
+    r = PyMem_Malloc(sizeof *r);
+    if (!out || !r) { Py_XDECREF(out); PyMem_Free(r); PyBuffer_Release(&buf); return PyErr_NoMemory(); }
+    res = (double *)PyBytes_AS_STRING(out);
+    L = (const double *)buf.buf;
+    memset(&wind, 0, sizeof wind); /* no extra wind, no drag area, the air brakes closed */
+    f.awx = self->aw;
+    f.awc = self->aw + (self->d->model.has_air ? self->d->model.air.n : 1);
+    Py_BEGIN_ALLOW_THREADS
+    for (i = 0; i < n; i++) {
+        const double *l = L + 8 * i;
+        rk_flight_setup(&f, &self->d->model, frame, method, dt, rtol, atol, l[0], l[1], l[2], l[3], l[4]);
+        f.wind_along = l[5]; f.wind_east = l[6]; f.wind_north = l[7];
+        rc = rk_simulate(&f, rec == Py_None ? NULL : par, &wind, t_max, r);
+        batch_outputs(r, rc, res + RK_BATCH_OUT * i);
+    }
+    Py_END_ALLOW_THREADS
+    PyMem_Free(r);
+    PyBuffer_Release(&buf);
+    return out;
+}
+
 /* brake_predict(layer_m, h, v, level) -> apogee m AGL (flight.airbrakes ApogeeController.predict_apogee_m);
  * brake_level_for(layer_m, h, v, target, guess, level_tol, apogee_tol, max_iter) -> (level, apogee closed m,
  * predictions)
@@ -787,6 +862,8 @@ static PyObject *Model_brake_level_for(ModelObj *self, PyObject *args)
 
 static PyMethodDef Model_methods[] = {
     {"simulate", (PyCFunction)Model_simulate, METH_VARARGS, "the flight's events and maxima, no trajectory"},
+    {"simulate_batch", (PyCFunction)Model_simulate_batch, METH_VARARGS,
+     "many flights' study outputs, each with its own launch values"},
     {"brake_predict", (PyCFunction)Model_brake_predict, METH_VARARGS, "the air-brake controller's predicted apogee"},
     {"brake_level_for", (PyCFunction)Model_brake_level_for, METH_VARARGS,
      "the air-brake controller's level for a target apogee"},

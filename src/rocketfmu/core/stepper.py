@@ -289,6 +289,12 @@ def _new_state(fields: tuple) -> "FlightState":
     return tuple.__new__(FlightState, fields)
 
 
+def _norm2(a: float, b: float) -> float:
+    """|(a, b)| as sqrt(a^2 + b^2), the compiled kernel's arithmetic (rkcore.c norm2): the error
+    norm's components are far from overflow."""
+    return math.sqrt(a * a + b * b)
+
+
 class FlightStepper:
     """Integrator settings bound to a model.  Holds no flight state; see :class:`FlightState`.
 
@@ -749,23 +755,23 @@ class FlightStepper:
         a = list(y[:5])
         b = list(yn[:5])
         j = 0 if self.frame == "xy" else 1
-        e[j], a[j], b[j] = math.hypot(e[j], err[5]), math.hypot(a[j], y[5]), math.hypot(b[j], yn[5])
-        e[2], a[2], b[2] = math.hypot(e[2], err[6]), math.hypot(a[2], y[6]), math.hypot(b[2], yn[6])
+        e[j], a[j], b[j] = _norm2(e[j], err[5]), _norm2(a[j], y[5]), _norm2(b[j], yn[5])
+        e[2], a[2], b[2] = _norm2(e[2], err[6]), _norm2(a[2], y[6]), _norm2(b[2], yn[6])
         if y[5] or y[6] or yn[5] or yn[6]:
-            a[2], b[2] = math.hypot(a[2], y[3]), math.hypot(b[2], yn[3])
+            a[2], b[2] = _norm2(a[2], y[3]), _norm2(b[2], yn[3])
             if j == 0:
-                a[0], b[0] = math.hypot(a[0], y[1]), math.hypot(b[0], yn[1])
+                a[0], b[0] = _norm2(a[0], y[1]), _norm2(b[0], yn[1])
         if len(y) > 7:
             # Attitude: the axis' error as one vector against its unit length, the angular
             # velocity's as one vector against its magnitude (so the norm does not depend on the
             # axes).  They add to the planar sum, still divided by 5: with the axis at rest the
             # norm, hence every step, is the point mass' exactly.
-            e.append(math.sqrt(err[7] ** 2 + err[8] ** 2 + err[9] ** 2))
+            e.append(math.sqrt(err[7] * err[7] + err[8] * err[8] + err[9] * err[9]))
             a.append(1.0)
             b.append(1.0)
-            e.append(math.sqrt(err[10] ** 2 + err[11] ** 2 + err[12] ** 2))
-            a.append(math.sqrt(y[10] ** 2 + y[11] ** 2 + y[12] ** 2))
-            b.append(math.sqrt(yn[10] ** 2 + yn[11] ** 2 + yn[12] ** 2))
+            e.append(math.sqrt(err[10] * err[10] + err[11] * err[11] + err[12] * err[12]))
+            a.append(math.sqrt(y[10] * y[10] + y[11] * y[11] + y[12] * y[12]))
+            b.append(math.sqrt(yn[10] * yn[10] + yn[11] * yn[11] + yn[12] * yn[12]))
         acc = 0.0
         for ei, ai, bi in zip(e, a, b):
             sc = atol + rtol * (abs(ai) if abs(ai) > abs(bi) else abs(bi))

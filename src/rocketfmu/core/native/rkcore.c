@@ -220,9 +220,12 @@ void rk_forces(const RkParams *k, double t, double m, double vx, double vy, doub
     point_mass(k, &A, m, vx, vy, vc, out);
 }
 
-/* core/model.py forces_attitude: out = forces' 8, alpha (rad), va (m/s), dw/dt (3, rad/s^2) */
-void rk_forces_attitude(const RkParams *k, double t, double m, double vx, double vy, double vc, double h,
-                        double nx, double ny, double nc, double wx, double wy, double wc, double *out)
+/* core/model.py forces_attitude: out = forces' 8, alpha (rad), va (m/s), dw/dt (3, rad/s^2); with
+ * alpha 0 the angle of attack (an output only, no rate depends on it) is left NaN: a Runge-Kutta
+ * step's inner stages do not need it */
+RK_INLINE void forces_attitude(const RkParams *k, double t, double m, double vx, double vy, double vc, double h,
+                               double nx, double ny, double nc, double wx, double wy, double wc, double *out,
+                               const int alpha)
 {
     Aero A;
     double inv, s0, s1, s2, mp, xcg, inertia, tm, vax, vac, va, kk, g;
@@ -265,7 +268,7 @@ void rk_forces_attitude(const RkParams *k, double t, double m, double vx, double
         out[0] = tm * nx - kk * vax - fn * px;
         out[1] = tm * ny - kk * vy - fn * py - g;
         out[7] = tm * nc - kk * vac - fn * pc;
-        out[8] = atan2(sqrt(px * px + py * py + pc * pc), vd);
+        out[8] = alpha ? atan2(sqrt(px * px + py * py + pc * pc), vd) : NAN;
         out[10] = cr * (ny * vac - nc * vy) - cw * wx;
         out[11] = cr * (nc * vax - nx * vac) - cw * wy;
         out[12] = cr * (nx * vy - ny * vax) - cw * wc;
@@ -278,10 +281,16 @@ void rk_forces_attitude(const RkParams *k, double t, double m, double vx, double
     out[10] = out[11] = out[12] = 0.0;
 }
 
+void rk_forces_attitude(const RkParams *k, double t, double m, double vx, double vy, double vc, double h,
+                        double nx, double ny, double nc, double wx, double wy, double wc, double *out)
+{
+    forces_attitude(k, t, m, vx, vy, vc, h, nx, ny, nc, wx, wy, wc, out, 1);
+}
+
 /* core/model.py _attitude_rates: the forces with the angle of attack and the airspeed (fr, RK_NF)
  * and the axis' 6 rates (dn/dt = w x n, dw/dt) of an attitude state y */
 RK_INLINE void attitude_rates(const RkParams *k, double t, const double *y, double m, double vx, double vy,
-                              double vc, double h, double *fr, double *rates)
+                              double vc, double h, double *fr, double *rates, const int alpha)
 {
     double nx = y[7], ny = y[8], nc = y[9], ox = y[10], oy = y[11], oc = y[12];
     if (!k->has_att) {
@@ -305,7 +314,7 @@ RK_INLINE void attitude_rates(const RkParams *k, double t, const double *y, doub
     {
         double o[13];
         int j;
-        rk_forces_attitude(k, t, m, vx, vy, vc, h, nx, ny, nc, ox, oy, oc, o);
+        forces_attitude(k, t, m, vx, vy, vc, h, nx, ny, nc, ox, oy, oc, o, alpha);
         for (j = 0; j < RK_NF; j++) fr[j] = o[j];
         rates[0] = oy * nc - oc * ny;
         rates[1] = oc * nx - ox * nc;
@@ -315,19 +324,19 @@ RK_INLINE void attitude_rates(const RkParams *k, double t, const double *y, doub
 }
 
 /* frame 0 = xy, 1 = pp (core/model.py derivatives_xy / derivatives_pp, and with attitude (ns 13)
- * derivatives_xy_attitude / derivatives_pp_attitude) */
-void rk_deriv(const RkParams *k, int frame, double t, const double *y, double *dy, double *fr)
+ * derivatives_xy_attitude / derivatives_pp_attitude); alpha 0: no angle of attack (forces_attitude) */
+RK_INLINE void deriv(const RkParams *k, int frame, double t, const double *y, double *dy, double *fr, const int alpha)
 {
     const RkConst *K = k->k;
     int att = k->ns != RK_NS;
     if (frame == 0) {
-        if (att) attitude_rates(k, t, y, y[4], y[0], y[1], y[5], y[3], fr, dy + 7);
+        if (att) attitude_rates(k, t, y, y[4], y[0], y[1], y[5], y[3], fr, dy + 7, alpha);
         else rk_forces(k, t, y[4], y[0], y[1], y[5], y[3], fr);
         dy[0] = fr[0]; dy[1] = fr[1]; dy[2] = y[0]; dy[3] = y[1]; dy[4] = -fr[2]; dy[5] = fr[7]; dy[6] = y[5];
     } else {
         double speed = y[0], c = cos(y[1]), s = sin(y[1]), cp = cos(y[5]), sp = sin(y[5]);
         double vh = speed * c, vx = vh * cp, vc = vh * sp, vy = speed * s, ax, ay, ac, ah;
-        if (att) attitude_rates(k, t, y, y[4], vx, vy, vc, y[3], fr, dy + 7);
+        if (att) attitude_rates(k, t, y, y[4], vx, vy, vc, y[3], fr, dy + 7, alpha);
         else rk_forces(k, t, y[4], vx, vy, vc, y[3], fr);
         ax = fr[0]; ay = fr[1]; ac = fr[7];
         ah = ax * cp + ac * sp;
@@ -340,6 +349,20 @@ void rk_deriv(const RkParams *k, int frame, double t, const double *y, double *d
         }
         dy[2] = vx; dy[3] = vy; dy[4] = -fr[2]; dy[6] = vc;
     }
+}
+
+void rk_deriv(const RkParams *k, int frame, double t, const double *y, double *dy, double *fr)
+{
+    deriv(k, frame, t, y, dy, fr, 1);
+}
+
+/* rk_deriv for a Runge-Kutta step's inner stage: no angle of attack (kept out of line, as rk_deriv) */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static void stage_deriv(const RkParams *k, int frame, double t, const double *y, double *dy, double *fr)
+{
+    deriv(k, frame, t, y, dy, fr, 0);
 }
 
 
@@ -380,7 +403,7 @@ RK_INLINE void step_n(const RkParams *self, const RkTableau *tb, int frame, doub
             }
             for (j = 0; j < n; j++) yi[j] = y[j] + h * acc[j];
         }
-        rk_deriv(self, frame, t + tb->c[i] * h, yi, k[i], fr);
+        stage_deriv(self, frame, t + tb->c[i] * h, yi, k[i], fr);
     }
     for (j = 0; j < n; j++) acc[j] = 0.0;
     for (q = 0; q < tb->nb; q++) {
@@ -406,6 +429,13 @@ void rk_step(const RkParams *self, const RkTableau *tb, int frame, double t, con
     else step_n(self, tb, frame, t, y, h, k, yn, fr, err, RK_NSA);
 }
 
+/* |(a, b)| as sqrt(a^2 + b^2) (stepper._norm2 the same): a state's or error's components are far
+ * from overflow, and libm's hypot cost a twentieth of a step */
+RK_INLINE double norm2(double a, double b)
+{
+    return sqrt(a * a + b * b);
+}
+
 /* stepper._error_norm: sqrt(mean((err / (atol + rtol max(|y|, |y_new|)))^2)) over the 5 planar
  * quantities, each cross-range component joined to its partner as a vector; with attitude (ns 13)
  * two more terms in the same sum (still divided by 5): the axis' error as one vector against its
@@ -416,12 +446,12 @@ double rk_error_norm(int frame, int ns, const double *y, const double *yn, const
     double norm = 0.0, e5[5], a5[5], b5[5];
     int j, jp = frame == 0 ? 0 : 1;
     for (j = 0; j < 5; j++) { e5[j] = err[j]; a5[j] = y[j]; b5[j] = yn[j]; }
-    e5[jp] = hypot(err[jp], err[5]); a5[jp] = hypot(y[jp], y[5]); b5[jp] = hypot(yn[jp], yn[5]);
-    e5[2] = hypot(err[2], err[6]); a5[2] = hypot(y[2], y[6]); b5[2] = hypot(yn[2], yn[6]);
+    e5[jp] = norm2(err[jp], err[5]); a5[jp] = norm2(y[jp], y[5]); b5[jp] = norm2(yn[jp], yn[5]);
+    e5[2] = norm2(err[2], err[6]); a5[2] = norm2(y[2], y[6]); b5[2] = norm2(yn[2], yn[6]);
     if (y[5] != 0.0 || y[6] != 0.0 || yn[5] != 0.0 || yn[6] != 0.0) {
         /* cross-range motion: positions against the distance from the pad (stepper._error_norm) */
-        a5[2] = hypot(a5[2], y[3]); b5[2] = hypot(b5[2], yn[3]);
-        if (jp == 0) { a5[0] = hypot(a5[0], y[1]); b5[0] = hypot(b5[0], yn[1]); }
+        a5[2] = norm2(a5[2], y[3]); b5[2] = norm2(b5[2], yn[3]);
+        if (jp == 0) { a5[0] = norm2(a5[0], y[1]); b5[0] = norm2(b5[0], yn[1]); }
     }
     for (j = 0; j < 5; j++) {
         double ay = fabs(a5[j]), ab = fabs(b5[j]);
@@ -429,11 +459,11 @@ double rk_error_norm(int frame, int ns, const double *y, const double *yn, const
         norm += (e5[j] / sc) * (e5[j] / sc);
     }
     if (ns > RK_NS) {
-        /* x ** 2 in Python is pow(x, 2.0) */
-        double en = sqrt(pow(err[7], 2.0) + pow(err[8], 2.0) + pow(err[9], 2.0));
-        double ew = sqrt(pow(err[10], 2.0) + pow(err[11], 2.0) + pow(err[12], 2.0));
-        double aw = fabs(sqrt(pow(y[10], 2.0) + pow(y[11], 2.0) + pow(y[12], 2.0)));
-        double bw = fabs(sqrt(pow(yn[10], 2.0) + pow(yn[11], 2.0) + pow(yn[12], 2.0)));
+        /* squares as products (stepper._error_norm the same): pow(x, 2.0) cost a tenth of a step */
+        double en = sqrt(err[7] * err[7] + err[8] * err[8] + err[9] * err[9]);
+        double ew = sqrt(err[10] * err[10] + err[11] * err[11] + err[12] * err[12]);
+        double aw = sqrt(y[10] * y[10] + y[11] * y[11] + y[12] * y[12]);
+        double bw = sqrt(yn[10] * yn[10] + yn[11] * yn[11] + yn[12] * yn[12]);
         double sc = atol + rtol * 1.0;
         norm += (en / sc) * (en / sc);
         sc = atol + rtol * (aw > bw ? aw : bw);
@@ -613,7 +643,8 @@ int rk_run(const RkParams *self, const RkRunArgs *A, RkRunState *S)
     for (j = 0; j < ns; j++) { y[j] = S->y[j]; k[0][j] = S->k1[j]; }
     for (j = 0; j < nf; j++) fr[j] = S->fr[j];
     while (count < A->n_max && t < seg_end && t < t_limit && t < t_stop) {
-        double t_cap = seg_end < t_limit ? seg_end : t_limit, h, t_new, hn = h_next;
+        double t_cap = seg_end < t_limit ? seg_end : t_limit, h, t_new, hn = h_next, tried = 0.0;
+        int stop;
         if (!self->on_rail && frame == 1 && fr[7] != 0.0) {
             double vh = y[0] * cos(y[1]);
             if (-K->V_HOLD < vh && vh < K->V_HOLD && (y[0] > K->V_HOLD || y[0] < -K->V_HOLD)) break; /* _align_heading */
@@ -628,7 +659,15 @@ int rk_run(const RkParams *self, const RkRunArgs *A, RkRunState *S)
             int ok = 0;
             if (hh == 0.0) break;
             if (dt > 0.0 && hh > dt) hh = dt;
-            for (;;) {
+            if (S->hint && t == S->t && h_next == S->hint_from && t_cap == S->hint_cap) {
+                /* this step's accepted try, from the run (or step()) that stopped here before */
+                hh = S->hint_h; h = S->hint_hacc; hn = S->hint_hn;
+                for (j = 0; j < ns; j++) { yn[j] = S->hint_y[j]; k[RK_MAXS][j] = S->hint_k[j]; }
+                for (j = 0; j < nf; j++) frn[j] = S->hint_fr[j];
+                ok = 2;
+            }
+            S->hint = 0;
+            while (!ok) {
                 int clipped = t + hh >= t_cap;
                 double h_try = clipped ? t_cap - t : hh, q;
                 rk_step(self, tb, frame, t, y, h_try, k, yn, frn, err);
@@ -647,7 +686,8 @@ int rk_run(const RkParams *self, const RkRunArgs *A, RkRunState *S)
                 if (hh < 1e-12 * (fabs(t) > 1.0 ? fabs(t) : 1.0)) break; /* step() raises */
             }
             if (!ok) break;
-            for (j = 0; j < ns; j++) k[RK_MAXS][j] = k[tb->s][j];
+            if (ok == 1) for (j = 0; j < ns; j++) k[RK_MAXS][j] = k[tb->s][j];
+            tried = hh;
         } else {
             double t_grid = (double)((long long)(t / dt + 1e-7) + 1) * dt;
             if (t_grid - t < 1e-9 * dt) t_grid += dt;
@@ -657,20 +697,32 @@ int rk_run(const RkParams *self, const RkRunArgs *A, RkRunState *S)
         }
         t_new = t + h;
         /* state events inside the step: step() locates them (k[3] is dz/dt in both frames) */
+        stop = 0;
         if (self->on_rail && !A->moved) {
-            if (k[RK_MAXS][2] * self->c0 + k[RK_MAXS][3] * self->s0 > 0.0) break; /* liftoff */
-            /* still held on the pad (thrust below weight): only propellant changes */
-            for (j = 0; j < ns; j++) if (j != 4) yn[j] = y[j];
-            rk_deriv(self, frame, t_new, yn, k[RK_MAXS], frn);
+            if (k[RK_MAXS][2] * self->c0 + k[RK_MAXS][3] * self->s0 > 0.0) {
+                stop = 1; /* liftoff */
+            } else {
+                /* still held on the pad (thrust below weight): only propellant changes */
+                for (j = 0; j < ns; j++) if (j != 4) yn[j] = y[j];
+                rk_deriv(self, frame, t_new, yn, k[RK_MAXS], frn);
+            }
         } else if (self->on_rail) {
             /* leaving the rail, then the end of the hold: step() locates both */
-            if (y[2] * self->c0 + y[3] * self->s0 < rail.rail_len
-                && yn[2] * self->c0 + yn[3] * self->s0 >= rail.rail_len) break;
-            if (rk_g_event(self, &rail, t_new, yn) >= 0.0) break;
+            stop = (y[2] * self->c0 + y[3] * self->s0 < rail.rail_len
+                    && yn[2] * self->c0 + yn[3] * self->s0 >= rail.rail_len) || rk_g_event(self, &rail, t_new, yn) >= 0.0;
         } else {
-            if (!A->past && k[0][3] > 0.0 && k[RK_MAXS][3] <= 0.0) break;
-            if (!isnan(watch) && A->past && y[3] > watch && watch >= yn[3]) break;
-            if (yn[3] < 0.0 && 0.0 <= y[3]) break;
+            stop = (!A->past && k[0][3] > 0.0 && k[RK_MAXS][3] <= 0.0)
+                   || (!isnan(watch) && A->past && y[3] > watch && watch >= yn[3]) || (yn[3] < 0.0 && 0.0 <= y[3]);
+        }
+        if (stop) {
+            if (adaptive) {
+                /* step() takes this step next: hand it the accepted try */
+                S->hint = 1; S->hint_from = h_next; S->hint_cap = t_cap; S->hint_h = tried; S->hint_hacc = h;
+                S->hint_hn = hn;
+                for (j = 0; j < ns; j++) { S->hint_y[j] = yn[j]; S->hint_k[j] = k[RK_MAXS][j]; }
+                for (j = 0; j < nf; j++) S->hint_fr[j] = frn[j];
+            }
+            break;
         }
         if (seg_end - t_new < 1e-12 * (t_new > 1.0 ? t_new : 1.0)) t_new = seg_end;
         if (yn[3] > max_alt) max_alt = yn[3];

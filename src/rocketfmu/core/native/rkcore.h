@@ -156,6 +156,13 @@ typedef struct {
 
 typedef struct {
     double t, y[RK_NSA], max_alt, h_next, k1[RK_NSA], fr[RK_NF];
+    /* hint: 1 when the run stopped before a step that step() must take (an event inside it) after
+     * rk45 had accepted a try of it from (t, h_next = hint_from, up to hint_cap): that try's proposal hint_h, its
+     * step hint_hacc, the proposal after it hint_hn, its end state, derivative and forces.  step()
+     * (and a run from the same state) takes them instead of trying again: the same arithmetic's
+     * results, bit for bit.  Set hint 0 on entry. */
+    int hint;
+    double hint_from, hint_cap, hint_h, hint_hacc, hint_hn, hint_y[RK_NSA], hint_k[RK_NSA], hint_fr[RK_NF];
 } RkRunState;
 
 /* Plain steps in a loop from st (updated in place); returns their number (0: none taken). */

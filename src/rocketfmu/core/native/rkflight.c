@@ -315,6 +315,8 @@ static int step(const RkFlight *f, RkState *st, double t_limit, const RkInputs *
     int j, fired = -1, liftoff_now = 0, moved, adaptive = tb->has_e && tb->fsal;
     double fired_h = 0.0, fired_y[RK_NSA] = {0};
     RkState nw;
+    int hint = st->hint;
+    st->hint = 0;
     if (st->landed) return 0;
     sg = &m->seg[st->segment];
     t = st->t;
@@ -326,6 +328,7 @@ static int step(const RkFlight *f, RkState *st, double t_limit, const RkInputs *
     memcpy(y, st->y, sizeof y);
     if (!st->cached || !same_inputs(&st->cache_in, in)) {
         rk_deriv(&p, f->frame, t, y, k1, fr);
+        hint = 0; /* the plain steps flew other inputs */
     } else {
         memcpy(k1, st->k1, sizeof k1);
         memcpy(fr, st->fr, sizeof fr);
@@ -337,6 +340,7 @@ static int step(const RkFlight *f, RkState *st, double t_limit, const RkInputs *
             double ax = fr[0], ac = fr[7], cp = cos(y[5]), sp = sin(y[5]), fr_tmp[RK_NF];
             if (ac * cp - ax * sp != 0.0) y[5] = atan2(ac, ax);
             rk_deriv(&p, f->frame, t, y, k1, fr_tmp);
+            hint = 0; /* another state than the plain steps tried */
         }
     }
     t_cap = sg->t_end < t_limit ? sg->t_end : t_limit;
@@ -347,7 +351,16 @@ static int step(const RkFlight *f, RkState *st, double t_limit, const RkInputs *
     h_next = st->h_next;
     if (adaptive) {
         double hn;
-        if (adaptive_step(f, &p, t, y, k1, t_cap, h_next, &h, yn, &hn, k_new, fr_new) < 0) return -1;
+        if (hint && st->hint_from == h_next && st->hint_cap == t_cap) {
+            /* the plain steps accepted a try of this step (from the same h_next, up to the same
+             * t_cap): adaptive_step's result, without trying again */
+            h = st->hint_hacc; hn = st->hint_hn;
+            memcpy(yn, st->hint_y, sizeof yn);
+            memcpy(k_new, st->hint_k, sizeof k_new);
+            memcpy(fr_new, st->hint_fr, sizeof fr_new);
+        } else if (adaptive_step(f, &p, t, y, k1, t_cap, h_next, &h, yn, &hn, k_new, fr_new) < 0) {
+            return -1;
+        }
         h_next = hn;
         t_new = t + h;
     } else {
@@ -511,10 +524,26 @@ static int run_plain(const RkFlight *f, RkState *st, double t_limit, const RkInp
     a.rtol = f->rtol; a.atol = f->atol; a.watch = watch; a.rail_len = f->rail_len;
     a.ls = f->m->structure_length_m; a.rows = NULL; a.stats = stats;
     s.t = st->t; s.max_alt = st->max_alt; s.h_next = st->h_next;
+    s.hint = st->hint;
+    if (s.hint) {
+        s.hint_from = st->hint_from; s.hint_cap = st->hint_cap; s.hint_h = st->hint_h; s.hint_hacc = st->hint_hacc;
+        s.hint_hn = st->hint_hn;
+        memcpy(s.hint_y, st->hint_y, sizeof s.hint_y);
+        memcpy(s.hint_k, st->hint_k, sizeof s.hint_k);
+        memcpy(s.hint_fr, st->hint_fr, sizeof s.hint_fr);
+    }
     memcpy(s.y, st->y, sizeof s.y);
     memcpy(s.k1, st->k1, sizeof s.k1);
     memcpy(s.fr, st->fr, sizeof s.fr);
     n = rk_run(&p, &a, &s);
+    st->hint = s.hint;
+    if (s.hint) {
+        st->hint_from = s.hint_from; st->hint_cap = s.hint_cap; st->hint_h = s.hint_h; st->hint_hacc = s.hint_hacc;
+        st->hint_hn = s.hint_hn;
+        memcpy(st->hint_y, s.hint_y, sizeof st->hint_y);
+        memcpy(st->hint_k, s.hint_k, sizeof st->hint_k);
+        memcpy(st->hint_fr, s.hint_fr, sizeof st->hint_fr);
+    }
     if (n) {
         st->t = s.t; st->max_alt = s.max_alt; st->h_next = s.h_next;
         memcpy(st->y, s.y, sizeof s.y);

@@ -95,6 +95,9 @@ typedef struct {
     int segment, on_rail, moved, past_apogee, landed, lifted_off, cached;
     double max_alt, h_next, k1[RK_NSA], fr[RK_NF];
     RkInputs cache_in;
+    /* the plain steps' hint for the step step() takes next (rkcore.h RkRunState) */
+    int hint;
+    double hint_from, hint_cap, hint_h, hint_hacc, hint_hn, hint_y[RK_NSA], hint_k[RK_NSA], hint_fr[RK_NF];
 } RkState;
 
 /* core/stepper.py FlightEvent (SI) */
