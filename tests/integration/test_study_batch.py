@@ -34,9 +34,10 @@ def assert_same(a, b):
     assert np.array_equal(a[~np.isnan(a)], b[~np.isnan(b)])  # to the bit
 
 
-@pytest.mark.parametrize("dt_s", [None, 0.05])
-def test_batch_equals_each_case_alone(dt_s):
-    spec = StudySpec("ndrt-2020", dt_s=dt_s)
+@pytest.mark.parametrize("options", [{}, {"dt_s": 0.05}, {"recovery": False}, {"frame": "xy", "method": "rk4"},
+                                     {"method": "euler", "dt_s": 0.02}])
+def test_batch_equals_each_case_alone(options):
+    spec = StudySpec("ndrt-2020", **options)
     cases = monte_carlo_cases(NDRT, 12, seed=3)
     assert studies._batch_flight(spec) is not None
     out, errors = run_cases(spec, cases)
@@ -109,3 +110,18 @@ def test_study_default_step_is_within_its_bounds_of_a_converged_flight():
         a, b = run_case(fast, c), run_case(ref, c)
         for k, bound in BOUNDS.items():
             assert abs(a[k] - b[k]) <= bound * max(abs(b[k]), 1.0), (k, a[k], b[k])
+
+
+def test_a_study_without_the_kernel_flies_the_same_unbounded_steps(monkeypatch):
+    """A host without the compiled kernel flies a study's case through the pure-Python stepper at
+    the same study step (rk45 without a largest step): its row equals the kernel's to 1e-9."""
+    spec = StudySpec("intro")
+    case = {"cd_scale": 1.05, "wind_speed": 3.0, "wind_direction": 200.0}
+    fast = run_case(spec, case)
+    studies._CACHE.clear()
+    monkeypatch.setattr(accel, "AVAILABLE", False)
+    slow = run_case(spec, case)
+    studies._CACHE.clear()
+    assert slow["error"] is None and fast["error"] is None
+    for k in OUTPUTS:
+        assert slow[k] == pytest.approx(fast[k], rel=1e-9, abs=1e-9), k
