@@ -9,6 +9,7 @@
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -125,3 +126,33 @@ def test_a_study_without_the_kernel_flies_the_same_unbounded_steps(monkeypatch):
     assert slow["error"] is None and fast["error"] is None
     for k in OUTPUTS:
         assert slow[k] == pytest.approx(fast[k], rel=1e-9, abs=1e-9), k
+
+
+@pytest.mark.parametrize("options", [{"rtol": 2.0}, {"dt_s": -1.0}])
+def test_a_bad_study_setting_is_every_rows_error_as_without_the_batch(options):
+    """A setting no flight can take is reported in each case's row (as run_case does), not raised
+    from the batch's set-up."""
+    spec = StudySpec("enterprise", **options)
+    out, errors = run_cases(spec, [{"cd_scale": 1.0}, {"angle": 80.0}])
+    assert [j for j, _ in errors] == [0, 1]
+    assert errors[0][1] == run_case(spec, {"cd_scale": 1.0})["error"] and "ConfigError" in errors[0][1]
+    assert np.isnan(out).all()
+
+
+def test_a_case_value_that_is_not_a_number_flies_alone():
+    spec = StudySpec("enterprise")
+    out, errors = run_cases(spec, [{"cd_scale": None}, {"cd_scale": 1.0}])
+    assert studies._case_launch(spec, {"cd_scale": None}) is None
+    assert [j for j, _ in errors] == [0] and errors[0][1] == run_case(spec, {"cd_scale": None})["error"]
+    assert np.isfinite(out[:, 1]).all()
+
+
+def test_a_flight_the_kernel_cannot_finish_reports_its_time():
+    """An infinite thrust scale passes the range checks; the kernel stops on a step-size
+    underflow (status 1) and the case flies alone, its row naming the time as the Python stepper
+    does (the kernel's text used to read a literal %.17g)."""
+    spec = StudySpec("enterprise")
+    out, errors = run_cases(spec, [{"thrust_scale": math.inf}, {"thrust_scale": 1.0}])
+    assert [j for j, _ in errors] == [0]
+    assert re.fullmatch(r"ArithmeticError: rk45 step size underflow at t = [0-9.e+-]+ s", errors[0][1]), errors[0][1]
+    assert np.isfinite(out[:, 1]).all()

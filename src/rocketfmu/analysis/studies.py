@@ -472,26 +472,36 @@ def _batch_flight(spec: StudySpec):
     key = ("batch", spec)
     if key not in _CACHE:
         from ..core import accel
-        from ..core.stepper import FlightStepper
-        from ..flight.recovery import RecoverySettings
 
         _CACHE[key] = None
         if not spec.fmu and not spec.case_seeds and accel.AVAILABLE and file_airbrakes(spec) is None:
-            cfg = _configured(spec, {})
-            model = _base_model(spec)
-            kern = accel.flight_model(model)
-            settings = study_settings(cfg)
-            if kern is not None and settings.max_time_s > 0:
-                stepper = FlightStepper(model, settings.frame, settings.method, settings.dt_s, settings.rtol,
-                                        settings.atol)
-                rec = None
-                if spec.recovery is not False and cfg.recovery is not None:
-                    rs = RecoverySettings(**cfg.recovery.__dict__).validated()
-                    rec = (rs.drogue_cd_area_m2, rs.drogue_delay_s, rs.main_cd_area_m2, rs.main_altitude_m,
-                           rs.main_delay_s)
-                _CACHE[key] = (kern, (accel.FRAME_IDS[stepper.frame], accel.METHOD_IDS[settings.method],
-                                      settings.dt_s or 0.0, stepper.rtol, stepper.atol, rec, settings.max_time_s))
+            try:
+                _CACHE[key] = _batch_arguments(spec)
+            except (ConfigError, ValueError):  # a bad study setting: each case's row says so (run_case)
+                pass
     return _CACHE[key]
+
+
+def _batch_arguments(spec: StudySpec):
+    """_batch_flight's (compiled model, arguments), or None without a compiled whole-flight model;
+    a bad setting raises as run_case would."""
+    from ..core import accel
+    from ..core.stepper import FlightStepper
+    from ..flight.recovery import RecoverySettings
+
+    cfg = _configured(spec, {})
+    model = _base_model(spec)
+    kern = accel.flight_model(model)
+    settings = study_settings(cfg)
+    if kern is None or not settings.max_time_s > 0:
+        return None
+    stepper = FlightStepper(model, settings.frame, settings.method, settings.dt_s, settings.rtol, settings.atol)
+    rec = None
+    if spec.recovery is not False and cfg.recovery is not None:
+        rs = RecoverySettings(**cfg.recovery.__dict__).validated()
+        rec = (rs.drogue_cd_area_m2, rs.drogue_delay_s, rs.main_cd_area_m2, rs.main_altitude_m, rs.main_delay_s)
+    return kern, (accel.FRAME_IDS[stepper.frame], accel.METHOD_IDS[settings.method], settings.dt_s or 0.0,
+                  stepper.rtol, stepper.atol, rec, settings.max_time_s)
 
 
 def _case_launch(spec: StudySpec, case: dict):
@@ -500,8 +510,11 @@ def _case_launch(spec: StudySpec, case: dict):
     if not case.keys() <= LAUNCH_CASE_KEYS:
         return None
     cfg = base_config(spec)
-    ch = _launch_changes(cfg, case)
-    if not _launch_in_range(cfg, ch):
+    try:
+        ch = _launch_changes(cfg, case)
+        if not _launch_in_range(cfg, ch):
+            return None
+    except TypeError:  # not a number (a hand-made case): run_case reports it
         return None
     return _launch_of(cfg, _base_model(spec), ch)
 

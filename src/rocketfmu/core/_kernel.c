@@ -724,7 +724,12 @@ static PyObject *Model_simulate(ModelObj *self, PyObject *args)
     rc = rk_simulate(&f, rec == Py_None ? NULL : par, &wind, t_max, r);
     Py_END_ALLOW_THREADS
     if (rc < 0) {
-        PyErr_Format(PyExc_ArithmeticError, "rk45 step size underflow at t = %.17g s", r->last.t);
+        /* the Python stepper's text (PyErr_Format has no %g): t as its repr */
+        char *ts = PyOS_double_to_string(r->last.t, 'r', 0, 0, NULL);
+        if (ts) {
+            PyErr_Format(PyExc_ArithmeticError, "rk45 step size underflow at t = %s s", ts);
+            PyMem_Free(ts);
+        }
         PyMem_Free(r);
         return NULL;
     }
