@@ -122,9 +122,9 @@ def add_method_options(p: argparse.ArgumentParser, study: bool = False) -> None:
     flights have no largest step by default (analysis.studies.study_settings)."""
     p.add_argument("--method", choices=("euler", "rk4", "rk45"), help=f"integration method ({DEFAULTS_TEXT})")
     p.add_argument("--dt", type=float, metavar="S", help="the step of euler/rk4 (default 0.01 s), rk45's largest "
-                                                         + ("step (default none in a study's library flights: "
-                                                            "rk45's error control alone; the other commands' and "
-                                                            "--fmu cases' 0.05 s with --dt 0.05)"
+                                                         + ("step (default 0.05 s, but none in a study's library "
+                                                            "flights, whose steps rk45's error control alone sets; "
+                                                            "--dt 0.05 caps them as elsewhere)"
                                                             if study else "step (default 0.05 s)"))
     p.add_argument("--rtol", type=float, metavar="R", help="rk45 relative tolerance (default 1e-6)")
 
