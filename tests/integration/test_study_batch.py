@@ -156,3 +156,20 @@ def test_a_flight_the_kernel_cannot_finish_reports_its_time():
     assert [j for j, _ in errors] == [0]
     assert re.fullmatch(r"ArithmeticError: rk45 step size underflow at t = [0-9.e+-]+ s", errors[0][1]), errors[0][1]
     assert np.isfinite(out[:, 1]).all()
+
+
+def test_at_the_former_step_a_study_equals_the_last_release():
+    """Issue 27: at --dt 0.05 (the study default before it) the rows equal the last release's to
+    1e-9.  Regression values: tests/data/study_rows_04d22c8.json (run_case rows of commit 04d22c8,
+    ndrt-2020, enterprise and irec, five dispersed cases each)."""
+    import json
+    from pathlib import Path
+
+    ref = json.loads((Path(__file__).parents[1] / "data" / "study_rows_04d22c8.json").read_text())
+    assert tuple(ref["outputs"]) == OUTPUTS
+    for rocket, rows in ref["rows"].items():
+        out, errors = run_cases(StudySpec(rocket, dt_s=0.05), ref["cases"])
+        assert errors == []
+        for j, row in enumerate(rows):
+            for k, want in zip(OUTPUTS, row):
+                assert out[OUTPUTS.index(k), j] == pytest.approx(want, rel=1e-9, abs=1e-9), (rocket, j, k)
