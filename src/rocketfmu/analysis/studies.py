@@ -523,8 +523,9 @@ def study_settings(cfg):
     """The Settings of a study's trajectory-free flight: settings_for(cfg), but rk45 with no largest
     step unless the file (or --dt) gives one.  The 0.05 s default only sets how densely a
     trajectory is sampled, and a study keeps none: its events are located exactly and rk45's error
-    control (rtol) sets the steps.  docs/studies.md "Step" gives what this moves (at most 5e-6 of
-    a landing point, 2e-4 of a step-end maximum, against a converged flight)."""
+    control (rtol) sets the steps.  docs/studies.md "Step" gives what this moves against converged
+    flights: NDRT's landing point 5e-6, a point mass's apogee and landing 1e-4, a step-end maximum
+    up to 0.4 % (a point mass's largest acceleration)."""
     from ..flight.simulate import settings_for
 
     settings = settings_for(cfg)
